@@ -1,0 +1,1 @@
+"""The `afp-pddl` command line."""
