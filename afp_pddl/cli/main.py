@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "afp_pddl.cli.pddl_commands",
     "afp_pddl.cli.tamp_commands",
     "afp_pddl.cli.scene_commands",
+    "afp_pddl.cli.dataset_commands",
     "afp_pddl.cli.learn_commands",
 )
 
