@@ -1,0 +1,1 @@
+"""learning side: scenes, labels, AFP-Net; knows no PDDL"""
