@@ -1,0 +1,372 @@
+"""Random training scenes as in the paper: a large table with the Panda at its centre, 0-4
+floating support surfaces (plates, shelves) of random size, height and pose, and boxes of random
+sizes placed by the three placement types (random pose on a random surface, near another box,
+under a surface). Every scene is collision-free (boxes vs boxes vs surfaces vs the robot's base
+column and its home-configuration arm) and deterministic per seed
+(`numpy.random.default_rng(seed)`, never the global RNG).
+
+The sampler is pure geometry on the `geometry.scene` dataclasses (no PyBullet): boxes stand
+upright with a yaw only, so every solid is a rotated rectangle in (x, y) times an interval in z,
+and two solids intersect iff their footprints overlap (separating-axis test) and their z
+intervals overlap. Touching (a box standing on its surface) is not an intersection.
+
+Robot keep-out (world frame, robot base at the origin on the table top): the Panda's base column
+is kept clear by `BASE_KEEPOUT`, and the arm in `geometry.robot.HOME_Q` (elbow up over the base,
+hand about 0.3 m in front at z ~0.4-0.6 m) by `HOME_ARM_KEEPOUT`, so that every action can be
+checked from the home configuration without the start itself colliding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from geometry.scene import Box, Pose, Scene, Surface
+
+SAMPLER_VERSION = 1
+
+# Gripper opening of the Panda (m); a horizontal box side under this minus a margin is graspable.
+GRIPPER_OPENING = 0.08
+
+
+class PlacementType(str, Enum):
+    """The paper's three placement types, also used for the place targets of the labels."""
+
+    RANDOM = "random"  # random pose on a random support surface (the table included)
+    NEAR = "near"      # beside another box on the same surface, a small gap apart
+    UNDER = "under"    # on the table (or a lower surface) under a floating surface
+
+
+PLACEMENT_ORDER: tuple[PlacementType, ...] = (
+    PlacementType.RANDOM, PlacementType.NEAR, PlacementType.UNDER,
+)
+
+
+@dataclass(frozen=True)
+class Solid:
+    """An upright, yawed cuboid: centre, full size, yaw. Used for collision tests only."""
+
+    name: str
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+    yaw: float = 0.0
+
+    @property
+    def z_range(self) -> tuple[float, float]:
+        return (self.center[2] - self.size[2] / 2.0, self.center[2] + self.size[2] / 2.0)
+
+    def corners_xy(self) -> np.ndarray:
+        """The four footprint corners, (4, 2), counter-clockwise."""
+        hx, hy = self.size[0] / 2.0, self.size[1] / 2.0
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        local = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy]])
+        rot = np.array([[c, -s], [s, c]])
+        return local @ rot.T + np.array(self.center[:2])
+
+
+# Keep-out volumes of the robot (axis-aligned, yaw 0). See the module docstring.
+BASE_KEEPOUT = Solid("robot_base", (-0.02, 0.0, 0.25), (0.40, 0.36, 0.50))
+HOME_ARM_KEEPOUT = Solid("robot_home_arm", (0.12, 0.0, 0.75), (0.66, 0.34, 0.90))
+ROBOT_KEEPOUT: tuple[Solid, ...] = (BASE_KEEPOUT, HOME_ARM_KEEPOUT)
+
+
+@dataclass(frozen=True)
+class SamplerConfig:
+    """Ranges of the random scene parameters (metres, radians). The defaults follow the paper's
+    description (a large table, up to 4 shelves within the Panda's reach of ~0.85 m, boxes that
+    are graspable on at least one horizontal side)."""
+
+    table_size: tuple[float, float, float] = (2.0, 2.0, 0.05)
+    max_surfaces: int = 4
+    surface_radius: tuple[float, float] = (0.38, 0.72)  # distance of a surface centre from base
+    surface_depth: tuple[float, float] = (0.16, 0.40)   # along the direction to the robot
+    surface_width: tuple[float, float] = (0.22, 0.70)   # across it
+    surface_thickness: tuple[float, float] = (0.015, 0.04)
+    surface_top: tuple[float, float] = (0.10, 0.55)     # height of the upper face above the table
+    surface_yaw_noise: float = 0.5                      # around facing the robot
+    box_narrow_side: tuple[float, float] = (0.03, 0.07)  # always under the gripper opening
+    box_other_side: tuple[float, float] = (0.03, 0.12)   # may exceed it
+    box_height: tuple[float, float] = (0.05, 0.18)
+    table_radius: tuple[float, float] = (0.30, 0.80)    # where boxes go on the table
+    near_gap: tuple[float, float] = (0.005, 0.06)       # gap between "near" boxes
+    under_clearance: float = 0.02                       # min space above a box under a surface
+    placement_weights: tuple[float, float, float] = (0.5, 0.25, 0.25)  # random, near, under
+    attempts: int = 200                                 # per box placement before giving up
+
+
+DEFAULT_CONFIG = SamplerConfig()
+
+
+class SamplingError(RuntimeError):
+    """No valid scene for these parameters within the attempt budget (should not happen with
+    the default configuration)."""
+
+
+# ---------------------------------------------------------------- collision geometry (2.5-D)
+
+def _axes(corners: np.ndarray) -> np.ndarray:
+    edges = np.roll(corners, -1, axis=0) - corners
+    return np.stack([-edges[:, 1], edges[:, 0]], axis=1)[:2]  # rectangles: two axes suffice
+
+
+def footprints_overlap(a: np.ndarray, b: np.ndarray, eps: float = 1e-9) -> bool:
+    """Separating-axis test for two convex footprints (corner arrays); touching is not overlap."""
+    for axis in np.concatenate([_axes(a), _axes(b)]):
+        pa, pb = a @ axis, b @ axis
+        scale = float(np.linalg.norm(axis)) or 1.0
+        if pa.max() <= pb.min() + eps * scale or pb.max() <= pa.min() + eps * scale:
+            return False
+    return True
+
+
+def solids_intersect(a: Solid, b: Solid, eps: float = 1e-9) -> bool:
+    (alo, ahi), (blo, bhi) = a.z_range, b.z_range
+    if ahi <= blo + eps or bhi <= alo + eps:
+        return False
+    return footprints_overlap(a.corners_xy(), b.corners_xy(), eps)
+
+
+def surface_solid(s: Surface) -> Solid:
+    return Solid(s.name, s.center, s.size, s.yaw)
+
+
+def box_solid(box: Box, pose: Pose) -> Solid:
+    return Solid(box.name, pose.position, box.size, pose.yaw)
+
+
+def footprint_inside(inner: np.ndarray, surface: Surface, margin: float = 0.0) -> bool:
+    """True when every corner of `inner` lies on `surface`'s top face, `margin` from its edges."""
+    hx, hy = surface.size[0] / 2.0 - margin, surface.size[1] / 2.0 - margin
+    for x, y in inner:
+        u, v = surface.to_local(float(x), float(y))
+        if abs(u) > hx or abs(v) > hy:
+            return False
+    return True
+
+
+def scene_collisions(scene: Scene, keepout: tuple[Solid, ...] = ROBOT_KEEPOUT) -> list[str]:
+    """Every intersecting pair among the placed boxes, the support surfaces (not the table, which
+    everything stands on) and the robot keep-out volumes, as readable strings; [] if valid."""
+    solids: list[tuple[str, Solid]] = [("surface", surface_solid(s)) for s in scene.surfaces]
+    solids += [("box", box_solid(scene.box(n), p)) for n, p in scene.placements.items()]
+    problems = []
+    for i, (ka, a) in enumerate(solids):
+        for kb, b in solids[i + 1:]:
+            if solids_intersect(a, b):
+                problems.append(f"{ka} {a.name} intersects {kb} {b.name}")
+        for k in keepout:
+            if solids_intersect(a, k):
+                problems.append(f"{ka} {a.name} intersects {k.name}")
+    table_top = scene.table.top
+    for name, p in scene.placements.items():
+        if p.z - scene.box(name).size[2] / 2.0 < table_top - 1e-9:
+            problems.append(f"box {name} goes below the table top")
+    return problems
+
+
+# ---------------------------------------------------------------- sampling
+
+def _uniform(rng: np.random.Generator, lo_hi: tuple[float, float]) -> float:
+    return float(rng.uniform(lo_hi[0], lo_hi[1]))
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _sample_surface(rng: np.random.Generator, name: str, cfg: SamplerConfig) -> Surface:
+    r = _uniform(rng, cfg.surface_radius)
+    theta = float(rng.uniform(-math.pi, math.pi))
+    depth, width = _uniform(rng, cfg.surface_depth), _uniform(rng, cfg.surface_width)
+    thick = _uniform(rng, cfg.surface_thickness)
+    top = _uniform(rng, cfg.surface_top)
+    yaw = _wrap(theta + float(rng.uniform(-cfg.surface_yaw_noise, cfg.surface_yaw_noise)))
+    grey = float(rng.uniform(0.45, 0.7))
+    return Surface(name, (r * math.cos(theta), r * math.sin(theta), top - thick / 2.0),
+                   (depth, width, thick), yaw, (grey, grey * 0.85, grey * 0.7, 1.0))
+
+
+def _sample_box(rng: np.random.Generator, name: str, cfg: SamplerConfig) -> Box:
+    narrow, other = _uniform(rng, cfg.box_narrow_side), _uniform(rng, cfg.box_other_side)
+    sx, sy = (narrow, other) if rng.random() < 0.5 else (other, narrow)
+    color = tuple(float(c) for c in rng.uniform(0.1, 0.95, size=3)) + (1.0,)
+    return Box(name, (sx, sy, _uniform(rng, cfg.box_height)), color)
+
+
+def _pose_valid(scene: Scene, box: Box, pose: Pose, support: Surface, cfg: SamplerConfig,
+                exclude: str) -> bool:
+    """`box` at `pose` stands fully on `support` and hits nothing else in `scene`."""
+    solid = box_solid(box, pose)
+    corners = solid.corners_xy()
+    if not footprint_inside(corners, support, margin=0.005):
+        return False
+    if support.name == scene.table.name:
+        radii = np.hypot(corners[:, 0], corners[:, 1])
+        if radii.min() < cfg.table_radius[0] or math.hypot(pose.x, pose.y) > cfg.table_radius[1]:
+            return False
+    others = [surface_solid(s) for s in scene.surfaces]
+    others += [box_solid(scene.box(n), p) for n, p in scene.placements.items() if n != exclude]
+    return not any(solids_intersect(solid, o) for o in (*others, *ROBOT_KEEPOUT))
+
+
+def _on(support: Surface, box: Box, u: float, v: float, yaw: float) -> Pose:
+    x, y = support.to_world(u, v)
+    return Pose(x, y, support.top + box.size[2] / 2.0, _wrap(yaw))
+
+
+def _try_random(rng, scene: Scene, box: Box, cfg: SamplerConfig) -> tuple[Pose, Surface]:
+    support = scene.all_surfaces()[int(rng.integers(len(scene.all_surfaces())))]
+    yaw = float(rng.uniform(-math.pi, math.pi))
+    if support.name == scene.table.name:
+        r, th = _uniform(rng, cfg.table_radius), float(rng.uniform(-math.pi, math.pi))
+        x, y = r * math.cos(th), r * math.sin(th)
+        return Pose(x, y, support.top + box.size[2] / 2.0, yaw), support
+    u = float(rng.uniform(-support.size[0] / 2.0, support.size[0] / 2.0))
+    v = float(rng.uniform(-support.size[1] / 2.0, support.size[1] / 2.0))
+    return _on(support, box, u, v, yaw), support
+
+
+def _support_of(scene: Scene, box: Box, pose: Pose) -> Surface:
+    bottom = pose.z - box.size[2] / 2.0
+    for s in scene.all_surfaces():
+        if abs(s.top - bottom) < 1e-6 and footprint_inside(
+                np.array([[pose.x, pose.y]]), s):
+            return s
+    return scene.table
+
+
+def _try_near(rng, scene: Scene, box: Box, cfg: SamplerConfig, exclude: str):
+    placed = [(n, p) for n, p in scene.placements.items() if n != exclude]
+    if not placed:
+        return None
+    name, ref = placed[int(rng.integers(len(placed)))]
+    other = scene.box(name)
+    yaw = ref.yaw + float(rng.normal(0.0, 0.15))
+    side = int(rng.integers(4))  # +x, -x, +y, -y of the reference box
+    gap = _uniform(rng, cfg.near_gap)
+    # half extents of both boxes along the chosen axis, measured in the reference's frame
+    along = 0 if side < 2 else 1
+    dist = other.size[along] / 2.0 + gap + _half_extent(box, yaw - ref.yaw, along)
+    sign = 1.0 if side % 2 == 0 else -1.0
+    slide = float(rng.uniform(-0.5, 0.5)) * other.size[1 - along]
+    local = [0.0, 0.0]
+    local[along], local[1 - along] = sign * dist, slide
+    c, s = math.cos(ref.yaw), math.sin(ref.yaw)
+    x = ref.x + c * local[0] - s * local[1]
+    y = ref.y + s * local[0] + c * local[1]
+    support = _support_of(scene, other, ref)
+    return Pose(x, y, support.top + box.size[2] / 2.0, _wrap(yaw)), support
+
+
+def _half_extent(box: Box, rel_yaw: float, axis: int) -> float:
+    """Half extent of `box` (yawed by rel_yaw relative to a frame) along that frame's axis."""
+    c, s = abs(math.cos(rel_yaw)), abs(math.sin(rel_yaw))
+    hx, hy = box.size[0] / 2.0, box.size[1] / 2.0
+    return c * hx + s * hy if axis == 0 else s * hx + c * hy
+
+
+def _try_under(rng, scene: Scene, box: Box, cfg: SamplerConfig):
+    covers = [s for s in scene.surfaces
+              if s.bottom - scene.table.top >= box.size[2] + cfg.under_clearance]
+    if not covers:
+        return None
+    cover = covers[int(rng.integers(len(covers)))]
+    # a point under the cover's footprint, on the table
+    u = float(rng.uniform(-0.4, 0.4)) * cover.size[0]
+    v = float(rng.uniform(-0.4, 0.4)) * cover.size[1]
+    yaw = cover.yaw + float(rng.normal(0.0, 0.3))
+    x, y = cover.to_world(u, v)
+    return Pose(x, y, scene.table.top + box.size[2] / 2.0, _wrap(yaw)), scene.table
+
+
+def sample_placement(rng: np.random.Generator, scene: Scene, box: Box, kind: PlacementType,
+                     cfg: SamplerConfig = DEFAULT_CONFIG, attempts: int | None = None
+                     ) -> Pose | None:
+    """A collision-free pose of `box` of placement type `kind` in `scene` (ignoring where `box`
+    itself stands now, if it is placed), or None if none was found in `attempts` tries (e.g.
+    UNDER with no surface high enough, NEAR with no other box)."""
+    for _ in range(attempts or cfg.attempts):
+        if kind is PlacementType.RANDOM:
+            got = _try_random(rng, scene, box, cfg)
+        elif kind is PlacementType.NEAR:
+            got = _try_near(rng, scene, box, cfg, exclude=box.name)
+        else:
+            got = _try_under(rng, scene, box, cfg)
+        if got is None:
+            return None
+        pose, support = got
+        if _pose_valid(scene, box, pose, support, cfg, exclude=box.name):
+            return pose
+    return None
+
+
+def _surfaces_ok(new: Surface, surfaces: list[Surface]) -> bool:
+    solid = surface_solid(new)
+    if any(solids_intersect(solid, k) for k in ROBOT_KEEPOUT):
+        return False
+    corners = solid.corners_xy()
+    if np.hypot(corners[:, 0], corners[:, 1]).max() > 1.0:  # stay on the table and in view
+        return False
+    for s in surfaces:
+        other = surface_solid(s)
+        if not footprints_overlap(corners, other.corners_xy()):
+            continue
+        # stacked plates need room between them for a box, or they are one slab
+        (lo, hi), (olo, ohi) = solid.z_range, other.z_range
+        if not (lo >= ohi + 0.12 or olo >= hi + 0.12):
+            return False
+    return True
+
+
+def sample_scene(seed: int, n_boxes: int = 2, cfg: SamplerConfig = DEFAULT_CONFIG) -> Scene:
+    """One random, collision-free scene; the same seed always gives the same scene."""
+    return sample_scene_typed(seed, n_boxes, cfg)[0]
+
+
+def sample_scene_typed(seed: int, n_boxes: int = 2, cfg: SamplerConfig = DEFAULT_CONFIG
+                       ) -> tuple[Scene, dict[str, PlacementType]]:
+    """`sample_scene`, plus the placement type by which each box was placed.
+
+    Boxes are named b0, b1, ... and surfaces s0, s1, ...; each box is placed by a placement type
+    drawn with `cfg.placement_weights` (NEAR needs a box placed before it, UNDER a surface high
+    enough; when the drawn type is impossible or fails, RANDOM is used instead).
+    """
+    if n_boxes < 1:
+        raise ValueError("n_boxes must be at least 1")
+    rng = np.random.default_rng(seed)
+    tx, ty, tz = cfg.table_size
+    table = Surface("table", (0.0, 0.0, -tz / 2.0), (tx, ty, tz), 0.0, (0.75, 0.65, 0.5, 1.0))
+    surfaces: list[Surface] = []
+    n_surfaces = int(rng.integers(0, cfg.max_surfaces + 1))
+    for i in range(n_surfaces):
+        for _ in range(cfg.attempts):
+            cand = _sample_surface(rng, f"s{i}", cfg)
+            if _surfaces_ok(cand, surfaces):
+                surfaces.append(cand)
+                break
+    scene = Scene(table=table, surfaces=tuple(surfaces), source=f"sample_scene(seed={seed})")
+    weights = np.asarray(cfg.placement_weights, dtype=float)
+    weights = weights / weights.sum()
+    types: dict[str, PlacementType] = {}
+    for i in range(n_boxes):
+        box = _sample_box(rng, f"b{i}", cfg)
+        scene = Scene(table=table, surfaces=scene.surfaces, boxes=(*scene.boxes, box),
+                      placements=dict(scene.placements), source=scene.source)
+        kind = PLACEMENT_ORDER[int(rng.choice(len(PLACEMENT_ORDER), p=weights))]
+        pose = sample_placement(rng, scene, box, kind, cfg)
+        if pose is None and kind is not PlacementType.RANDOM:
+            kind = PlacementType.RANDOM
+            pose = sample_placement(rng, scene, box, kind, cfg)
+        if pose is None:
+            raise SamplingError(f"seed {seed}: no free pose for box {box.name}")
+        scene = scene.with_placements({**scene.placements, box.name: pose})
+        types[box.name] = kind
+    return scene, types
+
+
+def without_box(scene: Scene, box_name: str) -> Scene:
+    """The scene with `box_name` taken out of the placements (the box the hand holds)."""
+    return scene.with_placements({n: p for n, p in scene.placements.items() if n != box_name})
