@@ -1,0 +1,249 @@
+"""The classifier's input: five exact depth views of the scene, five of one box, the action one-hot.
+
+This is THE one module that turns a scene into AFP-Net's input. The dataset generator (learn) and
+the planner (afp_pddl) both call `encode`, so training and planning can never disagree about an
+image. Everything is computed analytically from the scene model (no camera, no ray casting): every
+solid in a scene (the table, the support surfaces, the boxes) is an upright cuboid with a yaw, so
+each view is a max over per-solid closed-form images, vectorised with numpy.
+
+Workspace box (fixed; `WORKSPACE`)
+    x in [-1, 1] m, y in [-1, 1] m, z in [-0.1, 1.1] m, robot base at the origin on the table top.
+    Why: the Panda reaches about 0.855 m from its shoulder (0.333 m above the base) to the flange
+    and about 0.1 m more to the fingertips, so a box it can touch has its centre within about
+    0.95 m of the base axis horizontally and below about 1.1 m; x and y are symmetric because
+    boxes and shelves may stand anywhere around the robot. z starts 0.1 m *below* the table top so
+    that the table (top at z = 0) has a visible, non-zero value in the top view (1/12) and is not
+    confused with "nothing" (beyond the table's edge). At 64 x 64 a pixel is 3.125 cm in x and y
+    and 1.875 cm in z. Solids that stick out of the box are clipped to it.
+
+Views, channel order top, front, rear, left, right (`VIEW_NAMES`); each is `size` x `size`,
+row 0 at the top of the picture, column 0 at its left, as a person standing at that side of the
+workspace and looking in would see it (pictures are not mirrored). "Front", "rear", "left" and
+"right" are seen from the robot and name the side of the objects that a view shows, the same way
+as the grasp types in `geometry.grasp_types` (a `front` grasp approaches a box's -x face, and the
+front view shows the -x faces):
+
+    =======  ===============================  =============================  ==================
+    view     camera at, looking along         row 0 -> last row              column 0 -> last
+    =======  ===============================  =============================  ==================
+    top      z = 1.1, looking along -z        x = +1 -> x = -1 (forward up)  y = +1 -> y = -1
+    front    x = -1, looking along +x         z = 1.1 -> z = -0.1            y = +1 -> y = -1
+    rear     x = +1, looking along -x         z = 1.1 -> z = -0.1            y = -1 -> y = +1
+    left     y = +1, looking along -y         z = 1.1 -> z = -0.1            x = +1 -> x = -1
+    right    y = -1, looking along +y         z = 1.1 -> z = -0.1            x = -1 -> x = +1
+    =======  ===============================  =============================  ==================
+
+Pixel (r, c) samples the one ray through its centre: with n = size, the centre of row r in the
+top view is x = 1 - (r + 0.5) * 2 / n, and so on for every axis of the table above. A solid is
+hit by a ray when the ray's line meets the closed cuboid. The value is the depth of the first
+hit, normalised to 1 at the near face of the workspace box (where the camera is) and decreasing
+linearly to 0 at its far face; 0 where the ray hits nothing ("nothing" = 0 everywhere). Examples:
+a box top at height h gives (h + 0.1) / 1.2 in the top view; a box whose -x face is at x = a gives
+(1 - a) / 2 in the front view. The table is included like any other surface: in the top view it
+is a constant floor of 1/12 over its footprint, in the side views a band two pixel rows high (at
+64 x 64) with value 1 where it reaches the near face. Surfaces float (shelves, trays), so a box
+under a shelf is hidden in the top view but shown from the sides.
+
+Masks (`object_masks`) are the same five views of one box alone at a given pose, with the same
+depth values (not just 0/1), so the box's size, height and position are all visible in every mask
+even where the scene hides it. `encode` = views + masks, 10 channels (`CHANNEL_NAMES`). For a pick
+the caller passes the box's current pose (the box is in `scene.placements`, so it also appears in
+the views); for a place the held box is absent from `scene.placements` and `pose` is the target.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from geometry.grasp_types import N_ACTIONS, ActionKind, GraspType, action_index
+from geometry.scene import Pose, Scene
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """The axis-aligned box that the views picture (metres, world frame)."""
+
+    x: tuple[float, float] = (-1.0, 1.0)
+    y: tuple[float, float] = (-1.0, 1.0)
+    z: tuple[float, float] = (-0.1, 1.1)
+
+
+WORKSPACE = Workspace()
+DEFAULT_SIZE = 64
+VIEW_NAMES: tuple[str, ...] = ("top", "front", "rear", "left", "right")
+CHANNEL_NAMES: tuple[str, ...] = VIEW_NAMES + tuple(f"mask {v}" for v in VIEW_NAMES)
+N_VIEWS = len(VIEW_NAMES)
+N_CHANNELS = len(CHANNEL_NAMES)
+
+_PARALLEL = 1e-12  # |direction component| below which a ray counts as parallel to a cuboid face
+
+
+@dataclass(frozen=True)
+class _Cuboids:
+    """K upright cuboids as arrays of shape (K, 1): centre x, y; z extent; half sizes; yaw."""
+
+    cx: np.ndarray
+    cy: np.ndarray
+    z0: np.ndarray
+    z1: np.ndarray
+    hx: np.ndarray
+    hy: np.ndarray
+    cos: np.ndarray
+    sin: np.ndarray
+
+    @staticmethod
+    def of(solids: list[tuple[float, float, float, float, float, float, float]]) -> _Cuboids:
+        """From rows (cx, cy, cz, sx, sy, sz, yaw): centres and full sizes."""
+        a = np.asarray(solids, dtype=np.float64).reshape(-1, 7)
+        col = lambda i: a[:, i:i + 1]
+        return _Cuboids(
+            cx=col(0), cy=col(1), z0=col(2) - col(5) / 2, z1=col(2) + col(5) / 2,
+            hx=col(3) / 2, hy=col(4) / 2, cos=np.cos(col(6)), sin=np.sin(col(6)),
+        )
+
+
+@lru_cache(maxsize=16)
+def _axes(size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixel-centre coordinates along x, y, z, each from the high end to the low end."""
+    def centres(lo: float, hi: float) -> np.ndarray:
+        c = hi - (np.arange(size, dtype=np.float64) + 0.5) * (hi - lo) / size
+        c.setflags(write=False)
+        return c
+    ws = WORKSPACE
+    return centres(*ws.x), centres(*ws.y), centres(*ws.z)
+
+
+def _slab(slope: np.ndarray, inter: np.ndarray, half: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The interval of t where |slope * t + inter| <= half (empty when lo > hi)."""
+    parallel = np.abs(slope) < _PARALLEL
+    safe = np.where(parallel, 1.0, slope)
+    t1 = (-half - inter) / safe
+    t2 = (half - inter) / safe
+    inside = np.abs(inter) <= half
+    lo = np.where(parallel, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+    hi = np.where(parallel, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+    return lo, hi
+
+
+def _line_intervals(cub: _Cuboids, along_x: bool, across: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Where horizontal lines meet each cuboid's footprint: (K, n) arrays t_lo, t_hi.
+
+    The lines run along world x at y = `across` (along_x) or along world y at x = `across`; t is
+    the world coordinate along the line. A footprint is a rotated rectangle, convex, so the
+    intersection is one interval: the intersection of the two slabs |u| <= hx and |v| <= hy of the
+    cuboid's own frame (u = c dx + s dy, v = -s dx + c dy).
+    """
+    c, s = cub.cos, cub.sin
+    if along_x:  # point (t, y): dx = t - cx, dy = y - cy
+        dy = across[None, :] - cub.cy
+        lo_u, hi_u = _slab(c, s * dy - c * cub.cx, cub.hx)
+        lo_v, hi_v = _slab(-s, c * dy + s * cub.cx, cub.hy)
+    else:  # point (x, t): dx = x - cx, dy = t - cy
+        dx = across[None, :] - cub.cx
+        lo_u, hi_u = _slab(s, c * dx - s * cub.cy, cub.hx)
+        lo_v, hi_v = _slab(c, -s * dx - c * cub.cy, cub.hy)
+    return np.maximum(lo_u, lo_v), np.minimum(hi_u, hi_v)
+
+
+def _side_pair(cub: _Cuboids, rows_z: np.ndarray, along_x: bool, across: np.ndarray,
+               rng: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """The two opposite side views along one horizontal axis, columns in `across` order.
+
+    Returns (view from the low end looking toward +axis, view from the high end looking toward
+    -axis), both (n_rows, n_cols); the caller flips columns where its convention says so.
+    """
+    lo, hi = rng
+    t_lo, t_hi = _line_intervals(cub, along_x, across)
+    seen = (t_lo <= t_hi) & (t_hi >= lo) & (t_lo <= hi)
+    span = hi - lo
+    from_low = np.where(seen, (hi - np.maximum(t_lo, lo)) / span, 0.0)    # entry from the low end
+    from_high = np.where(seen, (np.minimum(t_hi, hi) - lo) / span, 0.0)   # entry from the high end
+    in_rows = ((rows_z[None, :] >= cub.z0) & (rows_z[None, :] <= cub.z1)).astype(np.float64)
+    # image[r, c] = max over solids k of in_rows[k, r] * value[k, c]
+    img_low = np.max(in_rows[:, :, None] * from_low[:, None, :], axis=0, initial=0.0)
+    img_high = np.max(in_rows[:, :, None] * from_high[:, None, :], axis=0, initial=0.0)
+    return img_low, img_high
+
+
+def _top(cub: _Cuboids, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Top view: per pixel, the highest (clipped) top over the footprints holding its centre.
+
+    Each image row is a line along y at one x, which meets a footprint in one interval, so a
+    pixel is inside a footprint iff its y lies in that row's interval.
+    """
+    zlo, zhi = WORKSPACE.z
+    t_lo, t_hi = _line_intervals(cub, False, xs)            # (K, rows): y interval per row
+    seen = (cub.z1 >= zlo) & (cub.z0 <= zhi)                # (K, 1)
+    value = np.where(seen, (np.minimum(cub.z1, zhi) - zlo) / (zhi - zlo), 0.0)
+    row_value = np.where(t_lo <= t_hi, value, 0.0)          # (K, rows)
+    y = ys[None, None, :]
+    inside = (y >= t_lo[:, :, None]) & (y <= t_hi[:, :, None])
+    return np.max(np.where(inside, row_value[:, :, None], 0.0), axis=0, initial=0.0)
+
+
+def _views(cub: _Cuboids, size: int) -> np.ndarray:
+    if size < 1:
+        raise ValueError(f"image size must be a positive integer, got {size}")
+    xs, ys, zs = _axes(size)  # each from the high end to the low end
+    out = np.empty((N_VIEWS, size, size), dtype=np.float32)
+    out[0] = _top(cub, xs, ys)
+    # along x, columns y = +1 -> -1: the front view's order; the rear view's is reversed
+    front, rear = _side_pair(cub, zs, True, ys, WORKSPACE.x)
+    out[1] = front
+    out[2] = rear[:, ::-1]
+    # along y, columns x = +1 -> -1: the left view's order; the right view's is reversed.
+    # The left camera is at y = +1 (the high end), the right camera at y = -1 (the low end).
+    right, left = _side_pair(cub, zs, False, xs, WORKSPACE.y)
+    out[3] = left
+    out[4] = right[:, ::-1]
+    return out
+
+
+def _solid_rows(scene: Scene) -> list[tuple[float, float, float, float, float, float, float]]:
+    rows = [(*s.center, *s.size, s.yaw) for s in scene.all_surfaces()]
+    for name, pose in scene.placements.items():
+        rows.append((*pose.position, *scene.box(name).size, pose.yaw))
+    return rows
+
+
+def scene_views(scene: Scene, size: int = DEFAULT_SIZE) -> np.ndarray:
+    """float32 (5, size, size): depth of the table, the surfaces and every placed box.
+
+    Channel order top, front, rear, left, right; orientation and values as in the module
+    docstring. Boxes absent from `scene.placements` (a held box) are not drawn.
+    """
+    return _views(_Cuboids.of(_solid_rows(scene)), size)
+
+
+def object_masks(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SIZE) -> np.ndarray:
+    """float32 (5, size, size): the five views of the box `box_name` alone at `pose`.
+
+    Same depth values as `scene_views` would give an otherwise empty workspace, so the mask shows
+    the box's footprint, height and distance in every view whatever hides it in the scene.
+    Raises KeyError if the scene has no such box.
+    """
+    box = scene.box(box_name)
+    return _views(_Cuboids.of([(*pose.position, *box.size, pose.yaw)]), size)
+
+
+def encode(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SIZE) -> np.ndarray:
+    """float32 (10, size, size): `scene_views(scene)` then `object_masks(scene, box_name, pose)`.
+
+    Pick: `pose` is the box's current placement (also in `scene.placements`). Place: the held box
+    is absent from `scene.placements` and `pose` is the target. Nothing else is implied.
+    """
+    out = np.empty((N_CHANNELS, size, size), dtype=np.float32)
+    out[:N_VIEWS] = scene_views(scene, size)
+    out[N_VIEWS:] = object_masks(scene, box_name, pose, size)
+    return out
+
+
+def action_onehot(kind: ActionKind, grasp: GraspType) -> np.ndarray:
+    """float32 (12,): 1 at `action_index(kind, grasp)` (pick x 6 grasps, then place x 6)."""
+    v = np.zeros(N_ACTIONS, dtype=np.float32)
+    v[action_index(ActionKind(kind), GraspType(grasp))] = 1.0
+    return v
