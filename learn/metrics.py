@@ -1,0 +1,193 @@
+"""Classifier quality, in numpy only: F1, ROC-AUC (ties handled), TPR, TNR, confusion matrix,
+broken down per action kind and per grasp type; a printable table and an ROC curve PNG.
+
+Conventions: label 1 = feasible (the positive class), 0 = infeasible. TPR is the paper's
+"true-feasible rate" (recall of feasible actions), TNR its "true-infeasible rate". A metric that
+is undefined on the given data (AUC with one class only, TPR without positives, ...) is NaN,
+shown as "-" in tables; it is never silently 0 or 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+
+def _as_arrays(scores, labels) -> tuple[np.ndarray, np.ndarray]:
+    s = np.asarray(scores, dtype=np.float64).ravel()
+    y = np.asarray(labels).ravel()
+    if s.shape != y.shape:
+        raise ValueError(f"{s.size} scores but {y.size} labels")
+    if y.size and not np.isin(y, (0, 1)).all():
+        raise ValueError("labels must be 0 or 1")
+    return s, y.astype(bool)
+
+
+def _midranks(x: np.ndarray) -> np.ndarray:
+    """1-based ranks of `x` in ascending order, tied values sharing the mean of their ranks."""
+    order = np.argsort(x, kind="mergesort")
+    xs = x[order]
+    # Start index of each run of equal values, and the run each sorted element belongs to.
+    starts = np.flatnonzero(np.r_[True, xs[1:] != xs[:-1]])
+    ends = np.r_[starts[1:], xs.size]
+    run_rank = (starts + 1 + ends) / 2.0  # mean of ranks starts+1 .. ends
+    run_of = np.repeat(np.arange(starts.size), ends - starts)
+    ranks = np.empty(x.size, dtype=np.float64)
+    ranks[order] = run_rank[run_of]
+    return ranks
+
+
+def roc_auc(scores, labels) -> float:
+    """Probability that a random positive scores above a random negative, ties counting 1/2.
+
+    Computed from midranks (the Mann-Whitney U statistic) in O(n log n). NaN when one class is
+    missing.
+    """
+    s, y = _as_arrays(scores, labels)
+    n_pos = int(y.sum())
+    n_neg = y.size - n_pos
+    if n_pos == 0 or n_neg == 0:
+        return float("nan")
+    ranks = _midranks(s)
+    u = ranks[y].sum() - n_pos * (n_pos + 1) / 2.0
+    return float(u / (n_pos * n_neg))
+
+
+def roc_curve(scores, labels) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(fpr, tpr, thresholds): one point per distinct score (predict positive if score >=
+    threshold), from (0, 0) at threshold +inf to (1, 1). The trapezoidal area under it equals
+    `roc_auc` (tied scores give a diagonal segment). Raises ValueError if a class is missing."""
+    s, y = _as_arrays(scores, labels)
+    n_pos = int(y.sum())
+    n_neg = y.size - n_pos
+    if n_pos == 0 or n_neg == 0:
+        raise ValueError("an ROC curve needs both feasible and infeasible examples")
+    order = np.argsort(-s, kind="mergesort")
+    s_sorted, y_sorted = s[order], y[order]
+    last_of_run = np.r_[s_sorted[1:] != s_sorted[:-1], True]
+    tp = np.cumsum(y_sorted)[last_of_run]
+    fp = np.cumsum(~y_sorted)[last_of_run]
+    fpr = np.r_[0.0, fp / n_neg]
+    tpr = np.r_[0.0, tp / n_pos]
+    thresholds = np.r_[np.inf, s_sorted[last_of_run]]
+    return fpr, tpr, thresholds
+
+
+def _ratio(num: float, den: float) -> float:
+    return float(num / den) if den else float("nan")
+
+
+@dataclass(frozen=True)
+class BinaryMetrics:
+    """Quality on one set of labelled actions; `confusion` is [[TN, FP], [FN, TP]]
+    (rows: true infeasible/feasible, columns: predicted infeasible/feasible)."""
+
+    n: int
+    n_pos: int
+    f1: float
+    auc: float
+    tpr: float
+    tnr: float
+    precision: float
+    accuracy: float
+    confusion: tuple[tuple[int, int], tuple[int, int]]
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["confusion"] = [list(r) for r in self.confusion]
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()}
+
+
+def binary_metrics(probs, labels, threshold: float = 0.5) -> BinaryMetrics:
+    """All metrics at `threshold` (predicted feasible iff prob >= threshold), plus AUC."""
+    p, y = _as_arrays(probs, labels)
+    pred = p >= threshold
+    tp = int((pred & y).sum())
+    fp = int((pred & ~y).sum())
+    fn = int((~pred & y).sum())
+    tn = int((~pred & ~y).sum())
+    return BinaryMetrics(
+        n=int(y.size),
+        n_pos=int(y.sum()),
+        f1=_ratio(2 * tp, 2 * tp + fp + fn),
+        auc=roc_auc(p, y),
+        tpr=_ratio(tp, tp + fn),
+        tnr=_ratio(tn, tn + fp),
+        precision=_ratio(tp, tp + fp),
+        accuracy=_ratio(tp + tn, y.size),
+        confusion=((tn, fp), (fn, tp)),
+    )
+
+
+def breakdown(
+    probs,
+    labels,
+    actions,
+    grasp_order: tuple[str, ...],
+    action_order: tuple[str, ...] = ("pick", "place"),
+    threshold: float = 0.5,
+) -> dict[str, BinaryMetrics]:
+    """Metrics on all actions, per action kind ("pick", "place") and per grasp type, keyed by
+    name in that order. `actions` are indices in the kind-major 12-action order."""
+    p, y = _as_arrays(probs, labels)
+    a = np.asarray(actions).ravel()
+    if a.shape != p.shape:
+        raise ValueError(f"{a.size} actions but {p.size} scores")
+    n_g = len(grasp_order)
+    rows = {"all": binary_metrics(p, y, threshold)}
+    for k, kind in enumerate(action_order):
+        sel = a // n_g == k
+        rows[kind] = binary_metrics(p[sel], y[sel], threshold)
+    for g, grasp in enumerate(grasp_order):
+        sel = a % n_g == g
+        rows[grasp] = binary_metrics(p[sel], y[sel], threshold)
+    return rows
+
+
+def format_table(rows: dict[str, BinaryMetrics]) -> str:
+    """A fixed-width text table, one line per row of `breakdown`."""
+
+    def f(x: float) -> str:
+        return "    -" if math.isnan(x) else f"{x:5.3f}"
+
+    head = (f"{'subset':<8} {'n':>7} {'feas%':>6} {'F1':>5} {'AUC':>5} {'TPR':>5} {'TNR':>5} "
+            f"{'prec':>5} {'acc':>5}   TN / FP / FN / TP")
+    lines = [head, "-" * len(head)]
+    for name, m in rows.items():
+        (tn, fp), (fn, tp) = m.confusion
+        share = 100.0 * m.n_pos / m.n if m.n else float("nan")
+        share_s = "     -" if math.isnan(share) else f"{share:6.1f}"
+        lines.append(
+            f"{name:<8} {m.n:>7} {share_s} {f(m.f1)} {f(m.auc)} {f(m.tpr)} {f(m.tnr)} "
+            f"{f(m.precision)} {f(m.accuracy)}   {tn} / {fp} / {fn} / {tp}"
+        )
+    return "\n".join(lines)
+
+
+def plot_roc(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: str | Path,
+             title: str = "AFP-Net ROC") -> Path:
+    """Write an ROC plot (one line per named (fpr, tpr) curve) as PNG, with the Agg backend."""
+    # The Agg canvas directly, without pyplot: no global backend switch, no display needed.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5, 5), dpi=100)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
+    for name, (fpr, tpr) in curves.items():
+        ax.plot(fpr, tpr, label=name, linewidth=1.5)
+    ax.plot([0, 1], [0, 1], color="grey", linestyle=":", linewidth=1)
+    ax.set_xlabel("false-feasible rate (1 - TNR)")
+    ax.set_ylabel("true-feasible rate (TPR)")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.01)
+    ax.set_title(title)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.grid(alpha=0.3)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format="png")
+    return path
