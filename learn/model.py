@@ -1,0 +1,190 @@
+"""AFP-Net: the action-feasibility classifier (plain torch, no torchvision).
+
+Image encoder: a small ResNet (BasicBlocks) with a 10-channel stride-2 stem, then *flatten* and
+FC+ReLU to a latent vector. Action encoder: FC+ReLU on the 12-dim one-hot. The two are
+concatenated and an MLP with dropout gives one logit (sigmoid outside the network).
+
+Why flatten and not global average pooling: the encoding is a set of orthographic views of a
+fixed workspace, so *where* something is in the image is exactly what decides reachability (how
+far the box is from the robot, whether a plate hangs above it). Global pooling throws the
+position away (convolutions are translation-equivariant); flattening the last feature map keeps
+it, at the cost of a larger first FC layer (2x2x128 = 512 inputs at the defaults, negligible).
+
+The network is split into `encode(images) -> latent` and `decode(latent, actions) -> logits` so
+the latent of one (scene configuration, box, pose) is computed once and reused for all 12
+actions and for every later query; `decode_all` scores all 12 actions for a batch of latents.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+import torch
+from torch import nn
+
+from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, N_ACTIONS
+
+
+@dataclass(frozen=True)
+class AFPNetConfig:
+    """Everything needed to rebuild the network and to feed it correctly; stored in checkpoints.
+
+    `grasp_order` and `action_order` pin the meaning of the one-hot, so a checkpoint trained with
+    another order is detected instead of silently giving wrong answers.
+    """
+
+    image_size: int = 64
+    in_channels: int = 10
+    grasp_order: tuple[str, ...] = tuple(g.value for g in GRASP_ORDER)
+    action_order: tuple[str, ...] = tuple(k.value for k in ACTION_ORDER)
+    stem_width: int = 16
+    stem_kernel: int = 5
+    stem_pool: bool = False  # a 3x3/2 max-pool after the stem (ResNet's), off for 64x64 inputs
+    widths: tuple[int, ...] = (16, 32, 64, 128)
+    blocks: tuple[int, ...] = (1, 1, 1, 1)
+    latent_dim: int = 256
+    action_dim: int = 32
+    hidden_dims: tuple[int, ...] = (256, 64)
+    dropout: float = 0.2
+
+    def __post_init__(self) -> None:
+        if len(self.widths) != len(self.blocks) or not self.widths:
+            raise ValueError("widths and blocks must be non-empty and of the same length")
+        if self.image_size % self.downsampling() != 0:
+            raise ValueError(
+                f"image_size {self.image_size} must be a multiple of the total stride "
+                f"{self.downsampling()}"
+            )
+        if len(self.grasp_order) * len(self.action_order) != N_ACTIONS:
+            raise ValueError("grasp_order x action_order must give the 12 actions")
+
+    @property
+    def n_actions(self) -> int:
+        return len(self.grasp_order) * len(self.action_order)
+
+    def downsampling(self) -> int:
+        """Total stride of the encoder: stem 2, optional pool 2, then 2 per stage after the first."""
+        return 2 * (2 if self.stem_pool else 1) * 2 ** (len(self.widths) - 1)
+
+    def feature_map_size(self) -> int:
+        return self.image_size // self.downsampling()
+
+    def to_dict(self) -> dict:
+        """Plain types only (lists for tuples), for a `weights_only` checkpoint."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "AFPNetConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown config keys: {', '.join(sorted(unknown))}")
+        kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**kwargs)
+
+
+class BasicBlock(nn.Module):
+    """Two 3x3 conv-BN layers with an identity (or 1x1 projection) shortcut, as in ResNet-18."""
+
+    def __init__(self, c_in: int, c_out: int, stride: int) -> None:
+        super().__init__()
+        self.conv1 = nn.Conv2d(c_in, c_out, 3, stride=stride, padding=1, bias=False)
+        self.bn1 = nn.BatchNorm2d(c_out)
+        self.conv2 = nn.Conv2d(c_out, c_out, 3, stride=1, padding=1, bias=False)
+        self.bn2 = nn.BatchNorm2d(c_out)
+        self.shortcut: nn.Module = nn.Identity()
+        if stride != 1 or c_in != c_out:
+            self.shortcut = nn.Sequential(
+                nn.Conv2d(c_in, c_out, 1, stride=stride, bias=False), nn.BatchNorm2d(c_out)
+            )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = torch.relu(self.bn1(self.conv1(x)))
+        y = self.bn2(self.conv2(y))
+        return torch.relu(y + self.shortcut(x))
+
+
+class ImageEncoder(nn.Module):
+    """ResNet trunk -> flatten -> FC+ReLU."""
+
+    def __init__(self, cfg: AFPNetConfig) -> None:
+        super().__init__()
+        k = cfg.stem_kernel
+        stem: list[nn.Module] = [
+            nn.Conv2d(cfg.in_channels, cfg.stem_width, k, stride=2, padding=k // 2, bias=False),
+            nn.BatchNorm2d(cfg.stem_width),
+            nn.ReLU(inplace=True),
+        ]
+        if cfg.stem_pool:
+            stem.append(nn.MaxPool2d(3, stride=2, padding=1))
+        self.stem = nn.Sequential(*stem)
+        stages: list[nn.Module] = []
+        c = cfg.stem_width
+        for i, (width, n) in enumerate(zip(cfg.widths, cfg.blocks)):
+            for j in range(n):
+                stages.append(BasicBlock(c, width, stride=2 if (i > 0 and j == 0) else 1))
+                c = width
+        self.stages = nn.Sequential(*stages)
+        side = cfg.feature_map_size()
+        self.fc = nn.Linear(c * side * side, cfg.latent_dim)
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        x = self.stages(self.stem(images))
+        return torch.relu(self.fc(torch.flatten(x, 1)))
+
+
+class AFPNet(nn.Module):
+    """The classifier; `forward(images, actions)` is `decode(encode(images), actions)`."""
+
+    def __init__(self, cfg: AFPNetConfig | None = None) -> None:
+        super().__init__()
+        self.config = cfg or AFPNetConfig()
+        c = self.config
+        self.encoder = ImageEncoder(c)
+        self.action_encoder = nn.Sequential(nn.Linear(c.n_actions, c.action_dim), nn.ReLU())
+        layers: list[nn.Module] = []
+        width = c.latent_dim + c.action_dim
+        for h in c.hidden_dims:
+            layers += [nn.Dropout(c.dropout), nn.Linear(width, h), nn.ReLU()]
+            width = h
+        layers += [nn.Dropout(c.dropout), nn.Linear(width, 1)]
+        self.head = nn.Sequential(*layers)
+
+    def encode(self, images: torch.Tensor) -> torch.Tensor:
+        """(B, C, H, W) float images in [0, 1] -> (B, latent_dim) latents."""
+        c = self.config
+        expected = (c.in_channels, c.image_size, c.image_size)
+        if images.dim() != 4 or tuple(images.shape[1:]) != expected:
+            raise ValueError(f"images must be (B, {expected}), got {tuple(images.shape)}")
+        return self.encoder(images)
+
+    def decode(self, latent: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """B latents and B actions -> B logits.
+
+        `actions` is either a (B,) integer tensor of action indices (0..11, `action_index` order)
+        or a (B, 12) float one-hot.
+        """
+        if actions.dim() == 1:
+            onehot = nn.functional.one_hot(actions.long(), self.config.n_actions).to(latent.dtype)
+        else:
+            onehot = actions.to(latent.dtype)
+        if onehot.shape != (latent.shape[0], self.config.n_actions):
+            raise ValueError(
+                f"{latent.shape[0]} latents need {latent.shape[0]} actions, got "
+                f"{tuple(actions.shape)}"
+            )
+        z = torch.cat([latent, self.action_encoder(onehot)], dim=1)
+        return self.head(z).squeeze(1)
+
+    def decode_all(self, latent: torch.Tensor) -> torch.Tensor:
+        """(B, latent_dim) -> (B, 12) logits, all actions for every latent in one decoder pass."""
+        b, n = latent.shape[0], self.config.n_actions
+        actions = torch.arange(n, device=latent.device).repeat(b)
+        return self.decode(latent.repeat_interleave(n, dim=0), actions).view(b, n)
+
+    def forward(self, images: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        return self.decode(self.encode(images), actions)
+
+
+def count_parameters(model: nn.Module) -> int:
+    return sum(p.numel() for p in model.parameters())
