@@ -1,0 +1,140 @@
+"""AFP-Net checkpoints: a dict of tensors plus the network config and metadata as plain types,
+written with `torch.save` and read back with `torch.load(weights_only=True)`, so loading a file
+never runs code from it.
+
+Layout of the saved dict:
+    format: "afp-net"          version: 1
+    config: AFPNetConfig.to_dict()
+    state_dict: {name: tensor}
+    meta: {...}                (plain types: what it was trained on, metrics, timings)
+    train_state: {...}         (optional: optimizer, epoch, RNG, for `train --resume`)
+
+Every way a file can be wrong (missing, truncated, corrupt, not a checkpoint, another format
+version, a config this code cannot build, missing/unexpected/mis-shaped weights) raises
+`InputError` naming the file and what is wrong.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from geometry.errors import InputError, Location
+from learn.model import AFPNet, AFPNetConfig
+
+FORMAT = "afp-net"
+VERSION = 1
+
+
+def save(model: AFPNet, path: str | Path, extra: dict | None = None,
+         train_state: dict | None = None) -> Path:
+    """Write `model` (weights on CPU, its config) and `extra` metadata to `path` atomically.
+
+    `extra` must hold plain types (str, int, float, bool, None, lists, dicts, tensors) so that it
+    loads with `weights_only=True`. `train_state` is the resumable training state, kept apart
+    from `meta` so that a deployed model need not carry it.
+    """
+    path = Path(path)
+    payload: dict[str, Any] = {
+        "format": FORMAT,
+        "version": VERSION,
+        "config": model.config.to_dict(),
+        "state_dict": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
+        "meta": dict(extra or {}),
+    }
+    if train_state is not None:
+        payload["train_state"] = train_state
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(payload, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read(path: str | Path) -> dict:
+    """The validated raw dict of a checkpoint (config, state_dict, meta, maybe train_state)."""
+    path = Path(path)
+    where = Location(str(path))
+    if not path.is_file():
+        raise InputError("checkpoint file not found" if not path.exists()
+                         else "checkpoint path is not a file", where)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, ...
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(
+            f"not a readable AFP-Net checkpoint (truncated, corrupt or not a torch file): "
+            f"{reason}", where) from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        got = (f"a {type(payload).__name__}" if not isinstance(payload, dict)
+               else f"a dict with keys {sorted(map(str, payload))[:6]}")
+        raise InputError(
+            f"not an AFP-Net checkpoint: expected a dict with format={FORMAT!r}, got {got}",
+            where, key="format")
+    if payload.get("version") != VERSION:
+        raise InputError(
+            f"unsupported checkpoint version {payload.get('version')!r}; this code reads "
+            f"version {VERSION}", where, key="version")
+    for key, typ in (("config", dict), ("state_dict", dict), ("meta", dict)):
+        if not isinstance(payload.get(key), typ):
+            raise InputError(f"missing or malformed {key!r} (expected a {typ.__name__})",
+                             where, key=key)
+    return payload
+
+
+def build(payload: dict, path: str | Path) -> AFPNet:
+    """An AFPNet in eval mode with the weights of a `read` payload; strict about every key and
+    shape."""
+    where = Location(str(path))
+    try:
+        cfg = AFPNetConfig.from_dict(payload["config"])
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"invalid network config: {exc}", where, key="config") from None
+    model = AFPNet(cfg)
+    expected = model.state_dict()
+    given = payload["state_dict"]
+    missing = [k for k in expected if k not in given]
+    unexpected = [k for k in given if k not in expected]
+    if missing or unexpected:
+        parts = []
+        if missing:
+            parts.append(f"missing weights {_names(missing)}")
+        if unexpected:
+            parts.append(f"unexpected weights {_names(unexpected)}")
+        raise InputError("weights do not match the config: " + "; ".join(parts), where,
+                         key="state_dict")
+    for k, ref in expected.items():
+        t = given[k]
+        if not isinstance(t, torch.Tensor) or tuple(t.shape) != tuple(ref.shape):
+            got = tuple(t.shape) if isinstance(t, torch.Tensor) else type(t).__name__
+            raise InputError(
+                f"weight {k!r} has shape {got}, the config needs {tuple(ref.shape)}", where,
+                key="state_dict")
+        if not (t.dtype == ref.dtype or (t.is_floating_point() and ref.is_floating_point())):
+            raise InputError(f"weight {k!r} has dtype {t.dtype}, expected {ref.dtype}", where,
+                             key="state_dict")
+    model.load_state_dict(given, strict=True)
+    model.eval()
+    return model
+
+
+def load(path: str | Path) -> tuple[AFPNet, dict]:
+    """(model in eval mode, meta) from a checkpoint file; InputError if anything is wrong."""
+    payload = read(path)
+    return build(payload, path), payload["meta"]
+
+
+def _names(keys: list[str], limit: int = 4) -> str:
+    shown = ", ".join(repr(k) for k in keys[:limit])
+    return shown + (f" and {len(keys) - limit} more" if len(keys) > limit else "")
