@@ -28,9 +28,6 @@ from geometry.scene import Box, Pose, Scene, Surface
 
 SAMPLER_VERSION = 1
 
-# Gripper opening of the Panda (m); a horizontal box side under this minus a margin is graspable.
-GRIPPER_OPENING = 0.08
-
 
 class PlacementType(str, Enum):
     """The paper's three placement types, also used for the place targets of the labels."""
@@ -87,7 +84,7 @@ class SamplerConfig:
     surface_thickness: tuple[float, float] = (0.015, 0.04)
     surface_top: tuple[float, float] = (0.10, 0.55)     # height of the upper face above the table
     surface_yaw_noise: float = 0.5                      # around facing the robot
-    box_narrow_side: tuple[float, float] = (0.03, 0.07)  # always under the gripper opening
+    box_narrow_side: tuple[float, float] = (0.03, 0.065)  # under the 0.07 m grasp width
     box_other_side: tuple[float, float] = (0.03, 0.12)   # may exceed it
     box_height: tuple[float, float] = (0.05, 0.18)
     table_radius: tuple[float, float] = (0.30, 0.80)    # where boxes go on the table
