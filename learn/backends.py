@@ -1,0 +1,153 @@
+"""Where labelling tasks run: in this process, on a local process pool, or on a Ray cluster.
+
+A task is a call `fn(*args)` of a top-level (picklable) function, here
+`learn.labels.label_chunk(seeds, n_boxes, image_size)`; results come back to the caller, which
+alone writes files (remote Ray workers need no shared file system). Results are yielded as they
+finish, tagged with the task's index, so the order of completion never matters: a scene's labels
+depend on its seed only, and every backend gives the same shards for the same seed.
+
+* `LocalBackend(workers=1)`: runs inline (no process; easiest to profile and debug).
+* `LocalBackend(workers=K)`: a `concurrent.futures.ProcessPoolExecutor` with the forkserver
+  start method (spawn where that is missing; never fork, which is unsafe with PyBullet). Workers
+  ignore SIGINT so that Ctrl-C reaches only the caller, which cancels what has not started and
+  stops the workers.
+* `RayBackend(address=None, workers=None)`: `ray.init(address=...)` to join a cluster, or a local
+  instance with `workers` CPUs; the same function runs as a Ray remote task (one CPU each).
+  Ray is optional (`pip install afp-pddl[ray]`).
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import signal
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any, Protocol
+
+from geometry.errors import InputError
+
+log = logging.getLogger(__name__)
+
+
+class Backend(Protocol):
+    name: str
+    workers: int
+
+    def map_unordered(self, fn: Callable, tasks: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
+        """Yield (task index, fn(*task)) as tasks finish; stops everything if the consumer
+        stops early (an exception, Ctrl-C)."""
+        ...
+
+    def close(self) -> None: ...
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class LocalBackend:
+    """Inline for one worker, a process pool for more."""
+
+    name = "local"
+
+    def __init__(self, workers: int = 1) -> None:
+        if workers < 1:
+            raise InputError(f"--workers must be at least 1, got {workers}", key="workers")
+        self.workers = workers
+
+    def map_unordered(self, fn: Callable, tasks: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
+        if self.workers == 1:
+            for i, args in enumerate(tasks):
+                yield i, fn(*args)
+            return
+        methods = multiprocessing.get_all_start_methods()
+        ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+        pool = ProcessPoolExecutor(max_workers=min(self.workers, max(len(tasks), 1)),
+                                   mp_context=ctx, initializer=_ignore_sigint)
+        futures = {pool.submit(fn, *args): i for i, args in enumerate(tasks)}
+        pending = set(futures)
+        finished = False
+        try:
+            while pending:
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in sorted(done, key=futures.__getitem__):
+                    yield futures[fut], fut.result()
+            finished = True
+        finally:
+            if finished:
+                pool.shutdown(wait=True)
+            else:
+                _stop_pool(pool)
+
+    def close(self) -> None:
+        pass
+
+
+def _stop_pool(pool: ProcessPoolExecutor) -> None:
+    """Cancel queued tasks and end the worker processes now (their running tasks' results are
+    not wanted any more)."""
+    processes = list(getattr(pool, "_processes", {}).values())  # no public way to stop them
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5)
+
+
+class RayBackend:
+    """Ray remote tasks on a cluster (`address`) or on a local instance."""
+
+    name = "ray"
+
+    def __init__(self, address: str | None = None, workers: int | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise InputError("the Ray backend needs Ray: pip install 'afp-pddl[ray]'",
+                             key="backend") from None
+        self._ray = ray
+        self._owns = False
+        if not ray.is_initialized():
+            kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False,
+                                      "logging_level": logging.WARNING}
+            if address:
+                ray.init(address=address, **kwargs)
+            else:
+                ray.init(num_cpus=workers, **kwargs)
+            self._owns = True
+        self.workers = int(ray.cluster_resources().get("CPU", workers or 1))
+
+    def map_unordered(self, fn: Callable, tasks: Sequence[tuple]) -> Iterator[tuple[int, Any]]:
+        ray = self._ray
+        remote = ray.remote(num_cpus=1, max_retries=2)(fn)
+        refs = {remote.remote(*args): i for i, args in enumerate(tasks)}
+        pending = list(refs)
+        finished = False
+        try:
+            while pending:
+                done, pending = ray.wait(pending, num_returns=1)
+                for ref in done:
+                    yield refs[ref], ray.get(ref)
+            finished = True
+        finally:
+            if not finished:
+                for ref in pending:
+                    ray.cancel(ref, force=True)
+
+    def close(self) -> None:
+        if self._owns and self._ray.is_initialized():
+            self._ray.shutdown()
+            self._owns = False
+
+
+def make_backend(name: str, workers: int = 1, address: str | None = None) -> Backend:
+    """The backend for `--backend NAME`."""
+    if name == "local":
+        if address:
+            raise InputError("--address is only for --backend ray", key="address")
+        return LocalBackend(workers)
+    if name == "ray":
+        return RayBackend(address=address, workers=workers)
+    raise InputError(f"unknown backend {name!r}; expected local or ray", key="backend")

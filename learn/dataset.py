@@ -1,0 +1,292 @@
+"""Dataset files: shards of labelled scenes and the reader that training and evaluation use.
+
+A dataset directory holds `manifest.json` and shards `shard-00000.npz`, `shard-00001.npz`, ...
+Each shard covers a fixed run of scenes and is an ordinary `.npz` (readable with `numpy.load`,
+no pickles) whose members, in this fixed order, are:
+
+    images          uint8 (M, 10, H, W)  encodings (`geometry.encoding.encode`), float = x / 255
+    item            int32 (K,)   per label: index into this shard's images
+    action          int8  (K,)   0..11, `geometry.grasp_types.action_index` order
+    label           uint8 (K,)   1 feasible, 0 infeasible
+    reason          int8  (K,)   index into `reasons`, -1 for feasible
+    reasons         str   (R,)   the infeasibility reasons of this shard, sorted
+    item_scene      int64 (M,)   scene seed of each image
+    item_box        int8  (M,)   index of the box in its scene
+    item_kind       int8  (M,)   0 pick (box at its current pose), 1 place (box at a target)
+    item_placement  int8  (M,)   target's placement type (`learn.scene_sampler.PLACEMENT_ORDER`
+                                 index), -1 for a pick item
+    scene_seeds     int64 (S,)   every scene of the shard (also those without labels)
+    meta            uint8 (B,)   UTF-8 JSON: format version, dataset seed, shard index, n_boxes,
+                                 image size, first scene index
+
+Shards are byte-reproducible: the zip is written by hand with fixed member order, a fixed date
+and fixed attributes (what `np.savez` does not give), and nothing time-dependent goes into a
+shard (timings live in the manifest). Every file is written atomically (a temporary file in the
+same directory, then `os.replace`), so a reader or a rerun never sees half a shard.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from geometry.errors import InputError, Location
+from learn.labels import ShardPart
+
+FORMAT_VERSION = 1
+MANIFEST = "manifest.json"
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+# member name -> (dtype, number of dimensions)
+MEMBERS: dict[str, tuple[str, int]] = {
+    "images": ("uint8", 4),
+    "item": ("int32", 1),
+    "action": ("int8", 1),
+    "label": ("uint8", 1),
+    "reason": ("int8", 1),
+    "reasons": ("U", 1),
+    "item_scene": ("int64", 1),
+    "item_box": ("int8", 1),
+    "item_kind": ("int8", 1),
+    "item_placement": ("int8", 1),
+    "scene_seeds": ("int64", 1),
+    "meta": ("uint8", 1),
+}
+
+
+@dataclass
+class LabelledSet:
+    """A whole dataset in memory (all shards concatenated). The contract training codes against.
+
+    images: uint8 (M, 10, H, W), one per (scene, box, pose) item, float = x / 255; item: int32
+    (K,) index into images per labelled action; action: int8 (K,) 0..11; label: uint8 (K,);
+    reason: int8 (K,) index into `reasons` (-1 for feasible); item_scene: int64 (M,) scene seed
+    of each item. The extra per-item arrays (box index, pick/place, placement type) are kept too.
+    """
+
+    images: np.ndarray
+    item: np.ndarray
+    action: np.ndarray
+    label: np.ndarray
+    reason: np.ndarray
+    reasons: list[str]
+    item_scene: np.ndarray
+    manifest: dict
+    item_box: np.ndarray | None = None
+    item_kind: np.ndarray | None = None
+    item_placement: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return int(self.item.shape[0])
+
+
+# ---------------------------------------------------------------- atomic, deterministic files
+
+def _atomic_write(path: Path, write) -> None:
+    """Call write(file) on a temporary file beside `path`, then rename it over `path`."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def write_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
+    """An `.npz` with members in the given order, deflated, with a fixed date: the same arrays
+    always give the same bytes. Written atomically."""
+    def write(f):
+        with zipfile.ZipFile(f, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            for name, arr in arrays.items():
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=ZIP_DATE)
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                info.create_system = 3
+                with zf.open(info, "w", force_zip64=True) as member:
+                    np.lib.format.write_array(member, np.ascontiguousarray(arr),
+                                              allow_pickle=False)
+    _atomic_write(path, write)
+
+
+def write_json(path: Path, data: dict) -> None:
+    """JSON (sorted keys, indented, final newline), written atomically."""
+    text = json.dumps(data, indent=2, sort_keys=True) + "\n"
+    _atomic_write(path, lambda f: f.write(text.encode("utf-8")))
+
+
+# ---------------------------------------------------------------- shards
+
+def shard_name(index: int) -> str:
+    return f"shard-{index:05d}.npz"
+
+
+def shard_arrays(parts: list[ShardPart], meta: dict) -> dict[str, np.ndarray]:
+    """The members of one shard from the labelled scenes it covers, in scene order."""
+    if not parts:
+        raise ValueError("a shard needs at least one scene")
+    size = parts[0].images.shape[-1]
+    reasons = sorted({r for p in parts for r in p.reason if r})
+    code = {r: i for i, r in enumerate(reasons)}
+    offsets = np.cumsum([0] + [p.n_items for p in parts])
+    cat = np.concatenate
+    images = [p.images for p in parts if p.n_items]
+    return {
+        "images": cat(images) if images else np.zeros((0, 10, size, size), np.uint8),
+        "item": cat([p.item.astype(np.int64) + off for p, off in zip(parts, offsets)]
+                    ).astype(np.int32),
+        "action": cat([p.action for p in parts]).astype(np.int8),
+        "label": cat([p.label for p in parts]).astype(np.uint8),
+        "reason": np.array([code[r] if r else -1 for p in parts for r in p.reason], np.int8),
+        "reasons": np.array(reasons, dtype="U64"),
+        "item_scene": cat([np.full(p.n_items, p.scene_seed, np.int64) for p in parts]),
+        "item_box": cat([p.item_box for p in parts]).astype(np.int8),
+        "item_kind": cat([p.item_kind for p in parts]).astype(np.int8),
+        "item_placement": cat([p.item_placement for p in parts]).astype(np.int8),
+        "scene_seeds": np.array([p.scene_seed for p in parts], np.int64),
+        "meta": np.frombuffer(json.dumps(meta, sort_keys=True).encode("utf-8"), np.uint8),
+    }
+
+
+def write_shard(directory: Path, index: int, parts: list[ShardPart], meta: dict) -> Path:
+    """Write shard `index` of `directory` atomically; returns its path."""
+    path = Path(directory) / shard_name(index)
+    write_npz(path, shard_arrays(parts, {**meta, "format": FORMAT_VERSION, "shard": index}))
+    return path
+
+
+def read_shard(path: Path) -> dict[str, np.ndarray]:
+    """All members of a shard, checked for presence, dtype and consistent lengths; a missing,
+    truncated or malformed file raises InputError naming it."""
+    path = Path(path)
+    loc = Location(str(path))
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {name: z[name] for name in z.files}
+    except FileNotFoundError:
+        raise InputError("no such shard", loc) from None
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+        raise InputError(f"not a readable dataset shard ({exc})", loc) from None
+    for name, (dtype, ndim) in MEMBERS.items():
+        if name not in data:
+            raise InputError(f"shard has no member {name!r}", loc, key=name)
+        arr = data[name]
+        ok = arr.dtype.kind == "U" if dtype == "U" else arr.dtype == np.dtype(dtype)
+        if not ok or arr.ndim != ndim:
+            raise InputError(f"expected {dtype} with {ndim} dimension(s), got {arr.dtype} "
+                             f"{arr.shape}", loc, key=name)
+    m, k = data["images"].shape[0], data["item"].shape[0]
+    for name in ("action", "label", "reason"):
+        if data[name].shape[0] != k:
+            raise InputError(f"has {data[name].shape[0]} entries, expected {k} (one per label)",
+                             loc, key=name)
+    for name in ("item_scene", "item_box", "item_kind", "item_placement"):
+        if data[name].shape[0] != m:
+            raise InputError(f"has {data[name].shape[0]} entries, expected {m} (one per image)",
+                             loc, key=name)
+    if k and (data["item"].min() < 0 or data["item"].max() >= m):
+        raise InputError("label refers to an image that is not in the shard", loc, key="item")
+    if k and (data["action"].min() < 0 or data["action"].max() > 11):
+        raise InputError("action index outside 0..11", loc, key="action")
+    if k and data["reason"].max() >= len(data["reasons"]):
+        raise InputError("reason index outside the reasons list", loc, key="reason")
+    try:
+        data["meta_dict"] = json.loads(bytes(data["meta"]).decode("utf-8"))
+    except ValueError:
+        raise InputError("meta is not JSON", loc, key="meta") from None
+    return data
+
+
+def shard_paths(directory: Path) -> list[Path]:
+    return sorted(Path(directory).glob("shard-[0-9][0-9][0-9][0-9][0-9].npz"))
+
+
+def read_manifest(directory: Path) -> dict:
+    path = Path(directory) / MANIFEST
+    if not path.is_file():
+        raise InputError("not a dataset directory (no manifest.json)", Location(str(directory)))
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except ValueError as exc:
+        raise InputError(f"manifest is not valid JSON ({exc})", Location(str(path))) from None
+
+
+def load(directory, allow_partial: bool = False) -> LabelledSet:
+    """All shards of a dataset directory, concatenated (item indices and reason codes remapped
+    to the whole set). An unfinished dataset (a generation that was interrupted) raises
+    InputError unless `allow_partial`."""
+    directory = Path(directory)
+    manifest = read_manifest(directory)
+    paths = shard_paths(directory)
+    if not allow_partial and not manifest.get("complete", False):
+        raise InputError("dataset is incomplete (generation was interrupted; rerun the same "
+                         "`dataset generate` command to finish it)", Location(str(directory)))
+    expected = manifest.get("n_shards")
+    if not allow_partial and expected is not None and len(paths) != expected:
+        raise InputError(f"expected {expected} shards, found {len(paths)}",
+                         Location(str(directory)))
+    if not paths:
+        raise InputError("dataset has no shards", Location(str(directory)))
+    shards = [read_shard(p) for p in paths]
+    sizes = {s["images"].shape[1:] for s in shards if s["images"].shape[0]}
+    if len(sizes) > 1:
+        raise InputError(f"shards disagree on the image shape: {sorted(sizes)}",
+                         Location(str(directory)))
+    reasons = sorted({str(r) for s in shards for r in s["reasons"]})
+    code = {r: i for i, r in enumerate(reasons)}
+    items, labels_reason, offset = [], [], 0
+    for s in shards:
+        items.append(s["item"].astype(np.int64) + offset)
+        remap = np.array([code[str(r)] for r in s["reasons"]] + [-1], np.int8)
+        labels_reason.append(remap[s["reason"]])  # -1 indexes the appended -1
+        offset += s["images"].shape[0]
+    if offset >= 2 ** 31:
+        raise InputError("dataset too large for int32 item indices", Location(str(directory)))
+
+    def cat(name):
+        return np.concatenate([s[name] for s in shards])
+
+    return LabelledSet(
+        images=cat("images"), item=np.concatenate(items).astype(np.int32),
+        action=cat("action"), label=cat("label"), reason=np.concatenate(labels_reason),
+        reasons=reasons, item_scene=cat("item_scene"), manifest=manifest,
+        item_box=cat("item_box"), item_kind=cat("item_kind"),
+        item_placement=cat("item_placement"))
+
+
+# ---------------------------------------------------------------- summaries
+
+def summarize_arrays(label: np.ndarray, reason: np.ndarray, reasons: list[str],
+                     action: np.ndarray) -> dict:
+    """Counts, class balance and the reasons' shares (of the infeasible labels)."""
+    k = int(label.shape[0])
+    feasible = int(label.sum())
+    n_inf = k - feasible
+    picks = int((action < 6).sum())
+    out = {
+        "labels": k, "feasible": feasible, "infeasible": n_inf,
+        "feasible_fraction": feasible / k if k else 0.0,
+        "picks": picks, "places": k - picks,
+        "pick_feasible_fraction": float(label[action < 6].mean()) if picks else 0.0,
+        "place_feasible_fraction": float(label[action >= 6].mean()) if k - picks else 0.0,
+        "reasons": {},
+    }
+    for i, r in enumerate(reasons):
+        n = int((reason == i).sum())
+        if n:
+            out["reasons"][r] = {"count": n, "share": n / n_inf if n_inf else 0.0}
+    return out

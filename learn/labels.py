@@ -1,0 +1,262 @@
+"""Labels for one random scene: the actions of the paper for every box, each decided by the very
+action checks that the planner's verifier uses (`geometry.actions.check_pick` / `check_place`
+from the home configuration), with the reason of every infeasible one kept.
+
+Per box (in this order, which fixes the bytes of a shard):
+
+* one *pick item*: the encoding of the scene with the box at its current pose, and one pick label
+  per grasp type that is not trivially infeasible (`geometry.grasps.graspable`: the closing side
+  fits the gripper opening), in `GRASP_ORDER`;
+* six *place items*: two target poses per placement type (random on a surface, near the other
+  box, under a surface; see `learn.scene_sampler`), each encoded with the box taken out of the
+  scene (the hand holds it) and the mask at the target, and one place label per graspable grasp
+  type at that target: the images of a place do not depend on the grasp, so labelling every grasp
+  type per target costs only the checks ("more where cheap"). The held grasp is the nominal grasp
+  of that type at the target pose (`geometry.grasps.nominal_grasp`), i.e. the grasp type names the
+  side of the box, seen from the robot, at the place where it is put down.
+
+When a target of the drawn placement type cannot be found (UNDER with no surface high enough,
+NEAR with no other box), a RANDOM target is used and recorded as such.
+
+Randomness: the scene comes from `sample_scene(seed)`; targets from their own stream
+`default_rng([seed, TARGET_STREAM])`; each check gets its own seed derived from (seed, box,
+action, target), so a label does not depend on the order or process in which checks run.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from geometry.grasp_types import GRASP_ORDER, ActionKind, GraspType, action_index
+from geometry.scene import Box, Pose, Scene
+from learn.scene_sampler import (
+    PLACEMENT_ORDER,
+    PlacementType,
+    sample_placement,
+    sample_scene,
+    without_box,
+)
+
+log = logging.getLogger(__name__)
+
+LABELS_VERSION = 1
+TARGET_STREAM = 0x7A46
+CHECK_STREAM = 0xC4EC
+TARGETS_PER_PLACEMENT = 2
+
+ITEM_PICK, ITEM_PLACE = 0, 1
+
+
+@dataclass(frozen=True)
+class CheckOutcome:
+    feasible: bool
+    reason: str  # "" when feasible
+
+
+class ActionChecker(Protocol):
+    """What the labeller needs from the geometry side; `GeometryChecker` is the real one (tests
+    of the file machinery may inject a cheap fake)."""
+
+    def begin_scene(self, scene: Scene) -> None: ...
+
+    def graspable(self, box: Box, pose: Pose, grasp: GraspType) -> bool: ...
+
+    def pick(self, scene: Scene, box: str, grasp: GraspType, seed: int) -> CheckOutcome: ...
+
+    def place(self, scene: Scene, box: str, grasp: GraspType, target: Pose,
+              seed: int) -> CheckOutcome: ...
+
+    def close(self) -> None: ...
+
+
+@dataclass
+class ShardPart:
+    """Everything labelled in one scene (a shard is a run of these, concatenated).
+
+    images: uint8 (m, 10, H, W), float value = x / 255; item_box / item_kind / item_placement:
+    per image, the box's index in `scene.boxes`, ITEM_PICK or ITEM_PLACE, and the placement type
+    (index into PLACEMENT_ORDER; -1 for a pick item). Per label: item (index into images), action
+    (`action_index`), label (1 feasible), reason ("" when feasible), check_seconds.
+    """
+
+    scene_seed: int
+    n_boxes: int
+    images: np.ndarray
+    item_box: np.ndarray
+    item_kind: np.ndarray
+    item_placement: np.ndarray
+    item: np.ndarray
+    action: np.ndarray
+    label: np.ndarray
+    reason: list[str]
+    check_seconds: np.ndarray
+    seconds: float = 0.0  # wall time of the whole scene (not stored in shards: not deterministic)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def n_items(self) -> int:
+        return int(self.images.shape[0])
+
+    @property
+    def n_labels(self) -> int:
+        return int(self.item.shape[0])
+
+
+def check_seed(scene_seed: int, box_index: int, kind: ActionKind, grasp: GraspType,
+               target: int = 0) -> int:
+    """The seed of one check, independent of the order in which checks are run."""
+    ss = np.random.SeedSequence([scene_seed, CHECK_STREAM, box_index,
+                                 0 if kind is ActionKind.PICK else 1,
+                                 GRASP_ORDER.index(grasp), target])
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
+def to_uint8(channels: np.ndarray) -> np.ndarray:
+    """[0, 1] float channels to the stored uint8 (round to nearest)."""
+    return np.rint(np.clip(channels, 0.0, 1.0) * 255.0).astype(np.uint8)
+
+
+def place_targets(scene: Scene, box_index: int, seed: int
+                  ) -> list[tuple[PlacementType, Pose]]:
+    """TARGETS_PER_PLACEMENT targets of each placement type for box `box_index` of `scene`, in the
+    scene without it (collision-free with everything else)."""
+    rng = np.random.default_rng([seed, TARGET_STREAM, box_index])
+    box = scene.boxes[box_index]
+    box_name = box.name
+    rest = without_box(scene, box_name)
+    out = []
+    for kind in PLACEMENT_ORDER:
+        for _ in range(TARGETS_PER_PLACEMENT):
+            pose = sample_placement(rng, rest, box, kind)
+            used = kind
+            if pose is None:
+                used = PlacementType.RANDOM
+                pose = sample_placement(rng, rest, box, used)
+            if pose is None:
+                log.warning("scene %d: no place target for %s", seed, box_name)
+                continue
+            out.append((used, pose))
+    return out
+
+
+def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
+                checker: ActionChecker | None = None) -> ShardPart:
+    """Sample scene `seed`, label all of its actions, encode their images (see module doc)."""
+    from geometry.encoding import encode  # B1's one encoding module
+
+    own = checker is None
+    if own:
+        checker = GeometryChecker()
+    t0 = time.perf_counter()
+    try:
+        scene = sample_scene(seed, n_boxes)
+        checker.begin_scene(scene)
+        images, ibox, ikind, iplace = [], [], [], []
+        item, action, label, reason, secs = [], [], [], [], []
+
+        def add_label(kind: ActionKind, g: GraspType, outcome: CheckOutcome, dt: float) -> None:
+            item.append(len(images) - 1)
+            action.append(action_index(kind, g))
+            label.append(1 if outcome.feasible else 0)
+            reason.append("" if outcome.feasible else (outcome.reason or "unknown"))
+            secs.append(dt)
+
+        for bi, box in enumerate(scene.boxes):
+            pose = scene.placements[box.name]
+            images.append(to_uint8(encode(scene, box.name, pose, image_size)))
+            ibox.append(bi), ikind.append(ITEM_PICK), iplace.append(-1)
+            for g in GRASP_ORDER:
+                if not checker.graspable(box, pose, g):
+                    continue
+                tc = time.perf_counter()
+                out = checker.pick(scene, box.name, g, check_seed(seed, bi, ActionKind.PICK, g))
+                add_label(ActionKind.PICK, g, out, time.perf_counter() - tc)
+            rest = without_box(scene, box.name)
+            for ti, (ptype, target) in enumerate(place_targets(scene, bi, seed)):
+                images.append(to_uint8(encode(rest, box.name, target, image_size)))
+                ibox.append(bi), ikind.append(ITEM_PLACE)
+                iplace.append(PLACEMENT_ORDER.index(ptype))
+                for g in GRASP_ORDER:
+                    if not checker.graspable(box, target, g):
+                        continue
+                    tc = time.perf_counter()
+                    out = checker.place(scene, box.name, g, target,
+                                        check_seed(seed, bi, ActionKind.PLACE, g, ti))
+                    add_label(ActionKind.PLACE, g, out, time.perf_counter() - tc)
+        return ShardPart(
+            scene_seed=int(seed), n_boxes=n_boxes,
+            images=np.stack(images) if images else np.zeros((0, 10, image_size, image_size),
+                                                            np.uint8),
+            item_box=np.asarray(ibox, np.int8), item_kind=np.asarray(ikind, np.int8),
+            item_placement=np.asarray(iplace, np.int8), item=np.asarray(item, np.int32),
+            action=np.asarray(action, np.int8), label=np.asarray(label, np.uint8),
+            reason=reason, check_seconds=np.asarray(secs, np.float32),
+            seconds=time.perf_counter() - t0)
+    finally:
+        if own:
+            checker.close()
+
+
+def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64) -> list[ShardPart]:
+    """Label several scenes with one checker (one World, built once and reused): the task
+    function that the local and Ray backends run."""
+    checker = GeometryChecker()
+    try:
+        return [label_scene(s, n_boxes, image_size, checker) for s in seeds]
+    finally:
+        checker.close()
+
+
+class GeometryChecker:
+    """The real checks: `geometry.actions.check_pick` / `check_place` from `HOME_Q` in a
+    `geometry.world.World` that is built once and updated scene by scene when possible."""
+
+    def __init__(self) -> None:
+        self._world = None
+        self._scene: Scene | None = None
+
+    def begin_scene(self, scene: Scene) -> None:
+        from geometry.world import World
+
+        if self._world is None:
+            self._world = World(scene)
+        else:
+            self._world.reset(scene)  # rebuilds the surfaces only; the Panda stays loaded
+        self._scene = scene
+
+    def graspable(self, box: Box, pose: Pose, grasp: GraspType) -> bool:
+        from geometry.grasps import graspable
+
+        return bool(graspable(box, pose, grasp))
+
+    def pick(self, scene: Scene, box: str, grasp: GraspType, seed: int) -> CheckOutcome:
+        from geometry.actions import check_pick
+        from geometry.robot import HOME_Q
+
+        res = check_pick(self._world, box, grasp, HOME_Q, seed=seed)
+        return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
+
+    def place(self, scene: Scene, box: str, grasp: GraspType, target: Pose,
+              seed: int) -> CheckOutcome:
+        from geometry.actions import check_place
+        from geometry.grasps import nominal_grasp
+        from geometry.robot import HOME_Q
+
+        world = self._world
+        held = nominal_grasp(scene.box(box), target, grasp)
+        world.remove_box(box)
+        try:
+            res = check_place(world, box, held, target, HOME_Q, seed=seed)
+        finally:
+            world.add_box(scene.box(box), scene.placements[box])
+        return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
+
+    def close(self) -> None:
+        if self._world is not None:
+            self._world.close()
+            self._world = None

@@ -1,0 +1,266 @@
+"""Dataset files: shard writing/reading, the LabelledSet reader, byte-reproducibility,
+interrupted and resumed generation, corrupt files.
+
+The file machinery is tested here with a cheap, deterministic stand-in for the motion checks
+(`RuleChecker`) so that many generations stay fast; the real checks are exercised end to end in
+tests/test_labels.py and tests/test_backends.py.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from geometry.errors import InputError
+from geometry.grasp_types import ActionKind, GraspType, action_index
+from geometry.grasps import graspable
+from learn import dataset as ds
+from learn.generate import GenerateConfig, generate, scene_seed, shard_seeds
+from learn.labels import ITEM_PICK, ITEM_PLACE, CheckOutcome, label_scene
+
+
+class RuleChecker:
+    """Feasible iff within 0.7 m of the base and not a top grasp at a covered box."""
+
+    def begin_scene(self, scene):
+        self.scene = scene
+
+    def graspable(self, box, pose, grasp):
+        return graspable(box, pose, grasp)
+
+    def _rule(self, pose, grasp):
+        if math.hypot(pose.x, pose.y) > 0.7:
+            return CheckOutcome(False, "no_ik")
+        covered = any(s.bottom > pose.z and abs(s.center[0] - pose.x) < s.size[0] / 2
+                      for s in self.scene.surfaces)
+        if covered and grasp in (GraspType.TOP_X, GraspType.TOP_Y):
+            return CheckOutcome(False, "approach_collision")
+        return CheckOutcome(True, "")
+
+    def pick(self, scene, box, grasp, seed):
+        return self._rule(scene.placements[box], grasp)
+
+    def place(self, scene, box, grasp, target, seed):
+        return self._rule(target, grasp)
+
+    def close(self):
+        pass
+
+
+CALLS: list[list[int]] = []
+
+
+def rule_chunk(seeds, n_boxes, image_size):
+    CALLS.append(list(seeds))
+    checker = RuleChecker()
+    return [label_scene(s, n_boxes, image_size, checker) for s in seeds]
+
+
+CFG = GenerateConfig(scenes=7, seed=3, n_boxes=2, image_size=16, scenes_per_shard=3)
+
+
+def _gen(out: Path, cfg=CFG, **kw):
+    return generate(cfg, out, task_fn=rule_chunk, **kw)
+
+
+def _bytes(d: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in ds.shard_paths(d)}
+
+
+def test_label_scene_structure():
+    part = label_scene(11, 2, 16, RuleChecker())
+    assert part.images.dtype == np.uint8 and part.images.shape[1:] == (10, 16, 16)
+    assert part.n_items == 2 * 7  # per box: one pick item, six place targets
+    assert list(part.item_kind) == ([ITEM_PICK] + [ITEM_PLACE] * 6) * 2
+    assert part.item_placement[0] == -1 and part.item_placement[7] == -1
+    for got, drawn in zip(part.item_placement[1:7], [0, 0, 1, 1, 2, 2]):
+        assert got in (drawn, 0)  # the drawn type, or RANDOM when it was impossible
+    picks = part.action < 6
+    assert set(part.item[picks]) <= {0, 7}
+    assert (part.item_kind[part.item[~picks]] == ITEM_PLACE).all()
+    assert part.label.dtype == np.uint8 and set(np.unique(part.label)) <= {0, 1}
+    assert all((r == "") == bool(lab) for r, lab in zip(part.reason, part.label))
+    # a pick item shows its box in the views and in the masks
+    assert part.images[0, :5].any() and part.images[0, 5:].any()
+
+
+def test_write_read_round_trip(tmp_path):
+    parts = [label_scene(s, 2, 16, RuleChecker()) for s in (1, 2)]
+    path = ds.write_shard(tmp_path, 4, parts, {"dataset_seed": 0})
+    assert path.name == "shard-00004.npz"
+    data = ds.read_shard(path)
+    assert list(data)[:len(ds.MEMBERS)] == list(ds.MEMBERS)  # fixed member order
+    m0 = parts[0].n_items
+    assert np.array_equal(data["images"], np.concatenate([p.images for p in parts]))
+    assert np.array_equal(data["item"][parts[0].n_labels:], parts[1].item + m0)
+    assert data["item_scene"].tolist() == [1] * m0 + [2] * parts[1].n_items
+    names = [str(r) for r in data["reasons"]]
+    got = [names[i] if i >= 0 else "" for i in data["reason"]]
+    assert got == parts[0].reason + parts[1].reason
+    assert data["meta_dict"] == {"dataset_seed": 0, "format": ds.FORMAT_VERSION, "shard": 4}
+    # ordinary numpy can read it without pickles
+    with np.load(path, allow_pickle=False) as z:
+        assert z["label"].shape == data["label"].shape
+
+
+def test_generate_and_load(tmp_path):
+    man = _gen(tmp_path / "d")
+    assert man["complete"] and man["n_shards"] == 3
+    assert sorted(man["shards"]) == ["shard-00000.npz", "shard-00001.npz", "shard-00002.npz"]
+    assert man["scene_seeds"] == {"rule": "seed * 1000000 + i", "first": 3_000_000,
+                                  "last": 3_000_006}
+    data = ds.load(tmp_path / "d")
+    assert isinstance(data, ds.LabelledSet)
+    assert data.images.dtype == np.uint8 and data.images.shape[1:] == (10, 16, 16)
+    assert data.item.dtype == np.int32 and data.action.dtype == np.int8
+    assert data.label.dtype == np.uint8 and data.reason.dtype == np.int8
+    assert data.item_scene.dtype == np.int64
+    assert data.item.max() < len(data.images)
+    assert sorted(set(data.item_scene.tolist())) == [scene_seed(3, i) for i in range(7)]
+    assert ((data.reason == -1) == (data.label == 1)).all()
+    assert set(data.reasons) <= {"no_ik", "approach_collision"}
+    c = man["counts"]
+    assert c["scenes"] == 7 and c["items"] == len(data.images) == 7 * 14
+    assert c["labels"] == len(data) and c["feasible"] == int(data.label.sum())
+    assert man["balance"]["feasible_fraction"] == pytest.approx(data.label.mean())
+    shares = sum(v["share"] for v in man["reasons"].values())
+    assert shares == pytest.approx(1.0)
+    assert man["time"]["labelling_seconds"] > 0 and man["rate"]["scenes_per_second"] > 0
+    # labels agree with a fresh labelling of the same scene
+    again = label_scene(scene_seed(3, 5), 2, 16, RuleChecker())
+    rows = data.item_scene[data.item] == scene_seed(3, 5)
+    assert np.array_equal(data.label[rows], again.label)
+    assert np.array_equal(data.action[rows], again.action)
+
+
+def test_same_seed_same_bytes_other_seed_other_scenes(tmp_path):
+    _gen(tmp_path / "a")
+    _gen(tmp_path / "b", chunk_size=1)
+    a, b = _bytes(tmp_path / "a"), _bytes(tmp_path / "b")
+    assert a == b and len(a) == 3
+    other = GenerateConfig(scenes=3, seed=4, n_boxes=2, image_size=16, scenes_per_shard=3)
+    _gen(tmp_path / "c", other)
+    assert not set(ds.load(tmp_path / "c").item_scene) & set(ds.load(tmp_path / "a").item_scene)
+
+
+def test_npz_is_deterministic_and_atomic(tmp_path):
+    arrays = {"x": np.arange(10, dtype=np.int8), "y": np.ones((2, 3), np.uint8)}
+    ds.write_npz(tmp_path / "one.npz", arrays)
+    ds.write_npz(tmp_path / "two.npz", arrays)
+    assert (tmp_path / "one.npz").read_bytes() == (tmp_path / "two.npz").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one.npz", "two.npz"]  # no temp left
+
+    def boom(f):
+        f.write(b"partial")
+        raise RuntimeError("disk full")
+    with pytest.raises(RuntimeError):
+        ds._atomic_write(tmp_path / "one.npz", boom)
+    assert (tmp_path / "one.npz").read_bytes() == (tmp_path / "two.npz").read_bytes()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one.npz", "two.npz"]
+
+
+class Interrupt(KeyboardInterrupt):
+    pass
+
+
+def test_interrupted_generation_resumes_without_loss_or_duplicates(tmp_path):
+    full = tmp_path / "full"
+    _gen(full)
+    part = tmp_path / "part"
+
+    def stop_after_first(index, path):
+        raise Interrupt
+
+    CALLS.clear()
+    with pytest.raises(KeyboardInterrupt):
+        _gen(part, on_shard=stop_after_first)
+    assert [p.name for p in ds.shard_paths(part)] == ["shard-00000.npz"]
+    man = json.loads((part / "manifest.json").read_text())
+    assert man["complete"] is False and list(man["shards"]) == ["shard-00000.npz"]
+    with pytest.raises(InputError, match="incomplete"):
+        ds.load(part)
+    assert len(ds.load(part, allow_partial=True).item_scene) > 0
+    kept = (part / "shard-00000.npz").stat().st_mtime_ns
+
+    CALLS.clear()
+    seen = []
+    man = _gen(part, progress=seen.append)
+    assert seen[0] == 3  # the finished shard's scenes count as done from the start
+    assert sum(seen) == 7
+    done_now = sorted(s for c in CALLS for s in c)
+    assert done_now == shard_seeds(CFG, 1) + shard_seeds(CFG, 2)  # shard 0 not redone
+    assert (part / "shard-00000.npz").stat().st_mtime_ns == kept
+    assert man["complete"] and _bytes(part) == _bytes(full)
+    data = ds.load(part)
+    seeds = data.item_scene[data.item_kind == ITEM_PICK]
+    assert len(seeds) == len(set(seeds.tolist())) * 2  # two boxes per scene, none twice
+    assert sorted(set(seeds.tolist())) == [scene_seed(3, i) for i in range(7)]
+
+    CALLS.clear()
+    _gen(part)  # a finished dataset: nothing to do
+    assert CALLS == []
+
+
+def test_corrupt_shard_is_reported_and_redone(tmp_path):
+    d = tmp_path / "d"
+    _gen(d)
+    good = _bytes(d)
+    path = d / "shard-00001.npz"
+    path.write_bytes(path.read_bytes()[: len(good["shard-00001.npz"]) // 2])
+    with pytest.raises(InputError) as err:
+        ds.read_shard(path)
+    assert "shard-00001.npz" in err.value.format()
+    with pytest.raises(InputError):
+        ds.load(d)
+    CALLS.clear()
+    _gen(d)
+    assert sorted(s for c in CALLS for s in c) == shard_seeds(CFG, 1)
+    assert _bytes(d) == good
+
+
+def test_other_options_in_the_same_directory_are_refused(tmp_path):
+    d = tmp_path / "d"
+    _gen(d)
+    with pytest.raises(InputError, match="another dataset"):
+        _gen(d, GenerateConfig(scenes=7, seed=4, n_boxes=2, image_size=16, scenes_per_shard=3))
+
+
+def test_bad_inputs(tmp_path):
+    with pytest.raises(InputError, match="not a dataset directory"):
+        ds.load(tmp_path)
+    (tmp_path / "manifest.json").write_text("{nope")
+    with pytest.raises(InputError, match="JSON"):
+        ds.load(tmp_path)
+    with pytest.raises(InputError):
+        GenerateConfig(scenes=0, seed=1).validate()
+    with pytest.raises(InputError):
+        GenerateConfig(scenes=5, seed=-1).validate()
+    bad = tmp_path / "bad.npz"
+    ds.write_npz(bad, {"images": np.zeros((1, 10, 4, 4), np.uint8)})
+    with pytest.raises(InputError, match="no member"):
+        ds.read_shard(bad)
+
+
+def test_load_merges_reason_codes_across_shards(tmp_path):
+    a = label_scene(1, 2, 16, RuleChecker())
+    b = label_scene(2, 2, 16, RuleChecker())
+    b.reason = ["zz_other" if r else "" for r in b.reason]  # a reason only shard 1 has
+    ds.write_shard(tmp_path, 0, [a], {})
+    ds.write_shard(tmp_path, 1, [b], {})
+    ds.write_json(tmp_path / "manifest.json", {"complete": True, "n_shards": 2})
+    data = ds.load(tmp_path)
+    names = [data.reasons[i] if i >= 0 else "" for i in data.reason]
+    assert names == a.reason + b.reason
+    assert np.array_equal(data.item[a.n_labels:], b.item + a.n_items)
+
+
+def test_action_indices_follow_the_shared_order():
+    part = label_scene(21, 2, 16, RuleChecker())
+    assert action_index(ActionKind.PICK, GraspType.TOP_X) == 0
+    assert ((part.action >= 0) & (part.action < 12)).all()
+    place = part.action >= 6
+    assert (part.item_kind[part.item[place]] == ITEM_PLACE).all()
