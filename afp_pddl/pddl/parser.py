@@ -574,7 +574,8 @@ class _Parser:
                 if not _NAME.match(t[fi]):
                     self.fail(f"expected '(total-cost)' after 'increase', found "
                               f"{self.found(fi)}", fi)
-                self.unsupported(f"numeric effect '(increase ({t[fi]} ...) ...)': only "
+                shown = t[fi] if t[fi + 1] == ")" else t[fi] + " ..."
+                self.unsupported(f"numeric effect '(increase ({shown}) ...)': only "
                                  f"'(increase (total-cost) N)' is supported", fi)
             self.i = fi + 1
             self.close(fo)
