@@ -67,6 +67,7 @@ class _Node:
     value: Any
     line: int | None = None
     col: int | None = None
+    raw: str | None = None  # a scalar as written, so that a name like `yes` or `1` stays a name
 
 
 def _mark(node: yaml.Node) -> tuple[int, int]:
@@ -91,12 +92,22 @@ def _compose(text: str, source: str | None) -> _Node | None:
 def _from_yaml(loader: yaml.SafeLoader, node: yaml.Node, source: str | None) -> _Node:
     line, col = _mark(node)
     if isinstance(node, yaml.MappingNode):
-        loader.flatten_mapping(node)  # YAML merge keys (<<)
+        own = sum(1 for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge")
+        loader.flatten_mapping(node)  # YAML merge keys (<<): merged entries first, then own
+        n_merged = len(node.value) - own
         entries: dict[str, tuple[_Node, _Node]] = {}
-        for k, v in node.value:
+        merged: set[str] = set()
+        for i, (k, v) in enumerate(node.value):
             kline, kcol = _mark(k)
             if not isinstance(k, yaml.ScalarNode):
                 raise InputError("expected a name as a key", Location(source, kline, kcol))
+            if i < n_merged:  # merged entries: PyYAML orders them so that the last one wins
+                merged.add(k.value)
+                entries[k.value] = (_Node(k.value, kline, kcol), _from_yaml(loader, v, source))
+                continue
+            if k.value in merged:  # an own key overrides a merged one
+                merged.discard(k.value)
+                del entries[k.value]
             if k.value in entries:
                 first = entries[k.value][0]
                 raise InputError(f"duplicate key {k.value!r} (first written at line {first.line})",
@@ -105,7 +116,7 @@ def _from_yaml(loader: yaml.SafeLoader, node: yaml.Node, source: str | None) -> 
         return _Node(entries, line, col)
     if isinstance(node, yaml.SequenceNode):
         return _Node([_from_yaml(loader, v, source) for v in node.value], line, col)
-    return _Node(loader.construct_object(node, deep=True), line, col)
+    return _Node(loader.construct_object(node, deep=True), line, col, node.value)
 
 
 def _from_python(data: Any) -> _Node:
@@ -165,9 +176,10 @@ class _Reader:
                      for i, v in enumerate(node.value))
 
     def name(self, node: _Node, path: str) -> str:
-        if not isinstance(node.value, str) or not node.value.strip():
+        text = _as_name(node)
+        if text is None:
             raise self.error(node, path, f"expected a name, got {_describe(node.value)}")
-        return node.value
+        return text
 
     def color(self, node: _Node, path: str) -> RGBA:
         v = node.value
@@ -185,6 +197,15 @@ class _Reader:
             if not 0.0 <= c <= 1.0:
                 raise self.error(cn, f"{path}[{i}]", f"expected a number in 0..1, got {c}")
         return (comps[0], comps[1], comps[2], comps[3] if len(comps) == 4 else 1.0)
+
+
+def _as_name(node: _Node) -> str | None:
+    """The node as a name: a string, or any other scalar as written (`yes`, `1`); else None."""
+    if isinstance(node.value, str):
+        return node.value if node.value.strip() else None
+    if isinstance(node.value, (bool, int, float)):
+        return node.raw if node.raw is not None else str(node.value)
+    return None
 
 
 def _join(path: str, key: str) -> str:
@@ -321,11 +342,12 @@ def _on_surface(r: _Reader, node: _Node, path: str, by_surface: dict[str, Surfac
 
 def _placement(r: _Reader, node: _Node, path: str, scene: Scene, by_surface: dict,
                by_pose: dict, box: str) -> Pose:
-    if isinstance(node.value, str):
-        if node.value not in by_pose:
-            raise r.error(node, path, f"unknown pose {node.value!r}; expected one of "
+    name = _as_name(node)
+    if name is not None:
+        if name not in by_pose:
+            raise r.error(node, path, f"unknown pose {name!r}; expected one of "
                                       f"{_names(by_pose)}, or a mapping {{x, y, z, yaw}}")
-        return scene.resolve(node.value, box)
+        return scene.resolve(name, box)
     if isinstance(node.value, dict) and "surface" in node.value:
         return scene.resolve(_on_surface(r, node, path, by_surface, f"<{box}>"), box)
     if not isinstance(node.value, dict):
