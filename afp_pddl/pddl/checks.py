@@ -96,7 +96,10 @@ class TypeHierarchy:
 
 
 def type_hierarchy(domain: Domain) -> TypeHierarchy:
-    """The domain's types with their ancestors; raises PDDLError on unknown parents or cycles."""
+    """The domain's types with their ancestors; raises PDDLError on a cycle.
+
+    A parent type that is not declared itself is taken as a subtype of `object`.
+    """
     parents: dict[str, tuple[str, ...]] = {"object": ()}
     locs: dict[str, Location] = {}
     for decl in domain.types:
@@ -107,8 +110,12 @@ def type_hierarchy(domain: Domain) -> TypeHierarchy:
             raise PDDLError("the root type 'object' cannot have a parent type", decl.loc)
         for p in decl.parents:
             if p not in parents:
-                raise PDDLError(f"unknown parent type '{p}' of type '{decl.name}'"
-                                f"{_suggest(p, parents)}", decl.loc)
+                # A parent that is not declared itself is an implicit subtype of object
+                # (as Fast Downward and VAL read it; real domains rely on this).
+                log.debug("%s: type '%s' is used as a parent but not declared; it is taken as "
+                          "a subtype of object", decl.loc, p)
+                parents[p] = ("object",)
+                locs[p] = decl.loc
     ancestors: dict[str, frozenset[str]] = {}
     for name, direct in parents.items():
         # Depth-first walk up the parents; seeing the start again is a cycle.
