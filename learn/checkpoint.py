@@ -71,7 +71,8 @@ def read(path: str | Path) -> dict:
                          else "checkpoint path is not a file", where)
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError, ...
+    # torch raises RuntimeError, UnpicklingError, EOFError, ValueError, ... for bad files
+    except Exception as exc:  # noqa: BLE001
         reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise InputError(
             f"not a readable AFP-Net checkpoint (truncated, corrupt or not a torch file): "

@@ -74,7 +74,7 @@ class AFPNetConfig:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
     @classmethod
-    def from_dict(cls, data: dict) -> "AFPNetConfig":
+    def from_dict(cls, data: dict) -> AFPNetConfig:
         known = {f.name for f in fields(cls)}
         unknown = set(data) - known
         if unknown:

@@ -11,7 +11,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from learn.metrics import (
-    BinaryMetrics, binary_metrics, breakdown, format_table, plot_roc, roc_auc, roc_curve,
+    BinaryMetrics,
+    binary_metrics,
+    breakdown,
+    format_table,
+    plot_roc,
+    roc_auc,
+    roc_curve,
 )
 
 GRASPS = ("top_x", "top_y", "front", "rear", "left", "right")

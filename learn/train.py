@@ -1,0 +1,416 @@
+"""Training AFP-Net: weighted BCE, Adam, validation AUC each epoch, best checkpoint, early
+stopping, seeded, resumable.
+
+Batching: a batch is `batch_size` (128) labelled actions. Each epoch the *items* (one image per
+(scene, box, pose)) are shuffled, their actions are laid out item after item, and the sequence
+is cut into batches of 128 actions. Inside a batch every distinct image is encoded once and its
+latent is decoded for each of its actions, so the encoder (the expensive part) runs ~128/k times
+per batch for k actions per image, not 128 times. An item whose actions straddle two batches is
+encoded in both, which is harmless.
+
+No augmentation: a mirror image of the views is not a valid scene of the same label without
+also swapping view channels and grasp sides, and the labels come from a motion planner on a
+robot whose reachable set is only approximately mirror-symmetric; the data set is large enough.
+
+Determinism: the model is initialised from `torch.manual_seed(seed)`, the item order of epoch e
+comes from `numpy.random.default_rng([seed, e])` (so it needs no saved state), and the torch RNG
+(dropout) is saved with each resumable checkpoint. Same seed, same data, same thread count ->
+same weights, also across an interruption and `resume`.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import resource
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from geometry.errors import InputError, Location
+from learn import checkpoint
+from learn.metrics import binary_metrics
+from learn.model import AFPNet, AFPNetConfig
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ActionSet:
+    """Labelled actions over an image array that is shared, never copied: action k asks
+    whether `action[k]` is feasible for the scene-object image `images[item[k]]`."""
+
+    images: np.ndarray  # uint8 (M, C, H, W), float value = x / 255
+    item: np.ndarray    # int (K,) index into images
+    action: np.ndarray  # int (K,) 0..11
+    label: np.ndarray   # uint8 (K,) 1 feasible, 0 infeasible
+    source: str = "<data>"
+
+    @classmethod
+    def of(cls, data, source: str = "<data>") -> ActionSet:
+        """From a `learn.dataset.LabelledSet` (or anything with the same four arrays); checks
+        dtypes, shapes and ranges and raises InputError naming `source` and the bad array."""
+        s = cls(np.asarray(data.images), np.asarray(data.item), np.asarray(data.action),
+                np.asarray(data.label), source)
+        s.validate()
+        return s
+
+    def validate(self) -> None:
+        where = Location(self.source)
+        if self.images.dtype != np.uint8 or self.images.ndim != 4:
+            raise InputError(f"images must be uint8 (M, C, H, W), got {self.images.dtype} "
+                             f"{self.images.shape}", where, key="images")
+        k = self.item.shape
+        for name in ("item", "action", "label"):
+            arr = getattr(self, name)
+            if arr.ndim != 1 or arr.shape != k:
+                raise InputError(f"{name} must be a 1-D array of {k[0]} entries, got shape "
+                                 f"{arr.shape}", where, key=name)
+        if k[0] == 0:
+            raise InputError("no labelled actions", where, key="label")
+        if self.item.min() < 0 or self.item.max() >= self.images.shape[0]:
+            raise InputError(f"item indices must lie in [0, {self.images.shape[0]})", where,
+                             key="item")
+        if self.action.min() < 0 or self.action.max() > 11:
+            raise InputError("action indices must lie in [0, 11]", where, key="action")
+        if not np.isin(self.label, (0, 1)).all():
+            raise InputError("labels must be 0 or 1", where, key="label")
+
+    def __len__(self) -> int:
+        return int(self.item.shape[0])
+
+    def select(self, rows: np.ndarray) -> ActionSet:
+        """The actions `rows` (a boolean mask or indices), over the same image array."""
+        return ActionSet(self.images, self.item[rows], self.action[rows], self.label[rows],
+                         self.source)
+
+    @property
+    def n_pos(self) -> int:
+        return int(self.label.sum())
+
+    def n_items(self) -> int:
+        return int(np.unique(self.item).size)
+
+
+def split_by_scene(data, val_fraction: float, seed: int, source: str = "<data>"
+                   ) -> tuple[ActionSet, ActionSet]:
+    """Train/validation split of a LabelledSet by scene seed (no scene on both sides): a
+    seeded random `val_fraction` of the distinct scenes goes to validation."""
+    if not 0.0 < val_fraction < 1.0:
+        raise ValueError("val_fraction must lie strictly between 0 and 1")
+    full = ActionSet.of(data, source)
+    item_scene = np.asarray(data.item_scene)
+    scenes = np.unique(item_scene)
+    if scenes.size < 2:
+        raise InputError(f"need at least 2 scenes to split by scene, found {scenes.size}",
+                         Location(source), key="item_scene")
+    n_val = min(max(1, round(val_fraction * scenes.size)), scenes.size - 1)
+    rng = np.random.default_rng([seed, 0x5E7])
+    val_scenes = rng.permutation(scenes)[:n_val]
+    in_val = np.isin(item_scene[full.item], val_scenes)
+    return full.select(~in_val), full.select(in_val)
+
+
+@dataclass
+class TrainOptions:
+    """The paper's set-up by default (Adam lr 5e-4, batch 128, weight decay 1e-4)."""
+
+    epochs: int = 30
+    batch_size: int = 128
+    lr: float = 5e-4
+    weight_decay: float = 1e-4
+    patience: int = 5        # epochs without a better validation AUC before stopping
+    min_delta: float = 1e-4  # an AUC gain below this does not count as better
+    seed: int = 0
+    threads: int | None = None  # torch intra-op threads; None: all cores
+    device: str = "cpu"
+    max_minutes: float | None = None  # stop after the epoch that passes this budget
+    eval_batch: int = 512  # images per encoder call in validation
+    progress: bool = True  # tqdm bar on stderr
+
+
+@dataclass
+class EpochLog:
+    epoch: int  # 1-based
+    loss: float
+    val_loss: float
+    val_auc: float
+    val_f1: float
+    val_tpr: float
+    val_tnr: float
+    seconds: float
+    images_per_s: float
+
+    def to_dict(self) -> dict:
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v)
+                for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> EpochLog:
+        return cls(**{k: (float("nan") if v is None else v) for k, v in d.items()})
+
+
+@dataclass
+class TrainResult:
+    best_path: Path
+    last_path: Path
+    best_epoch: int
+    best_auc: float
+    history: list[EpochLog] = field(default_factory=list)
+    stop_reason: str = ""
+    seconds: float = 0.0
+    peak_rss_mb: float = 0.0
+
+
+def last_path_for(out: str | Path) -> Path:
+    """Where the resumable state of a run writing `out` goes: `model.pt` -> `model.last.pt`."""
+    out = Path(out)
+    return out.with_name(out.stem + ".last" + (out.suffix or ".pt"))
+
+
+def pos_weight_of(labels: np.ndarray) -> float:
+    """Weight of the positive (feasible) class in the BCE: negatives / positives."""
+    n_pos = int(np.sum(labels))
+    n_neg = int(labels.size - n_pos)
+    if n_pos == 0 or n_neg == 0:
+        raise InputError(f"training data needs both classes, got {n_pos} feasible and "
+                         f"{n_neg} infeasible actions", key="label")
+    return n_neg / n_pos
+
+
+def epoch_order(data: ActionSet, seed: int, epoch: int) -> np.ndarray:
+    """Action rows of one epoch: items in a seeded random order, each item's actions together."""
+    rng = np.random.default_rng([seed, epoch])
+    rank = rng.permutation(data.images.shape[0])
+    return np.argsort(rank[data.item], kind="stable")
+
+
+def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device):
+    uniq, inv = np.unique(data.item[rows], return_inverse=True)
+    x = torch.from_numpy(data.images[uniq]).to(device).float().div_(255.0)
+    a = torch.from_numpy(data.action[rows].astype(np.int64)).to(device)
+    y = torch.from_numpy(data.label[rows].astype(np.float32)).to(device)
+    return x, torch.from_numpy(inv.reshape(-1)).to(device), a, y
+
+
+@torch.no_grad()
+def predict_logits(model: AFPNet, data: ActionSet, batch_images: int = 512,
+                   device: str | torch.device = "cpu") -> np.ndarray:
+    """One logit per labelled action; every distinct image is encoded exactly once and
+    decoded for all 12 actions (eval mode, no grad). The model's train/eval mode is restored."""
+    was_training = model.training
+    model.eval()
+    try:
+        items, inv = np.unique(data.item, return_inverse=True)
+        table = np.empty((items.size, model.config.n_actions), dtype=np.float32)
+        for start in range(0, items.size, batch_images):
+            chunk = items[start:start + batch_images]
+            x = torch.from_numpy(data.images[chunk]).to(device).float().div_(255.0)
+            table[start:start + chunk.size] = model.decode_all(model.encode(x)).cpu().numpy()
+        return table[inv.reshape(-1), data.action.astype(np.int64)]
+    finally:
+        model.train(was_training)
+
+
+def sigmoid(x: np.ndarray) -> np.ndarray:
+    return 1.0 / (1.0 + np.exp(-np.asarray(x, dtype=np.float64)))
+
+
+def _weighted_bce(logits: np.ndarray, labels: np.ndarray, pos_weight: float) -> float:
+    z = torch.from_numpy(np.asarray(logits, dtype=np.float32))
+    y = torch.from_numpy(labels.astype(np.float32))
+    return float(torch.nn.functional.binary_cross_entropy_with_logits(
+        z, y, pos_weight=torch.tensor(pos_weight)))
+
+
+def train(train_set: ActionSet, val_set: ActionSet, out: str | Path,
+          config: AFPNetConfig | None = None, options: TrainOptions | None = None,
+          resume: str | Path | None = None, meta: dict | None = None,
+          on_epoch: Callable[[EpochLog, bool], None] | None = None) -> TrainResult:
+    """Train on `train_set`, validate on `val_set` each epoch, write the best model (by
+    validation AUC) to `out` and the resumable state to `last_path_for(out)` after every epoch.
+
+    `config` defaults to AFPNetConfig with the image size and channels of the data. With
+    `resume` (a `.last.pt` written by an earlier run) the model, optimizer, epoch counter, best
+    so far and RNG state come from that file and `config` is ignored. `on_epoch(log, improved)`
+    is called after each epoch (the CLI prints a line). Returns where things went and the
+    per-epoch history.
+    """
+    opts = options or TrainOptions()
+    out = Path(out)
+    last = last_path_for(out)
+    device = torch.device(opts.device)
+    old_threads = torch.get_num_threads()
+    torch.set_num_threads(max(1, opts.threads or os.cpu_count() or 1))
+    try:
+        return _train(train_set, val_set, out, last, config, opts, resume, meta or {},
+                      on_epoch, device)
+    finally:
+        torch.set_num_threads(old_threads)
+
+
+def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, device
+           ) -> TrainResult:
+    t_start = time.perf_counter()
+    _, c, h, w = train_set.images.shape
+    if h != w:
+        raise InputError(f"images must be square, got {h}x{w}", Location(train_set.source),
+                         key="images")
+    if val_set.images.shape[1:] != train_set.images.shape[1:]:
+        raise InputError(f"validation images are {val_set.images.shape[1:]}, training images "
+                         f"{train_set.images.shape[1:]}", Location(val_set.source), key="images")
+    if resume is not None:
+        payload = checkpoint.read(resume)
+        state = payload.get("train_state")
+        if not isinstance(state, dict):
+            raise InputError("checkpoint has no training state to resume from (use the "
+                             "'.last.pt' file that training writes beside the model)",
+                             Location(str(resume)), key="train_state")
+        model = checkpoint.build(payload, resume)
+        seed = int(state["seed"])
+        if seed != opts.seed:
+            log.warning("resuming with the checkpoint's seed %d, not %d", seed, opts.seed)
+        torch.set_rng_state(state["torch_rng"])
+    else:
+        seed = opts.seed
+        torch.manual_seed(seed)
+        config = config or AFPNetConfig(image_size=h, in_channels=c)
+        model = AFPNet(config)
+        state = None
+    cfg = model.config
+    if (cfg.in_channels, cfg.image_size) != (c, h):
+        raise InputError(f"the model takes {cfg.in_channels}x{cfg.image_size}x{cfg.image_size} "
+                         f"images, the data has {c}x{h}x{w}", Location(train_set.source),
+                         key="images")
+    model.to(device)
+    optimizer = torch.optim.Adam(model.parameters(), lr=opts.lr, weight_decay=opts.weight_decay)
+    pos_weight = pos_weight_of(train_set.label)
+    if val_set.n_pos in (0, len(val_set)):
+        log.warning("validation data has only one class: AUC is undefined")
+    pw = torch.tensor(pos_weight, device=device)
+
+    history: list[EpochLog] = []
+    start_epoch, best_auc, best_epoch, bad_epochs, elapsed0 = 0, -math.inf, 0, 0, 0.0
+    best_state = None
+    if state is not None:
+        optimizer.load_state_dict(state["optimizer"])
+        start_epoch = int(state["epoch"])
+        best_auc = float(state["best_auc"])
+        best_epoch = int(state["best_epoch"])
+        bad_epochs = int(state["bad_epochs"])
+        elapsed0 = float(state["elapsed"])
+        history = [EpochLog.from_dict(d) for d in state["history"]]
+        best_state = state["best_state_dict"]
+        log.info("resuming %s at epoch %d (best AUC %.4f at epoch %d)", resume,
+                 start_epoch + 1, best_auc, best_epoch)
+
+    counts = {
+        "train_actions": len(train_set), "train_feasible": train_set.n_pos,
+        "train_images": train_set.n_items(), "val_actions": len(val_set),
+        "val_feasible": val_set.n_pos, "val_images": val_set.n_items(),
+    }
+    run_meta = {**meta, "seed": seed, "options": asdict(opts), "pos_weight": pos_weight,
+                "counts": counts}
+    stop_reason = "max epochs"
+    n_rows = len(train_set)
+    n_batches = math.ceil(n_rows / opts.batch_size)
+
+    def train_state(epoch_done: int, elapsed: float) -> dict:
+        return {
+            "epoch": epoch_done, "seed": seed, "optimizer": optimizer.state_dict(),
+            "torch_rng": torch.get_rng_state(), "best_auc": best_auc,
+            "best_epoch": best_epoch, "bad_epochs": bad_epochs, "elapsed": elapsed,
+            "history": [e.to_dict() for e in history], "best_state_dict": best_state,
+        }
+
+    def best_meta(elapsed: float) -> dict:
+        best_log = next((e for e in history if e.epoch == best_epoch), None)
+        return {**run_meta, "best_epoch": best_epoch, "best_val": best_log.to_dict()
+                if best_log else None, "history": [e.to_dict() for e in history],
+                "training_seconds": elapsed, "peak_rss_mb": _peak_rss_mb(),
+                "stop_reason": stop_reason}
+
+    epoch = start_epoch
+    if start_epoch >= opts.epochs:
+        stop_reason = "already trained for the requested epochs"
+    elif bad_epochs >= opts.patience:
+        stop_reason = "early stopping (already reached in the resumed run)"
+    for epoch in range(start_epoch, opts.epochs):
+        if bad_epochs >= opts.patience:
+            break
+        t0 = time.perf_counter()
+        model.train()
+        order = epoch_order(train_set, seed, epoch)
+        total, n_images = 0.0, 0
+        bar = tqdm(range(n_batches), desc=f"epoch {epoch + 1}/{opts.epochs}", unit="batch",
+                   file=sys.stderr, disable=not opts.progress, leave=False, dynamic_ncols=True)
+        for b in bar:
+            rows = order[b * opts.batch_size:(b + 1) * opts.batch_size]
+            x, inv, a, y = _batch_tensors(train_set, rows, device)
+            logits = model.decode(model.encode(x)[inv], a)
+            loss = torch.nn.functional.binary_cross_entropy_with_logits(logits, y, pos_weight=pw)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            batch_loss = float(loss.detach())
+            total += batch_loss * rows.size
+            n_images += x.shape[0]
+            if b % 20 == 0:
+                bar.set_postfix(loss=f"{batch_loss:.4f}")
+        bar.close()
+        train_seconds = time.perf_counter() - t0
+        val_logits = predict_logits(model, val_set, opts.eval_batch, device)
+        m = binary_metrics(sigmoid(val_logits), val_set.label)
+        entry = EpochLog(
+            epoch=epoch + 1, loss=total / n_rows,
+            val_loss=_weighted_bce(val_logits, val_set.label, pos_weight),
+            val_auc=m.auc, val_f1=m.f1, val_tpr=m.tpr, val_tnr=m.tnr,
+            seconds=time.perf_counter() - t0, images_per_s=n_images / max(train_seconds, 1e-9))
+        history.append(entry)
+        score = m.auc if not math.isnan(m.auc) else -entry.val_loss
+        improved = score > best_auc + opts.min_delta
+        if improved:
+            best_auc, best_epoch, bad_epochs = score, epoch + 1, 0
+            best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
+        else:
+            bad_epochs += 1
+        elapsed = elapsed0 + time.perf_counter() - t_start
+        if improved:
+            _save_state(model, best_state, out, best_meta(elapsed))
+        checkpoint.save(model, last, extra=run_meta, train_state=train_state(epoch + 1, elapsed))
+        log.info("epoch %d: loss %.4f, val loss %.4f, AUC %.4f, F1 %.4f, %.1f s%s",
+                 entry.epoch, entry.loss, entry.val_loss, entry.val_auc, entry.val_f1,
+                 entry.seconds, " (best)" if improved else "")
+        if on_epoch is not None:
+            on_epoch(entry, improved)
+        if bad_epochs >= opts.patience:
+            stop_reason = f"early stopping: no better validation AUC for {opts.patience} epochs"
+            break
+        if opts.max_minutes is not None and elapsed > 60.0 * opts.max_minutes:
+            stop_reason = f"time budget of {opts.max_minutes} min reached"
+            break
+    elapsed = elapsed0 + time.perf_counter() - t_start
+    if best_state is None:
+        raise InputError("no epoch was trained (epochs must be at least 1)", key="epochs")
+    _save_state(model, best_state, out, best_meta(elapsed))
+    return TrainResult(best_path=out, last_path=last, best_epoch=best_epoch, best_auc=best_auc,
+                       history=history, stop_reason=stop_reason, seconds=elapsed,
+                       peak_rss_mb=_peak_rss_mb())
+
+
+def _save_state(model: AFPNet, state_dict: dict, path: Path, meta: dict) -> None:
+    """Save `state_dict` (for example the best epoch's) under `model`'s config."""
+    snapshot = AFPNet(model.config)
+    snapshot.load_state_dict(state_dict)
+    checkpoint.save(snapshot, path, extra=meta)
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

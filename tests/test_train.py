@@ -1,0 +1,260 @@
+"""learn.train on a small synthetic LabelledSet whose labels follow a simple image rule:
+the loss goes down, the model learns it, checkpoints are written, training is seeded and an
+interrupted run resumed gives the very same weights; batching encodes each image once."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pytest
+import torch
+
+from geometry.errors import InputError
+from learn import checkpoint
+from learn.model import AFPNet, AFPNetConfig
+from learn.train import (
+    ActionSet,
+    TrainOptions,
+    epoch_order,
+    last_path_for,
+    pos_weight_of,
+    predict_logits,
+    split_by_scene,
+    train,
+)
+
+SMALL = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=24,
+                     action_dim=8, hidden_dims=(16,))
+# For the tests that check *learning* in a few seconds: a wider head, and no dropout, which
+# slows the first epochs down on such a small problem.
+LEARN = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=32,
+                     action_dim=16, hidden_dims=(64,), dropout=0.0)
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    """One torch thread: on a loaded 2-core machine, two threads per test can be 10x slower."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+@dataclass
+class FakeLabelledSet:
+    """Same fields as learn.dataset.LabelledSet."""
+
+    images: np.ndarray
+    item: np.ndarray
+    action: np.ndarray
+    label: np.ndarray
+    reason: np.ndarray
+    reasons: list[str]
+    item_scene: np.ndarray
+    manifest: dict = field(default_factory=dict)
+
+
+def synthetic(n_scenes: int, items_per_scene: int = 4, size: int = 32, seed: int = 0):
+    """A bright 8x8 square in the mask channels over noise; an action is feasible iff (square
+    in the left half) XOR (the action is a place), so the net must use both the position in
+    the image and the action. Each item has 3 to 6 distinct actions."""
+    rng = np.random.default_rng(seed)
+    m, sq = n_scenes * items_per_scene, 8
+    images = (rng.random((m, 10, size, size)) * 40).astype(np.uint8)
+    cols = rng.integers(0, size - sq, m)
+    rows = rng.integers(0, size - sq, m)
+    for i in range(m):
+        images[i, 5:, rows[i]:rows[i] + sq, cols[i]:cols[i] + sq] = 255
+    items, actions = [], []
+    for i in range(m):
+        acts = rng.choice(12, size=int(rng.integers(3, 7)), replace=False)
+        items += [i] * acts.size
+        actions += acts.tolist()
+    item = np.asarray(items, dtype=np.int32)
+    action = np.asarray(actions, dtype=np.int8)
+    left = (cols + sq / 2) < size / 2
+    label = (left[item] ^ (action >= 6)).astype(np.uint8)
+    return FakeLabelledSet(
+        images=images, item=item, action=action, label=label,
+        reason=np.where(label == 1, -1, 0).astype(np.int8), reasons=["synthetic"],
+        item_scene=np.repeat(np.arange(1000, 1000 + n_scenes, dtype=np.int64), items_per_scene),
+    )
+
+
+def test_split_by_scene_is_disjoint_and_seeded():
+    data = synthetic(20)
+    tr, va = split_by_scene(data, 0.25, seed=1)
+    assert len(tr) + len(va) == data.item.size
+    s_tr = set(data.item_scene[tr.item].tolist())
+    s_va = set(data.item_scene[va.item].tolist())
+    assert not s_tr & s_va and len(s_va) == 5
+    _, va2 = split_by_scene(data, 0.25, seed=1)
+    assert np.array_equal(va.item, va2.item)
+    _, va3 = split_by_scene(data, 0.25, seed=2)
+    assert not np.array_equal(va.item, va3.item)
+    assert tr.images is data.images  # shared, not copied
+
+
+def test_epoch_order_groups_items_and_is_seeded():
+    s = ActionSet.of(synthetic(10))
+    order = epoch_order(s, seed=0, epoch=0)
+    assert sorted(order.tolist()) == list(range(len(s)))
+    seq = s.item[order]
+    # each item's actions are contiguous: the item changes exactly (number of items - 1) times
+    assert int((seq[1:] != seq[:-1]).sum()) == s.n_items() - 1
+    assert np.array_equal(order, epoch_order(s, 0, 0))
+    assert not np.array_equal(order, epoch_order(s, 0, 1))
+
+
+def test_action_set_validation():
+    data = synthetic(3)
+    data.label[0] = 3
+    with pytest.raises(InputError, match="labels must be 0 or 1"):
+        ActionSet.of(data, "d")
+    data = synthetic(3)
+    data.item[-1] = data.images.shape[0]
+    with pytest.raises(InputError, match="item indices"):
+        ActionSet.of(data, "d")
+    data = synthetic(3)
+    data.images = data.images.astype(np.float32)
+    with pytest.raises(InputError, match="uint8"):
+        ActionSet.of(data, "d")
+    with pytest.raises(InputError, match="both classes"):
+        pos_weight_of(np.ones(5, dtype=np.uint8))
+    assert pos_weight_of(np.array([1, 0, 0, 0])) == 3.0
+
+
+def test_a_few_steps_lower_the_loss():
+    """50 Adam steps on a tiny fixture (2 scenes, ~40 actions): the eval-mode loss drops well
+    below its starting value (~ln 2)."""
+    torch.manual_seed(0)
+    s = ActionSet.of(synthetic(2))
+    model = AFPNet(LEARN)
+    opt = torch.optim.Adam(model.parameters(), lr=2e-3)
+    x = torch.from_numpy(s.images[s.item]).float() / 255
+    a = torch.from_numpy(s.action.astype(np.int64))
+    y = torch.from_numpy(s.label.astype(np.float32))
+
+    def loss_now():
+        model.eval()
+        with torch.no_grad():
+            return float(torch.nn.functional.binary_cross_entropy_with_logits(model(x, a), y))
+
+    before = loss_now()
+    for _ in range(50):
+        model.train()
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(model(x, a), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert loss_now() < 0.85 * before
+
+
+def test_each_image_encoded_once_per_batch(tmp_path, monkeypatch):
+    data = synthetic(6)
+    tr, va = split_by_scene(data, 0.3, seed=0)
+    seen = []
+    original = AFPNet.encode
+
+    def spy(self, images):
+        seen.append(images.shape[0])
+        return original(self, images)
+
+    monkeypatch.setattr(AFPNet, "encode", spy)
+    opts = TrainOptions(epochs=1, batch_size=16, progress=False, threads=1)
+    train(tr, va, tmp_path / "m.pt", SMALL, opts)
+    order = epoch_order(tr, 0, 0)
+    expected = [np.unique(tr.item[order[i:i + 16]]).size for i in range(0, len(tr), 16)]
+    assert seen[:len(expected)] == expected  # then validation: each val image once
+    assert sum(seen[len(expected):]) == va.n_items()
+
+
+def test_train_learns_writes_checkpoints_and_logs(tmp_path):
+    data = synthetic(60)
+    tr, va = split_by_scene(data, 0.2, seed=0)
+    logs = []
+    opts = TrainOptions(epochs=8, patience=10, seed=0, progress=False, threads=1, batch_size=32,
+                        lr=2e-3)
+    res = train(tr, va, tmp_path / "model.pt", LEARN, opts, meta={"data": "synthetic"},
+                on_epoch=lambda e, better: logs.append((e, better)))
+    assert len(res.history) == 8 and len(logs) == 8 and logs[0][1]
+    assert res.history[-1].loss < res.history[0].loss
+    assert res.best_auc > 0.95, [round(e.val_auc, 3) for e in res.history]
+    assert res.best_auc == max(e.val_auc for e in res.history)
+    for e in res.history:
+        assert e.seconds > 0 and e.images_per_s > 0 and 0 <= e.val_f1 <= 1
+    model, meta = checkpoint.load(res.best_path)
+    assert meta["best_epoch"] == res.best_epoch and meta["data"] == "synthetic"
+    assert len(meta["history"]) == 8 and meta["counts"]["val_actions"] == len(va)
+    assert meta["pos_weight"] == pytest.approx(pos_weight_of(tr.label))
+    # the best file really holds the best epoch's weights: its validation AUC matches the log
+    from learn.metrics import roc_auc
+    assert roc_auc(predict_logits(model, va), va.label) == pytest.approx(res.best_auc, abs=1e-6)
+    assert res.last_path == last_path_for(tmp_path / "model.pt") == tmp_path / "model.last.pt"
+    assert "train_state" in checkpoint.read(res.last_path)
+    assert "train_state" not in checkpoint.read(res.best_path)
+
+
+def test_early_stopping(tmp_path):
+    data = synthetic(20)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    opts = TrainOptions(epochs=50, patience=1, min_delta=1.0, progress=False, threads=1)
+    res = train(tr, va, tmp_path / "m.pt", SMALL, opts)
+    # the first epoch always improves; with min_delta 1 nothing later can, so it stops at 2
+    assert len(res.history) == 2 and res.best_epoch == 1 and "early stopping" in res.stop_reason
+
+
+def _weights(path):
+    return checkpoint.read(path)["state_dict"]
+
+
+def test_same_seed_same_weights_and_resume_is_exact(tmp_path):
+    data = synthetic(16)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    opts = {"patience": 10, "seed": 7, "progress": False, "threads": 1, "batch_size": 32}
+    full = train(tr, va, tmp_path / "a" / "m.pt", SMALL, TrainOptions(epochs=3, **opts))
+    again = train(tr, va, tmp_path / "b" / "m.pt", SMALL, TrainOptions(epochs=3, **opts))
+    wa, wb = _weights(full.last_path), _weights(again.last_path)
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    # "interrupted" after epoch 1, then resumed up to 3 epochs
+    first = train(tr, va, tmp_path / "c" / "m.pt", SMALL, TrainOptions(epochs=1, **opts))
+    resumed = train(tr, va, tmp_path / "c" / "m.pt", None, TrainOptions(epochs=3, **opts),
+                    resume=first.last_path)
+    wc = _weights(resumed.last_path)
+    assert all(torch.equal(wa[k], wc[k]) for k in wa)
+    assert [e.epoch for e in resumed.history] == [1, 2, 3]
+    assert [e.val_auc for e in resumed.history] == [e.val_auc for e in full.history]
+    bw, cw = _weights(full.best_path), _weights(resumed.best_path)
+    assert all(torch.equal(bw[k], cw[k]) for k in bw)
+    # another seed gives other weights
+    other = train(tr, va, tmp_path / "d" / "m.pt", SMALL,
+                  TrainOptions(epochs=1, **{**opts, "seed": 8}))
+    wd, w1 = _weights(other.last_path), _weights(first.last_path)
+    assert not all(torch.equal(wd[k], w1[k]) for k in wd)
+
+
+def test_resume_from_a_model_without_state_is_refused(tmp_path):
+    data = synthetic(8)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    res = train(tr, va, tmp_path / "m.pt", SMALL, TrainOptions(epochs=1, progress=False))
+    with pytest.raises(InputError, match="no training state"):
+        train(tr, va, tmp_path / "m2.pt", None, TrainOptions(epochs=2, progress=False),
+              resume=res.best_path)
+
+
+def test_image_size_mismatch_is_input_error(tmp_path):
+    data = synthetic(8)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    with pytest.raises(InputError, match="the model takes"):
+        train(tr, va, tmp_path / "m.pt", AFPNetConfig(), TrainOptions(epochs=1, progress=False))
+
+
+def test_threads_restored(tmp_path):
+    before = torch.get_num_threads()
+    data = synthetic(8)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    seen = []
+    train(tr, va, tmp_path / "m.pt", SMALL, TrainOptions(epochs=1, progress=False, threads=2),
+          on_epoch=lambda e, better: seen.append(torch.get_num_threads()))
+    assert seen == [2] and torch.get_num_threads() == before == 1
