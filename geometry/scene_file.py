@@ -505,6 +505,12 @@ def _key(name: str) -> str:
     return yaml.safe_dump([name], default_flow_style=True, width=10_000).strip()[1:-1]
 
 
+def color_label(rgba: RGBA) -> str:
+    """A colour's name when it is one of `NAMED_COLORS`, else its components `r, g, b, a`."""
+    value = _color_value(rgba)
+    return value if isinstance(value, str) else ", ".join(f"{c:.3g}" for c in value)
+
+
 def _color_value(rgba: RGBA) -> Any:
     for cname, c in NAMED_COLORS.items():
         if tuple(rgba) == c:
