@@ -1,0 +1,292 @@
+"""Feasibility checks of one pick or one place, with the trajectory that realises it.
+
+A pick of `box` with a grasp type, from arm configuration `q_start`:
+
+1. not graspable (side wider than the opening) -> `not_graspable`;
+2. for each grasp candidate of the type (nominal first, `n_candidates` in all):
+   IK at the grasp pose (`no_ik`); arm, hand and fingers at the grasp against everything,
+   the target box included, so a grasp that penetrates it or touches another object is
+   `grasp_collision`; the straight approach from the pre-grasp pose (9 cm back along the
+   approach axis) to the grasp, IK every 1 cm (`no_ik` if the line leaves the reachable set,
+   `approach_collision` if it touches something); the box attached, a straight 3 cm lift
+   (`approach_collision`); the transit from q_start to the pre-grasp (straight joint line or
+   OMPL, `no_path`), at most `max_plans` planner calls sharing `budget` seconds of OMPL time.
+3. The first candidate that passes everything wins. Otherwise the reason is the furthest stage
+   any candidate reached (not_graspable < no_ik < grasp_collision < approach_collision <
+   no_path), with the detail of that candidate (e.g. which objects touched).
+
+A place of the held box at a target pose mirrors it: the hand at target pose * held grasp (IK,
+`no_ik`); the arm and the held box there (`grasp_collision`, e.g. with the box already standing
+there); the straight 3 cm descent with the box (`approach_collision`); the box released, the hand
+retreats 9 cm back along the approach axis (`approach_collision`); the transfer from q_start to
+the pre-place pose with the box attached (`no_path`). Up to `n_candidates` IK solutions (arm
+configurations) are tried.
+
+Pick trajectory: transit + approach + lift, ending lifted with the box held.
+Place trajectory: transfer + descent + retreat, ending retreated with the hand empty.
+Both checks leave the world's boxes as they found them (a temporary attach is undone).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from geometry.grasp_types import GraspType
+from geometry.grasps import (
+    PREGRASP_DISTANCE, Grasp, _faces, box_matrix, grasp_candidates, graspable, invert,
+    pose_matrix,
+)
+from geometry.motion import DEFAULT_BUDGET, cartesian_path, plan_motion
+from geometry.robot import MAX_GRASP_WIDTH
+from geometry.scene import Pose
+from geometry.world import Collision, World
+
+LIFT = 0.03
+"""Height of the straight lift after a grasp and of the descent before a release (m)."""
+
+REASONS = ("not_graspable", "no_ik", "grasp_collision", "approach_collision", "no_path")
+_RANK = {r: i for i, r in enumerate(REASONS)}
+
+
+@dataclass
+class Segment:
+    """One piece of an action's trajectory, with what the hand holds during it."""
+
+    name: str                     # transit, approach, lift | transfer, descend, retreat
+    path: list[np.ndarray]
+    holding: str | None = None    # name of the box held during the segment
+    grasp: Grasp | None = None    # its grasp
+
+
+@dataclass
+class ActionResult:
+    feasible: bool
+    reason: str | None
+    detail: str
+    trajectory: list[np.ndarray] = field(default_factory=list)
+    q_end: np.ndarray | None = None
+    grasp: Grasp | None = None
+    n_motion_calls: int = 0
+    time: float = 0.0
+    segments: list[Segment] = field(default_factory=list)
+    collision: Collision | None = None
+    n_candidates_tried: int = 0
+
+
+class _Failure:
+    """The furthest failure seen so far among candidates."""
+
+    def __init__(self):
+        self.reason: str | None = None
+        self.detail = ""
+        self.collision: Collision | None = None
+
+    def note(self, reason: str, detail: str, collision: Collision | None = None) -> None:
+        if self.reason is None or _RANK[reason] > _RANK[self.reason]:
+            self.reason, self.detail, self.collision = reason, detail, collision
+
+
+def _join(segments: list[Segment]) -> list[np.ndarray]:
+    out: list[np.ndarray] = []
+    for s in segments:
+        for q in s.path:
+            if out and np.allclose(out[-1], q, atol=1e-12):
+                continue
+            out.append(np.asarray(q))
+    return out
+
+
+def _rng(rng, seed: int) -> np.random.Generator:
+    return rng if rng is not None else np.random.default_rng(seed)
+
+
+def _free_ik(world: World, pos, quat, rng, q_seed, tries: int):
+    """Up to `tries` IK solutions (seeded from q_seed, then random): the first collision-free
+    one, or (None, the last collision) or (None, None) when there is no IK solution at all."""
+    last: Collision | None = None
+    seeds = [q_seed] if q_seed is not None else []
+    for k in range(tries):
+        q = world.robot.ik(pos, quat, rng, restarts=2 if k == 0 else 3, seeds=seeds)
+        seeds = []
+        if q is None:
+            if k == 0:
+                return None, None
+            continue
+        c = world.collision(q)
+        if c is None:
+            return q, None
+        last = c
+    return None, last
+
+
+def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
+               rng: np.random.Generator | None = None, seed: int = 0,
+               budget: float = DEFAULT_BUDGET, n_candidates: int = 6, max_plans: int = 2,
+               planner: str = "rrtconnect", skip: tuple[Grasp, ...] = (), ik_tries: int = 3,
+               max_no_ik: int = 3) -> ActionResult:
+    """Can the empty hand pick the standing `box` with `grasp_type`, starting at q_start?"""
+    t0 = time.perf_counter()
+    if world.held is not None:
+        raise ValueError(f"check_pick with a full hand (holding {world.held.name!r})")
+    grasp_type = GraspType(grasp_type)
+    bdef, pose = world.box_def(box), world.box_pose(box)
+    q_start = np.asarray(q_start, float)
+    if not graspable(bdef, pose, grasp_type):
+        w = _faces(bdef, pose, grasp_type).width
+        return ActionResult(False, "not_graspable",
+                            f"{box}: side {w:.3f} m wide for {grasp_type.value}, the gripper "
+                            f"takes at most {MAX_GRASP_WIDTH:.3f} m", time=time.perf_counter() - t0)
+    rng = _rng(rng, seed)
+    fail = _Failure()
+    n_motion = 0
+    plan_time = 0.0
+    tried = n_no_ik = 0
+    for g in grasp_candidates(bdef, pose, grasp_type, rng, n_candidates):
+        if any(g.type == s.type and g.params == s.params for s in skip):
+            continue
+        tried += 1
+        pos, quat = g.hand_pose(pose)
+        q_grasp, c = _free_ik(world, pos, quat, rng, q_start, ik_tries)
+        if q_grasp is None and c is None:
+            n_no_ik += 1
+            fail.note("no_ik", f"no IK solution for the {grasp_type.value} grasp of {box}")
+            if n_no_ik >= max_no_ik and tried == n_no_ik:
+                break   # the first candidates are all out of reach: so are the others
+            continue
+        if q_grasp is None:
+            fail.note("grasp_collision", f"at the grasp: {c}", c)
+            continue
+        # the grasp as realised by this IK solution (within 1 mm / 1 degree of the candidate)
+        hp, hq = world.robot.fk(q_grasp)
+        g = Grasp(g.type, invert(box_matrix(pose)) @ pose_matrix(hp, hq), g.params)
+        pre_pos = pos - PREGRASP_DISTANCE * g.approach(pose)
+        back = cartesian_path(world, q_grasp, pos, pre_pos, quat, rng=rng)
+        if back.path is None:
+            if back.reason == "collision":
+                fail.note("approach_collision", f"approach: {back.collision}", back.collision)
+            else:
+                fail.note("no_ik", f"approach of {box}: {back.reason} inverse kinematics")
+            continue
+        approach = back.path[::-1]
+        q_pre = approach[0]
+        world.set_q(q_grasp)
+        world.attach(box, g)
+        try:
+            lift = cartesian_path(world, q_grasp, pos, pos + np.array([0.0, 0.0, LIFT]), quat,
+                                  rng=rng)
+        finally:
+            world.detach(pose)
+        if lift.path is None:
+            if lift.reason == "collision":
+                fail.note("approach_collision", f"lift: {lift.collision}", lift.collision)
+            else:
+                fail.note("no_ik", f"lift of {box}: {lift.reason} inverse kinematics")
+            continue
+        if n_motion >= max_plans or plan_time >= budget:
+            break
+        m = plan_motion(world, q_start, q_pre, seed=seed + 7919 * n_motion,
+                        budget=budget - plan_time, planner=planner)
+        n_motion += 1
+        plan_time += m.time
+        if not m.ok:
+            what = f": {m.collision}" if m.collision is not None else ""
+            fail.note("no_path", f"transit to the pre-grasp of {box}: {m.status}{what}",
+                      m.collision)
+            continue
+        segs = [Segment("transit", m.path), Segment("approach", approach),
+                Segment("lift", lift.path, box, g)]
+        return ActionResult(True, None, "", _join(segs), lift.path[-1], g, n_motion,
+                            time.perf_counter() - t0, segs, None, tried)
+    if fail.reason is None:
+        fail.note("no_ik", f"no grasp candidate left for {box} ({grasp_type.value})")
+    return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
+                        time=time.perf_counter() - t0, collision=fail.collision,
+                        n_candidates_tried=tried)
+
+
+def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_start, *,
+                rng: np.random.Generator | None = None, seed: int = 0,
+                budget: float = DEFAULT_BUDGET, n_candidates: int = 3, max_plans: int = 2,
+                planner: str = "rrtconnect") -> ActionResult:
+    """Can the hand holding `box` with `held_grasp` put it down at `target_pose`?
+
+    If the world does not hold `box` yet, it is attached temporarily (the box must be
+    standing in the world) and put back where it was afterwards.
+    """
+    t0 = time.perf_counter()
+    q_start = np.asarray(q_start, float)
+    restore: Pose | None = None
+    if world.held is None:
+        restore = world.box_pose(box)
+        world.set_q(q_start)
+        world.attach(box, held_grasp)
+    elif world.held.name != box:
+        raise ValueError(f"check_place of {box!r} while holding {world.held.name!r}")
+    try:
+        return _place(world, box, held_grasp, target_pose, q_start, _rng(rng, seed), seed,
+                      budget, n_candidates, max_plans, planner, t0)
+    finally:
+        if restore is not None:
+            world.detach(restore)
+
+
+def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, max_plans,
+           planner, t0) -> ActionResult:
+    pos, quat = grasp.hand_pose(target)
+    up = pos + np.array([0.0, 0.0, LIFT])
+    back_pos = pos - PREGRASP_DISTANCE * grasp.approach(target)
+    fail = _Failure()
+    n_motion, plan_time = 0, 0.0
+    seeds = [q_start]
+    ik_tries = 3
+    for k in range(n_candidates):
+        q_place, c = _free_ik(world, pos, quat, rng, seeds[0] if seeds else None, ik_tries)
+        seeds = []   # later attempts start from random configurations: other arm postures
+        if q_place is None and c is None:
+            fail.note("no_ik", f"no IK solution to place {box} ({grasp.type.value})")
+            break
+        if q_place is None:
+            fail.note("grasp_collision", f"at the place pose: {c}", c)
+            break
+        down = cartesian_path(world, q_place, pos, up, quat, rng=rng)
+        if down.path is None:
+            if down.reason == "collision":
+                fail.note("approach_collision", f"descent: {down.collision}", down.collision)
+            else:
+                fail.note("no_ik", f"descent of {box}: {down.reason} inverse kinematics")
+            continue
+        descend = down.path[::-1]
+        world.detach(target)
+        try:
+            ret = cartesian_path(world, q_place, pos, back_pos, quat, rng=rng)
+        finally:
+            world.set_q(q_place)
+            world.attach(box, grasp)
+        if ret.path is None:
+            if ret.reason == "collision":
+                fail.note("approach_collision", f"retreat: {ret.collision}", ret.collision)
+            else:
+                fail.note("no_ik", f"retreat from {box}: {ret.reason} inverse kinematics")
+            continue
+        if n_motion >= max_plans or plan_time >= budget:
+            break
+        m = plan_motion(world, q_start, descend[0], seed=seed + 7919 * n_motion,
+                        budget=budget - plan_time, planner=planner)
+        n_motion += 1
+        plan_time += m.time
+        if not m.ok:
+            what = f": {m.collision}" if m.collision is not None else ""
+            fail.note("no_path", f"transfer of {box}: {m.status}{what}", m.collision)
+            continue
+        segs = [Segment("transfer", m.path, box, grasp), Segment("descend", descend, box, grasp),
+                Segment("retreat", ret.path)]
+        return ActionResult(True, None, "", _join(segs), ret.path[-1], grasp, n_motion,
+                            time.perf_counter() - t0, segs, None, k + 1)
+    if fail.reason is None:
+        fail.note("no_ik", f"no IK solution to place {box}")
+    return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
+                        time=time.perf_counter() - t0, collision=fail.collision,
+                        n_candidates_tried=n_candidates)

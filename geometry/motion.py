@@ -1,0 +1,245 @@
+"""Joint-space motion for the Panda: dense straight-line checks, OMPL planning, Cartesian segments.
+
+`plan_motion` first tries the straight joint-space line (often valid and ~100x cheaper than a
+planner call), then OMPL (PyPI `ompl` 2.x) over a 7-D RealVectorStateSpace bounded by the Panda's
+joint limits, with the World's collision query as validity checker. The planner is chosen by name
+(`PLANNERS`: RRTConnect by default, RRT, PRM, KPIECE1, BKPIECE1, RRTstar), runs for at most
+`budget` seconds, and is seeded before every solve (`ompl.util.RNG.setSeed`) so the same seed
+gives the same path, in one process and across processes. The result is shortcut-simplified and
+re-checked densely (every joint moving at most `MAX_STEP` rad between checked states).\nSimplification is a greedy shortcut (`shortcut`), deterministic and much cheaper than OMPL's.
+
+OMPL's console log is switched off when this module is imported (OMPL's logger is process-wide).
+All OMPL objects live inside one function call, so none outlive the interpreter (no nanobind
+leak report at exit).
+
+`cartesian_path` moves the hand frame along a straight line at fixed orientation: IK at every
+`CART_STEP` along the line, each seeded with the previous solution, rejecting joint jumps, and
+checking collision densely between the solutions.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from geometry.robot import LOWER, UPPER
+from geometry.world import Collision, World
+
+ou.setLogLevel(ou.LOG_NONE)
+
+MAX_STEP = 0.01
+"""Largest joint change (rad, any joint) between two densely checked states (~0.6 degree)."""
+PLAN_STEP = 0.01
+"""OMPL's motion-validator resolution (rad, L2 in joint space) while searching."""
+CART_STEP = 0.01
+"""Spacing of IK solutions along a Cartesian segment (m)."""
+MAX_JOINT_JUMP = 0.25
+"""Largest joint change (rad) allowed between IK solutions 1 cm apart (continuity)."""
+DEFAULT_BUDGET = 0.25
+
+PLANNERS = {
+    "rrtconnect": og.RRTConnect,
+    "rrt": og.RRT,
+    "prm": og.PRM,
+    "kpiece": og.KPIECE1,
+    "bkpiece": og.BKPIECE1,
+    "rrtstar": og.RRTstar,
+}
+
+
+@dataclass
+class MotionResult:
+    """A collision-free joint path (start and goal included) or why there is none.
+
+    status: 'direct' (straight line valid), 'planned' (OMPL), 'invalid_start', 'invalid_goal'
+    (`collision` says what), 'timeout' (no path within the budget), 'recheck_failed'.
+    """
+
+    path: list[np.ndarray] | None
+    status: str
+    collision: Collision | None = None
+    time: float = 0.0
+    n_checks: int = 0
+    planner_calls: int = 0
+
+    @property
+    def ok(self) -> bool:
+        return self.path is not None
+
+
+def interpolate(qa, qb, max_step: float = MAX_STEP) -> np.ndarray:
+    """States from qa to qb (both included) with every joint moving <= max_step per step."""
+    qa, qb = np.asarray(qa, dtype=float), np.asarray(qb, dtype=float)
+    n = max(1, int(np.ceil(np.max(np.abs(qb - qa)) / max_step)))
+    t = np.linspace(0.0, 1.0, n + 1)[:, None]
+    return qa + t * (qb - qa)
+
+
+def segment_collision(world: World, qa, qb, max_step: float = MAX_STEP,
+                      include_start: bool = True) -> Collision | None:
+    """First collision on the straight joint line qa -> qb, checked every max_step, or None."""
+    states = interpolate(qa, qb, max_step)
+    if not include_start:
+        states = states[1:]
+    # check the ends first: cheap rejection of most invalid lines
+    if len(states) > 2:
+        order = [len(states) - 1, *range(len(states) - 1)]
+    else:
+        order = range(len(states))
+    for i in order:
+        c = world.collision(states[i])
+        if c is not None:
+            return c
+    return None
+
+
+def path_collision(world: World, path, max_step: float = MAX_STEP) -> Collision | None:
+    """First collision along a piecewise-linear joint path, or None."""
+    if len(path) == 1:
+        return world.collision(path[0])
+    for i in range(len(path) - 1):
+        c = segment_collision(world, path[i], path[i + 1], max_step, include_start=(i == 0))
+        if c is not None:
+            return c
+    return None
+
+
+def shortcut(world: World, path: list[np.ndarray]) -> list[np.ndarray]:
+    """Greedy, deterministic shortcutting: from each kept state jump to the farthest later state
+    that a dense straight line reaches. (OMPL's own simplifier spends most of a planning call
+    on B-spline smoothing; this costs a few hundred checks.)"""
+    out = [path[0]]
+    i = 0
+    while i < len(path) - 1:
+        j = len(path) - 1
+        while j > i + 1 and segment_collision(world, path[i], path[j]) is not None:
+            j -= 1
+        out.append(path[j])
+        i = j
+    return out
+
+
+def _ompl_seed(seed: int) -> int:
+    return int((int(seed) * 2654435761 + 12345) % (2**31 - 1)) + 1
+
+
+@dataclass
+class _Counter:
+    n: int = 0
+    stats: dict = field(default_factory=dict)
+
+
+def _solve_ompl(world: World, q_start, q_goal, seed: int, budget: float, planner: str,
+                simplify: bool, counter: _Counter) -> list[np.ndarray] | None:
+    space = ob.RealVectorStateSpace(7)
+    bounds = ob.RealVectorBounds(7)
+    for i in range(7):
+        bounds.setLow(i, float(LOWER[i]))
+        bounds.setHigh(i, float(UPPER[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    q = np.zeros(7)
+
+    def valid(state) -> bool:
+        counter.n += 1
+        for i in range(7):
+            q[i] = state[i]
+        return world.collision(q) is None
+
+    ss.setStateValidityChecker(valid)
+    si = ss.getSpaceInformation()
+    si.setStateValidityCheckingResolution(PLAN_STEP / space.getMaximumExtent())
+    start, goal = space.allocState(), space.allocState()
+    for i in range(7):
+        start[i] = float(q_start[i])
+        goal[i] = float(q_goal[i])
+    ss.setStartAndGoalStates(start, goal)
+    try:
+        cls = PLANNERS[planner]
+    except KeyError:
+        raise ValueError(f"unknown planner {planner!r}; expected one of "
+                         f"{', '.join(PLANNERS)}") from None
+    ss.setPlanner(cls(si))
+    ou.RNG.setSeed(_ompl_seed(seed))
+    status = ss.solve(float(budget))
+    if not (bool(status) and ss.haveExactSolutionPath()):
+        return None
+    path = ss.getSolutionPath()
+    states = [np.array([s[i] for i in range(7)]) for s in path.getStates()]
+    if simplify:
+        states = shortcut(world, states)
+    return states
+
+
+def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
+                budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect",
+                simplify: bool = True, try_direct: bool = True) -> MotionResult:
+    """A collision-free joint path q_start -> q_goal in the world as it is (held box included)."""
+    t0 = time.perf_counter()
+    q_start, q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
+    c = world.collision(q_start)
+    if c is not None:
+        return MotionResult(None, "invalid_start", c, time.perf_counter() - t0, 1)
+    c = world.collision(q_goal)
+    if c is not None:
+        return MotionResult(None, "invalid_goal", c, time.perf_counter() - t0, 2)
+    n = 2
+    if try_direct:
+        states = interpolate(q_start, q_goal)
+        n_direct = 0
+        hit = None
+        for s in states[1:-1]:
+            n_direct += 1
+            hit = world.collision(s)
+            if hit is not None:
+                break
+        n += n_direct
+        if hit is None:
+            return MotionResult([q_start, q_goal], "direct", None, time.perf_counter() - t0, n)
+    counter = _Counter()
+    path = _solve_ompl(world, q_start, q_goal, seed, budget, planner, simplify, counter)
+    n += counter.n
+    if path is None:
+        return MotionResult(None, "timeout", None, time.perf_counter() - t0, n, 1)
+    path[0], path[-1] = q_start, q_goal
+    c = path_collision(world, path)
+    if c is not None:  # OMPL checked more coarsely (PLAN_STEP) than MAX_STEP: reject the path
+        return MotionResult(None, "recheck_failed", c, time.perf_counter() - t0, n, 1)
+    return MotionResult(path, "planned", None, time.perf_counter() - t0, n, 1)
+
+
+@dataclass
+class CartesianResult:
+    path: list[np.ndarray] | None
+    reason: str | None = None      # 'no_ik', 'discontinuous', 'collision'
+    collision: Collision | None = None
+
+
+def cartesian_path(world: World, q_from, pos_from, pos_to, quat, *,
+                   rng: np.random.Generator | None = None,
+                   step: float = CART_STEP) -> CartesianResult:
+    """Joint path moving the hand frame in a straight line pos_from -> pos_to at orientation quat.
+
+    `q_from` must already put the hand at pos_from. Checks collision densely (including q_from
+    and the end) in the world as it is.
+    """
+    pos_from, pos_to = np.asarray(pos_from, float), np.asarray(pos_to, float)
+    n = max(1, int(np.ceil(np.linalg.norm(pos_to - pos_from) / step)))
+    path = [np.asarray(q_from, float)]
+    for k in range(1, n + 1):
+        target = pos_from + (pos_to - pos_from) * (k / n)
+        q = world.robot.ik(target, quat, rng, restarts=0, seeds=[path[-1]])
+        if q is None:
+            return CartesianResult(None, "no_ik")
+        if np.max(np.abs(q - path[-1])) > MAX_JOINT_JUMP:
+            return CartesianResult(None, "discontinuous")
+        path.append(q)
+    c = path_collision(world, path)
+    if c is not None:
+        return CartesianResult(None, "collision", c)
+    return CartesianResult(path)

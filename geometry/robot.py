@@ -1,0 +1,217 @@
+"""The Franka Emika Panda: its joints and limits, the grasp frame, forward and inverse kinematics.
+
+The model is `franka_panda/panda.urdf` from `pybullet_data`, fixed base at the world origin.
+
+The *hand frame* used everywhere in this package (grasps, FK, IK) is the URDF link
+`panda_grasptarget`: 0.105 m along the `panda_hand` z axis, i.e. the point midway between the two
+finger pads. Its z axis is the approach direction (out of the palm, along the fingers), its y axis
+is the direction in which the fingers open and close, x = y cross z. Geometry of the hand measured
+in that frame (from the URDF's collision meshes, see `bench/geometry.py` history):
+
+- inner faces of the open fingers (0.04 m each) at |y| = 0.0384 m: a box side up to
+  `MAX_GRASP_WIDTH` = 0.070 m fits between them with >= 3 mm clearance on each side;
+- finger tips reach `FINGERTIP_BEYOND_TCP` = 0.011 m beyond the frame origin along z;
+- the palm starts `PALM_BEHIND_TCP` = 0.035 m behind it and is 0.068 m thick along x,
+  0.19 m wide along y; a finger is 0.024 m thick along x.
+
+Fingers stay fully open (0.04 m each, opening 0.08 m) while approaching and carrying.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import sys
+from typing import TYPE_CHECKING, Iterator
+
+import numpy as np
+
+
+def _flush_c_stdio() -> None:
+    """Flush C's stdio buffers, so text printed by C code while fd 1 was redirected goes there."""
+    try:
+        ctypes.CDLL(None).fflush(None)
+    except (OSError, AttributeError):
+        pass
+
+
+@contextlib.contextmanager
+def stdout_silenced() -> Iterator[None]:
+    """Redirect file descriptor 1 to /dev/null (PyBullet prints its build banner from C)."""
+    try:
+        sys.stdout.flush()
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # stdout replaced (pytest capture, IDEs)
+        fd = 1
+    try:
+        saved = os.dup(fd)
+    except OSError:
+        yield
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+        yield
+    finally:
+        _flush_c_stdio()
+        os.dup2(saved, fd)
+        os.close(saved)
+        os.close(devnull)
+
+
+with stdout_silenced():
+    import pybullet as p  # noqa: E402
+    import pybullet_data  # noqa: E402
+
+if TYPE_CHECKING:
+    from geometry.world import World
+
+URDF = "franka_panda/panda.urdf"
+DATA_PATH = pybullet_data.getDataPath()
+
+JOINT_NAMES: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
+ARM_JOINTS: tuple[int, ...] = tuple(range(7))
+FINGER_JOINTS: tuple[int, int] = (9, 10)
+HAND_LINK = 8          # panda_hand
+TCP_LINK = 11          # panda_grasptarget: the hand frame of this package
+FINGER_LINKS: tuple[int, int] = (9, 10)
+LINK_NAMES: dict[int, str] = {
+    -1: "panda_link0", 0: "panda_link1", 1: "panda_link2", 2: "panda_link3", 3: "panda_link4",
+    4: "panda_link5", 5: "panda_link6", 6: "panda_link7", 7: "panda_link8", 8: "panda_hand",
+    9: "panda_leftfinger", 10: "panda_rightfinger", 11: "panda_grasptarget",
+}
+
+LOWER = np.array([-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671])
+UPPER = np.array([2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671])
+HOME_Q = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+"""The 'ready' pose: hand above the table in front of the robot, pointing down."""
+
+FINGER_OPEN = 0.04
+GRIPPER_OPENING = 0.08
+MAX_GRASP_WIDTH = 0.070
+FINGERTIP_BEYOND_TCP = 0.011
+PALM_BEHIND_TCP = 0.035
+PALM_HALF_THICKNESS = 0.034
+FINGER_HALF_THICKNESS = 0.012
+
+IK_POS_TOL = 1e-3      # metres
+IK_ANG_TOL = np.radians(1.0)
+_LIMIT_EPS = 1e-6
+
+# IK lists cover every movable joint (7 arm + 2 fingers).
+_IK_LOWER = [*LOWER.tolist(), 0.0, 0.0]
+_IK_UPPER = [*UPPER.tolist(), FINGER_OPEN, FINGER_OPEN]
+_IK_RANGES = [u - lo for lo, u in zip(_IK_LOWER, _IK_UPPER)]
+_IK_REST = [*HOME_Q.tolist(), FINGER_OPEN, FINGER_OPEN]
+
+
+def within_limits(q: np.ndarray) -> bool:
+    return bool(np.all(q >= LOWER - _LIMIT_EPS) and np.all(q <= UPPER + _LIMIT_EPS))
+
+
+def _wrap_into_limits(q: np.ndarray) -> np.ndarray:
+    """Revolute joints: shift by 2 pi where that brings a joint inside its limits."""
+    q = q.copy()
+    for i in range(7):
+        if q[i] > UPPER[i] + _LIMIT_EPS and q[i] - 2 * np.pi >= LOWER[i]:
+            q[i] -= 2 * np.pi
+        elif q[i] < LOWER[i] - _LIMIT_EPS and q[i] + 2 * np.pi <= UPPER[i]:
+            q[i] += 2 * np.pi
+    return q
+
+
+def quat_angle(qa, qb) -> float:
+    """Angle in radians between two orientations given as (x, y, z, w) quaternions."""
+    d = abs(float(np.dot(qa, qb)))
+    return 2.0 * float(np.arccos(min(1.0, d)))
+
+
+class Panda:
+    """The arm inside one PyBullet client: joint setting and kinematics, no collision logic."""
+
+    def __init__(self, client: int):
+        self.client = client
+        self.body = p.loadURDF(
+            os.path.join(DATA_PATH, URDF), basePosition=(0, 0, 0), useFixedBase=True,
+            flags=p.URDF_USE_SELF_COLLISION, physicsClientId=client,
+        )
+        for j in FINGER_JOINTS:
+            p.resetJointState(self.body, j, FINGER_OPEN, physicsClientId=client)
+        self._joints = list(ARM_JOINTS)
+        self.set_q(HOME_Q)
+
+    def set_q(self, q) -> None:
+        p.resetJointStatesMultiDof(
+            self.body, self._joints, [[float(x)] for x in q], physicsClientId=self.client
+        )
+
+    def get_q(self) -> np.ndarray:
+        states = p.getJointStates(self.body, self._joints, physicsClientId=self.client)
+        return np.array([s[0] for s in states])
+
+    def tcp_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Hand frame (panda_grasptarget) of the joint values set last: (pos, quat xyzw)."""
+        s = p.getLinkState(self.body, TCP_LINK, computeForwardKinematics=True,
+                           physicsClientId=self.client)
+        return np.array(s[4]), np.array(s[5])
+
+    def fk(self, q) -> tuple[np.ndarray, np.ndarray]:
+        self.set_q(q)
+        return self.tcp_pose()
+
+    def _solve_from(self, seed: np.ndarray, pos, quat, null_space: bool) -> np.ndarray:
+        self.set_q(seed)
+        kw = {}
+        if null_space:
+            kw = dict(lowerLimits=_IK_LOWER, upperLimits=_IK_UPPER, jointRanges=_IK_RANGES,
+                      restPoses=[*np.asarray(seed).tolist(), FINGER_OPEN, FINGER_OPEN])
+        sol = p.calculateInverseKinematics(
+            self.body, TCP_LINK, list(pos), list(quat), maxNumIterations=100,
+            residualThreshold=1e-7, physicsClientId=self.client, **kw,
+        )
+        return np.array(sol[:7])
+
+    def _accept(self, q: np.ndarray, pos, quat) -> bool:
+        if not within_limits(q):
+            return False
+        fp, fq = self.fk(q)
+        return (float(np.linalg.norm(fp - np.asarray(pos))) < IK_POS_TOL
+                and quat_angle(fq, quat) < IK_ANG_TOL)
+
+    def ik(self, pos, quat, rng: np.random.Generator | None = None, *, restarts: int = 6,
+           seeds: list | None = None) -> np.ndarray | None:
+        """A joint configuration that puts the hand frame at (pos, quat), or None.
+
+        Tries the given seeds first (e.g. the current arm configuration, for continuity), then
+        HOME_Q, then `restarts` random configurations drawn from `rng`. From each seed: PyBullet's
+        damped-least-squares IK; if that leaves the joint limits, a null-space solve (limits as
+        a bias) followed by a plain refinement. A solution counts only if it is within limits
+        and its FK is within 1 mm and 1 degree of the target.
+        """
+        cand_seeds: list[np.ndarray] = [np.asarray(s, dtype=float) for s in (seeds or [])]
+        cand_seeds.append(HOME_Q)
+        if rng is None:
+            rng = np.random.default_rng(0)
+        for _ in range(restarts):
+            cand_seeds.append(rng.uniform(LOWER, UPPER))
+        for seed in cand_seeds:
+            q = _wrap_into_limits(self._solve_from(seed, pos, quat, null_space=False))
+            if self._accept(q, pos, quat):
+                return q
+            q = self._solve_from(seed, pos, quat, null_space=True)
+            q = _wrap_into_limits(self._solve_from(np.clip(q, LOWER, UPPER), pos, quat, False))
+            if self._accept(q, pos, quat):
+                return q
+        return None
+
+
+def fk(world: "World", q) -> tuple[np.ndarray, np.ndarray]:
+    """Hand-frame pose (pos, quat xyzw) at joint values q (moves the world's arm to q)."""
+    return world.robot.fk(q)
+
+
+def ik(world: "World", target_pos, target_quat, rng: np.random.Generator | None = None, *,
+       restarts: int = 6, seeds: list | None = None) -> np.ndarray | None:
+    """See `Panda.ik`; collision is not checked here."""
+    return world.robot.ik(target_pos, target_quat, rng, restarts=restarts, seeds=seeds)

@@ -1,0 +1,236 @@
+"""Geometric verification of a task plan: replay picks and places in a PyBullet world.
+
+`verify(scene, steps)` starts from the home configuration (or a given `PlanState`), checks each
+step with `check_pick` / `check_place` from where the previous step left the arm, and moves the
+boxes as the plan moves them (a picked box is held with the grasp the pick chose; a placed box
+stands at the step's target pose). It stops at the first infeasible step.
+
+Re-sampling (bounded): when a place fails and the step before it is the pick of the same box
+checked in this call, the pick is retried with other grasp candidates of the same type
+(`max_regrasps` times, default 2), each followed by the place again. Nothing else is re-sampled;
+the step indices and the reason reported are those of the place if all retries fail.
+
+Every `StepResult` carries the state after it (arm configuration, what the hand holds, where
+the boxes stand), so a caller that caches a verified prefix can continue with
+`verify(scene, rest, start=result.step_results[k].state)`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from geometry.actions import ActionResult, Segment, check_pick, check_place
+from geometry.grasp_types import ActionKind, GraspType
+from geometry.grasps import Grasp, nominal_grasp
+from geometry.motion import DEFAULT_BUDGET
+from geometry.robot import HOME_Q
+from geometry.scene import Pose, Scene
+from geometry.world import World
+
+POSE_TOL = 0.01
+"""How far (m) a pick step's pose may be from where the box really stands."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """One action of a plan. For a pick `pose` is the box's current pose, for a place the
+    target pose."""
+
+    kind: ActionKind
+    box: str
+    grasp: GraspType
+    pose: Pose
+
+
+@dataclass
+class PlanState:
+    """Where everything is between two steps."""
+
+    q: np.ndarray
+    held: tuple[str, Grasp] | None
+    placements: dict[str, Pose]
+
+
+@dataclass
+class StepResult:
+    step: Step
+    result: ActionResult
+    state: PlanState | None  # after the step (None if it failed)
+
+    @property
+    def q_end(self) -> np.ndarray | None:
+        return self.state.q if self.state else None
+
+    @property
+    def held(self) -> tuple[str, Grasp] | None:
+        return self.state.held if self.state else None
+
+    @property
+    def placements(self) -> dict[str, Pose] | None:
+        return self.state.placements if self.state else None
+
+
+@dataclass
+class VerifyResult:
+    ok: bool
+    trajectory: list[list[np.ndarray]] = field(default_factory=list)
+    failed_step: int | None = None
+    reason: str | None = None
+    detail: str = ""
+    step_results: list[StepResult] = field(default_factory=list)
+    n_motion_calls: int = 0
+    n_infeasible: int = 0
+    n_actions_checked: int = 0
+    time: float = 0.0
+    start: PlanState | None = None
+
+    @property
+    def segments(self) -> list[list[Segment]]:
+        """Per step, its segments (with what the hand holds in each)."""
+        return [sr.result.segments for sr in self.step_results if sr.result.feasible]
+
+
+def _start_state(scene: Scene, q_start, held) -> PlanState:
+    if held is not None:
+        name, g = held
+        if isinstance(g, (GraspType, str)):
+            g = nominal_grasp(scene.box(name), Pose(0.0, 0.0, 0.0), GraspType(g))
+        held = (name, g)
+    return PlanState(np.asarray(q_start, float), held, dict(scene.placements))
+
+
+def _load(world: World, scene: Scene, state: PlanState) -> None:
+    world.reset(scene.with_placements(state.placements))
+    world.set_q(state.q)
+    if state.held is not None:
+        name, g = state.held
+        if world.has_box(name):   # a held box does not stand anywhere
+            world.remove_box(name)
+        world.attach_new(scene.box(name), g)
+
+
+def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
+           held: tuple[str, Grasp | GraspType] | None = None, seed: int = 0,
+           budget: float = DEFAULT_BUDGET, start: PlanState | None = None,
+           world: World | None = None, max_regrasps: int = 2,
+           planner: str = "rrtconnect") -> VerifyResult:
+    """Replay `steps` in order; see the module docstring.
+
+    `world` may be an existing World to reuse (it is reset to the scene; building one costs
+    ~0.1-0.2 s); otherwise a World is created and closed here. `budget` is the OMPL time per
+    action. Step i uses seed `seed * 1000 + i` (+ 100 per regrasp), so results are deterministic.
+    """
+    t0 = time.perf_counter()
+    state = start if start is not None else _start_state(scene, q_start, held)
+    own = world is None
+    if own:
+        world = World(scene.with_placements(state.placements))
+    try:
+        _load(world, scene, state)
+        return _run(world, steps, state, seed, budget, max_regrasps, planner, t0)
+    finally:
+        if own:
+            world.close()
+
+
+def _snapshot(world: World, q) -> PlanState:
+    held = (world.held.name, world.held.grasp) if world.held is not None else None
+    return PlanState(np.asarray(q, float), held, world.placements())
+
+
+def _apply(world: World, step: Step, res: ActionResult) -> None:
+    """Move the world to the state after a feasible step."""
+    if step.kind == ActionKind.PICK:
+        world.set_q(res.q_end)
+        world.attach(step.box, res.grasp)
+    else:
+        world.detach(step.pose)
+        world.set_q(res.q_end)
+
+
+def _check(world: World, step: Step, q, seed: int, budget: float, planner: str,
+           skip: tuple[Grasp, ...] = ()) -> ActionResult:
+    if step.kind == ActionKind.PICK:
+        if world.held is not None:
+            raise ValueError(f"pick of {step.box!r} while holding {world.held.name!r}")
+        if not world.has_box(step.box):
+            raise ValueError(f"pick of {step.box!r}, which does not stand in the world")
+        at = world.box_pose(step.box)
+        if np.linalg.norm(np.subtract(at.position, step.pose.position)) > POSE_TOL:
+            raise ValueError(f"pick of {step.box!r} at {step.pose}, but it stands at {at}")
+        return check_pick(world, step.box, step.grasp, q, seed=seed, budget=budget,
+                          planner=planner, skip=skip)
+    if world.held is None or world.held.name != step.box:
+        what = world.held.name if world.held is not None else "nothing"
+        raise ValueError(f"place of {step.box!r} while holding {what}")
+    if world.held.grasp.type != GraspType(step.grasp):
+        raise ValueError(f"place of {step.box!r} with {step.grasp}, but it is held with "
+                         f"{world.held.grasp.type.value}")
+    return check_place(world, step.box, world.held.grasp, step.pose, q, seed=seed,
+                       budget=budget, planner=planner)
+
+
+def _run(world: World, steps, state: PlanState, seed, budget, max_regrasps, planner,
+         t0) -> VerifyResult:
+    out = VerifyResult(ok=False, start=state)
+    q = state.q
+    results: list[StepResult] = []
+    i = 0
+    while i < len(steps):
+        step = steps[i]
+        res = _check(world, step, q, seed * 1000 + i, budget, planner)
+        out.n_actions_checked += 1
+        out.n_motion_calls += res.n_motion_calls
+        if (not res.feasible and step.kind == ActionKind.PLACE and i > 0 and results
+                and steps[i - 1].kind == ActionKind.PICK and steps[i - 1].box == step.box
+                and len(results) == i):
+            res = _regrasp(world, steps, i, results, out, seed, budget, max_regrasps, planner,
+                           res)
+        if not res.feasible:
+            out.n_infeasible += 1
+            results.append(StepResult(step, res, None))
+            out.failed_step, out.reason, out.detail = i, res.reason, res.detail
+            break
+        _apply(world, step, res)
+        q = res.q_end
+        results.append(StepResult(step, res, _snapshot(world, q)))
+        i += 1
+    else:
+        out.ok = True
+    out.step_results = results
+    out.trajectory = [sr.result.trajectory for sr in results if sr.result.feasible]
+    out.time = time.perf_counter() - t0
+    return out
+
+
+def _regrasp(world: World, steps, i, results, out: VerifyResult, seed, budget, max_regrasps,
+             planner, failed: ActionResult) -> ActionResult:
+    """Retry the pick at i-1 with other candidates, then the place at i again."""
+    pick_step = steps[i - 1]
+    before = results[i - 2].state.q if i >= 2 else out.start.q
+    used = [results[i - 1].result.grasp]
+    for k in range(1, max_regrasps + 1):
+        out.n_infeasible += 1                    # the failed place
+        world.detach(pick_step.pose)             # undo the pick
+        pick = _check(world, pick_step, before, seed * 1000 + i - 1 + 100 * k, budget, planner,
+                      skip=tuple(used))
+        out.n_actions_checked += 1
+        out.n_motion_calls += pick.n_motion_calls
+        if not pick.feasible:
+            out.n_infeasible += 1
+            # put the hand back as it was after the original pick, report the place failure
+            world.set_q(results[i - 1].state.q)
+            world.attach(pick_step.box, results[i - 1].result.grasp)
+            return failed
+        used.append(pick.grasp)
+        _apply(world, pick_step, pick)
+        results[i - 1] = StepResult(pick_step, pick, _snapshot(world, pick.q_end))
+        failed = _check(world, steps[i], pick.q_end, seed * 1000 + i + 100 * k, budget, planner)
+        out.n_actions_checked += 1
+        out.n_motion_calls += failed.n_motion_calls
+        if failed.feasible:
+            return failed
+    return failed

@@ -1,0 +1,291 @@
+"""A PyBullet world for one scene: table, surfaces, boxes and the Panda; fast collision queries.
+
+Each `World` owns its own PyBullet DIRECT client (no global client), so several can live in one
+process. Surfaces and boxes standing in the scene are static collision boxes (mass 0); the arm
+is the only dynamic body, plus the held box while one is attached. Bullet computes contacts only
+between pairs that involve a dynamic body, so one `performCollisionDetection` + two
+`getContactPoints` calls cover exactly the pairs that matter: arm links vs everything, arm self
+collision (the URDF self-collision flag, parent/child pairs excluded by Bullet, plus the rigidly
+joined link7/hand pair excluded here), and the held box vs everything but the hand and fingers.
+The robot base is never checked against the table it stands on.
+
+A contact counts as a collision when the signed distance is below `-tolerance` (default 0.5 mm),
+so a box resting on a surface (distance 0) is not a collision.
+
+Building a World costs tens of milliseconds (URDF loading); reuse one with `reset(scene)` or
+`set_box_pose` instead of rebuilding.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from geometry.grasps import Grasp, box_matrix, invert, matrix_pose, pose_matrix
+from geometry.robot import (
+    FINGER_LINKS, HAND_LINK, LINK_NAMES, Panda, p, stdout_silenced,
+)
+from geometry.scene import Box, Pose, Scene, Surface
+
+COLLISION_TOL = 5e-4
+
+
+@dataclass(frozen=True)
+class Collision:
+    """What touched what: names of the two parts (robot links by URDF name) and the distance."""
+
+    a: str
+    b: str
+    distance: float
+
+    @property
+    def names(self) -> tuple[str, str]:
+        return (self.a, self.b)
+
+    def __str__(self) -> str:
+        return f"{self.a} with {self.b} ({-self.distance * 1000:.1f} mm deep)"
+
+
+@dataclass
+class _Held:
+    name: str
+    box: Box
+    grasp: Grasp
+    body: int
+    hand_T_box: np.ndarray
+
+
+def _quat_yaw(yaw: float) -> list[float]:
+    return [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
+
+
+class World:
+    """PyBullet world of a scene. Use as a context manager or call `close()`."""
+
+    def __init__(self, scene: Scene, *, tolerance: float = COLLISION_TOL):
+        with stdout_silenced():
+            self.client = p.connect(p.DIRECT)
+        self.tolerance = tolerance
+        self.scene = scene
+        self._names: dict[int, str] = {}
+        self._static_surfaces: list[int] = []
+        self._boxes: dict[str, int] = {}
+        self._box_defs: dict[str, Box] = {}
+        self._box_poses: dict[str, Pose] = {}
+        self._shapes: dict[tuple[float, float, float], int] = {}
+        self.held: _Held | None = None
+        self.robot = Panda(self.client)
+        self._names[self.robot.body] = "panda"
+        # link7 and the hand are rigidly joined through the collision-less link8
+        p.setCollisionFilterPair(self.robot.body, self.robot.body, 6, HAND_LINK, 0,
+                                 physicsClientId=self.client)
+        self._build_surfaces(scene)
+        for b in scene.boxes:
+            if b.name in scene.placements:
+                self.add_box(b, scene.placements[b.name])
+
+    @classmethod
+    def from_scene(cls, scene: Scene, **kw) -> "World":
+        return cls(scene, **kw)
+
+    # ---- building ------------------------------------------------------------------------
+
+    def _shape(self, size) -> int:
+        key = tuple(round(float(s), 9) for s in size)
+        if key not in self._shapes:
+            self._shapes[key] = p.createCollisionShape(
+                p.GEOM_BOX, halfExtents=[s / 2 for s in key], physicsClientId=self.client)
+        return self._shapes[key]
+
+    def _static(self, size, pos, yaw: float, name: str, mass: float = 0.0) -> int:
+        body = p.createMultiBody(mass, self._shape(size), -1, list(pos), _quat_yaw(yaw),
+                                 physicsClientId=self.client)
+        self._names[body] = name
+        return body
+
+    def _build_surfaces(self, scene: Scene) -> None:
+        for body in self._static_surfaces:
+            p.removeBody(body, physicsClientId=self.client)
+            self._names.pop(body, None)
+        self._static_surfaces = []
+        for s in scene.all_surfaces():
+            body = self._static(s.size, s.center, s.yaw, s.name)
+            self._static_surfaces.append(body)
+        self.table_body = self._static_surfaces[0]
+        p.setCollisionFilterPair(self.robot.body, self.table_body, -1, -1, 0,
+                                 physicsClientId=self.client)
+
+    def reset(self, scene: Scene) -> None:
+        """Make this world show `scene` (surfaces rebuilt only if they differ); drop any hold."""
+        if self.held is not None:
+            self._drop_held()
+        if scene.all_surfaces() != self.scene.all_surfaces():
+            self._build_surfaces(scene)
+        self.scene = scene
+        wanted = {b.name: b for b in scene.boxes if b.name in scene.placements}
+        for name in list(self._boxes):
+            if name not in wanted or self._box_defs[name].size != wanted[name].size:
+                self.remove_box(name)
+        for name, b in wanted.items():
+            if name in self._boxes:
+                self.set_box_pose(name, scene.placements[name])
+            else:
+                self.add_box(b, scene.placements[name])
+
+    # ---- boxes ---------------------------------------------------------------------------
+
+    def add_box(self, box: Box | str, pose: Pose) -> None:
+        if isinstance(box, str):
+            box = self.scene.box(box)
+        if box.name in self._boxes:
+            raise ValueError(f"box {box.name!r} is already in the world")
+        self._boxes[box.name] = self._static(box.size, pose.position, pose.yaw, box.name)
+        self._box_defs[box.name] = box
+        self._box_poses[box.name] = pose
+
+    def remove_box(self, name: str) -> None:
+        body = self._boxes.pop(name)
+        p.removeBody(body, physicsClientId=self.client)
+        self._names.pop(body, None)
+        self._box_poses.pop(name, None)
+        self._box_defs.pop(name, None)
+
+    def set_box_pose(self, name: str, pose: Pose) -> None:
+        p.resetBasePositionAndOrientation(self._boxes[name], list(pose.position),
+                                          _quat_yaw(pose.yaw), physicsClientId=self.client)
+        self._box_poses[name] = pose
+
+    def box_pose(self, name: str) -> Pose:
+        return self._box_poses[name]
+
+    def box_def(self, name: str) -> Box:
+        if self.held is not None and self.held.name == name:
+            return self.held.box
+        return self._box_defs.get(name) or self.scene.box(name)
+
+    def has_box(self, name: str) -> bool:
+        return name in self._boxes
+
+    def placements(self) -> dict[str, Pose]:
+        """Where every standing box is now (the held one is not included)."""
+        return dict(self._box_poses)
+
+    def surfaces(self) -> tuple[Surface, ...]:
+        return self.scene.all_surfaces()
+
+    # ---- holding -------------------------------------------------------------------------
+
+    def attach(self, box_name: str, grasp: Grasp) -> None:
+        """The standing box `box_name` becomes held with `grasp`; it moves with the hand."""
+        if self.held is not None:
+            raise ValueError(f"already holding {self.held.name!r}")
+        box = self._box_defs[box_name]
+        self.remove_box(box_name)
+        body = p.createMultiBody(1.0, self._shape(box.size), -1, [0, 0, -10], [0, 0, 0, 1],
+                                 physicsClientId=self.client)
+        self._names[body] = box.name
+        for link in (HAND_LINK, *FINGER_LINKS):
+            p.setCollisionFilterPair(body, self.robot.body, -1, link, 0,
+                                     physicsClientId=self.client)
+        self.held = _Held(box.name, box, grasp, body, invert(grasp.box_T_hand))
+        self._move_held()
+
+    def attach_new(self, box: Box, grasp: Grasp) -> None:
+        """Hold a box that is not standing in the world (e.g. a plan starting with a full hand)."""
+        self.add_box(box, Pose(0.0, 0.0, -10.0))
+        self.attach(box.name, grasp)
+
+    def held_box_pose(self) -> Pose:
+        """The held box's pose implied by the current hand pose (assumes an upright grasp)."""
+        assert self.held is not None
+        pos, quat = self.robot.tcp_pose()
+        T = pose_matrix(pos, quat) @ self.held.hand_T_box
+        yaw = math.atan2(T[1, 0], T[0, 0])
+        return Pose(float(T[0, 3]), float(T[1, 3]), float(T[2, 3]), yaw)
+
+    def _move_held(self) -> None:
+        h = self.held
+        pos, quat = self.robot.tcp_pose()
+        bp, bq = matrix_pose(pose_matrix(pos, quat) @ h.hand_T_box)
+        p.resetBasePositionAndOrientation(h.body, bp.tolist(), bq.tolist(),
+                                          physicsClientId=self.client)
+
+    def _drop_held(self) -> None:
+        h = self.held
+        p.removeBody(h.body, physicsClientId=self.client)
+        self._names.pop(h.body, None)
+        self.held = None
+
+    def detach(self, pose: Pose | None = None) -> Pose:
+        """Release the held box where the hand has it (or at `pose`, e.g. the exact target)."""
+        assert self.held is not None, "not holding anything"
+        box = self.held.box
+        at = pose if pose is not None else self.held_box_pose()
+        self._drop_held()
+        self.add_box(box, at)
+        return at
+
+    # ---- arm -----------------------------------------------------------------------------
+
+    def set_q(self, q) -> None:
+        self.robot.set_q(q)
+        if self.held is not None:
+            self._move_held()
+
+    def collision(self, q=None) -> Collision | None:
+        """First collision of the arm (and held box) at `q` (or the current q), else None."""
+        if q is not None:
+            self.set_q(q)
+        cid = self.client
+        p.performCollisionDetection(physicsClientId=cid)
+        tol = -self.tolerance
+        rb = self.robot.body
+        for cp in p.getContactPoints(bodyA=rb, physicsClientId=cid):
+            if cp[8] < tol:
+                return self._describe(cp)
+        if self.held is not None:
+            for cp in p.getContactPoints(bodyA=self.held.body, physicsClientId=cid):
+                if cp[8] < tol:
+                    return self._describe(cp)
+        return None
+
+    def is_free(self, q) -> bool:
+        return self.collision(q) is None
+
+    def _part(self, body: int, link: int) -> str:
+        if body == self.robot.body:
+            return LINK_NAMES.get(link, f"panda_link{link}")
+        return self._names.get(body, f"body{body}")
+
+    def _describe(self, cp) -> Collision:
+        return Collision(self._part(cp[1], cp[3]), self._part(cp[2], cp[4]), float(cp[8]))
+
+    def body_names(self) -> dict[int, str]:
+        return dict(self._names)
+
+    # ---- lifetime ------------------------------------------------------------------------
+
+    def close(self) -> None:
+        if self.client is not None and self.client >= 0:
+            try:
+                p.disconnect(physicsClientId=self.client)
+            except p.error:
+                pass
+            self.client = -1
+
+    def __enter__(self) -> "World":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def box_corners(box: Box, pose: Pose) -> np.ndarray:
+    """The 8 corners of a box at a pose, world frame (for displacement bounds and checks)."""
+    T = box_matrix(pose)
+    hx, hy, hz = (s / 2 for s in box.size)
+    pts = np.array([[sx * hx, sy * hy, sz * hz, 1.0] for sx in (-1, 1) for sy in (-1, 1)
+                    for sz in (-1, 1)])
+    return (T @ pts.T).T[:, :3]
