@@ -1,0 +1,218 @@
+"""Feasibility predictions for a planner: scene + (box, pose, kind, grasp) queries -> probabilities.
+
+The expensive part of a query is the image encoding (five views and five masks) and the ResNet
+encoder; the decoder that turns a latent and an action into a logit is cheap. So the predictor
+keeps a bounded LRU cache of latents keyed by (scene configuration, box, pose) and, for a batch
+of queries, encodes only the distinct cache misses (in one encoder call) and decodes all queries
+in one decoder call. A planner asks about the same configuration again and again (all grasps of
+one pick, the same pick in many search nodes), so most queries cost only the decoder.
+
+Inputs are quantised exactly as the stored training data (`learn.labels.to_uint8`, then / 255),
+so a prediction for a scene equals the prediction for the same scene read from a data set.
+
+Key: the configuration is the geometry that the images are made of (table, surfaces, and each
+placed box's size and pose), rounded to `resolution` (1e-6 m / rad by default); the box of
+interest by name and size; its pose rounded the same way. Names of surfaces and of other boxes
+do not matter to the images, so they are not part of the key.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from geometry.encoding import encode
+from geometry.errors import InputError, Location
+from geometry.grasp_types import ActionKind, GraspType
+from geometry.scene import Pose, Scene
+from learn import checkpoint
+from learn.labels import to_uint8
+from learn.model import AFPNet
+
+Query = tuple[str, Pose, ActionKind, GraspType]
+
+DEFAULT_WEIGHTS = Path(__file__).resolve().parent / "weights" / "afpnet-default.pt"
+
+
+def default_model_path() -> Path:
+    """The packaged default weights; InputError if they are not installed."""
+    if not DEFAULT_WEIGHTS.is_file():
+        raise InputError(
+            "the default AFP-Net weights are not installed (expected learn/weights/"
+            "afpnet-default.pt in the package); train a model with `afp-pddl train` and pass "
+            "it with --model", Location(str(DEFAULT_WEIGHTS)))
+    return DEFAULT_WEIGHTS
+
+
+@dataclass(frozen=True)
+class CacheInfo:
+    hits: int
+    misses: int
+    size: int
+    maxsize: int
+
+
+def _q(values, resolution: float) -> tuple[int, ...]:
+    return tuple(round(float(v) / resolution) for v in values)
+
+
+def configuration_key(scene: Scene, resolution: float = 1e-6) -> tuple:
+    """What the scene views depend on, rounded: every surface and every placed box as geometry.
+
+    Order-independent (sorted), so two scenes listing the same solids in another order share a
+    key, and names other than the boxes' do not matter.
+    """
+    surfaces = sorted(_q((*s.center, *s.size, s.yaw), resolution) for s in scene.all_surfaces())
+    boxes = sorted(
+        _q((*scene.box(name).size, *pose.position, pose.yaw), resolution)
+        for name, pose in scene.placements.items()
+    )
+    return (tuple(surfaces), tuple(boxes))
+
+
+class AfpPredictor:
+    """AFP-Net inference with a bounded cache of latents (not thread-safe: one per thread)."""
+
+    def __init__(self, model_or_path: AFPNet | str | Path | None = None, cache_size: int = 4096,
+                 threads: int | None = None, device: str = "cpu", resolution: float = 1e-6):
+        """`model_or_path`: a model, a checkpoint path, or None for `default_model_path()`.
+        `threads`: torch intra-op threads while predicting (None: leave torch's setting)."""
+        if cache_size < 0:
+            raise ValueError("cache_size must be >= 0")
+        if model_or_path is None:
+            model_or_path = default_model_path()
+        if isinstance(model_or_path, AFPNet):
+            self.model, self.meta = model_or_path, {}
+        else:
+            self.model, self.meta = checkpoint.load(model_or_path)
+        self.device = torch.device(device)
+        self.model.to(self.device).eval()
+        self.config = self.model.config
+        self.threads = threads
+        self.resolution = resolution
+        self.cache_size = cache_size
+        self._cache: OrderedDict[tuple, torch.Tensor] = OrderedDict()
+        self._hits = 0
+        self._misses = 0
+        # action index in the *model's* one-hot order, which the checkpoint pins by name
+        self._action_of = {
+            (ActionKind(k), GraspType(g)): i * len(self.config.grasp_order) + j
+            for i, k in enumerate(self.config.action_order)
+            for j, g in enumerate(self.config.grasp_order)
+        }
+
+    # -- cache -----------------------------------------------------------------------------
+
+    def cache_info(self) -> CacheInfo:
+        return CacheInfo(self._hits, self._misses, len(self._cache), self.cache_size)
+
+    def clear_cache(self) -> None:
+        self._cache.clear()
+        self._hits = self._misses = 0
+
+    def key(self, scene: Scene, box: str, pose: Pose) -> tuple:
+        r = self.resolution
+        return (configuration_key(scene, r), box, _q(scene.box(box).size, r),
+                _q((*pose.position, pose.yaw), r))
+
+    def _remember(self, key: tuple, latent: torch.Tensor) -> None:
+        if self.cache_size == 0:
+            return
+        self._cache[key] = latent
+        self._cache.move_to_end(key)
+        while len(self._cache) > self.cache_size:
+            self._cache.popitem(last=False)
+
+    # -- prediction ------------------------------------------------------------------------
+
+    def images(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
+        """float32 (10, H, W): the network input for one (scene, box, pose), quantised as the
+        training data is."""
+        return to_uint8(encode(scene, box, pose, self.config.image_size)).astype(np.float32) / 255
+
+    def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> torch.Tensor:
+        """(N, latent_dim) latents of (box, pose) items in `scene`, from the cache where
+        possible; the misses are encoded in one batch."""
+        keys = [self.key(scene, box, pose) for box, pose in items]
+        found: dict[tuple, torch.Tensor] = {}
+        todo: dict[tuple, tuple[str, Pose]] = {}
+        for k, item in zip(keys, items):
+            if k in found or k in todo:
+                continue
+            hit = self._cache.get(k)
+            if hit is not None:
+                self._cache.move_to_end(k)
+                found[k] = hit
+            else:
+                todo[k] = item
+        self._misses += len(todo)  # distinct configurations that had to be encoded
+        self._hits += len(keys) - len(todo)
+        if todo:
+            x = np.stack([self.images(scene, box, pose) for box, pose in todo.values()])
+            with self._torch_threads(), torch.no_grad():
+                z = self.model.encode(torch.from_numpy(x).to(self.device))
+            for k, latent in zip(todo, z):
+                found[k] = latent
+                self._remember(k, latent)
+        return torch.stack([found[k] for k in keys])
+
+    def predict(self, scene: Scene, queries: Sequence[Query]) -> np.ndarray:
+        """Feasibility probabilities, float64 (N,), one per (box_name, pose, kind, grasp).
+
+        A pick asks about `box_name` standing at `pose` in `scene` (it is in
+        `scene.placements`); a place asks about putting the held box (absent from
+        `scene.placements`) at the target `pose`. Unknown boxes raise InputError.
+        """
+        if not queries:
+            return np.zeros(0, dtype=np.float64)
+        items, actions = [], []
+        for box, pose, kind, grasp in queries:
+            try:
+                scene.box(box)
+            except KeyError:
+                raise InputError(f"no box named {box!r} in the scene",
+                                 Location(scene.source), key=box) from None
+            items.append((box, pose))
+            actions.append(self._action_of[(ActionKind(kind), GraspType(grasp))])
+        z = self.latents(scene, items)
+        a = torch.tensor(actions, dtype=torch.long, device=self.device)
+        with self._torch_threads(), torch.no_grad():
+            logits = self.model.decode(z, a)
+        return torch.sigmoid(logits.double()).cpu().numpy()
+
+    def predict_all(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
+        """float64 (2, 6): every (kind, grasp) for one (box, pose), rows in the model's action
+        order, columns in its grasp order."""
+        z = self.latents(scene, [(box, pose)])
+        with self._torch_threads(), torch.no_grad():
+            logits = self.model.decode_all(z)[0]
+        n_g = len(self.config.grasp_order)
+        return torch.sigmoid(logits.double()).cpu().numpy().reshape(-1, n_g)
+
+    def _torch_threads(self):
+        return _Threads(self.threads)
+
+
+class _Threads:
+    """Set torch's intra-op thread count for a block and restore it afterwards."""
+
+    def __init__(self, n: int | None) -> None:
+        self.n = n
+        self.before = 0
+
+    def __enter__(self) -> None:
+        self.before = torch.get_num_threads()
+        if self.n:
+            want = max(1, min(self.n, os.cpu_count() or 1))
+            if want != self.before:
+                torch.set_num_threads(want)
+
+    def __exit__(self, *exc) -> None:
+        if torch.get_num_threads() != self.before:
+            torch.set_num_threads(self.before)

@@ -1,0 +1,166 @@
+"""learn.predictor on real scenes encoded by geometry.encoding: cached and uncached predictions
+are identical and equal the network applied to the stored-data quantisation; the LRU cache is
+bounded and keyed by the geometry; the grasp order is taken from the checkpoint."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from geometry.encoding import encode
+from geometry.errors import InputError
+from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, ActionKind, GraspType
+from geometry.scene import Box, Pose, Scene, Surface
+from learn import checkpoint, predictor
+from learn.labels import to_uint8
+from learn.model import AFPNet, AFPNetConfig
+from learn.predictor import AfpPredictor, configuration_key, default_model_path
+
+CFG = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=24,
+                   action_dim=8, hidden_dims=(16,))
+ALL = [(k, g) for k in ACTION_ORDER for g in GRASP_ORDER]
+
+
+def make_scene() -> Scene:
+    table = Surface("table", (0.0, 0.0, -0.02), (2.0, 2.0, 0.04))
+    shelf = Surface("shelf", (0.55, 0.3, 0.3), (0.3, 0.4, 0.02), yaw=0.2)
+    tray = Surface("tray", (0.4, -0.4, 0.05), (0.3, 0.3, 0.02))
+    a = Box("a", (0.05, 0.06, 0.12))
+    b = Box("b", (0.04, 0.04, 0.08), color=(0.1, 0.8, 0.1, 1.0))
+    return Scene(table=table, surfaces=(shelf, tray), boxes=(a, b),
+                 placements={"a": Pose(0.5, 0.0, 0.06, 0.3), "b": Pose(0.55, 0.3, 0.35, 0.0)})
+
+
+@pytest.fixture
+def model():
+    torch.manual_seed(0)
+    m = AFPNet(CFG)
+    m.train()
+    with torch.no_grad():  # non-trivial BN statistics
+        m.encode(torch.rand(16, 10, 32, 32))
+    return m.eval()
+
+
+def queries(scene: Scene):
+    place_scene = dataclasses.replace(scene, placements={"b": scene.placements["b"]})
+    picks = [("a", scene.placements["a"], k, g) for k, g in ALL[:6]]
+    places = [("a", Pose(0.4, -0.4, 0.12, 1.0), ActionKind.PLACE, g) for g in GRASP_ORDER]
+    return scene, picks, place_scene, places
+
+
+def reference(model, scene, q):
+    """The network on the stored-data quantisation of `geometry.encoding.encode`, one by one."""
+    out = []
+    for box, pose, kind, grasp in q:
+        x = to_uint8(encode(scene, box, pose, 32)).astype(np.float32) / 255
+        a = ACTION_ORDER.index(kind) * 6 + GRASP_ORDER.index(grasp)
+        with torch.no_grad():
+            out.append(float(torch.sigmoid(model(torch.from_numpy(x)[None], torch.tensor([a])))))
+    return np.array(out)
+
+
+def test_cached_and_uncached_identical_and_equal_reference(model):
+    scene, picks, place_scene, places = queries(make_scene())
+    cached = AfpPredictor(model, cache_size=64)
+    uncached = AfpPredictor(model, cache_size=0)
+    first = cached.predict(scene, picks)
+    again = cached.predict(scene, picks)
+    plain = uncached.predict(scene, picks)
+    assert first.shape == (6,) and first.dtype == np.float64
+    assert np.array_equal(first, again) and np.array_equal(first, plain)
+    np.testing.assert_allclose(first, reference(model, scene, picks), rtol=1e-5, atol=1e-6)
+    p1 = cached.predict(place_scene, places)
+    assert np.array_equal(p1, uncached.predict(place_scene, places))
+    np.testing.assert_allclose(p1, reference(model, place_scene, places), rtol=1e-5, atol=1e-6)
+    assert not np.allclose(first, p1)  # pick and place of the same box differ
+    info = cached.cache_info()
+    assert (info.misses, info.hits, info.size) == (2, 16, 2)
+    assert uncached.cache_info().size == 0
+
+
+def test_predict_all_matches_predict(model):
+    scene = make_scene()
+    pred = AfpPredictor(model)
+    pose = scene.placements["a"]
+    table = pred.predict_all(scene, "a", pose)
+    assert table.shape == (2, 6)
+    flat = pred.predict(scene, [("a", pose, k, g) for k, g in ALL])
+    np.testing.assert_allclose(table.ravel(), flat, rtol=1e-6, atol=1e-7)
+    assert pred.cache_info().misses == 1
+
+
+def test_cache_is_bounded_lru(model):
+    scene = make_scene()
+    pred = AfpPredictor(model, cache_size=2)
+    poses = [Pose(0.5 + 0.05 * i, 0.0, 0.06) for i in range(3)]
+    sc = [scene.with_placements({**scene.placements, "a": p}) for p in poses]
+    for s, p in zip(sc, poses):
+        pred.predict(s, [("a", p, ActionKind.PICK, GraspType.TOP_X)])
+    assert pred.cache_info().size == 2 and pred.cache_info().misses == 3
+    pred.predict(sc[2], [("a", poses[2], ActionKind.PICK, GraspType.LEFT)])  # newest: hit
+    assert pred.cache_info().misses == 3
+    pred.predict(sc[0], [("a", poses[0], ActionKind.PICK, GraspType.LEFT)])  # evicted: miss
+    assert pred.cache_info().misses == 4
+    pred.clear_cache()
+    assert pred.cache_info() == predictor.CacheInfo(0, 0, 0, 2)
+
+
+def test_key_follows_geometry_not_order_or_noise(model):
+    scene = make_scene()
+    shuffled = dataclasses.replace(scene, surfaces=scene.surfaces[::-1])
+    assert configuration_key(scene) == configuration_key(shuffled)
+    pose = scene.placements["a"]
+    nudged = Pose(pose.x + 1e-9, pose.y, pose.z, pose.yaw)
+    pred = AfpPredictor(model)
+    assert pred.key(scene, "a", pose) == pred.key(shuffled, "a", nudged)
+    moved = scene.with_placements({**scene.placements, "b": Pose(0.4, -0.4, 0.1)})
+    assert configuration_key(moved) != configuration_key(scene)
+    bigger = dataclasses.replace(scene, boxes=(scene.boxes[0], Box("b", (0.05, 0.04, 0.08))))
+    assert configuration_key(bigger) != configuration_key(scene)
+    q = [("a", pose, ActionKind.PICK, GraspType.FRONT)]
+    pred.predict(scene, q)
+    pred.predict(shuffled, q)
+    pred.predict(moved, q)
+    assert (pred.cache_info().misses, pred.cache_info().hits) == (2, 1)
+
+
+def test_grasp_order_comes_from_the_checkpoint(model, tmp_path):
+    """A model trained with another one-hot order is queried by name, not by position."""
+    rev = dataclasses.replace(CFG, grasp_order=tuple(reversed(CFG.grasp_order)))
+    other = AFPNet(rev)
+    other.load_state_dict(model.state_dict())
+    other.eval()
+    path = checkpoint.save(other, tmp_path / "rev.pt")
+    scene = make_scene()
+    pose = scene.placements["a"]
+    pred = AfpPredictor(path)
+    got = pred.predict(scene, [("a", pose, ActionKind.PICK, GraspType.TOP_X)])[0]
+    x = torch.from_numpy(pred.images(scene, "a", pose))[None]
+    with torch.no_grad():
+        want = torch.sigmoid(other(x, torch.tensor([5]))).item()  # top_x is last in `rev`
+    assert got == pytest.approx(want, rel=1e-6)
+
+
+def test_errors_and_default_path(model, tmp_path, monkeypatch):
+    scene = make_scene()
+    pred = AfpPredictor(model)
+    with pytest.raises(InputError, match="no box named 'zz'"):
+        pred.predict(scene, [("zz", Pose(0, 0, 0), ActionKind.PICK, GraspType.TOP_X)])
+    assert len(pred.predict(scene, [])) == 0
+    with pytest.raises(InputError, match="not found"):
+        AfpPredictor(tmp_path / "missing.pt")
+    monkeypatch.setattr(predictor, "DEFAULT_WEIGHTS", tmp_path / "weights" / "afpnet-default.pt")
+    with pytest.raises(InputError, match="default AFP-Net weights are not installed"):
+        default_model_path()
+    with pytest.raises(InputError, match="not installed"):
+        AfpPredictor()
+    checkpoint.save(model, tmp_path / "weights" / "afpnet-default.pt")
+    assert default_model_path() == tmp_path / "weights" / "afpnet-default.pt"
+    p = AfpPredictor(None, threads=1)
+    before = torch.get_num_threads()
+    q = [("a", scene.placements["a"], ActionKind.PICK, GraspType.TOP_Y)]
+    np.testing.assert_array_equal(p.predict(scene, q), pred.predict(scene, q))
+    assert torch.get_num_threads() == before
