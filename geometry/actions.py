@@ -36,7 +36,13 @@ import numpy as np
 
 from geometry.grasp_types import GraspType
 from geometry.grasps import (
-    PREGRASP_DISTANCE, Grasp, _faces, box_matrix, grasp_candidates, graspable, invert,
+    PREGRASP_DISTANCE,
+    Grasp,
+    _faces,
+    box_matrix,
+    grasp_candidates,
+    graspable,
+    invert,
     pose_matrix,
 )
 from geometry.motion import DEFAULT_BUDGET, cartesian_path, plan_motion

@@ -30,7 +30,10 @@ import numpy as np
 
 from geometry.grasp_types import GraspType
 from geometry.robot import (
-    FINGER_HALF_THICKNESS, FINGERTIP_BEYOND_TCP, MAX_GRASP_WIDTH, p,
+    FINGER_HALF_THICKNESS,
+    FINGERTIP_BEYOND_TCP,
+    MAX_GRASP_WIDTH,
+    p,
 )
 from geometry.scene import Box, Pose
 
@@ -130,7 +133,7 @@ class Grasp:
         T = self.hand_matrix(box_pose)
         return T[:3, 3] - distance * T[:3, 2], matrix_quat(T[:3, :3])
 
-    def same_as(self, other: "Grasp") -> bool:
+    def same_as(self, other: Grasp) -> bool:
         return self.type == other.type and np.allclose(self.box_T_hand, other.box_T_hand,
                                                        atol=1e-9)
 

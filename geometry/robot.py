@@ -23,7 +23,8 @@ import contextlib
 import ctypes
 import os
 import sys
-from typing import TYPE_CHECKING, Iterator
+from collections.abc import Iterator
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -61,8 +62,8 @@ def stdout_silenced() -> Iterator[None]:
 
 
 with stdout_silenced():
-    import pybullet as p  # noqa: E402
-    import pybullet_data  # noqa: E402
+    import pybullet as p
+    import pybullet_data
 
 if TYPE_CHECKING:
     from geometry.world import World
@@ -164,8 +165,9 @@ class Panda:
         self.set_q(seed)
         kw = {}
         if null_space:
-            kw = dict(lowerLimits=_IK_LOWER, upperLimits=_IK_UPPER, jointRanges=_IK_RANGES,
-                      restPoses=[*np.asarray(seed).tolist(), FINGER_OPEN, FINGER_OPEN])
+            kw = {"lowerLimits": _IK_LOWER, "upperLimits": _IK_UPPER,
+                  "jointRanges": _IK_RANGES,
+                  "restPoses": [*np.asarray(seed).tolist(), FINGER_OPEN, FINGER_OPEN]}
         sol = p.calculateInverseKinematics(
             self.body, TCP_LINK, list(pos), list(quat), maxNumIterations=100,
             residualThreshold=1e-7, physicsClientId=self.client, **kw,
@@ -206,12 +208,12 @@ class Panda:
         return None
 
 
-def fk(world: "World", q) -> tuple[np.ndarray, np.ndarray]:
+def fk(world: World, q) -> tuple[np.ndarray, np.ndarray]:
     """Hand-frame pose (pos, quat xyzw) at joint values q (moves the world's arm to q)."""
     return world.robot.fk(q)
 
 
-def ik(world: "World", target_pos, target_quat, rng: np.random.Generator | None = None, *,
+def ik(world: World, target_pos, target_quat, rng: np.random.Generator | None = None, *,
        restarts: int = 6, seeds: list | None = None) -> np.ndarray | None:
     """See `Panda.ik`; collision is not checked here."""
     return world.robot.ik(target_pos, target_quat, rng, restarts=restarts, seeds=seeds)

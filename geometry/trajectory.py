@@ -158,7 +158,7 @@ def _points(world: World, q) -> np.ndarray:
 def _dense(world: World, qa, qb, res_m: float, res_rad: float) -> list[np.ndarray]:
     """States from qa (excluded) to qb (included) satisfying both resolutions."""
     qa, qb = np.asarray(qa, float), np.asarray(qb, float)
-    n = max(1, int(math.ceil(np.max(np.abs(qb - qa)) / res_rad)))
+    n = max(1, math.ceil(float(np.max(np.abs(qb - qa))) / res_rad))
     for _ in range(6):
         states = [qa + (qb - qa) * (k / n) for k in range(n + 1)]
         pts = [_points(world, s) for s in states]
@@ -166,7 +166,7 @@ def _dense(world: World, qa, qb, res_m: float, res_rad: float) -> list[np.ndarra
                    for k in range(n))
         if disp <= res_m:
             return states[1:]
-        n = int(math.ceil(n * disp / res_m)) + 1
+        n = math.ceil(n * disp / res_m) + 1
     return states[1:]
 
 
@@ -184,7 +184,10 @@ def _same_pose(a: Pose, b: Pose) -> bool:
     return d <= POSE_MATCH and quat_angle(qa, qb) <= math.radians(1.0)
 
 
-def recheck(scene: Scene, steps, trajectory, resolution=(0.01, math.radians(1.0)), *,
+RESOLUTION = (0.01, math.radians(1.0))
+
+
+def recheck(scene: Scene, steps, trajectory, resolution=RESOLUTION, *,
             held: tuple[str, Grasp] | None = None,
             tolerance: float = COLLISION_TOL) -> RecheckIssue | None:
     """First problem of `trajectory` (VerifyResult, JSON dict, or per-step segment lists)

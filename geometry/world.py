@@ -25,7 +25,12 @@ import numpy as np
 
 from geometry.grasps import Grasp, box_matrix, invert, matrix_pose, pose_matrix
 from geometry.robot import (
-    FINGER_LINKS, HAND_LINK, LINK_NAMES, Panda, p, stdout_silenced,
+    FINGER_LINKS,
+    HAND_LINK,
+    LINK_NAMES,
+    Panda,
+    p,
+    stdout_silenced,
 )
 from geometry.scene import Box, Pose, Scene, Surface
 
@@ -87,7 +92,7 @@ class World:
                 self.add_box(b, scene.placements[b.name])
 
     @classmethod
-    def from_scene(cls, scene: Scene, **kw) -> "World":
+    def from_scene(cls, scene: Scene, **kw) -> World:
         return cls(scene, **kw)
 
     # ---- building ------------------------------------------------------------------------
@@ -275,7 +280,7 @@ class World:
                 pass
             self.client = -1
 
-    def __enter__(self) -> "World":
+    def __enter__(self) -> World:  # noqa: PYI034
         return self
 
     def __exit__(self, *exc) -> None:
