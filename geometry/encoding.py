@@ -149,12 +149,22 @@ def _line_intervals(cub: _Cuboids, along_x: bool, across: np.ndarray
     return np.maximum(lo_u, lo_v), np.minimum(hi_u, hi_v)
 
 
+def _row_ranges(desc: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per solid, the index range [r0, r1) of the entries of the descending `desc` in [lo, hi]."""
+    asc = desc[::-1]
+    n = len(desc)
+    return (n - np.searchsorted(asc, hi.ravel(), "right"),
+            n - np.searchsorted(asc, lo.ravel(), "left"))
+
+
 def _side_pair(cub: _Cuboids, rows_z: np.ndarray, along_x: bool, across: np.ndarray,
                rng: tuple[float, float]) -> tuple[np.ndarray, np.ndarray]:
     """The two opposite side views along one horizontal axis, columns in `across` order.
 
     Returns (view from the low end looking toward +axis, view from the high end looking toward
     -axis), both (n_rows, n_cols); the caller flips columns where its convention says so.
+    A solid covers the rows whose z lies in its extent (a contiguous range), and on each of those
+    rows the same per-column value, so the image is a running max over row bands.
     """
     lo, hi = rng
     t_lo, t_hi = _line_intervals(cub, along_x, across)
@@ -162,10 +172,13 @@ def _side_pair(cub: _Cuboids, rows_z: np.ndarray, along_x: bool, across: np.ndar
     span = hi - lo
     from_low = np.where(seen, (hi - np.maximum(t_lo, lo)) / span, 0.0)    # entry from the low end
     from_high = np.where(seen, (np.minimum(t_hi, hi) - lo) / span, 0.0)   # entry from the high end
-    in_rows = ((rows_z[None, :] >= cub.z0) & (rows_z[None, :] <= cub.z1)).astype(np.float64)
-    # image[r, c] = max over solids k of in_rows[k, r] * value[k, c]
-    img_low = np.max(in_rows[:, :, None] * from_low[:, None, :], axis=0, initial=0.0)
-    img_high = np.max(in_rows[:, :, None] * from_high[:, None, :], axis=0, initial=0.0)
+    r0, r1 = _row_ranges(rows_z, cub.z0, cub.z1)
+    img_low = np.zeros((len(rows_z), len(across)))
+    img_high = np.zeros((len(rows_z), len(across)))
+    for k in np.flatnonzero((r0 < r1) & seen.any(axis=1)):
+        band = slice(r0[k], r1[k])
+        np.maximum(img_low[band], from_low[k], out=img_low[band])
+        np.maximum(img_high[band], from_high[k], out=img_high[band])
     return img_low, img_high
 
 
@@ -173,16 +186,27 @@ def _top(cub: _Cuboids, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     """Top view: per pixel, the highest (clipped) top over the footprints holding its centre.
 
     Each image row is a line along y at one x, which meets a footprint in one interval, so a
-    pixel is inside a footprint iff its y lies in that row's interval.
+    pixel is inside a footprint iff its y lies in that row's interval. Each solid is drawn into
+    the block of rows and columns its footprint spans.
     """
     zlo, zhi = WORKSPACE.z
     t_lo, t_hi = _line_intervals(cub, False, xs)            # (K, rows): y interval per row
-    seen = (cub.z1 >= zlo) & (cub.z0 <= zhi)                # (K, 1)
-    value = np.where(seen, (np.minimum(cub.z1, zhi) - zlo) / (zhi - zlo), 0.0)
-    row_value = np.where(t_lo <= t_hi, value, 0.0)          # (K, rows)
-    y = ys[None, None, :]
-    inside = (y >= t_lo[:, :, None]) & (y <= t_hi[:, :, None])
-    return np.max(np.where(inside, row_value[:, :, None], 0.0), axis=0, initial=0.0)
+    hit = t_lo <= t_hi
+    seen = ((cub.z1 >= zlo) & (cub.z0 <= zhi)).ravel()
+    value = (np.minimum(cub.z1, zhi) - zlo).ravel() / (zhi - zlo)
+    img = np.zeros((len(xs), len(ys)))
+    for k in np.flatnonzero(seen & hit.any(axis=1)):
+        rows = np.flatnonzero(hit[k])                       # contiguous: the footprint is convex
+        a, b = rows[0], rows[-1] + 1
+        lo_k, hi_k = t_lo[k, a:b, None], t_hi[k, a:b, None]
+        c0, c1 = _row_ranges(ys, lo_k.min(), hi_k.max())
+        c0, c1 = int(c0[0]), int(c1[0])
+        if c0 >= c1:
+            continue
+        y = ys[None, c0:c1]
+        block = img[a:b, c0:c1]
+        np.maximum(block, np.where((y >= lo_k) & (y <= hi_k), value[k], 0.0), out=block)
+    return img
 
 
 def _views(cub: _Cuboids, size: int) -> np.ndarray:
