@@ -267,7 +267,8 @@ class _Parser:
                 pending.append((tok, i))
                 self.i = i + 1
             else:
-                self.fail(f"expected a {what}, '-' or ')', found {self.found(i)}")
+                article = "an" if what[0] in "aeiou" else "a"
+                self.fail(f"expected {article} {what}, '-' or ')', found {self.found(i)}")
         for n, j in pending:
             loc = self.loc(j)
             result.append(TypedName(n, ("object",), loc, loc))
@@ -508,7 +509,7 @@ class _Parser:
                              f"supported", hi)
         if head == "preference":
             self.unsupported("preferences are not supported", hi)
-        if head in ("at", "over") and t[hi + 1] in ("start", "end", "all"):
+        if head in ("at", "over") and t[hi + 1] in ("start", "end", "all") and t[hi + 2] == "(":
             self.unsupported(f"temporal condition '({head} {t[hi + 1]} ...)' (durative "
                              f"actions) is not supported", hi)
         return self.atom_rest(o)
@@ -585,7 +586,7 @@ class _Parser:
         if head in ("decrease", "assign", "scale-up", "scale-down"):
             self.unsupported(f"numeric effect '({head} ...)': only '(increase (total-cost) N)' "
                              f"is supported", hi)
-        if head in ("at", "over") and t[hi + 1] in ("start", "end", "all"):
+        if head in ("at", "over") and t[hi + 1] in ("start", "end", "all") and t[hi + 2] == "(":
             self.unsupported(f"temporal effect '({head} {t[hi + 1]} ...)' (durative actions) "
                              f"is not supported", hi)
         if head in ("or", "imply", "exists", "="):
