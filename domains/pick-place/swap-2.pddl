@@ -2,6 +2,6 @@
 ; the table swap poses; both goal poses are occupied, so a spare pose is needed in between.
 (define (problem swap-2)
   (:domain pick-place)
-  (:objects red green - box  left front spare-1 spare-2 - pose)
-  (:init (handempty) (at red left) (at green front))
-  (:goal (and (at red front) (at green left))))
+  (:objects red green - box  on-left table-front spare-1 spare-2 - pose)
+  (:init (handempty) (at red on-left) (at green table-front))
+  (:goal (and (at red table-front) (at green on-left))))

@@ -14,7 +14,7 @@ boxes:
     size: [0.045, 0.045, 0.08]
     color: [0.1, 0.75, 0.1]
 poses:
-  left: {surface: plate-left, x: 0.35, y: 0.35}
-  front: {surface: table, x: 0.35, y: -0.05}
+  on-left: {surface: plate-left, x: 0.35, y: 0.35}
+  table-front: {surface: table, x: 0.35, y: -0.05}
   spare-1: {surface: table, x: 0.5, y: 0.15}
   spare-2: {surface: table, x: 0.25, y: -0.3}

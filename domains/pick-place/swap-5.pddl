@@ -4,8 +4,8 @@
 (define (problem swap-5)
   (:domain pick-place)
   (:objects red green blue magenta orange - box
-            left high right-top right-under front spare-1 spare-2 spare-3 - pose)
-  (:init (handempty) (at red left) (at orange high) (at blue right-top) (at magenta right-under)
-         (at green front))
-  (:goal (and (at red high) (at orange left) (at green right-top) (at blue right-under)
-              (at magenta front))))
+            on-left on-high on-right under-right table-front spare-1 spare-2 spare-3 - pose)
+  (:init (handempty) (at red on-left) (at orange on-high) (at blue on-right) (at magenta under-right)
+         (at green table-front))
+  (:goal (and (at red on-high) (at orange on-left) (at green on-right) (at blue under-right)
+              (at magenta table-front))))

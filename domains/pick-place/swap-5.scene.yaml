@@ -29,11 +29,11 @@ boxes:
     size: [0.055, 0.055, 0.07]
     color: [0.95, 0.55, 0.1]
 poses:
-  left: {surface: plate-left, x: 0.35, y: 0.35}
-  high: {surface: plate-high, x: 0.6, y: 0.05}
-  right-top: {surface: plate-right, x: 0.4, y: -0.35}
-  right-under: {surface: table, x: 0.4, y: -0.35}
-  front: {surface: table, x: 0.3, y: -0.05}
+  on-left: {surface: plate-left, x: 0.35, y: 0.35}
+  on-high: {surface: plate-high, x: 0.6, y: 0.05}
+  on-right: {surface: plate-right, x: 0.4, y: -0.35}
+  under-right: {surface: table, x: 0.4, y: -0.35}
+  table-front: {surface: table, x: 0.3, y: -0.05}
   spare-1: {surface: table, x: 0.5, y: 0.15}
   spare-2: {surface: table, x: 0.25, y: 0.2}
   spare-3: {surface: table, x: 0.55, y: -0.12}

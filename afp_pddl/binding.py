@@ -1,0 +1,175 @@
+"""The domain binding (`bridge.yaml`): which PDDL symbols are picks, places, boxes, poses, grasps.
+
+A user writes one per domain, no Python::
+
+    actions:
+      pick:  {kind: pick,  object: ?b, grasp: ?g, pose: ?p}
+      place: {kind: place, object: ?b, grasp: ?g, pose: ?p}
+    located: {predicate: at, object: 1, pose: 2}       # (at ?b ?p): argument positions, 1-based
+    holding: {predicate: holding, object: 1, grasp: 2}
+    grasps: {top-x: top_x, top-y: top_y, front: front, rear: rear, left: left, right: right}
+
+`load_binding(path, domain)` reads it and checks it against the parsed domain: every action
+named exists, its `object`/`grasp`/`pose` are parameters of that action, the predicates exist
+and the positions are within their arity, and every grasp maps to one of the six grasp types.
+Any other action schema of the domain is geometrically a no-op (say, a `move-base` the bridge
+does not model). Errors are InputErrors located at `file:line:col` with the key path.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from afp_pddl.errors import InputError, Location
+from afp_pddl.pddl.ast import Action, Domain
+from geometry.grasp_types import ActionKind, GraspType
+from geometry.scene_file import _compose, _Node, _Reader
+
+
+@dataclass(frozen=True)
+class ActionBinding:
+    """One action schema that moves a box: its kind and the positions (0-based) of the box, the
+    grasp and the pose among its parameters."""
+
+    schema: str
+    kind: ActionKind
+    object_arg: int
+    grasp_arg: int
+    pose_arg: int
+
+
+@dataclass(frozen=True)
+class PredicateBinding:
+    """A predicate and the positions (0-based) of its box and its pose or grasp argument."""
+
+    predicate: str
+    object_arg: int
+    other_arg: int
+
+
+@dataclass(frozen=True)
+class Binding:
+    actions: dict[str, ActionBinding]
+    located: PredicateBinding
+    holding: PredicateBinding
+    grasps: dict[str, GraspType]
+    source: str | None = None
+
+    def action(self, schema: str) -> ActionBinding | None:
+        return self.actions.get(schema)
+
+    def box_type(self, domain: Domain) -> tuple[str, ...]:
+        """The PDDL type(s) of the box parameter of the bound actions."""
+        return _param_types(domain, self.actions, "object_arg")
+
+    def pose_type(self, domain: Domain) -> tuple[str, ...]:
+        return _param_types(domain, self.actions, "pose_arg")
+
+    def grasp_type(self, domain: Domain) -> tuple[str, ...]:
+        return _param_types(domain, self.actions, "grasp_arg")
+
+
+def _param_types(domain: Domain, actions: dict[str, ActionBinding], attr: str) -> tuple[str, ...]:
+    types: list[str] = []
+    by_name = {a.name: a for a in domain.actions}
+    for ab in actions.values():
+        for t in by_name[ab.schema].params[getattr(ab, attr)].types:
+            if t not in types:
+                types.append(t)
+    return tuple(types)
+
+
+_ACTION_KEYS = ("kind", "object", "grasp", "pose")
+
+
+def load_binding(path: str | Path, domain: Domain) -> Binding:
+    """Read and check a `bridge.yaml` against `domain`."""
+    path = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError("bridge file not found (a domain's binding: bridge.yaml next to the "
+                         "domain file, or --bridge FILE)", Location(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read bridge file: {exc}", Location(path)) from None
+    return binding_from_text(text, domain, source=path)
+
+
+def binding_from_text(text: str, domain: Domain, source: str | None = None) -> Binding:
+    root = _compose(text, source)
+    r = _Reader(source)
+    if root is None:
+        raise InputError("empty bridge file; expected the keys actions, located, holding, grasps",
+                         Location(source, 1, 1))
+    top = r.mapping(root, "", allowed=("actions", "located", "holding", "grasps"),
+                    required=("actions", "located", "holding", "grasps"))
+    schemas = {a.name: a for a in domain.actions}
+    predicates = {p.name: p for p in domain.predicates}
+
+    actions: dict[str, ActionBinding] = {}
+    for name, (knode, vnode) in r.mapping(top["actions"][1], "actions").items():
+        path = f"actions.{name}"
+        schema = schemas.get(name.lower())
+        if schema is None:
+            raise r.error(knode, path, f"the domain has no action {name!r}; its actions: "
+                                       f"{', '.join(schemas) or 'none'}")
+        entries = r.mapping(vnode, path, allowed=_ACTION_KEYS, required=_ACTION_KEYS)
+        kind_node = entries["kind"][1]
+        kind_name = r.name(kind_node, f"{path}.kind").lower()
+        if kind_name not in ("pick", "place"):
+            raise r.error(kind_node, f"{path}.kind", f"expected pick or place, got {kind_name!r}")
+        args = [_param_index(r, schema, entries[k][1], f"{path}.{k}")
+                for k in ("object", "grasp", "pose")]
+        actions[schema.name] = ActionBinding(schema.name, ActionKind(kind_name), *args)
+    if not any(a.kind is ActionKind.PICK for a in actions.values()) or \
+            not any(a.kind is ActionKind.PLACE for a in actions.values()):
+        raise r.error(top["actions"][1], "actions", "expected at least one pick and one place "
+                                                    "action")
+
+    located = _predicate(r, top["located"][1], "located", ("object", "pose"), predicates)
+    holding = _predicate(r, top["holding"][1], "holding", ("object", "grasp"), predicates)
+
+    grasps: dict[str, GraspType] = {}
+    for name, (knode, vnode) in r.mapping(top["grasps"][1], "grasps").items():
+        value = r.name(vnode, f"grasps.{name}")
+        try:
+            grasps[name.lower()] = GraspType.parse(value)
+        except ValueError as exc:
+            raise r.error(vnode, f"grasps.{name}", str(exc)) from None
+    if not grasps:
+        raise r.error(top["grasps"][1], "grasps", "expected at least one grasp name")
+    return Binding(actions, located, holding, grasps, source)
+
+
+def _param_index(r: _Reader, schema: Action, node: _Node, path: str) -> int:
+    name = r.name(node, path).lower()
+    names = [p.name for p in schema.params]
+    if not name.startswith("?"):
+        name = "?" + name
+    if name not in names:
+        raise r.error(node, path, f"action {schema.name!r} has no parameter {name!r}; its "
+                                  f"parameters: {' '.join(names) or 'none'}")
+    return names.index(name)
+
+
+def _predicate(r: _Reader, node: _Node, path: str, roles: tuple[str, str],
+               predicates: dict) -> PredicateBinding:
+    entries = r.mapping(node, path, allowed=("predicate", *roles),
+                        required=("predicate", *roles))
+    pnode = entries["predicate"][1]
+    pname = r.name(pnode, f"{path}.predicate").lower()
+    decl = predicates.get(pname)
+    if decl is None:
+        raise r.error(pnode, f"{path}.predicate", f"the domain has no predicate {pname!r}; its "
+                                                  f"predicates: {', '.join(predicates)}")
+    arity = len(decl.params)
+    positions = []
+    for role in roles:
+        vnode = entries[role][1]
+        v = vnode.value
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= arity:
+            raise r.error(vnode, f"{path}.{role}", f"expected an argument position 1..{arity} "
+                                                   f"of ({pname} ...), got {v!r}")
+        positions.append(v - 1)
+    return PredicateBinding(pname, positions[0], positions[1])

@@ -1,0 +1,167 @@
+"""Feasibility predictors: how likely a ground pick/place is to be geometrically feasible.
+
+The TAMP search asks `predict(state, ops)` once per expansion, for all children at once, and
+orders its queue by (cost, -p). Three predictors share the interface:
+
+- `none`: always 1, the paper's baseline (the search then knows no geometry until it verifies).
+- `oracle`: asks the geometric action check itself (`check_pick` / `check_place` from the home
+  configuration, the held box with the nominal grasp of its type). An upper bound on what a
+  classifier can give, and a test tool; its checks are counted apart from motion planning.
+- `afpnet`: AFP-Net (the packaged default weights or `--model`), through `learn.predictor`.
+
+Operators that move no box (not bound in bridge.yaml) get p = 1. Predictors never drop a node:
+a low p only delays it, so the search stays complete.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, Sequence
+
+import numpy as np
+
+from afp_pddl.errors import InputError
+from afp_pddl.task import Operator
+from geometry.grasp_types import ActionKind
+
+if TYPE_CHECKING:
+    from afp_pddl.bridge import Bridge, Config
+
+
+class FeasibilityPredictor(Protocol):
+    name: str
+
+    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+        """Probabilities in [0, 1], one per operator applicable in `state`."""
+
+
+@dataclass
+class PredictorStats:
+    calls: int = 0
+    queries: int = 0
+    time: float = 0.0
+    geometric_checks: int = 0  # oracle only
+
+
+class NonePredictor:
+    """p = 1 for every action: the search without a feasibility heuristic."""
+
+    name = "none"
+
+    def __init__(self) -> None:
+        self.stats = PredictorStats()
+
+    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+        self.stats.calls += 1
+        self.stats.queries += len(ops)
+        return np.ones(len(ops))
+
+
+class OraclePredictor:
+    """p in {0, 1} from the real geometric check of the single action (see module doc)."""
+
+    name = "oracle"
+
+    def __init__(self, bridge: "Bridge", *, seed: int = 0, budget: float | None = None):
+        from geometry.world import World  # heavy import only when used
+
+        self.bridge = bridge
+        self.seed = seed
+        self.budget = budget
+        self.stats = PredictorStats()
+        self._world = World(bridge.scene.with_placements({}))
+        self._cache: dict[tuple["Config", int], float] = {}
+
+    def close(self) -> None:
+        self._world.close()
+
+    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+        t0 = time.perf_counter()
+        self.stats.calls += 1
+        self.stats.queries += len(ops)
+        config = self.bridge.config(state)
+        out = np.ones(len(ops))
+        for i, op in enumerate(ops):
+            key = (config, op.index)
+            p = self._cache.get(key)
+            if p is None:
+                p = self._check(config, op)
+                self._cache[key] = p
+            out[i] = p
+        self.stats.time += time.perf_counter() - t0
+        return out
+
+    def _check(self, config: "Config", op: Operator) -> float:
+        from geometry.actions import check_pick, check_place
+        from geometry.grasps import nominal_grasp
+        from geometry.robot import HOME_Q
+
+        step = self.bridge.step(op)
+        if step is None:
+            return 1.0
+        world = self._world
+        world.reset(self.bridge.scene_for(config))
+        world.set_q(HOME_Q)
+        kw = {"seed": self.seed} if self.budget is None else {"seed": self.seed,
+                                                              "budget": self.budget}
+        self.stats.geometric_checks += 1
+        if step.kind is ActionKind.PICK:
+            res = check_pick(world, step.box, step.grasp, HOME_Q, **kw)
+        else:
+            box = self.bridge.scene.box(step.box)
+            grasp = nominal_grasp(box, step.pose, step.grasp)
+            world.attach_new(box, grasp)
+            res = check_place(world, step.box, grasp, step.pose, HOME_Q, **kw)
+        return 1.0 if res.feasible else 0.0
+
+
+class AfpNetPredictor:
+    """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per scene/box/pose)."""
+
+    name = "afpnet"
+
+    def __init__(self, bridge: "Bridge", model: str | None = None, *, threads: int | None = None):
+        try:
+            from learn.predictor import AfpPredictor, default_model_path
+        except ImportError as exc:  # pragma: no cover - learn is part of the distribution
+            raise InputError(f"AFP-Net is unavailable: {exc}") from None
+        self.bridge = bridge
+        path = model if model is not None else default_model_path()
+        kw = {} if threads is None else {"threads": threads}
+        self.model = AfpPredictor(path, **kw)
+        self.stats = PredictorStats()
+
+    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+        t0 = time.perf_counter()
+        self.stats.calls += 1
+        self.stats.queries += len(ops)
+        out = np.ones(len(ops))
+        scene = self.bridge.scene_for(state)
+        queries, where = [], []
+        for i, op in enumerate(ops):
+            step = self.bridge.step(op)
+            if step is None:
+                continue
+            queries.append((step.box, step.pose, step.kind, step.grasp))
+            where.append(i)
+        if queries:
+            out[where] = self.model.predict(scene, queries)
+        self.stats.time += time.perf_counter() - t0
+        return out
+
+
+PREDICTORS = ("none", "oracle", "afpnet")
+
+
+def make_predictor(name: str, bridge: "Bridge | None", *, seed: int = 0,
+                   model: str | None = None) -> FeasibilityPredictor:
+    if name == "none":
+        return NonePredictor()
+    if bridge is None:
+        raise InputError(f"--predictor {name} needs a scene: the problem has no scene file")
+    if name == "oracle":
+        return OraclePredictor(bridge, seed=seed)
+    if name == "afpnet":
+        return AfpNetPredictor(bridge, model)
+    raise InputError(f"unknown predictor {name!r}; expected one of {', '.join(PREDICTORS)}")

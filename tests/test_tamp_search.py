@@ -1,0 +1,136 @@
+"""The TAMP search on a scripted verifier: pruning, completeness, termination, statistics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from afp_pddl.feasibility import NonePredictor
+from afp_pddl.grounding import ground
+from afp_pddl.pddl.checks import load
+from afp_pddl.search.engine import SearchStatus
+from afp_pddl.tamp import TampConfig, Verdict, plan_tamp
+
+DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
+
+
+def _task(name: str):
+    d, p = load(DOMAINS / "domain.pddl", DOMAINS / f"{name}.pddl")
+    return ground(d, p)
+
+
+class ScriptedVerifier:
+    """Rejects any plan containing a step whose label matches a rule; records every call."""
+
+    def __init__(self, infeasible):
+        self.infeasible = infeasible  # predicate on an operator label
+        self.calls: list[list[str]] = []
+
+    def verify(self, plan):
+        labels = [op.label for op in plan]
+        self.calls.append(labels)
+        for k, lab in enumerate(labels):
+            if self.infeasible(lab):
+                return Verdict(False, k, "no_ik", lab, motion_calls=k + 1, infeasible_motions=1)
+        return Verdict(True, motion_calls=len(plan))
+
+
+class FavourPredictor(NonePredictor):
+    """A predictor that gives p = 0.9 to labels containing `word` and 0.1 to the others."""
+
+    def __init__(self, word):
+        super().__init__()
+        self.word = word
+
+    def predict(self, state, ops):
+        return np.array([0.9 if self.word in op.label else 0.1 for op in ops])
+
+
+def test_feasible_plan_found_directly():
+    task = _task("reorder-2")
+    ver = ScriptedVerifier(lambda lab: False)
+    res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0))
+    assert res.solved
+    assert len(res.plan) == 4  # pick, place, pick, place
+    assert res.stats.infeasible_task_plans == 0
+    assert len(ver.calls) == 1
+    # the plan reaches the goal symbolically
+    state = task.init
+    for op in res.plan:
+        assert op.is_applicable(state)
+        state = task.apply(state, op)
+    assert task.is_goal(state)
+
+
+def test_pruned_subtree_never_verified_again_and_feasible_plan_found():
+    task = _task("reorder-2")
+    # Any top grasp is infeasible: a plan using one fails at that step.
+    ver = ScriptedVerifier(lambda lab: "top-" in lab)
+    res = plan_tamp(task, FavourPredictor("top-"), ver, TampConfig(seed=1))
+    assert res.solved
+    assert all("top-" not in op.label for op in res.plan)
+    assert res.stats.infeasible_task_plans == len(ver.calls) - 1 >= 1
+    # After a failure at step k, no later plan starts with the same k+1 steps.
+    for i, failed in enumerate(ver.calls[:-1]):
+        k = next(j for j, lab in enumerate(failed) if "top-" in lab)
+        prefix = failed[: k + 1]
+        for later in ver.calls[i + 1:]:
+            assert later[: k + 1] != prefix
+
+
+def test_only_infeasible_plans_ends_with_no_plan():
+    task = _task("swap-2")
+    # Nothing can ever be placed at the goal pose of red: every plan fails.
+    ver = ScriptedVerifier(lambda lab: lab.startswith("(place red") and "table-front" in lab)
+    res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0, time_limit=120))
+    assert res.status is SearchStatus.UNSOLVABLE
+    assert res.plan is None
+    assert res.stats.infeasible_task_plans == len(ver.calls) >= 1
+
+
+def test_same_seed_same_search():
+    task = _task("reorder-2")
+    runs = []
+    for _ in range(2):
+        ver = ScriptedVerifier(lambda lab: "front" in lab)
+        res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=7))
+        runs.append(([op.label for op in res.plan], ver.calls, res.stats.expanded_nodes))
+    assert runs[0] == runs[1]
+
+
+def test_prediction_orders_children():
+    """With a good predictor the first task plan avoids what it predicts infeasible."""
+    task = _task("reorder-2")
+    ver = ScriptedVerifier(lambda lab: "top-" in lab)
+    res = plan_tamp(task, FavourPredictor("right"), ver, TampConfig(seed=3))
+    assert res.solved and res.stats.infeasible_task_plans == 0
+
+
+@pytest.mark.parametrize("w_goal", [2.0, 3.0])
+def test_weights_change_nothing_about_correctness(w_goal):
+    task = _task("swap-2")
+    ver = ScriptedVerifier(lambda lab: False)
+    res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0, w_goal=w_goal))
+    assert res.solved and len(res.plan) == 6  # swap needs a spare pose: 3 pick/place pairs
+
+
+def test_remembered_failures_save_task_plans_and_keep_the_answer():
+    task = _task("reorder-2")
+    counts = []
+    for remember in (False, True):
+        ver = ScriptedVerifier(lambda lab: "top-" in lab or "rear" in lab)
+        res = plan_tamp(task, FavourPredictor("top-"), ver,
+                        TampConfig(seed=2, remember_failures=remember))
+        assert res.solved
+        assert all("top-" not in op.label and "rear" not in op.label for op in res.plan)
+        counts.append(res.stats.infeasible_task_plans)
+    assert counts[1] <= counts[0]
+
+
+def test_time_limit_reported():
+    task = _task("swap-2")
+    ver = ScriptedVerifier(lambda lab: lab.startswith("(place red") and "table-front" in lab)
+    res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0, time_limit=0.0))
+    assert res.status is SearchStatus.TIME_LIMIT
