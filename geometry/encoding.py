@@ -42,7 +42,9 @@ a box top at height h gives (h + 0.1) / 1.2 in the top view; a box whose -x face
 (1 - a) / 2 in the front view. The table is included like any other surface: in the top view it
 is a constant floor of 1/12 over its footprint, in the side views a band two pixel rows high (at
 64 x 64) with value 1 where it reaches the near face. Surfaces float (shelves, trays), so a box
-under a shelf is hidden in the top view but shown from the sides.
+under a shelf is hidden in the top view but shown from the sides. Because a pixel samples the
+ray through its centre, a slab thinner than a pixel (1.875 cm in z at 64 x 64) can fall between
+two rows and not show in the side views; `afp-pddl scene check` warns about such surfaces.
 
 Masks (`object_masks`) are the same five views of one box alone at a given pose, with the same
 depth values (not just 0/1), so the box's size, height and position are all visible in every mask

@@ -24,8 +24,11 @@ sections are read, `validate_placements` checks that no two placed boxes interse
 cuts into a surface, and that every placed box rests on a surface top (or on another box).
 Graspability (a side wider than the gripper) is not checked here: that is the grasp module's.
 
-Public API: `load_scene(path)`, `scene_from_dict(data, source=None)`, `save_scene(scene, path)`
-(a round trip gives an equal scene), `scene_to_text(scene)`, `validate_placements(scene)`.
+Public API: `load_scene(path)`, `scene_from_text(text, source=None)`, `scene_from_dict(data,
+source=None)`, `save_scene(scene, path)` (a round trip gives an equal scene), `scene_to_text(
+scene)`, `validate_placements(scene) -> list[PlacementProblem]`, `color_label(rgba)`.
+The located-YAML reader below (`_compose`, `_Node`, `_Reader`) also reads `bridge.yaml` files
+(`afp_pddl.binding`), so its behaviour is shared: keep it stable.
 """
 
 from __future__ import annotations
@@ -374,6 +377,9 @@ class PlacementProblem:
     kind: str
     other: str | None
     message: str
+
+    def __str__(self) -> str:
+        return self.message
 
 
 @dataclass(frozen=True)
