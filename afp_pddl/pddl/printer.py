@@ -44,16 +44,11 @@ def print_domain(domain: Domain) -> str:
     if domain.requirements:
         out.append(f"  (:requirements {' '.join(domain.requirements)})")
     if domain.types:
-        items: list[tuple[str, tuple[str, ...]]] = []
-        roots: list[str] = []
-        for decl in domain.types:
-            if not decl.parents:
-                roots.append(decl.name)
-            items.extend((decl.name, (p,)) for p in decl.parents)
-        groups = _typed_groups(items, force_types=bool(roots))
-        if roots:
-            groups.append(" ".join(roots))
-        out.append(_section(":types", groups))
+        # The root `object` (parents ()) prints as `object - object`, which reads back as the
+        # root and keeps the declaration order.
+        items = [(decl.name, (p,)) for decl in domain.types for p in decl.parents or ("object",)]
+        has_root = any(not decl.parents for decl in domain.types)
+        out.append(_section(":types", _typed_groups(items, force_types=has_root)))
     if domain.constants:
         out.append(_section(":constants", _typed_groups(
             [(n.name, n.types) for n in domain.constants], False)))
