@@ -15,6 +15,7 @@ no pickles) whose members, in this fixed order, are:
     item_kind       int8  (M,)   0 pick (box at its current pose), 1 place (box at a target)
     item_placement  int8  (M,)   target's placement type (`learn.scene_sampler.PLACEMENT_ORDER`
                                  index), -1 for a pick item
+    item_pose       float32 (M, 4)  the box pose the masks show: x, y, z, yaw
     scene_seeds     int64 (S,)   every scene of the shard (also those without labels)
     meta            uint8 (B,)   UTF-8 JSON: format version, dataset seed, shard index, n_boxes,
                                  image size, first scene index
@@ -55,6 +56,7 @@ MEMBERS: dict[str, tuple[str, int]] = {
     "item_box": ("int8", 1),
     "item_kind": ("int8", 1),
     "item_placement": ("int8", 1),
+    "item_pose": ("float32", 2),
     "scene_seeds": ("int64", 1),
     "meta": ("uint8", 1),
 }
@@ -67,7 +69,8 @@ class LabelledSet:
     images: uint8 (M, 10, H, W), one per (scene, box, pose) item, float = x / 255; item: int32
     (K,) index into images per labelled action; action: int8 (K,) 0..11; label: uint8 (K,);
     reason: int8 (K,) index into `reasons` (-1 for feasible); item_scene: int64 (M,) scene seed
-    of each item. The extra per-item arrays (box index, pick/place, placement type) are kept too.
+    of each item. The extra per-item arrays (box index, pick/place, placement type, box pose)
+    are kept too.
     """
 
     images: np.ndarray
@@ -81,6 +84,7 @@ class LabelledSet:
     item_box: np.ndarray | None = None
     item_kind: np.ndarray | None = None
     item_placement: np.ndarray | None = None
+    item_pose: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.item.shape[0])
@@ -157,6 +161,7 @@ def shard_arrays(parts: list[ShardPart], meta: dict) -> dict[str, np.ndarray]:
         "item_box": cat([p.item_box for p in parts]).astype(np.int8),
         "item_kind": cat([p.item_kind for p in parts]).astype(np.int8),
         "item_placement": cat([p.item_placement for p in parts]).astype(np.int8),
+        "item_pose": cat([p.item_pose for p in parts]).astype(np.float32).reshape(-1, 4),
         "scene_seeds": np.array([p.scene_seed for p in parts], np.int64),
         "meta": np.frombuffer(json.dumps(meta, sort_keys=True).encode("utf-8"), np.uint8),
     }
@@ -194,7 +199,7 @@ def read_shard(path: Path) -> dict[str, np.ndarray]:
         if data[name].shape[0] != k:
             raise InputError(f"has {data[name].shape[0]} entries, expected {k} (one per label)",
                              loc, key=name)
-    for name in ("item_scene", "item_box", "item_kind", "item_placement"):
+    for name in ("item_scene", "item_box", "item_kind", "item_placement", "item_pose"):
         if data[name].shape[0] != m:
             raise InputError(f"has {data[name].shape[0]} entries, expected {m} (one per image)",
                              loc, key=name)
@@ -265,7 +270,7 @@ def load(directory, allow_partial: bool = False) -> LabelledSet:
         action=cat("action"), label=cat("label"), reason=np.concatenate(labels_reason),
         reasons=reasons, item_scene=cat("item_scene"), manifest=manifest,
         item_box=cat("item_box"), item_kind=cat("item_kind"),
-        item_placement=cat("item_placement"))
+        item_placement=cat("item_placement"), item_pose=cat("item_pose"))
 
 
 # ---------------------------------------------------------------- summaries

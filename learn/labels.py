@@ -80,7 +80,8 @@ class ShardPart:
 
     images: uint8 (m, 10, H, W), float value = x / 255; item_box / item_kind / item_placement:
     per image, the box's index in `scene.boxes`, ITEM_PICK or ITEM_PLACE, and the placement type
-    (index into PLACEMENT_ORDER; -1 for a pick item). Per label: item (index into images), action
+    (index into PLACEMENT_ORDER; -1 for a pick item); item_pose: float32 (m, 4) the box pose
+    shown in the masks (x, y, z, yaw). Per label: item (index into images), action
     (`action_index`), label (1 feasible), reason ("" when feasible), check_seconds.
     """
 
@@ -90,6 +91,7 @@ class ShardPart:
     item_box: np.ndarray
     item_kind: np.ndarray
     item_placement: np.ndarray
+    item_pose: np.ndarray
     item: np.ndarray
     action: np.ndarray
     label: np.ndarray
@@ -156,7 +158,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
     try:
         scene = sample_scene(seed, n_boxes)
         checker.begin_scene(scene)
-        images, ibox, ikind, iplace = [], [], [], []
+        images, ibox, ikind, iplace, ipose = [], [], [], [], []
         item, action, label, reason, secs = [], [], [], [], []
 
         def add_label(kind: ActionKind, g: GraspType, outcome: CheckOutcome, dt: float) -> None:
@@ -170,6 +172,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             pose = scene.placements[box.name]
             images.append(to_uint8(encode(scene, box.name, pose, image_size)))
             ibox.append(bi), ikind.append(ITEM_PICK), iplace.append(-1)
+            ipose.append((pose.x, pose.y, pose.z, pose.yaw))
             for g in GRASP_ORDER:
                 if not checker.graspable(box, pose, g):
                     continue
@@ -181,6 +184,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
                 images.append(to_uint8(encode(rest, box.name, target, image_size)))
                 ibox.append(bi), ikind.append(ITEM_PLACE)
                 iplace.append(PLACEMENT_ORDER.index(ptype))
+                ipose.append((target.x, target.y, target.z, target.yaw))
                 for g in GRASP_ORDER:
                     if not checker.graspable(box, target, g):
                         continue
@@ -193,7 +197,9 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             images=np.stack(images) if images else np.zeros((0, 10, image_size, image_size),
                                                             np.uint8),
             item_box=np.asarray(ibox, np.int8), item_kind=np.asarray(ikind, np.int8),
-            item_placement=np.asarray(iplace, np.int8), item=np.asarray(item, np.int32),
+            item_placement=np.asarray(iplace, np.int8),
+            item_pose=np.asarray(ipose, np.float32).reshape(-1, 4),
+            item=np.asarray(item, np.int32),
             action=np.asarray(action, np.int8), label=np.asarray(label, np.uint8),
             reason=reason, check_seconds=np.asarray(secs, np.float32),
             seconds=time.perf_counter() - t0)
@@ -203,8 +209,8 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
 
 
 def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64) -> list[ShardPart]:
-    """Label several scenes with one checker (one World, built once and reused): the task
-    function that the local and Ray backends run."""
+    """Label several scenes with one checker: the task function that the local and Ray
+    backends run."""
     checker = GeometryChecker()
     try:
         return [label_scene(s, n_boxes, image_size, checker) for s in seeds]
@@ -214,19 +220,29 @@ def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64) -> lis
 
 class GeometryChecker:
     """The real checks: `geometry.actions.check_pick` / `check_place` from `HOME_Q` in a
-    `geometry.world.World` that is built once and updated scene by scene when possible."""
+    `geometry.world.World` of the scene.
 
-    def __init__(self) -> None:
+    `reuse_world=False` (the default) builds a fresh World per scene (~0.18 s, ~6% of a scene's
+    labelling): with `World.reset` reuse, a few checks were seen to end with another failure
+    reason (the feasibility label itself did not change) depending on which scenes the World
+    had shown before, which would make shards depend on how scenes are spread over workers.
+    Within a scene the checks always run in the same order, so a fresh World per scene gives
+    the same labels in every process.
+    """
+
+    def __init__(self, reuse_world: bool = False) -> None:
+        self.reuse_world = reuse_world
         self._world = None
         self._scene: Scene | None = None
 
     def begin_scene(self, scene: Scene) -> None:
         from geometry.world import World
 
-        if self._world is None:
-            self._world = World(scene)
-        else:
+        if self._world is not None and self.reuse_world:
             self._world.reset(scene)  # rebuilds the surfaces only; the Panda stays loaded
+        else:
+            self.close()
+            self._world = World(scene)
         self._scene = scene
 
     def graspable(self, box: Box, pose: Pose, grasp: GraspType) -> bool:
@@ -247,13 +263,9 @@ class GeometryChecker:
         from geometry.grasps import nominal_grasp
         from geometry.robot import HOME_Q
 
-        world = self._world
         held = nominal_grasp(scene.box(box), target, grasp)
-        world.remove_box(box)
-        try:
-            res = check_place(world, box, held, target, HOME_Q, seed=seed)
-        finally:
-            world.add_box(scene.box(box), scene.placements[box])
+        # check_place lifts the standing box into the hand for the check and puts it back
+        res = check_place(self._world, box, held, target, HOME_Q, seed=seed)
         return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
 
     def close(self) -> None:

@@ -364,6 +364,15 @@ def sample_scene_typed(seed: int, n_boxes: int = 2, cfg: SamplerConfig = DEFAULT
     return scene, types
 
 
+def clearance_above(scene: Scene, box: Box, pose: Pose) -> float | None:
+    """Free height between the top of `box` at `pose` and the lowest surface above its centre
+    (None when nothing covers it): what decides whether a top grasp can fit in."""
+    top = pose.z + box.size[2] / 2.0
+    covers = [s.bottom for s in scene.surfaces if s.bottom >= top - 1e-9
+              and footprint_inside(np.array([[pose.x, pose.y]]), s)]
+    return min(covers) - top if covers else None
+
+
 def without_box(scene: Scene, box_name: str) -> Scene:
     """The scene with `box_name` taken out of the placements (the box the hand holds)."""
     return scene.with_placements({n: p for n, p in scene.placements.items() if n != box_name})
