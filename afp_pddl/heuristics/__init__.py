@@ -1,0 +1,25 @@
+"""State heuristics over the compact task (`afp_pddl.task.Task`).
+
+Each heuristic is a callable object built once per task: ``h = HFF(task); h(state) -> float``
+(``math.inf`` for a recognised dead end). Heuristics that compute preferred (helpful) operators
+also offer ``h.evaluate(state) -> (value, frozenset_of_operator_indices)``.
+
+* `BlindHeuristic`: 0 on goal states, else the cheapest operator cost (admissible).
+* `HMax`: max-cost relaxed reachability (admissible, consistent).
+* `HAdd`: additive relaxed cost (inadmissible, informative).
+* `HFF`: cost of a relaxed plan extracted from h_add best supporters (inadmissible), with
+  FF's helpful actions as preferred operators.
+* `LMCut`: the landmark-cut heuristic (admissible, much more informed than h_max).
+
+Relaxation: negative preconditions and deletes are ignored; each conditional effect becomes its
+own relaxed operator whose precondition is the operator's precondition plus the effect condition.
+"""
+
+from afp_pddl.heuristics.blind import BlindHeuristic
+from afp_pddl.heuristics.relaxation import HAdd, HFF, HMax, RelaxedTask
+from afp_pddl.heuristics.lmcut import LMCut
+
+HEURISTICS = {"blind": BlindHeuristic, "hmax": HMax, "hadd": HAdd, "hff": HFF, "lmcut": LMCut}
+"""Heuristic names (as used on the command line) -> classes taking the task."""
+
+__all__ = ["BlindHeuristic", "HMax", "HAdd", "HFF", "LMCut", "RelaxedTask", "HEURISTICS"]
