@@ -109,13 +109,13 @@ def _rng(rng, seed: int) -> np.random.Generator:
     return rng if rng is not None else np.random.default_rng(seed)
 
 
-def _free_ik(world: World, pos, quat, rng, q_seed, tries: int):
-    """Up to `tries` IK solutions (seeded from q_seed, then random): the first collision-free
-    one, or (None, the last collision) or (None, None) when there is no IK solution at all."""
+def _free_ik(world: World, pos, quat, rng, seeds: list, tries: int):
+    """Up to `tries` IK solutions (the first from `seeds`, later ones from library/random
+    seeds): the first collision-free one, or (None, the last collision), or (None, None) when
+    there is no IK solution at all."""
     last: Collision | None = None
-    seeds = [q_seed] if q_seed is not None else []
     for k in range(tries):
-        q = world.robot.ik(pos, quat, rng, restarts=2 if k == 0 else 3, seeds=seeds)
+        q = world.robot.ik(pos, quat, rng, restarts=6 if k == 0 else 4, seeds=seeds)
         seeds = []
         if q is None:
             if k == 0:
@@ -150,12 +150,13 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
     n_motion = 0
     plan_time = 0.0
     tried = n_no_ik = 0
+    near: list[np.ndarray] = []
     for g in grasp_candidates(bdef, pose, grasp_type, rng, n_candidates):
         if any(g.type == s.type and g.params == s.params for s in skip):
             continue
         tried += 1
         pos, quat = g.hand_pose(pose)
-        q_grasp, c = _free_ik(world, pos, quat, rng, q_start, ik_tries)
+        q_grasp, c = _free_ik(world, pos, quat, rng, [q_start, *near], ik_tries)
         if q_grasp is None and c is None:
             n_no_ik += 1
             fail.note("no_ik", f"no IK solution for the {grasp_type.value} grasp of {box}")
@@ -165,6 +166,7 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
         if q_grasp is None:
             fail.note("grasp_collision", f"at the grasp: {c}", c)
             continue
+        near = [q_grasp]   # later candidates of this type are close: seed their IK here
         # the grasp as realised by this IK solution (within 1 mm / 1 degree of the candidate)
         hp, hq = world.robot.fk(q_grasp)
         g = Grasp(g.type, invert(box_matrix(pose)) @ pose_matrix(hp, hq), g.params)
@@ -249,7 +251,7 @@ def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, 
     seeds = [q_start]
     ik_tries = 3
     for k in range(n_candidates):
-        q_place, c = _free_ik(world, pos, quat, rng, seeds[0] if seeds else None, ik_tries)
+        q_place, c = _free_ik(world, pos, quat, rng, seeds, ik_tries)
         seeds = []   # later attempts start from random configurations: other arm postures
         if q_place is None and c is None:
             fail.note("no_ik", f"no IK solution to place {box} ({grasp.type.value})")

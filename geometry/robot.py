@@ -97,6 +97,11 @@ PALM_HALF_THICKNESS = 0.034
 FINGER_HALF_THICKNESS = 0.012
 
 IK_POS_TOL = 1e-3      # metres
+SHOULDER = np.array([0.0, 0.0, 0.333])
+MAX_REACH = 1.19
+"""No hand pose farther than this from the shoulder (joint 2) is reachable (generous bound)."""
+LIBRARY_SIZE = 3000
+LIBRARY_SEED = 20230529
 IK_ANG_TOL = np.radians(1.0)
 _LIMIT_EPS = 1e-6
 
@@ -131,6 +136,8 @@ def quat_angle(qa, qb) -> float:
 class Panda:
     """The arm inside one PyBullet client: joint setting and kinematics, no collision logic."""
 
+    _library: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # constant IK seed table
+
     def __init__(self, client: int):
         self.client = client
         self.body = p.loadURDF(
@@ -160,6 +167,33 @@ class Panda:
     def fk(self, q) -> tuple[np.ndarray, np.ndarray]:
         self.set_q(q)
         return self.tcp_pose()
+
+    def _nearest_seeds(self, pos: np.ndarray, quat: np.ndarray, k: int) -> list[np.ndarray]:
+        """k configurations of the seed library whose hand pose is nearest the target."""
+        if k <= 0:
+            return []
+        lib = Panda._library
+        if lib is None:
+            lib = Panda._library = self._build_library()
+        qs, ps, quats = lib
+        d = np.linalg.norm(ps - pos, axis=1) + 0.2 * 2.0 * np.arccos(
+            np.minimum(1.0, np.abs(quats @ quat)))
+        return [qs[i] for i in np.argsort(d, kind="stable")[:k]]
+
+    def _build_library(self):
+        """A fixed table of joint configurations and their hand poses (IK seeds).
+
+        The same for every Panda (fixed seed), so it is computed once per process.
+        """
+        rng = np.random.default_rng(LIBRARY_SEED)
+        qs = rng.uniform(LOWER, UPPER, size=(LIBRARY_SIZE, 7))
+        ps = np.zeros((LIBRARY_SIZE, 3))
+        quats = np.zeros((LIBRARY_SIZE, 4))
+        saved = self.get_q()
+        for i, q in enumerate(qs):
+            ps[i], quats[i] = self.fk(q)
+        self.set_q(saved)
+        return qs, ps, quats
 
     def _solve_from(self, seed: np.ndarray, pos, quat, null_space: bool) -> np.ndarray:
         self.set_q(seed)
@@ -191,11 +225,17 @@ class Panda:
         a bias) followed by a plain refinement. A solution counts only if it is within limits
         and its FK is within 1 mm and 1 degree of the target.
         """
+        pos = np.asarray(pos, dtype=float)
+        quat = np.asarray(quat, dtype=float)
+        if float(np.linalg.norm(pos - SHOULDER)) > MAX_REACH:
+            return None
         cand_seeds: list[np.ndarray] = [np.asarray(s, dtype=float) for s in (seeds or [])]
         cand_seeds.append(HOME_Q)
         if rng is None:
             rng = np.random.default_rng(0)
-        for _ in range(restarts):
+        n_near = (restarts + 1) // 2
+        cand_seeds.extend(self._nearest_seeds(pos, quat, n_near))
+        for _ in range(restarts - n_near):
             cand_seeds.append(rng.uniform(LOWER, UPPER))
         for seed in cand_seeds:
             q = _wrap_into_limits(self._solve_from(seed, pos, quat, null_space=False))
