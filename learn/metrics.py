@@ -153,7 +153,8 @@ def format_table(rows: dict[str, BinaryMetrics]) -> str:
     def f(x: float) -> str:
         return "    -" if math.isnan(x) else f"{x:5.3f}"
 
-    head = (f"{'subset':<8} {'n':>7} {'feas%':>6} {'F1':>5} {'AUC':>5} {'TPR':>5} {'TNR':>5} "
+    w = max([8, *(len(name) for name in rows)])
+    head = (f"{'subset':<{w}} {'n':>7} {'feas%':>6} {'F1':>5} {'AUC':>5} {'TPR':>5} {'TNR':>5} "
             f"{'prec':>5} {'acc':>5}   TN / FP / FN / TP")
     lines = [head, "-" * len(head)]
     for name, m in rows.items():
@@ -161,7 +162,7 @@ def format_table(rows: dict[str, BinaryMetrics]) -> str:
         share = 100.0 * m.n_pos / m.n if m.n else float("nan")
         share_s = "     -" if math.isnan(share) else f"{share:6.1f}"
         lines.append(
-            f"{name:<8} {m.n:>7} {share_s} {f(m.f1)} {f(m.auc)} {f(m.tpr)} {f(m.tnr)} "
+            f"{name:<{w}} {m.n:>7} {share_s} {f(m.f1)} {f(m.auc)} {f(m.tpr)} {f(m.tnr)} "
             f"{f(m.precision)} {f(m.accuracy)}   {tn} / {fp} / {fn} / {tp}"
         )
     return "\n".join(lines)

@@ -4,6 +4,7 @@ interrupted run resumed gives the very same weights; batching encodes each image
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -258,3 +259,98 @@ def test_threads_restored(tmp_path):
     train(tr, va, tmp_path / "m.pt", SMALL, TrainOptions(epochs=1, progress=False, threads=2),
           on_epoch=lambda e, better: seen.append(torch.get_num_threads()))
     assert seen == [2] and torch.get_num_threads() == before == 1
+
+
+# ------------------------------------------------------------------ CLI, end to end on files
+
+class RuleChecker:
+    """A cheap stand-in for the motion checks (learn.labels.ActionChecker): feasible iff the
+    box is within 0.7 m of the base, and no top grasp under a surface."""
+
+    def begin_scene(self, scene):
+        self.scene = scene
+
+    def graspable(self, box, pose, grasp):
+        from geometry.grasps import graspable
+        return graspable(box, pose, grasp)
+
+    def _rule(self, pose, grasp):
+        from geometry.grasp_types import GraspType
+        from learn.labels import CheckOutcome
+        if math.hypot(pose.x, pose.y) > 0.7:
+            return CheckOutcome(False, "no_ik")
+        covered = any(s.bottom > pose.z and abs(s.center[0] - pose.x) < s.size[0] / 2
+                      for s in self.scene.surfaces)
+        if covered and grasp in (GraspType.TOP_X, GraspType.TOP_Y):
+            return CheckOutcome(False, "approach_collision")
+        return CheckOutcome(True, "")
+
+    def pick(self, scene, box, grasp, seed):
+        return self._rule(scene.placements[box], grasp)
+
+    def place(self, scene, box, grasp, target, seed):
+        return self._rule(target, grasp)
+
+    def close(self):
+        pass
+
+
+def rule_chunk(seeds, n_boxes, image_size):
+    from learn.labels import label_scene
+    return [label_scene(s, n_boxes, image_size, RuleChecker()) for s in seeds]
+
+
+@pytest.fixture(scope="module")
+def rule_datasets(tmp_path_factory):
+    """Real dataset directories (real scenes, real encodings, real shard files) with rule
+    labels, for the train and evaluate commands."""
+    from learn.generate import GenerateConfig, generate
+    root = tmp_path_factory.mktemp("rule-data")
+    for name, n, seed in (("train", 12, 1), ("val", 4, 2)):
+        generate(GenerateConfig(scenes=n, seed=seed, image_size=32, scenes_per_shard=6),
+                 root / name, task_fn=rule_chunk)
+    return root
+
+
+def test_cli_train_resume_and_evaluate(rule_datasets, tmp_path, capsys):
+    import json
+
+    from afp_pddl.cli.main import main
+    small = ["--widths", "8,16", "--blocks", "1,1", "--stem-width", "8", "--latent-dim", "32",
+             "--hidden", "32", "--threads", "1", "--no-progress", "--batch-size", "32"]
+    model = tmp_path / "out" / "model.pt"
+    rc = main(["train", "--data", str(rule_datasets / "train"), "--val",
+               str(rule_datasets / "val"), "--out", str(model), "--epochs", "1", *small])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    assert "best epoch 1" in out and "epoch   1" in err
+    assert model.is_file() and (tmp_path / "out" / "model.last.pt").is_file()
+    rc = main(["train", "--data", str(rule_datasets / "train"), "--val",
+               str(rule_datasets / "val"), "--out", str(model), "--epochs", "3",
+               "--resume", str(tmp_path / "out" / "model.last.pt"), *small])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    lines = [ln.split() for ln in out.splitlines() if ln[:5].strip().isdigit()]
+    assert [ln[0] for ln in lines] == ["1", "2", "3"]
+    _, meta = checkpoint.load(model)
+    assert meta["train_data"] == str(rule_datasets / "train")
+    assert meta["train_manifest"]["counts"]["scenes"] == 12
+
+    rc = main(["evaluate", "--model", str(model), "--data", str(rule_datasets / "val"),
+               "--out", str(tmp_path / "ev")])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    table = {ln.split()[0]: ln.split() for ln in out.splitlines() if ln.strip()}
+    for row in ("all", "pick", "place", "top_x", "right", "place:random"):
+        assert row in table, out
+    report = json.loads((tmp_path / "ev" / "metrics.json").read_text())
+    assert report["rows"]["all"]["n"] == int(table["all"][1])
+    assert (tmp_path / "ev" / "roc.png").read_bytes()[:4] == b"\x89PNG"
+
+    # bad input: exit code 2 and a located message, no traceback
+    rc = main(["evaluate", "--model", str(tmp_path / "nope.pt"), "--data",
+               str(rule_datasets / "val")])
+    out, err = capsys.readouterr()
+    assert rc == 2 and "nope.pt" in err and "not found" in err and out == ""
+    rc = main(["train", "--data", str(tmp_path), "--out", str(model)])
+    assert rc == 2 and "manifest" in capsys.readouterr().err

@@ -1,0 +1,290 @@
+"""`afp-pddl train` and `afp-pddl evaluate`: AFP-Net training and test-set evaluation.
+
+`train --data DIR --out MODEL` trains on a dataset directory (`afp-pddl dataset generate`),
+validating on `--val DIR` or on a seeded split of DIR by scene seed, writes the best model
+(by validation AUC) to MODEL and the resumable state to MODEL's `.last.pt` sibling after every
+epoch; `--resume` continues from that. Per-epoch lines and the progress bar go to stderr; the
+summary table goes to stdout.
+
+`evaluate --data DIR [--model M] [--out DIR]` prints the quality table (all actions, per action
+kind, per grasp type, per placement type of the place targets, and the share of each
+infeasibility reason that is caught) on stdout; with `--out` it also writes `metrics.json` and
+`roc.png`. Without `--model` it uses the packaged default weights.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from geometry.errors import InputError
+
+log = logging.getLogger(__name__)
+
+
+def _int_list(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}")
+    if not values or any(v < 1 for v in values):
+        raise argparse.ArgumentTypeError(f"expected positive integers, got {text!r}")
+    return values
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from learn.model import AFPNetConfig
+    from learn.train import TrainOptions
+
+    d_cfg, d_opt = AFPNetConfig(), TrainOptions()
+    tr = subparsers.add_parser(
+        "train", help="train AFP-Net on a labelled dataset",
+        description="Train AFP-Net (weighted BCE, Adam) on a dataset directory; keep the model "
+                    "with the best validation ROC-AUC; stop early when it stops improving.")
+    tr.add_argument("--data", type=Path, required=True, metavar="DIR", help="training dataset")
+    tr.add_argument("--val", type=Path, metavar="DIR",
+                    help="validation dataset (default: a split of --data by scene seed)")
+    tr.add_argument("--val-fraction", type=float, default=0.1, metavar="F",
+                    help="share of --data's scenes used for validation when --val is not given "
+                         "(default 0.1)")
+    tr.add_argument("--out", type=Path, required=True, metavar="MODEL",
+                    help="where the best model goes (the resumable state goes to MODEL.last.pt)")
+    tr.add_argument("--resume", type=Path, metavar="CKPT",
+                    help="continue an interrupted run from its .last.pt file")
+    tr.add_argument("--epochs", type=int, default=d_opt.epochs)
+    tr.add_argument("--patience", type=int, default=d_opt.patience,
+                    help=f"epochs without a better validation AUC before stopping "
+                         f"(default {d_opt.patience})")
+    tr.add_argument("--batch-size", type=int, default=d_opt.batch_size,
+                    help="labelled actions per batch (default 128)")
+    tr.add_argument("--lr", type=float, default=d_opt.lr)
+    tr.add_argument("--weight-decay", type=float, default=d_opt.weight_decay)
+    tr.add_argument("--seed", type=int, default=d_opt.seed)
+    tr.add_argument("--threads", type=int, metavar="N",
+                    help="torch threads (default: all cores)")
+    tr.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
+    tr.add_argument("--max-minutes", type=float, metavar="M",
+                    help="stop after the epoch that passes this time budget")
+    tr.add_argument("--widths", type=_int_list, default=d_cfg.widths, metavar="W1,W2,...",
+                    help=f"channels per ResNet stage (default "
+                         f"{','.join(map(str, d_cfg.widths))})")
+    tr.add_argument("--blocks", type=_int_list, default=d_cfg.blocks, metavar="B1,B2,...",
+                    help="BasicBlocks per stage (default 1 each)")
+    tr.add_argument("--stem-width", type=int, default=d_cfg.stem_width)
+    tr.add_argument("--stem-pool", action="store_true",
+                    help="max-pool after the stem (faster, coarser)")
+    tr.add_argument("--latent-dim", type=int, default=d_cfg.latent_dim)
+    tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
+                    help="MLP hidden sizes after the concatenation")
+    tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tr.set_defaults(func=run_train)
+
+    ev = subparsers.add_parser(
+        "evaluate", help="test-set quality of an AFP-Net model",
+        description="F1, ROC-AUC, TPR (true-feasible rate), TNR (true-infeasible rate) and the "
+                    "confusion matrix at a threshold, per action kind, grasp type and placement "
+                    "type; optionally metrics.json and roc.png.")
+    ev.add_argument("--model", type=Path, metavar="M",
+                    help="checkpoint (default: the packaged weights)")
+    ev.add_argument("--data", type=Path, required=True, metavar="DIR", help="test dataset")
+    ev.add_argument("--out", type=Path, metavar="DIR", help="write metrics.json and roc.png here")
+    ev.add_argument("--threshold", type=float, default=0.5)
+    ev.add_argument("--threads", type=int, metavar="N", help="torch threads (default: all)")
+    ev.set_defaults(func=run_evaluate)
+
+
+def _small(manifest: dict) -> dict:
+    """The scalar part of a dataset manifest (no per-scene lists), for checkpoint metadata."""
+    out = {}
+    for k, v in manifest.items():
+        if isinstance(v, (str, int, float, bool)) or v is None or isinstance(v, dict) and all(
+                isinstance(x, (str, int, float, bool)) or x is None for x in v.values()):
+            out[k] = v
+    return out
+
+
+def run_train(args: argparse.Namespace) -> int:
+    from learn import dataset
+    from learn.model import AFPNetConfig
+    from learn.train import ActionSet, TrainOptions, split_by_scene, train
+
+    for name in ("epochs", "patience", "batch_size"):
+        if getattr(args, name) < 1:
+            raise InputError(f"must be at least 1, got {getattr(args, name)}",
+                             key="--" + name.replace("_", "-"))
+    t0 = time.perf_counter()
+    data = dataset.load(args.data)
+    if args.val is not None:
+        val_data = dataset.load(args.val)
+        train_set = ActionSet.of(data, str(args.data))
+        val_set = ActionSet.of(val_data, str(args.val))
+        overlap = np.intersect1d(np.unique(data.item_scene), np.unique(val_data.item_scene))
+        if overlap.size:
+            log.warning("%d scene seeds are in both the training and the validation data",
+                        overlap.size)
+        val_info = {"val_data": str(args.val), "val_manifest": _small(val_data.manifest)}
+    else:
+        if not 0.0 < args.val_fraction < 1.0:
+            raise InputError(f"must lie strictly between 0 and 1, got {args.val_fraction}",
+                             key="--val-fraction")
+        train_set, val_set = split_by_scene(data, args.val_fraction, args.seed, str(args.data))
+        val_info = {"val_data": f"{args.val_fraction:g} of {args.data} by scene seed"}
+    load_s = time.perf_counter() - t0
+    _, c, h, _ = train_set.images.shape
+    try:
+        config = AFPNetConfig(image_size=h, in_channels=c, stem_width=args.stem_width,
+                              stem_pool=args.stem_pool, widths=args.widths, blocks=args.blocks,
+                              latent_dim=args.latent_dim, hidden_dims=args.hidden,
+                              dropout=args.dropout)
+    except ValueError as exc:
+        raise InputError(f"invalid network shape: {exc}", key="--widths") from None
+    opts = TrainOptions(
+        epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
+        weight_decay=args.weight_decay, patience=args.patience, seed=args.seed,
+        threads=args.threads, device=args.device, max_minutes=args.max_minutes,
+        progress=not args.no_progress)
+    meta = {"train_data": str(args.data), "train_manifest": _small(data.manifest), **val_info,
+            "load_seconds": load_s}
+    print(f"training on {len(train_set)} actions ({train_set.n_items()} images, "
+          f"{100.0 * train_set.n_pos / len(train_set):.1f}% feasible), validating on "
+          f"{len(val_set)} ({val_set.n_items()} images); threads "
+          f"{opts.threads or os.cpu_count()}", file=sys.stderr)
+
+    def on_epoch(e, improved: bool) -> None:
+        print(f"epoch {e.epoch:3d}  loss {e.loss:.4f}  val loss {e.val_loss:.4f}  "
+              f"AUC {e.val_auc:.4f}  F1 {e.val_f1:.4f}  TPR {e.val_tpr:.3f}  "
+              f"TNR {e.val_tnr:.3f}  {e.seconds:6.1f} s  {e.images_per_s:6.0f} img/s"
+              f"{'  *' if improved else ''}", file=sys.stderr, flush=True)
+
+    try:
+        res = train(train_set, val_set, args.out, config, opts, resume=args.resume, meta=meta,
+                    on_epoch=on_epoch)
+    except KeyboardInterrupt:
+        from learn.train import last_path_for
+        print(f"interrupted; resume with --resume {last_path_for(args.out)}", file=sys.stderr)
+        raise
+    print(f"{'epoch':>5} {'loss':>7} {'val_loss':>8} {'val_AUC':>7} {'val_F1':>6} "
+          f"{'TPR':>5} {'TNR':>5} {'sec':>6} {'img/s':>6}")
+    for e in res.history:
+        mark = " *" if e.epoch == res.best_epoch else ""
+        print(f"{e.epoch:>5} {e.loss:7.4f} {e.val_loss:8.4f} {e.val_auc:7.4f} {e.val_f1:6.4f} "
+              f"{e.val_tpr:5.3f} {e.val_tnr:5.3f} {e.seconds:6.1f} {e.images_per_s:6.0f}{mark}")
+    print(f"best epoch {res.best_epoch} (val AUC {res.best_auc:.4f}); {res.stop_reason}; "
+          f"{res.seconds:.0f} s, peak RSS {res.peak_rss_mb:.0f} MB")
+    print(f"model: {res.best_path}\nstate: {res.last_path}")
+    return 0
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    import torch
+
+    from learn import checkpoint, dataset
+    from learn.metrics import breakdown, format_table, plot_roc, roc_curve
+    from learn.predictor import default_model_path
+    from learn.train import ActionSet, predict_logits, sigmoid
+
+    model_path = args.model if args.model is not None else default_model_path()
+    model, meta = checkpoint.load(model_path)
+    data = dataset.load(args.data)
+    s = ActionSet.of(data, str(args.data))
+    cfg = model.config
+    if s.images.shape[1:] != (cfg.in_channels, cfg.image_size, cfg.image_size):
+        raise InputError(f"the model takes {cfg.in_channels}x{cfg.image_size}x{cfg.image_size} "
+                         f"images, the data has {'x'.join(map(str, s.images.shape[1:]))}",
+                         key="--data")
+    before = torch.get_num_threads()
+    torch.set_num_threads(max(1, args.threads or os.cpu_count() or 1))
+    try:
+        t0 = time.perf_counter()
+        probs = sigmoid(predict_logits(model, s))
+        seconds = time.perf_counter() - t0
+    finally:
+        torch.set_num_threads(before)
+    rows = breakdown(probs, s.label, s.action, cfg.grasp_order, cfg.action_order,
+                     args.threshold)
+    rows.update(_placement_rows(data, s, probs, args.threshold))
+    print(f"model {model_path}  data {args.data}  threshold {args.threshold:g}  "
+          f"{len(s)} actions, {s.n_items()} images, {seconds:.1f} s")
+    print(format_table(rows))
+    caught = _reason_recall(data, probs, args.threshold)
+    if caught:
+        print("\ninfeasible actions predicted infeasible, per reason:")
+        width = max(len(r) for r in caught)
+        for r, (n, share) in caught.items():
+            print(f"  {r:<{width}}  {n:>7}  {share:6.3f}")
+    if args.out is not None:
+        args.out.mkdir(parents=True, exist_ok=True)
+        report = {
+            "model": str(model_path), "data": str(args.data), "threshold": args.threshold,
+            "seconds": seconds, "rows": {k: m.to_dict() for k, m in rows.items()},
+            "reason_recall": {r: {"n": n, "tnr": v} for r, (n, v) in caught.items()},
+            "model_meta": {k: v for k, v in meta.items() if k != "history"},
+        }
+        (args.out / "metrics.json").write_text(json.dumps(report, indent=2, default=_json_default)
+                                               + "\n", encoding="utf-8")
+        curves = {}
+        for name in ("all", *cfg.action_order):
+            sel = slice(None) if name == "all" else \
+                (s.action // len(cfg.grasp_order)) == cfg.action_order.index(name)
+            try:
+                fpr, tpr, _ = roc_curve(probs[sel], s.label[sel])
+            except ValueError:
+                continue
+            auc = rows[name].auc
+            curves[f"{name} (AUC {auc:.3f})"] = (fpr, tpr)
+        if curves:
+            plot_roc(curves, args.out / "roc.png", title=f"AFP-Net ROC: {args.data.name}")
+        print(f"\nwrote {args.out / 'metrics.json'} and {args.out / 'roc.png'}", file=sys.stderr)
+    return 0
+
+
+def _placement_rows(data, s, probs, threshold: float) -> dict:
+    """Place actions per placement type of their target (random, near, under), when the data
+    set records it."""
+    from learn.metrics import binary_metrics
+
+    placement = getattr(data, "item_placement", None)
+    if placement is None:
+        return {}
+    try:
+        from learn.scene_sampler import PLACEMENT_ORDER
+        names = [getattr(p, "value", str(p)) for p in PLACEMENT_ORDER]
+    except ImportError:
+        names = []
+    per_action = np.asarray(placement)[s.item]
+    rows = {}
+    for code in sorted(set(per_action.tolist()) - {-1}):
+        sel = per_action == code
+        name = names[code] if code < len(names) else f"placement {code}"
+        rows[f"place:{name}"] = binary_metrics(probs[sel], s.label[sel], threshold)
+    return rows
+
+
+def _reason_recall(data, probs, threshold: float) -> dict[str, tuple[int, float]]:
+    """For each infeasibility reason: how many labels have it, and the share predicted
+    infeasible (the TNR restricted to that reason)."""
+    reason = np.asarray(data.reason)
+    out = {}
+    for i, r in enumerate(data.reasons):
+        sel = reason == i
+        n = int(sel.sum())
+        if n:
+            out[r] = (n, float((probs[sel] < threshold).mean()))
+    return out
+
+
+def _json_default(x):
+    if isinstance(x, float) and math.isnan(x):
+        return None
+    if isinstance(x, np.generic):
+        return x.item()
+    return str(x)
