@@ -1,0 +1,165 @@
+"""The classical planner in one call: parse, check, ground, search, return a `PlanResult`.
+
+    from afp_pddl.planner import plan
+    result = plan("domain.pddl", "p01.pddl", search="gbfs-ff", time_limit=60)
+    if result.solved:
+        print(result.plan_text())
+
+Search configurations (`SEARCHES`): ``gbfs-ff`` (default: lazy greedy best-first search with
+h_FF and preferred operators), ``gbfs-add`` (the same with h_add), ``eager-gbfs-ff``,
+``eager-gbfs-add`` (eager evaluation, no preferred operators), and A* with an admissible
+heuristic: ``astar-blind``, ``astar-hmax``, ``astar-lmcut``. ``optimal=True`` picks
+`OPTIMAL_SEARCH` unless an A* configuration is named.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from afp_pddl.grounding import GroundingStats, ground
+from afp_pddl.heuristics import HAdd, HFF, BlindHeuristic, HMax, LMCut
+from afp_pddl.pddl import load
+from afp_pddl.pddl.ast import Domain, Problem
+from afp_pddl.plan_io import format_plan
+from afp_pddl.search import SearchResult, SearchStats, SearchStatus, astar, gbfs
+from afp_pddl.task import Operator, Task
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    """A named search configuration: how to run it on a task, and whether it is optimal."""
+
+    description: str
+    optimal: bool
+    run: Callable[[Task, float | None, int | None], SearchResult]
+
+
+def _astar(h) -> Callable[[Task, float | None, int | None], SearchResult]:
+    return lambda task, tl, nl: astar(task, h(task), time_limit=tl, node_limit=nl)
+
+
+def _gbfs(h, preferred: bool, lazy: bool):
+    return lambda task, tl, nl: gbfs(task, h(task), preferred=preferred, lazy=lazy,
+                                     time_limit=tl, node_limit=nl)
+
+
+SEARCHES: dict[str, SearchConfig] = {
+    "gbfs-ff": SearchConfig("lazy GBFS, h_FF, preferred operators", False,
+                            _gbfs(HFF, True, True)),
+    "gbfs-add": SearchConfig("lazy GBFS, h_add, preferred operators", False,
+                             _gbfs(HAdd, True, True)),
+    "eager-gbfs-ff": SearchConfig("eager GBFS, h_FF", False, _gbfs(HFF, False, False)),
+    "eager-gbfs-add": SearchConfig("eager GBFS, h_add", False, _gbfs(HAdd, False, False)),
+    "astar-blind": SearchConfig("A*, blind heuristic (optimal)", True, _astar(BlindHeuristic)),
+    "astar-hmax": SearchConfig("A*, h_max (optimal)", True, _astar(HMax)),
+    "astar-lmcut": SearchConfig("A*, LM-cut (optimal)", True, _astar(LMCut)),
+}
+DEFAULT_SEARCH = "gbfs-ff"
+OPTIMAL_SEARCH = "astar-hmax"
+"""What ``--optimal`` runs: h_max, because in this pure-Python implementation it beats LM-cut
+in time on the corpus (LM-cut expands far fewer nodes but each evaluation costs much more)."""
+
+
+@dataclass
+class PlanResult:
+    """Everything one planner run produced."""
+
+    status: SearchStatus
+    task: Task
+    search: str
+    plan: list[Operator] | None = None
+    cost: float | None = None
+    optimal: bool = False
+    parse_time: float = 0.0
+    ground_time: float = 0.0
+    grounding: GroundingStats = field(default_factory=GroundingStats)
+    search_stats: SearchStats = field(default_factory=SearchStats)
+
+    @property
+    def solved(self) -> bool:
+        return self.status is SearchStatus.SOLVED
+
+    def plan_text(self) -> str:
+        """The plan in IPC format (empty string when there is none)."""
+        if self.plan is None:
+            return ""
+        return format_plan(self.plan, self.cost, unit_cost=not self.task.has_costs)
+
+    def stats_text(self) -> str:
+        """Human-readable statistics (the CLI prints them on stderr)."""
+        g = self.grounding
+        lines = [
+            f"search: {self.search} ({SEARCHES[self.search].description})",
+            f"status: {self.status.value}",
+            f"task: {g.operators} operators, {g.facts} facts",
+            f"parse {self.parse_time:.3f} s, ground {self.ground_time:.3f} s, "
+            f"search {self.search_stats.time:.3f} s",
+            f"search: {self.search_stats.summary()}",
+        ]
+        if self.solved:
+            kind = "general" if self.task.has_costs else "unit"
+            lines.append(f"plan: {len(self.plan or [])} steps, cost {_num(self.cost)} "
+                         f"({kind} cost){', optimal' if self.optimal else ''}")
+        return "\n".join(lines)
+
+
+def choose_search(search: str | None, optimal: bool) -> str:
+    """The configuration name to run for the CLI's ``--search``/``--optimal``."""
+    if search is None:
+        return OPTIMAL_SEARCH if optimal else DEFAULT_SEARCH
+    if search not in SEARCHES:
+        raise ValueError(f"unknown search '{search}' (known: {', '.join(SEARCHES)})")
+    if optimal and not SEARCHES[search].optimal:
+        raise ValueError(f"--optimal needs an optimal search, not '{search}' "
+                         f"(use one of: {', '.join(k for k, v in SEARCHES.items() if v.optimal)})")
+    return search
+
+
+def solve_task(task: Task, search: str = DEFAULT_SEARCH, *, time_limit: float | None = None,
+               node_limit: int | None = None) -> SearchResult:
+    """Run one named search configuration on a grounded task."""
+    return SEARCHES[search].run(task, time_limit, node_limit)
+
+
+def plan_problem(domain: Domain, problem: Problem, *, search: str | None = None,
+                 optimal: bool = False, time_limit: float | None = None,
+                 node_limit: int | None = None, parse_time: float = 0.0) -> PlanResult:
+    """Ground and solve an already parsed (and checked) problem."""
+    name = choose_search(search, optimal)
+    start = time.perf_counter()
+    gstats = GroundingStats()
+    task = ground(domain, problem, gstats)
+    ground_time = time.perf_counter() - start
+    remaining = None if time_limit is None else max(time_limit - parse_time - ground_time, 0.0)
+    result = solve_task(task, name, time_limit=remaining, node_limit=node_limit)
+    log.info("%s: %s", name, result.stats.summary())
+    return PlanResult(result.status, task, name, result.plan, result.cost,
+                      result.solved and SEARCHES[name].optimal, parse_time, ground_time,
+                      gstats, result.stats)
+
+
+def plan(domain_path: str | Path, problem_path: str | Path, *, search: str | None = None,
+         optimal: bool = False, time_limit: float | None = None,
+         node_limit: int | None = None) -> PlanResult:
+    """Parse and check both files, ground, search; raises `PDDLError` for bad input.
+
+    A time or node limit is reported in ``result.status`` (TIME_LIMIT / NODE_LIMIT), not
+    raised; the CLI turns TIME_LIMIT into exit code 3.
+    """
+    start = time.perf_counter()
+    domain, problem = load(domain_path, problem_path)
+    parse_time = time.perf_counter() - start
+    return plan_problem(domain, problem, search=search, optimal=optimal, time_limit=time_limit,
+                        node_limit=node_limit, parse_time=parse_time)
+
+
+def _num(x: float | None) -> str:
+    if x is None:
+        return "-"
+    return str(int(x)) if float(x).is_integer() else str(x)
