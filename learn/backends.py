@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import os
 import signal
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -142,12 +143,13 @@ class RayBackend:
             self._owns = False
 
 
-def make_backend(name: str, workers: int = 1, address: str | None = None) -> Backend:
-    """The backend for `--backend NAME`."""
+def make_backend(name: str, workers: int | None = None, address: str | None = None) -> Backend:
+    """The backend for `--backend NAME`; `workers` None means every CPU core (local) or every
+    CPU of the cluster (Ray)."""
     if name == "local":
         if address:
             raise InputError("--address is only for --backend ray", key="address")
-        return LocalBackend(workers)
+        return LocalBackend(workers if workers is not None else (os.cpu_count() or 1))
     if name == "ray":
         return RayBackend(address=address, workers=workers)
     raise InputError(f"unknown backend {name!r}; expected local or ray", key="backend")

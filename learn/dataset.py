@@ -295,3 +295,53 @@ def summarize_arrays(label: np.ndarray, reason: np.ndarray, reasons: list[str],
         if n:
             out["reasons"][r] = {"count": n, "share": n / n_inf if n_inf else 0.0}
     return out
+
+
+def read_label_arrays(path: Path) -> dict[str, np.ndarray]:
+    """The per-label members of a shard (action, label, reason, reasons, item, item_placement)
+    without the images: cheap summaries of big datasets."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            data = {n: z[n] for n in ("item", "action", "label", "reason", "reasons",
+                                      "item_placement", "scene_seeds")}
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+        raise InputError(f"not a readable dataset shard ({exc})", Location(str(path))) from None
+    return data
+
+
+def breakdown(directory: Path) -> dict:
+    """Counts and feasible shares per (action kind, grasp type) and per target placement type,
+    plus the overall summary, from the shards' label arrays (images are not read)."""
+    from geometry.grasp_types import GRASP_ORDER
+    from learn.scene_sampler import PLACEMENT_ORDER
+
+    n_grasps = len(GRASP_ORDER)
+    per_action = np.zeros((2 * n_grasps, 2), np.int64)     # [n, feasible]
+    per_place = np.zeros((len(PLACEMENT_ORDER), 2), np.int64)
+    labels, actions, reasons_txt = [], [], []
+    for path in shard_paths(directory):
+        d = read_label_arrays(path)
+        np.add.at(per_action[:, 0], d["action"].astype(np.int64), 1)
+        np.add.at(per_action[:, 1], d["action"].astype(np.int64), d["label"].astype(np.int64))
+        place = d["item_placement"][d["item"]]
+        sel = place >= 0
+        np.add.at(per_place[:, 0], place[sel].astype(np.int64), 1)
+        np.add.at(per_place[:, 1], place[sel].astype(np.int64), d["label"][sel].astype(np.int64))
+        names = [str(r) for r in d["reasons"]]
+        reasons_txt.extend(names[i] if i >= 0 else "" for i in d["reason"])
+        labels.append(d["label"])
+        actions.append(d["action"])
+    names = sorted({r for r in reasons_txt if r})
+    code = {r: i for i, r in enumerate(names)}
+    reason = np.array([code[r] if r else -1 for r in reasons_txt], np.int64)
+    label = np.concatenate(labels) if labels else np.zeros(0, np.uint8)
+    action = np.concatenate(actions) if actions else np.zeros(0, np.int8)
+    return {
+        "summary": summarize_arrays(label, reason, names, action),
+        "per_action": {
+            ("pick" if a < n_grasps else "place", GRASP_ORDER[a % n_grasps].value):
+                (int(per_action[a, 0]), int(per_action[a, 1])) for a in range(2 * n_grasps)},
+        "per_placement": {t.value: (int(per_place[i, 0]), int(per_place[i, 1]))
+                          for i, t in enumerate(PLACEMENT_ORDER)},
+    }

@@ -264,3 +264,50 @@ def test_action_indices_follow_the_shared_order():
     assert ((part.action >= 0) & (part.action < 12)).all()
     place = part.action >= 6
     assert (part.item_kind[part.item[place]] == ITEM_PLACE).all()
+
+
+# ---------------------------------------------------------------- the CLI, with the real checks
+
+def test_cli_generate_and_show_end_to_end(tmp_path, capsys):
+    from afp_pddl.cli.main import main
+
+    out = tmp_path / "data"
+    rc = main(["dataset", "generate", "--scenes", "2", "--seed", "9", "--out", str(out),
+               "--workers", "1", "--image-size", "16", "--scenes-per-shard", "1"])
+    cap = capsys.readouterr()
+    assert rc == 0
+    assert "2 scenes" in cap.out and "labels" in cap.out
+    assert "labelling" in cap.err and "scene/s" in cap.err  # the progress bar, on stderr
+    data = ds.load(out)
+    assert sorted(set(data.item_scene.tolist())) == [9_000_000, 9_000_001]
+    assert set(data.reasons) <= {"no_ik", "grasp_collision", "approach_collision", "no_path"}
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["counts"]["labels"] == len(data) and man["complete"]
+
+    rc = main(["dataset", "show", str(out), "--out", str(tmp_path / "pics"), "--samples", "2"])
+    cap = capsys.readouterr()
+    assert rc == 0
+    assert f"{len(data)}:" in cap.out and "reasons of the infeasible labels" in cap.out
+    pngs = sorted(p.name for p in (tmp_path / "pics").iterdir())
+    assert pngs == ["sample-0.png", "sample-1.png"]
+    assert (tmp_path / "pics" / "sample-0.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_interrupt_and_bad_input(tmp_path, capsys, monkeypatch):
+    import learn.generate
+    from afp_pddl.cli.main import main
+
+    def interrupted(*args, **kw):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(learn.generate, "generate", interrupted)
+    rc = main(["dataset", "generate", "--scenes", "2", "--seed", "1", "--out",
+               str(tmp_path / "d"), "--workers", "1"])
+    assert rc == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err and "run the same command again" in err
+    assert "Traceback" not in err
+    monkeypatch.undo()
+    assert main(["dataset", "generate", "--scenes", "0", "--seed", "1", "--out",
+                 str(tmp_path / "e")]) == 2
+    assert "scenes" in capsys.readouterr().err
+    assert main(["dataset", "show", str(tmp_path / "nothing")]) == 2
