@@ -1,0 +1,159 @@
+"""AFP-Net prediction latency on CPU and training throughput; prints a table on stdout.
+
+    python bench/predict.py [--model M] [--threads N] [--trials 200] [--scenes 20]
+
+Uncached: one (scene, box) query with an empty cache = the ten exact views
+(`geometry.encoding.encode`) + the ResNet encoder + the decoder for its 12 actions; the views
+and the encoder are also timed alone. Cached: the 12 actions of a (scene, box, pose) whose latent
+is in the cache (`AfpPredictor.predict`: key lookup + decoder), and the bare decoder call. The
+paper's figures (50 ms with projections, 10 ms with the cached latent) are the anchors, the
+goals are 10 ms and 1 ms. Training throughput: images per second through forward, backward and
+an Adam step, with batches of 128 labelled actions over the number of distinct images that real
+data gives (about 4.5 actions per image, `--actions-per-image`).
+
+Scenes are random scenes of `learn.scene_sampler` (seeded). Without `--model` the default
+architecture with random weights is timed (the latency does not depend on the weights).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import numpy as np
+import torch
+
+from geometry.encoding import encode
+from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER
+from learn import checkpoint
+from learn.model import AFPNet, AFPNetConfig, count_parameters
+from learn.predictor import AfpPredictor
+from learn.scene_sampler import sample_scene
+
+ALL_ACTIONS = [(k, g) for k in ACTION_ORDER for g in GRASP_ORDER]
+
+
+def timed(fn, trials: int, warmup: int = 5) -> list[float]:
+    for _ in range(warmup):
+        fn()
+    out = []
+    for _ in range(trials):
+        t = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t)
+    return out
+
+
+def stats_ms(samples: list[float]) -> tuple[float, float]:
+    ms = np.asarray(samples) * 1000.0
+    return float(np.median(ms)), float(np.percentile(ms, 90))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--model", help="checkpoint (default: the default architecture, random "
+                                    "weights)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="torch threads for the latency part (default 1: a planner's worker)")
+    ap.add_argument("--train-threads", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--trials", type=int, default=200)
+    ap.add_argument("--scenes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--train-steps", type=int, default=30)
+    ap.add_argument("--actions-per-image", type=float, default=4.5)
+    args = ap.parse_args()
+
+    torch.manual_seed(args.seed)
+    if args.model:
+        model, _ = checkpoint.load(args.model)
+    else:
+        model = AFPNet(AFPNetConfig()).eval()
+    cfg = model.config
+    size = cfg.image_size
+    scenes = [sample_scene(args.seed * 1000 + i) for i in range(args.scenes)]
+    cases = [(s, name, s.placements[name]) for s in scenes for name in sorted(s.placements)]
+    torch.set_num_threads(args.threads)
+
+    pred = AfpPredictor(model, cache_size=4 * len(cases) + 16)
+    it = iter(range(10 ** 9))
+
+    def uncached():
+        s, box, pose = cases[next(it) % len(cases)]
+        pred.clear_cache()
+        pred.predict(s, [(box, pose, k, g) for k, g in ALL_ACTIONS])
+
+    def views_only():
+        s, box, pose = cases[next(it) % len(cases)]
+        encode(s, box, pose, size)
+
+    x1 = torch.from_numpy(pred.images(*cases[0]))[None]
+
+    def encoder_only():
+        with torch.no_grad():
+            model.encode(x1)
+
+    def fill_cache():
+        for s, box, pose in cases:
+            pred.predict(s, [(box, pose, k, g) for k, g in ALL_ACTIONS])
+
+    def cached():
+        s, box, pose = cases[next(it) % len(cases)]
+        pred.predict(s, [(box, pose, k, g) for k, g in ALL_ACTIONS])
+
+    z1 = pred.latents(*cases[0][:1], [cases[0][1:]])
+
+    def decoder_only():
+        with torch.no_grad():
+            model.decode_all(z1)
+
+    rows = [
+        ("uncached: views + encoder + decoder, 12 actions", uncached, None, "50", "10"),
+        ("  views only (encode, 10 channels)", views_only, None, "", ""),
+        ("  encoder only (1 image)", encoder_only, None, "", ""),
+        ("cached: predict 12 actions (key + decoder)", cached, fill_cache, "10", "1"),
+        ("  decoder only (decode_all, 12 actions)", decoder_only, None, "", ""),
+    ]
+    print(f"AFP-Net CPU latency: {count_parameters(model) / 1e6:.2f} M parameters, widths "
+          f"{','.join(map(str, cfg.widths))}, blocks {','.join(map(str, cfg.blocks))}, "
+          f"{size}x{size}, torch {torch.__version__}, {args.threads} thread(s), "
+          f"{len(cases)} (scene, box) cases, {args.trials} trials")
+    print(f"{'what':<50} {'median ms':>10} {'p90 ms':>8} {'paper ms':>9} {'goal ms':>8}")
+    print("-" * 89)
+    for name, fn, setup, paper, goal in rows:
+        if setup is not None:
+            setup()
+        med, p90 = stats_ms(timed(fn, args.trials))
+        print(f"{name:<50} {med:10.3f} {p90:8.3f} {paper:>9} {goal:>8}")
+    info = pred.cache_info()
+    print(f"cache after the cached run: {info.size} latents, {info.hits} hits, "
+          f"{info.misses} misses")
+
+    # training throughput
+    torch.set_num_threads(args.train_threads)
+    train_model = AFPNet(cfg).train()
+    opt = torch.optim.Adam(train_model.parameters(), lr=5e-4, weight_decay=1e-4)
+    n_img = max(1, round(128 / args.actions_per_image))
+    x = torch.rand(n_img, cfg.in_channels, size, size)
+    inv = torch.randint(0, n_img, (128,))
+    a = torch.randint(0, cfg.n_actions, (128,))
+    y = torch.randint(0, 2, (128,)).float()
+
+    def step():
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(
+            train_model.decode(train_model.encode(x)[inv], a), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+
+    t = timed(step, args.train_steps, warmup=3)
+    per = statistics.median(t)
+    print()
+    print(f"training throughput ({args.train_threads} thread(s), batches of 128 actions over "
+          f"{n_img} images): {n_img / per:.0f} images/s, {128 / per:.0f} actions/s, "
+          f"{per * 1000:.1f} ms per step")
+
+
+if __name__ == "__main__":
+    main()
