@@ -1,0 +1,137 @@
+"""Labelling throughput of the dataset generator, beside the paper's ~15 hours for 5000 scenes.
+
+    python bench/labelling.py [--scenes 12] [--seed 900] [--workers 1,2] [--image-size 64]
+
+Both runs label the same scenes. 1 worker: scenes labelled in this process (`learn.labels.label_scene` with the real checks), so
+the per-check times are exact; K workers: `learn.generate.generate` on the local process pool
+into a temporary directory (what `afp-pddl dataset generate --workers K` does), wall clock.
+"Per core" = scenes / (wall seconds x workers). The machine may be shared: the figures are upper
+bounds on the time a quiet core needs. Prints tables on stdout.
+
+The paper (Ait Bouhsain et al., ICRA 2023): 5000 scenes (3000 train, 1000 val, 1000 test) in
+"nearly 15 hours" = 10.8 s per scene, at most 12 labels per box (24 per 2-box scene), so
+0.45 s per label; its number of cores is not stated, so it is compared here as one core.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+PAPER_SECONDS_PER_SCENE = 15 * 3600 / 5000
+PAPER_LABELS_PER_SCENE = 24
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    line = "  ".join(f"{{:<{w}}}" for w in widths)
+    out = [line.format(*header), line.format(*("-" * w for w in widths))]
+    out += [line.format(*r) for r in rows]
+    return "\n".join(out)
+
+
+def bench_inline(seeds: list[int], image_size: int) -> dict:
+    from learn.labels import GeometryChecker, label_scene
+
+    checker = GeometryChecker()
+    label_scene(seeds[0] - 1, 2, image_size, checker)  # warm-up (imports, first World)
+    parts = []
+    t0 = time.perf_counter()
+    for s in seeds:
+        parts.append(label_scene(s, 2, image_size, checker))
+    wall = time.perf_counter() - t0
+    checker.close()
+    return {"wall": wall, "parts": parts}
+
+
+def bench_pool(seeds_seed: int, n: int, workers: int, image_size: int) -> float:
+    from learn.backends import LocalBackend
+    from learn.generate import GenerateConfig, generate
+
+    cfg = GenerateConfig(scenes=n, seed=seeds_seed, n_boxes=2, image_size=image_size,
+                         scenes_per_shard=max(1, n // 2))
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        generate(cfg, Path(tmp), LocalBackend(workers), chunk_size=1)
+        return time.perf_counter() - t0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--scenes", type=int, default=12)
+    ap.add_argument("--seed", type=int, default=900)
+    ap.add_argument("--workers", default="1,2", help="comma-separated worker counts")
+    ap.add_argument("--image-size", type=int, default=64)
+    args = ap.parse_args(argv)
+    from learn.generate import scene_seed
+
+    seeds = [scene_seed(args.seed, i) for i in range(args.scenes)]
+    res = bench_inline(seeds, args.image_size)
+    parts = res["parts"]
+    n_labels = sum(p.n_labels for p in parts)
+    n_items = sum(p.n_items for p in parts)
+    labels = np.concatenate([p.label for p in parts])
+    actions = np.concatenate([p.action for p in parts])
+    reasons = [r for p in parts for r in p.reason]
+    secs = np.concatenate([p.check_seconds for p in parts])
+    scene_secs = np.array([p.seconds for p in parts])
+
+    rows = []
+    per_scene_1 = res["wall"] / args.scenes
+    rows.append(["1 (inline)", f"{args.scenes}", f"{res['wall']:.1f}",
+                 f"{1 / per_scene_1:.3f}", f"{per_scene_1:.2f}",
+                 f"{PAPER_SECONDS_PER_SCENE / per_scene_1:.1f}x"])
+    for w in [int(x) for x in args.workers.split(",") if x.strip()]:
+        if w == 1:
+            continue
+        wall = bench_pool(args.seed, args.scenes, w, args.image_size)  # the same scenes
+        per_core = wall * w / args.scenes
+        rows.append([f"{w} (process pool)", f"{args.scenes}", f"{wall:.1f}",
+                     f"{args.scenes / wall / w:.3f}", f"{per_core:.2f}",
+                     f"{PAPER_SECONDS_PER_SCENE / per_core:.1f}x"])
+    rows.append(["paper", "5000", f"{15 * 3600}", f"{1 / PAPER_SECONDS_PER_SCENE:.3f}",
+                 f"{PAPER_SECONDS_PER_SCENE:.2f}", "1.0x"])
+    print(f"Labelling throughput ({args.scenes} scenes of 2 boxes, {args.image_size} px, "
+          f"seeds {seeds[0]}..)")
+    print(_table(["workers", "scenes", "wall s", "scenes/s/core", "s/scene/core",
+                  "vs paper (per core)"], rows))
+    print()
+    per_label = res["wall"] / n_labels
+    paper_label = PAPER_SECONDS_PER_SCENE / PAPER_LABELS_PER_SCENE
+    print(_table(["", "ours (1 worker)", "paper"], [
+        ["labels per scene", f"{n_labels / args.scenes:.1f}", f"<= {PAPER_LABELS_PER_SCENE}"],
+        ["images per scene", f"{n_items / args.scenes:.1f}", "-"],
+        ["s per label", f"{per_label * 1e3:.0f} ms",
+         f"{paper_label * 1e3:.0f} ms ({paper_label / per_label:.1f}x)"],
+        ["s per scene median / max", f"{np.median(scene_secs):.2f} / {scene_secs.max():.2f}",
+         f"{PAPER_SECONDS_PER_SCENE:.1f} (mean)"],
+        ["feasible share", f"{labels.mean():.1%}", "-"],
+        ["feasible share picks / places",
+         f"{labels[actions < 6].mean():.1%} / {labels[actions >= 6].mean():.1%}", "-"],
+    ]))
+    print()
+    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for a, r, t in zip(actions, reasons, secs):
+        groups[("pick" if a < 6 else "place", r or "feasible")].append(float(t))
+    n_inf = int((labels == 0).sum())
+    rows = []
+    for (kind, reason), ts in sorted(groups.items()):
+        share = f"{len(ts) / n_inf:.1%}" if reason != "feasible" and n_inf else "-"
+        rows.append([kind, reason, str(len(ts)), share, f"{np.median(ts) * 1e3:.0f}",
+                     f"{np.mean(ts) * 1e3:.0f}", f"{np.sum(ts):.1f}"])
+    print("Where the time goes (per check, 1 worker); share = of the infeasible labels")
+    print(_table(["kind", "outcome", "n", "share", "median ms", "mean ms", "total s"], rows))
+    check_total = float(secs.sum())
+    print(f"checks {check_total:.1f} s of {res['wall']:.1f} s "
+          f"({check_total / res['wall']:.0%}); the rest: scene sampling, World, encoding")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
