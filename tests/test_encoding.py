@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 from contextlib import contextmanager
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -283,49 +284,39 @@ def _quiet_stdout():
         os.close(fd)
 
 
-def test_views_match_pybullet_ray_casts() -> None:
+def _grown(scene: Scene, d: float) -> Scene:
+    """Every solid of `scene` larger by `d` on each side."""
+    def grow(size):
+        return tuple(v + 2 * d for v in size)
+    return Scene(replace(scene.table, size=grow(scene.table.size)),
+                 tuple(replace(s, size=grow(s.size)) for s in scene.surfaces),
+                 tuple(replace(b, size=grow(b.size)) for b in scene.boxes), (),
+                 dict(scene.placements))
+
+
+def _pybullet_views(scene: Scene, n: int) -> np.ndarray:
+    """The five views by casting one PyBullet ray per pixel at collision boxes of the scene.
+
+    Rays start `pad` outside the workspace's near face (solids must stay inside the workspace)
+    and end at its far face; value = 1 - (distance from the near face) / (workspace depth).
+    """
     with _quiet_stdout():
         import pybullet as p
         cid = p.connect(p.DIRECT)
     try:
-        table = Surface("table", (0.05, -0.02, -0.025), (1.7, 1.6, 0.05), 0.1)
-        shelves = (Surface("shelf", (0.55, 0.1, 0.33), (0.32, 0.5, 0.02), 0.4),
-                   Surface("tray", (-0.2, 0.6, 0.17), (0.25, 0.3, 0.03), -0.7))
-        boxes = {
-            "a": ((0.05, 0.07, 0.12), Pose(0.5, 0.13, 0.06, 0.3)),
-            "b": ((0.09, 0.04, 0.2), Pose(0.3, -0.42, 0.1, 1.1)),
-            "c": ((0.06, 0.06, 0.08), Pose(-0.21, 0.58, 0.225, 2.0)),
-            "d": ((0.1, 0.05, 0.07), Pose(0.57, 0.02, 0.375, -0.6)),
-            "e": ((0.04, 0.04, 0.3), Pose(-0.5, -0.3, 0.15, 0.77)),
-        }
-        scene = scene_with(boxes, shelves, table)
-        for size, pose in boxes.values():
-            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[s / 2 for s in size],
+        solids = [(s.center, s.size, s.yaw) for s in scene.all_surfaces()]
+        solids += [(q.position, scene.box(b).size, q.yaw) for b, q in scene.placements.items()]
+        for center, size, a in solids:
+            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[v / 2 for v in size],
                                            physicsClientId=cid)
-            p.createMultiBody(0, shape, basePosition=pose.position,
-                              baseOrientation=p.getQuaternionFromEuler([0, 0, pose.yaw]),
+            p.createMultiBody(0, shape, basePosition=center,
+                              baseOrientation=p.getQuaternionFromEuler([0, 0, a]),
                               physicsClientId=cid)
-        for s in scene.all_surfaces():
-            shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=[v / 2 for v in s.size],
-                                           physicsClientId=cid)
-            p.createMultiBody(0, shape, basePosition=s.center,
-                              baseOrientation=p.getQuaternionFromEuler([0, 0, s.yaw]),
-                              physicsClientId=cid)
-        n, pad = 48, 0.05
-        ours = scene_views(scene, n)
-        grow = 0.001
-        grown = scene_views(Scene(
-            Surface("table", table.center, tuple(v + 2 * grow for v in table.size), table.yaw),
-            tuple(Surface(s.name, s.center, tuple(v + 2 * grow for v in s.size), s.yaw)
-                  for s in shelves),
-            tuple(Box(b, tuple(v + 2 * grow for v in size)) for b, (size, _) in boxes.items()),
-            (), {b: pose for b, (_, pose) in boxes.items()}), n)
+        pad = 0.05
         c = (np.arange(n) + 0.5) / n
-        xs = 1 - 2 * c                  # high -> low
-        ys = 1 - 2 * c
-        zs = 1.1 - 1.2 * c
+        xs, ys, zs = 1 - 2 * c, 1 - 2 * c, 1.1 - 1.2 * c   # high -> low
         (x0, x1), (y0, y1), (z0, z1) = WORKSPACE.x, WORKSPACE.y, WORKSPACE.z
-        # per view: ray start and end for pixel (r, c), and the workspace depth along the ray
+        # per view: ray start and end for pixel (r, k), and the workspace depth along the ray
         grids = {
             TOP: lambda r, k: ((xs[r], ys[k], z1 + pad), (xs[r], ys[k], z0), z1 - z0),
             FRONT: lambda r, k: ((x0 - pad, ys[k], zs[r]), (x1, ys[k], zs[r]), x1 - x0),
@@ -335,28 +326,64 @@ def test_views_match_pybullet_ray_casts() -> None:
             RIGHT: lambda r, k: ((xs[::-1][k], y0 - pad, zs[r]), (xs[::-1][k], y1, zs[r]),
                                  y1 - y0),
         }
+        out = np.zeros((5, n, n))
         for view, ray in grids.items():
-            starts, ends, span = [], [], None
-            for r in range(n):
-                for k in range(n):
-                    a, b, span = ray(r, k)
-                    starts.append(a)
-                    ends.append(b)
-            theirs = np.zeros(n * n)
+            rays = [ray(r, k) for r in range(n) for k in range(n)]
+            flat = out[view].reshape(-1)
             for i in range(0, n * n, 4096):
-                hits = p.rayTestBatch(starts[i:i + 4096], ends[i:i + 4096], physicsClientId=cid)
-                for j, h in enumerate(hits):
+                chunk = rays[i:i + 4096]
+                hits = p.rayTestBatch([a for a, _, _ in chunk], [b for _, b, _ in chunk],
+                                      physicsClientId=cid)
+                for j, (h, (_, _, span)) in enumerate(zip(hits, chunk)):
                     if h[0] >= 0:
-                        dist = h[2] * (span + pad) - pad
-                        theirs[i + j] = 1 - dist / span
-            theirs = theirs.reshape(n, n)
-            assert (theirs > 0).sum() > 50, VIEW_NAMES[view]
-            # Equal everywhere except where a ray passes within a millimetre outside an edge:
-            # PyBullet's ray test reports those grazing hits (its collision margin). There,
-            # PyBullet agrees with our views of the scene grown by 1 mm.
-            off = np.abs(ours[view] - theirs) > 1e-4
-            assert off.sum() <= 0.01 * n * n, VIEW_NAMES[view]
-            np.testing.assert_allclose(grown[view][off], theirs[off], atol=2e-3,
-                                       err_msg=VIEW_NAMES[view])
+                        flat[i + j] = 1 - (h[2] * (span + pad) - pad) / span
+        return out
     finally:
         p.disconnect(cid)
+
+
+def _assert_matches_pybullet(scene: Scene, n: int, min_hits: int, max_off: float) -> None:
+    """Our views equal PyBullet's up to 1e-4, except on pixels whose ray passes within 1 mm of a
+    solid's edge, where a hit or a miss is decided by rounding (PyBullet's ray test also has a
+    small collision margin: it reports grazing hits just outside a box, on rounded edges).
+    Such a pixel is one that growing the solids by 1 mm or shrinking them by 1 mm makes see
+    something else (a change larger than the 2 mm face shift explains), or where PyBullet
+    agrees with the grown or shrunk scene; at most `max_off` of the pixels may be such."""
+    ours = scene_views(scene, n)
+    theirs = _pybullet_views(scene, n)
+    grown = scene_views(_grown(scene, 0.001), n)
+    shrunk = scene_views(_grown(scene, -0.001), n)
+    for view in range(5):
+        name = VIEW_NAMES[view]
+        assert (theirs[view] > 0).sum() >= min_hits, name
+        off = np.abs(ours[view] - theirs[view]) > 1e-4
+        assert off.sum() <= max_off * n * n, name
+        edge = np.abs(grown[view] - shrunk[view]) > 2.5e-3
+        explained = edge | (np.abs(grown[view] - theirs[view]) < 2e-3) | \
+            (np.abs(shrunk[view] - theirs[view]) < 2e-3)
+        assert explained[off].all(), (name, np.argwhere(off & ~explained))
+
+
+def test_views_match_pybullet_ray_casts() -> None:
+    table = Surface("table", (0.05, -0.02, -0.025), (1.7, 1.6, 0.05), 0.1)
+    shelves = (Surface("shelf", (0.55, 0.1, 0.33), (0.32, 0.5, 0.02), 0.4),
+               Surface("tray", (-0.2, 0.6, 0.17), (0.25, 0.3, 0.03), -0.7))
+    boxes = {
+        "a": ((0.05, 0.07, 0.12), Pose(0.5, 0.13, 0.06, 0.3)),
+        "b": ((0.09, 0.04, 0.2), Pose(0.3, -0.42, 0.1, 1.1)),
+        "c": ((0.06, 0.06, 0.08), Pose(-0.21, 0.58, 0.225, 2.0)),
+        "d": ((0.1, 0.05, 0.07), Pose(0.57, 0.02, 0.375, -0.6)),
+        "e": ((0.04, 0.04, 0.3), Pose(-0.5, -0.3, 0.15, 0.77)),
+    }
+    _assert_matches_pybullet(scene_with(boxes, shelves, table), 48, min_hits=50,
+                             max_off=0.01)
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.lists(st.tuples(st.floats(-0.75, 0.75), st.floats(-0.75, 0.75), st.floats(0.05, 0.9),
+                          length, length, length, yaw), min_size=1, max_size=6))
+def test_random_scenes_match_pybullet_ray_casts(solids) -> None:
+    table = Surface("table", (0.0, 0.0, -0.025), (1.8, 1.8, 0.05))
+    boxes = {f"b{i}": ((sx, sy, sz), Pose(x, y, z, a)) for i, (x, y, z, sx, sy, sz, a)
+             in enumerate(solids)}
+    _assert_matches_pybullet(scene_with(boxes, (), table), 24, min_hits=1, max_off=0.05)
