@@ -115,7 +115,7 @@ def _free_ik(world: World, pos, quat, rng, seeds: list, tries: int):
     there is no IK solution at all."""
     last: Collision | None = None
     for k in range(tries):
-        q = world.robot.ik(pos, quat, rng, restarts=6 if k == 0 else 4, seeds=seeds)
+        q = world.robot.ik(pos, quat, rng, restarts=8 if k == 0 else 4, seeds=seeds)
         seeds = []
         if q is None:
             if k == 0:

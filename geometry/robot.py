@@ -105,11 +105,8 @@ LIBRARY_SEED = 20230529
 IK_ANG_TOL = np.radians(1.0)
 _LIMIT_EPS = 1e-6
 
-# IK lists cover every movable joint (7 arm + 2 fingers).
-_IK_LOWER = [*LOWER.tolist(), 0.0, 0.0]
-_IK_UPPER = [*UPPER.tolist(), FINGER_OPEN, FINGER_OPEN]
-_IK_RANGES = [u - lo for lo, u in zip(_IK_LOWER, _IK_UPPER)]
-_IK_REST = [*HOME_Q.tolist(), FINGER_OPEN, FINGER_OPEN]
+IK_ITERATIONS = 50
+_IK_DAMPING = [0.01] * 9   # every movable joint (7 arm + 2 fingers)
 
 
 def within_limits(q: np.ndarray) -> bool:
@@ -195,16 +192,11 @@ class Panda:
         self.set_q(saved)
         return qs, ps, quats
 
-    def _solve_from(self, seed: np.ndarray, pos, quat, null_space: bool) -> np.ndarray:
+    def _solve_from(self, seed: np.ndarray, pos, quat) -> np.ndarray:
         self.set_q(seed)
-        kw = {}
-        if null_space:
-            kw = {"lowerLimits": _IK_LOWER, "upperLimits": _IK_UPPER,
-                  "jointRanges": _IK_RANGES,
-                  "restPoses": [*np.asarray(seed).tolist(), FINGER_OPEN, FINGER_OPEN]}
         sol = p.calculateInverseKinematics(
-            self.body, TCP_LINK, list(pos), list(quat), maxNumIterations=100,
-            residualThreshold=1e-7, physicsClientId=self.client, **kw,
+            self.body, TCP_LINK, list(pos), list(quat), jointDamping=_IK_DAMPING,
+            maxNumIterations=IK_ITERATIONS, residualThreshold=1e-7, physicsClientId=self.client,
         )
         return np.array(sol[:7])
 
@@ -215,15 +207,17 @@ class Panda:
         return (float(np.linalg.norm(fp - np.asarray(pos))) < IK_POS_TOL
                 and quat_angle(fq, quat) < IK_ANG_TOL)
 
-    def ik(self, pos, quat, rng: np.random.Generator | None = None, *, restarts: int = 6,
+    def ik(self, pos, quat, rng: np.random.Generator | None = None, *, restarts: int = 8,
            seeds: list | None = None) -> np.ndarray | None:
         """A joint configuration that puts the hand frame at (pos, quat), or None.
 
         Tries the given seeds first (e.g. the current arm configuration, for continuity), then
-        HOME_Q, then `restarts` random configurations drawn from `rng`. From each seed: PyBullet's
-        damped-least-squares IK; if that leaves the joint limits, a null-space solve (limits as
-        a bias) followed by a plain refinement. A solution counts only if it is within limits
-        and its FK is within 1 mm and 1 degree of the target.
+        HOME_Q, then `restarts` more: half the configurations of a fixed seed library whose hand
+        pose is nearest the target, half random draws from `rng`. From each seed one PyBullet
+        damped-least-squares solve (joint damping 0.01: with PyBullet's default damping only
+        about half of reachable poses converge). A solution counts only if it is within the
+        joint limits and its FK is within 1 mm and 1 degree of the target. Targets farther than
+        `MAX_REACH` from the shoulder are rejected at once.
         """
         pos = np.asarray(pos, dtype=float)
         quat = np.asarray(quat, dtype=float)
@@ -238,11 +232,7 @@ class Panda:
         for _ in range(restarts - n_near):
             cand_seeds.append(rng.uniform(LOWER, UPPER))
         for seed in cand_seeds:
-            q = _wrap_into_limits(self._solve_from(seed, pos, quat, null_space=False))
-            if self._accept(q, pos, quat):
-                return q
-            q = self._solve_from(seed, pos, quat, null_space=True)
-            q = _wrap_into_limits(self._solve_from(np.clip(q, LOWER, UPPER), pos, quat, False))
+            q = _wrap_into_limits(self._solve_from(seed, pos, quat))
             if self._accept(q, pos, quat):
                 return q
         return None
@@ -254,6 +244,6 @@ def fk(world: World, q) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ik(world: World, target_pos, target_quat, rng: np.random.Generator | None = None, *,
-       restarts: int = 6, seeds: list | None = None) -> np.ndarray | None:
+       restarts: int = 8, seeds: list | None = None) -> np.ndarray | None:
     """See `Panda.ik`; collision is not checked here."""
     return world.robot.ik(target_pos, target_quat, rng, restarts=restarts, seeds=seeds)

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from geometry.actions import REASONS, check_pick, check_place
+from geometry.grasp_types import ActionKind as K
 from geometry.grasp_types import GraspType as G
 from geometry.robot import HOME_Q
 from geometry.scene import Box, Pose, Scene, Surface
 from geometry.trajectory import recheck
 from geometry.verify import Step
-from geometry.grasp_types import ActionKind as K
 from geometry.world import World
 
 TABLE = Surface("table", (0.5, 0.0, -0.025), (3.2, 3.2, 0.05))
