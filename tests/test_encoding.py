@@ -133,6 +133,19 @@ def test_yawed_box_footprint_is_a_diamond() -> None:
     np.testing.assert_allclose(masks[REAR], rows[:, None] * rear_cols[None, ::-1], atol=1e-6)
 
 
+def test_yaw_turns_counterclockwise_seen_from_above() -> None:
+    # a 0.4 x 0.04 bar at (0.3, 0) turned by +30 degrees points forward-left and back-right
+    pose = Pose(0.3, 0.0, 0.1, math.pi / 6)
+    top = object_masks(scene_with({"b": ((0.4, 0.04, 0.2), pose)}), "b", pose)[TOP]
+
+    def pixel(x: float, y: float) -> float:  # top view: row from x, column from y
+        return top[int((1 - x) * 32), int((1 - y) * 32)]
+
+    ahead = (0.3 + 0.15 * math.cos(math.pi / 6), 0.15 * math.sin(math.pi / 6))
+    assert pixel(*ahead) > 0 and pixel(0.6 - ahead[0], -ahead[1]) > 0
+    assert pixel(ahead[0], -ahead[1]) == 0 and pixel(0.6 - ahead[0], ahead[1]) == 0
+
+
 def test_box_under_a_shelf_is_hidden_from_the_top_but_seen_from_the_front() -> None:
     shelf = Surface("shelf", (0.5, 0.2, 0.4), (0.4, 0.4, 0.02))  # 0.19 m above the box top
     with_box = scene_views(scene_with({"b": BOX}, (shelf,)))
