@@ -1,0 +1,99 @@
+"""Geometric verification of task plans for the TAMP search, with a verified-prefix cache.
+
+`GeometricVerifier.verify(plan)` maps the plan's pick/place operators to geometric steps
+(through the bridge) and replays them with `geometry.verify.verify` in one reused PyBullet
+world. Every verified step's end state (arm configuration, held grasp, box poses) is cached
+under the plan prefix that led to it: a later task plan that starts with the same operators
+starts its check where that prefix ended, and only its new steps count as motion-planning
+calls. (A prefix that ends with a pick is not reused, so that the verifier can still re-sample
+that pick's grasp if the place after it fails.) Operators that move no box are skipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+from afp_pddl.bridge import Bridge
+from afp_pddl.tamp import Verdict
+from afp_pddl.task import Operator
+from geometry.grasp_types import ActionKind
+from geometry.motion import DEFAULT_BUDGET
+from geometry.robot import HOME_Q
+from geometry.verify import PlanState, Step, StepResult, VerifyResult, verify
+from geometry.world import World
+
+
+@dataclass
+class VerifiedPlan:
+    """The geometric outcome of an accepted plan: steps, per-step results, full result."""
+
+    steps: list[Step]
+    step_results: list[StepResult]
+    result: VerifyResult
+
+
+class GeometricVerifier:
+    """Verifies complete task plans geometrically (see module docstring)."""
+
+    def __init__(self, bridge: Bridge, *, seed: int = 0, budget: float = DEFAULT_BUDGET,
+                 planner: str = "rrtconnect", cache: bool = True):
+        self.bridge = bridge
+        self.seed = seed
+        self.budget = budget
+        self.planner = planner
+        self.use_cache = cache
+        init = bridge.config(bridge.task.init)
+        self.scene = bridge.scene_for(bridge.task.init)
+        held = None
+        if init.held is not None:
+            held = (bridge.boxes[init.held[0]], init.held[1])
+        self._held0 = held
+        self._world = World(self.scene)
+        self._cache: dict[tuple[int, ...], tuple[PlanState, list[StepResult]]] = {}
+        self.last: VerifiedPlan | None = None
+
+    def close(self) -> None:
+        self._world.close()
+
+    def __enter__(self) -> "GeometricVerifier":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def verify(self, plan: Sequence[Operator]) -> Verdict:
+        geo = self.bridge.steps(plan)  # (plan index, step)
+        keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo]
+        # longest cached prefix of geometric steps, not ending with a pick
+        start_at, state, prior = 0, None, []
+        if self.use_cache:
+            for j in range(len(geo) - 1, -1, -1):
+                hit = self._cache.get(keys[j])
+                if hit is not None and geo[j][1].kind is ActionKind.PLACE:
+                    start_at, (state, prior) = j + 1, hit
+                    break
+        rest = [s for _, s in geo[start_at:]]
+        if state is None:
+            res = verify(self.scene, rest, q_start=HOME_Q, held=self._held0,
+                         seed=self.seed, budget=self.budget, world=self._world,
+                         planner=self.planner)
+        else:
+            res = verify(self.scene, rest, start=state, seed=self.seed + start_at,
+                         budget=self.budget, world=self._world, planner=self.planner)
+        results = list(prior)
+        for j, sr in enumerate(res.step_results):
+            if sr.state is None:
+                break
+            results.append(sr)
+            if self.use_cache:
+                self._cache[keys[start_at + j]] = (sr.state, list(results))
+        verdict = Verdict(res.ok, motion_calls=res.n_actions_checked,
+                          infeasible_motions=res.n_infeasible, time=res.time,
+                          reason=res.reason, detail=res.detail)
+        if not res.ok:
+            verdict.failed_index = geo[start_at + res.failed_step][0]
+        else:
+            self.last = VerifiedPlan([s for _, s in geo], results, res)
+            verdict.trajectory = self.last
+        return verdict

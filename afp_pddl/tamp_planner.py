@@ -1,0 +1,213 @@
+"""The planner as one call: load a PDDL problem with its scene and binding, then plan.
+
+    from afp_pddl.tamp_planner import load_problem, solve
+    problem = load_problem("domains/pick-place/domain.pddl", "domains/pick-place/swap-5.pddl")
+    run = solve(problem, predictor="oracle", seed=0)
+    print(run.plan_text(), run.stats_table())
+
+`load_problem` parses and checks the PDDL, grounds it, and builds the bridge from the domain's
+`bridge.yaml` and the problem's `PROBLEM.scene.yaml` (or the paths given). `solve` runs the TAMP
+search with a feasibility predictor and the geometric verifier; the run keeps the statistics
+(the paper's Table I columns and the time split), the verified plan and its trajectory.
+Also `verify_plan_file`: check the plan of any planner (IPC plan format) geometrically.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+from afp_pddl.bridge import Bridge
+from afp_pddl.feasibility import make_predictor
+from afp_pddl.grounding import ground
+from afp_pddl.pddl.ast import Domain, Problem
+from afp_pddl.pddl.checks import load
+from afp_pddl.plan_verifier import GeometricVerifier, VerifiedPlan
+from afp_pddl.tamp import TampConfig, TampResult, Verdict, plan_tamp
+from afp_pddl.task import Operator, Task
+from geometry.motion import DEFAULT_BUDGET
+
+
+@dataclass
+class TampProblem:
+    domain: Domain
+    problem: Problem
+    task: Task
+    bridge: Bridge
+    domain_path: str
+    problem_path: str
+    load_time: float = 0.0
+
+
+def load_problem(domain_path: str | Path, problem_path: str | Path, *,
+                 scene: str | Path | None = None, bridge: str | Path | None = None
+                 ) -> TampProblem:
+    t0 = time.perf_counter()
+    domain, problem = load(domain_path, problem_path)
+    task = ground(domain, problem)
+    br = Bridge.load(domain, problem, task, domain_path=domain_path, problem_path=problem_path,
+                     scene_path=scene, bridge_path=bridge)
+    return TampProblem(domain, problem, task, br, str(domain_path), str(problem_path),
+                       time.perf_counter() - t0)
+
+
+@dataclass
+class TampRun:
+    problem: TampProblem
+    predictor: str
+    seed: int
+    result: TampResult
+    verified: VerifiedPlan | None
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def solved(self) -> bool:
+        return self.result.solved
+
+    def plan_text(self) -> str:
+        from afp_pddl.plan_io import format_plan
+        return format_plan(self.result.plan or [])
+
+    def stats_dict(self) -> dict:
+        d = self.result.stats.as_dict()
+        d.update(status=self.result.status.value, predictor=self.predictor, seed=self.seed,
+                 problem=Path(self.problem.problem_path).stem, load_time=self.problem.load_time,
+                 **self.extra)
+        return d
+
+    def stats_table(self) -> str:
+        s = self.result.stats
+        rows = [
+            ("status", self.result.status.value),
+            ("predictor", self.predictor),
+            ("plan length", "-" if s.plan_length is None else str(s.plan_length)),
+            ("infeasible task plans", str(s.infeasible_task_plans)),
+            ("motion-planning calls", str(s.motion_planning_calls)),
+            ("infeasible motion plans", str(s.infeasible_motion_plans)),
+            ("expanded nodes", str(s.expanded_nodes)),
+            ("time total (s)", f"{s.time_total:.3f}"),
+            ("  search (s)", f"{s.time_search:.3f}"),
+            ("  prediction (s)", f"{s.time_prediction:.3f}"),
+            ("  motion planning (s)", f"{s.time_motion:.3f}"),
+        ]
+        for k, v in self.extra.items():
+            rows.append((k.replace("_", " "), str(v)))
+        w = max(len(k) for k, _ in rows)
+        return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
+
+    def trajectory_json(self) -> dict:
+        from geometry.trajectory import to_json
+        if self.verified is None:
+            raise ValueError("no verified plan")
+        res = self.verified.result
+        full = type(res)(ok=True, step_results=self.verified.step_results,
+                         trajectory=[sr.result.trajectory for sr in self.verified.step_results])
+        return to_json(full, self.verified.steps)
+
+
+def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
+          time_limit: float | None = None, node_limit: int | None = None,
+          model: str | None = None, budget: float = DEFAULT_BUDGET,
+          planner: str = "rrtconnect", w_depth: float = 1.0, w_goal: float = 2.0,
+          remember_failures: bool = False) -> TampRun:
+    pred = make_predictor(predictor, tp.bridge, seed=seed, model=model)
+    verifier = GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner)
+    cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
+                     node_limit=node_limit, remember_failures=remember_failures)
+    bridge = tp.bridge
+    try:
+        result = plan_tamp(tp.task, pred, verifier, cfg,
+                           failure_key=lambda state, op: (bridge.config(state), op.index))
+    finally:
+        verifier.close()
+        close = getattr(pred, "close", None)
+        if close is not None:
+            close()
+    extra = {}
+    pstats = getattr(pred, "stats", None)
+    if pstats is not None and getattr(pstats, "geometric_checks", 0):
+        extra["oracle_checks"] = pstats.geometric_checks
+    return TampRun(tp, predictor, seed, result, verifier.last if result.solved else None, extra)
+
+
+@dataclass
+class PlanCheck:
+    """The geometric verdict on a given plan (from any planner)."""
+
+    plan: list[Operator]
+    symbolic_error: str | None
+    verdict: Verdict | None
+    verified: VerifiedPlan | None
+
+    @property
+    def ok(self) -> bool:
+        return self.symbolic_error is None and self.verdict is not None and self.verdict.ok
+
+
+def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
+                budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect") -> PlanCheck:
+    """Symbolic replay (each step applicable, goal reached), then the geometric check."""
+    task = tp.task
+    state = task.init
+    for k, op in enumerate(plan):
+        if not op.is_applicable(state):
+            return PlanCheck(list(plan), f"step {k + 1} {op.label} is not applicable", None,
+                             None)
+        state = task.apply(state, op)
+    if not task.is_goal(state):
+        return PlanCheck(list(plan), "the plan does not reach the goal", None, None)
+    with GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner,
+                           cache=False) as v:
+        verdict = v.verify(plan)
+        return PlanCheck(list(plan), None, verdict, v.last if verdict.ok else None)
+
+
+def write_json(path: str | Path, data: dict) -> None:
+    Path(path).write_text(json.dumps(data, indent=1, default=float), encoding="utf-8")
+
+
+def plan_operators(tp: TampProblem, steps) -> list[Operator]:
+    """The task operators of plan-file steps; an unknown step is an InputError at its line."""
+    from afp_pddl.errors import InputError
+
+    by_label = {}
+    for op in tp.task.operators:
+        by_label.setdefault((op.name, tuple(op.args)), op)
+    ops = []
+    for s in steps:
+        op = by_label.get((s.name, tuple(s.args)))
+        if op is None:
+            raise InputError(f"step {s.label} is not an action of this problem (unknown action, "
+                             "wrong arguments, or never applicable)", s.loc)
+        ops.append(op)
+    return ops
+
+
+def render_steps(run: TampRun, out_dir: str | Path) -> list[Path]:
+    """A picture of the start and of the scene after each step of the verified plan."""
+    from geometry.render import render_scene
+    from geometry.robot import HOME_Q
+    from geometry.world import World
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    if run.verified is None:
+        return []
+    scene = run.problem.bridge.scene_for(run.problem.task.init)
+    paths = [render_scene(scene, out / "step-00-start.png", HOME_Q)]
+    with World(scene) as world:
+        for k, sr in enumerate(run.verified.step_results, 1):
+            state = sr.state
+            placements = dict(state.placements)
+            if state.held is not None:
+                world.reset(scene.with_placements({}))
+                world.set_q(state.q)
+                world.attach_new(scene.box(state.held[0]), state.held[1])
+                placements[state.held[0]] = world.held_box_pose()
+            step = sr.step
+            name = f"step-{k:02d}-{step.kind.value}-{step.box}.png"
+            paths.append(render_scene(scene.with_placements(placements), out / name, state.q))
+    return paths
