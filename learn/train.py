@@ -8,9 +8,17 @@ latent is decoded for each of its actions, so the encoder (the expensive part) r
 per batch for k actions per image, not 128 times. An item whose actions straddle two batches is
 encoded in both, which is harmless.
 
-No augmentation: a mirror image of the views is not a valid scene of the same label without
-also swapping view channels and grasp sides, and the labels come from a motion planner on a
-robot whose reachable set is only approximately mirror-symmetric; the data set is large enough.
+Augmentation (opt-in, `augment_mirror`): the mirror image of a scene across the robot's x-z
+plane (y -> -y). It is geometrically valid only with the matching changes, which
+`mirror_images` / `mirror_actions` make: every view is flipped left-right, the left and right
+views (and their masks) swap places, and the `left` and `right` grasps swap (top_x, top_y,
+front, rear are defined by world axes that the mirror keeps). The Panda's joint limits are
+symmetric for the joints that the mirror negates and each grasp type may use the hand flipped
+by 180 degrees, so a mirrored action is feasible as often as the original; the labels' own
+sampling noise is the only asymmetry. `tests/test_train.py` checks the image part exactly
+against `geometry.encoding.encode` of a mirrored scene. Other flips (x -> -x) and rotations
+about z are not used: the Panda's first joint does not turn all the way round and its base is
+not front-back symmetric, so they do not preserve labels.
 
 Determinism: the model is initialised from `torch.manual_seed(seed)`, the item order of epoch e
 comes from `numpy.random.default_rng([seed, e])` (so it needs no saved state), and the torch RNG
@@ -34,12 +42,45 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from geometry.encoding import CHANNEL_NAMES
 from geometry.errors import InputError, Location
+from geometry.grasp_types import GRASP_ORDER, GraspType
 from learn import checkpoint
 from learn.metrics import binary_metrics
 from learn.model import AFPNet, AFPNetConfig
 
 log = logging.getLogger(__name__)
+
+
+def _mirror_channel_order() -> list[int]:
+    """Channel permutation of the y-mirror: left <-> right, mask left <-> mask right."""
+    order = list(range(len(CHANNEL_NAMES)))
+    for a, b in (("left", "right"), ("mask left", "mask right")):
+        i, j = CHANNEL_NAMES.index(a), CHANNEL_NAMES.index(b)
+        order[i], order[j] = j, i
+    return order
+
+
+MIRROR_CHANNELS = _mirror_channel_order()
+
+
+def mirror_images(x):
+    """The encoding of the y-mirrored scene: (..., 10, H, W) numpy array or tensor."""
+    if isinstance(x, torch.Tensor):
+        return x[..., MIRROR_CHANNELS, :, :].flip(-1)
+    return np.ascontiguousarray(x[..., MIRROR_CHANNELS, :, ::-1])
+
+
+def mirror_actions(actions, grasp_order: tuple[str, ...] = tuple(g.value for g in GRASP_ORDER)):
+    """Action indices of the y-mirrored scene: the left and right grasps swap, the kind stays."""
+    n = len(grasp_order)
+    swap = list(range(n))
+    i, j = grasp_order.index(GraspType.LEFT.value), grasp_order.index(GraspType.RIGHT.value)
+    swap[i], swap[j] = j, i
+    swap_all = [k - k % n + swap[k % n] for k in range(2 * n)]
+    if isinstance(actions, torch.Tensor):
+        return torch.tensor(swap_all, device=actions.device)[actions.long()]
+    return np.asarray(swap_all)[np.asarray(actions, dtype=np.int64)]
 
 
 @dataclass(frozen=True)
@@ -133,6 +174,7 @@ class TrainOptions:
     device: str = "cpu"
     max_minutes: float | None = None  # stop after the epoch that passes this budget
     eval_batch: int = 512  # images per encoder call in validation
+    augment_mirror: bool = False  # mirror half of each batch's images across the x-z plane
     progress: bool = True  # tqdm bar on stderr
 
 
@@ -192,12 +234,24 @@ def epoch_order(data: ActionSet, seed: int, epoch: int) -> np.ndarray:
     return np.argsort(rank[data.item], kind="stable")
 
 
-def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device):
+def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device,
+                   mirror_rng: np.random.Generator | None = None,
+                   grasp_order: tuple[str, ...] = ()):
+    """Images (each distinct one once), the index of each action's image, actions, labels;
+    with `mirror_rng`, each image is mirrored with probability 1/2 (its actions with it)."""
     uniq, inv = np.unique(data.item[rows], return_inverse=True)
-    x = torch.from_numpy(data.images[uniq]).to(device).float().div_(255.0)
-    a = torch.from_numpy(data.action[rows].astype(np.int64)).to(device)
+    inv = inv.reshape(-1)
+    images = data.images[uniq]
+    actions = data.action[rows].astype(np.int64)
+    if mirror_rng is not None:
+        flip = mirror_rng.random(uniq.size) < 0.5
+        images = images.copy()
+        images[flip] = mirror_images(images[flip])
+        actions = np.where(flip[inv], mirror_actions(actions, grasp_order), actions)
+    x = torch.from_numpy(images).to(device).float().div_(255.0)
+    a = torch.from_numpy(actions).to(device)
     y = torch.from_numpy(data.label[rows].astype(np.float32)).to(device)
-    return x, torch.from_numpy(inv.reshape(-1)).to(device), a, y
+    return x, torch.from_numpy(inv).to(device), a, y
 
 
 @torch.no_grad()
@@ -353,7 +407,9 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
                    file=sys.stderr, disable=not opts.progress, leave=False, dynamic_ncols=True)
         for b in bar:
             rows = order[b * opts.batch_size:(b + 1) * opts.batch_size]
-            x, inv, a, y = _batch_tensors(train_set, rows, device)
+            mirror_rng = (np.random.default_rng([seed, epoch, b, 0x313])
+                          if opts.augment_mirror else None)
+            x, inv, a, y = _batch_tensors(train_set, rows, device, mirror_rng, cfg.grasp_order)
             logits = model.decode(model.encode(x)[inv], a)
             loss = torch.nn.functional.binary_cross_entropy_with_logits(logits, y, pos_weight=pw)
             optimizer.zero_grad(set_to_none=True)

@@ -354,3 +354,61 @@ def test_cli_train_resume_and_evaluate(rule_datasets, tmp_path, capsys):
     assert rc == 2 and "nope.pt" in err and "not found" in err and out == ""
     rc = main(["train", "--data", str(tmp_path), "--out", str(model)])
     assert rc == 2 and "manifest" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ mirror augmentation
+
+def _mirrored(scene):
+    from dataclasses import replace
+
+    from geometry.scene import Pose
+
+    def surf(s):
+        return replace(s, center=(s.center[0], -s.center[1], s.center[2]), yaw=-s.yaw)
+
+    return replace(scene, table=surf(scene.table), surfaces=tuple(surf(s) for s in scene.surfaces),
+                   placements={n: Pose(p.x, -p.y, p.z, -p.yaw) for n, p in scene.placements.items()})
+
+
+@pytest.mark.parametrize("seed", [3, 11, 12])
+def test_mirror_images_equal_the_encoding_of_the_mirrored_scene(seed):
+    from geometry.encoding import encode
+    from learn.scene_sampler import sample_scene
+    from learn.train import mirror_images
+
+    scene = sample_scene(seed)
+    mirrored = _mirrored(scene)
+    for name, pose in scene.placements.items():
+        img = encode(scene, name, pose, 32)
+        want = encode(mirrored, name, mirrored.placements[name], 32)
+        assert img.std() > 0
+        np.testing.assert_allclose(mirror_images(img), want, atol=1e-6)
+        np.testing.assert_allclose(mirror_images(torch.from_numpy(img)).numpy(), want,
+                                   atol=1e-6)
+        np.testing.assert_array_equal(mirror_images(mirror_images(img)), img)
+
+
+def test_mirror_actions_swap_left_and_right_only():
+    from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, ActionKind, GraspType
+    from geometry.grasp_types import action_index as ai
+    from learn.train import mirror_actions
+
+    got = mirror_actions(np.arange(12))
+    for kind in ACTION_ORDER:
+        for g in GRASP_ORDER:
+            other = {GraspType.LEFT: GraspType.RIGHT, GraspType.RIGHT: GraspType.LEFT}.get(g, g)
+            assert got[ai(kind, g)] == ai(kind, other)
+    assert torch.equal(mirror_actions(torch.arange(12)), torch.from_numpy(got))
+    assert mirror_actions(np.array([ai(ActionKind.PLACE, GraspType.LEFT)]))[0] == 11
+
+
+def test_training_with_mirror_augmentation_is_seeded(tmp_path):
+    data = synthetic(10)
+    tr, va = split_by_scene(data, 0.2, seed=0)
+    opts = {"epochs": 1, "progress": False, "threads": 1, "augment_mirror": True}
+    a = train(tr, va, tmp_path / "a.pt", SMALL, TrainOptions(**opts))
+    b = train(tr, va, tmp_path / "b.pt", SMALL, TrainOptions(**opts))
+    c = train(tr, va, tmp_path / "c.pt", SMALL, TrainOptions(**{**opts, "augment_mirror": False}))
+    wa, wb, wc = _weights(a.last_path), _weights(b.last_path), _weights(c.last_path)
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    assert not all(torch.equal(wa[k], wc[k]) for k in wa)

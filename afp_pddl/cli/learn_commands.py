@@ -85,6 +85,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
     tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
+    tr.add_argument("--augment-mirror", action="store_true",
+                    help="mirror half of the images across the robot's x-z plane (left/right "
+                         "views and grasps swapped with them)")
     tr.add_argument("--no-progress", action="store_true", help="no progress bar")
     tr.set_defaults(func=run_train)
 
@@ -151,7 +154,7 @@ def run_train(args: argparse.Namespace) -> int:
         epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
         weight_decay=args.weight_decay, patience=args.patience, seed=args.seed,
         threads=args.threads, device=args.device, max_minutes=args.max_minutes,
-        progress=not args.no_progress)
+        progress=not args.no_progress, augment_mirror=args.augment_mirror)
     meta = {"train_data": str(args.data), "train_manifest": _small(data.manifest), **val_info,
             "load_seconds": load_s}
     print(f"training on {len(train_set)} actions ({train_set.n_items()} images, "
