@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from afp_pddl.errors import InputError, PDDLError, PDDLUnsupportedError
+from afp_pddl.errors import InputError, Location, PDDLError, PDDLUnsupportedError
 from afp_pddl.pddl import parse_domain, parse_domain_file, parse_problem, parse_problem_file
 from afp_pddl.pddl.ast import (
     AddEffect,
@@ -28,7 +28,8 @@ from afp_pddl.pddl.ast import (
     Variable,
     WhenEffect,
 )
-from afp_pddl.pddl.lexer import MAX_DEPTH, tokenize
+from afp_pddl.pddl.lexer import tokenize
+from afp_pddl.pddl.parser import MAX_DEPTH
 
 BLOCKS = """; a tiny blocks world
 (define (domain BW)
@@ -52,10 +53,17 @@ def where(exc: pytest.ExceptionInfo) -> tuple[int | None, int | None]:
 def test_tokens_carry_line_and_column_and_are_lower_case():
     toks = tokenize("(define ; comment (ignored\n  (Domain X-1)\t?Var 12 -3.5 - )", "f.pddl")
     assert toks.text == ["(", "define", "(", "domain", "x-1", ")", "?var", "12", "-3.5", "-", ")"]
-    assert list(zip(toks.line, toks.col))[:4] == [(1, 1), (1, 2), (2, 3), (2, 4)]
-    assert (toks.line[6], toks.col[6]) == (2, 16)  # a tab is one column
-    assert toks.loc(3).file == "f.pddl"
-    assert toks.loc(len(toks.text)).line == 2  # end of input
+    assert [toks.line_col(i) for i in range(4)] == [(1, 1), (1, 2), (2, 3), (2, 4)]
+    assert toks.line_col(6) == (2, 16)  # a tab is one column
+    assert toks.loc(3) == Location("f.pddl", 2, 4)
+    assert toks.line_col(len(toks.text)) == (2, 32)  # end of input
+
+
+def test_locations_of_non_ascii_text_and_of_every_token():
+    text = "(définir ; é\n\n  ÉTÉ\r\n?x)\n"
+    toks = tokenize(text)
+    assert toks.text == ["(", "définir", "été", "?x", ")"]
+    assert [toks.line_col(i) for i in range(5)] == [(1, 1), (1, 2), (3, 3), (4, 1), (4, 3)]
 
 
 def test_empty_and_comment_only_input_is_a_clear_error():

@@ -47,6 +47,7 @@ from afp_pddl.pddl.ast import (
     Variable,
     WhenEffect,
 )
+from afp_pddl.pddl.lexer import scan_ascii, scan_regex
 from afp_pddl.pddl.parser import RESERVED, SUPPORTED_REQUIREMENTS
 
 CORPUS = Path("/work/shared/pddl")
@@ -139,6 +140,23 @@ def test_mutated_real_pddl_raises_only_pddl_errors(case):
             check_problem(parse_problem(text), domain)
         except PDDLError:
             pass
+
+
+@SETTINGS
+@given(st.text(alphabet=st.characters(max_codepoint=127), max_size=300))
+def test_fast_ascii_scanner_agrees_with_the_regex_scanner(text):
+    fast_toks, fast_starts = scan_ascii(text)
+    toks, starts = scan_regex(text)
+    assert fast_toks == toks
+    assert fast_starts.tolist() == starts.tolist()
+
+
+def test_scanners_agree_on_the_corpus():
+    for path in FILES:
+        text = path.read_text().lower()
+        fast_toks, fast_starts = scan_ascii(text)
+        toks, starts = scan_regex(text)
+        assert fast_toks == toks and fast_starts.tolist() == starts.tolist(), path
 
 
 # ----------------------------------------------------------------------------- round trip

@@ -3,7 +3,9 @@
 Tokens are `(`, `)` and words (names, `?variables`, `:keywords`, numbers, `-`), all lower-cased
 since PDDL is case-insensitive; `;` starts a comment that runs to the end of the line. The lexer
 also refuses inputs that are not PDDL text at all (binary data, invalid UTF-8, nothing but
-whitespace and comments) and parentheses nested deeper than the parser will recurse.
+whitespace and comments). The scan runs in the regular-expression engine and line/column of all
+tokens are computed at once from their offsets (numpy), so there is no Python loop per character
+and almost none per token.
 """
 
 from __future__ import annotations
@@ -12,14 +14,36 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from afp_pddl.errors import Location, PDDLError
 
-MAX_DEPTH = 200
-"""Deepest parenthesis nesting accepted (keeps the recursive-descent parser off Python's limit)."""
+# A comment, a parenthesis or a word (captured); what lies between is whitespace.
+_SPLIT = re.compile(r"(;[^\n]*|[()]|[^\s();]+)")
+_NEWLINE = re.compile(r"\n")
+_COMMENT = re.compile(r";[^\n]*")
+_ASCII_SPACE = np.array([chr(c).isspace() for c in range(128)], dtype=bool)
+"""The ASCII characters that `str.split()` and the regex `\\s` both treat as whitespace."""
 
-# A newline, a comment, a parenthesis or a word; whitespace other than newlines matches nothing
-# and finditer skips it.
-_TOKEN = re.compile(r"\n|;[^\n]*|[()]|[^\s();]+")
+_new = object.__new__
+_FAST_LOCATION = "__slots__" not in vars(Location)
+
+
+def make_location(file: str | None, line: int, col: int) -> Location:
+    """A Location, built without the frozen dataclass's slow __init__ when that is safe.
+
+    Parsing makes one Location per name token, and `Location(...)` costs about 1 us (frozen
+    dataclasses set fields through object.__setattr__); filling the instance dict directly is
+    four times faster and gives an identical, equal object.
+    """
+    if not _FAST_LOCATION:  # pragma: no cover - only if Location ever gets __slots__
+        return Location(file, line, col)
+    loc = _new(Location)
+    d = loc.__dict__
+    d["file"] = file
+    d["line"] = line
+    d["col"] = col
+    return loc
 
 
 @dataclass(slots=True)
@@ -36,11 +60,17 @@ class Tokens:
     col: list[int]
     end: tuple[int, int]
 
+    def line_col(self, i: int) -> tuple[int, int]:
+        """1-based line and column of token i (of the end of input when i is past the end)."""
+        if i < len(self.text):
+            return self.line[i], self.col[i]
+        return self.end
+
     def loc(self, i: int) -> Location:
         """The location of token `i`, or of the end of input when `i` is past the last token."""
         if i < len(self.text):
-            return Location(self.file, self.line[i], self.col[i])
-        return Location(self.file, self.end[0], self.end[1])
+            return make_location(self.file, self.line[i], self.col[i])
+        return make_location(self.file, *self.end)
 
 
 def decode(data: bytes, file: str | None = None) -> str:
@@ -70,43 +100,60 @@ def read_text(path: str | Path) -> str:
 
 
 def tokenize(text: str | bytes, file: str | None = None) -> Tokens:
-    """Split PDDL text into tokens; raises PDDLError for empty, binary or too deeply nested input."""
+    """Split PDDL text into tokens; raises PDDLError for empty or binary input."""
     if isinstance(text, bytes):
         text = decode(text, file)
     if "\x00" in text:
         raise PDDLError("binary input, not PDDL text (it contains NUL characters)", Location(file))
     text = text.removeprefix("\ufeff")
-    toks: list[str] = []
-    lines: list[int] = []
-    cols: list[int] = []
-    line = 1
-    line_start = 0
-    depth = 0
-    for m in _TOKEN.finditer(text):
-        tok = m.group()
-        c = tok[0]
-        if c == "\n":
-            line += 1
-            line_start = m.end()
-            continue
-        if c == ";":
-            continue
-        if c == "(":
-            depth += 1
-            if depth > MAX_DEPTH:
-                raise PDDLError(
-                    f"parentheses nested more than {MAX_DEPTH} deep",
-                    Location(file, line, m.start() - line_start + 1),
-                )
-        elif c == ")":
-            depth -= 1
-        else:
-            tok = tok.lower()
-        toks.append(tok)
-        lines.append(line)
-        cols.append(m.start() - line_start + 1)
+    if text.isascii():
+        toks, starts = scan_ascii(text.lower())  # lower() keeps offsets for ASCII text
+    else:
+        toks, starts = scan_regex(text)
+        toks = [tok.lower() for tok in toks]
     if not toks:
         what = "empty file" if not text.strip() else "no PDDL in file (only comments)"
         raise PDDLError(f"{what}: expected '(define ...'", Location(file, 1, 1))
-    end = (line, len(text) - line_start + 1)
-    return Tokens(file, toks, lines, cols, end)
+    # Line and column of every token at once: the newlines before each start offset.
+    newlines = np.array([m.start() for m in _NEWLINE.finditer(text)], dtype=np.int64)
+    line0 = np.searchsorted(newlines, starts)  # 0-based line = number of newlines before
+    line_start = np.concatenate(([0], newlines + 1))[line0]
+    lines = (line0 + 1).tolist()
+    cols = (starts - line_start + 1).tolist()
+    end_line = len(newlines)
+    end_col = len(text) - (int(newlines[-1]) + 1 if end_line else 0) + 1
+    return Tokens(file, toks, lines, cols, (end_line + 1, end_col))
+
+
+def scan_regex(text: str) -> tuple[list[str], np.ndarray]:
+    """Tokens (comments dropped) and their start offsets, for any text.
+
+    `split()` with a capturing group alternates gap, token, gap, ..., gap, so the offsets follow
+    from the cumulative lengths without a Python loop per token.
+    """
+    parts = _SPLIT.split(text)
+    toks = parts[1::2]
+    ends = np.cumsum(np.fromiter(map(len, parts), dtype=np.int64, count=len(parts)))
+    starts = ends[0:-1:2]
+    if ";" in text:
+        keep = np.array([tok[0] != ";" for tok in toks], dtype=bool)
+        toks = [tok for tok in toks if tok[0] != ";"]
+        starts = starts[keep]
+    return toks, starts
+
+
+def scan_ascii(text: str) -> tuple[list[str], np.ndarray]:
+    """The same as `scan_regex` for ASCII text, about five times faster.
+
+    Comments are blanked (same length, so offsets hold), the tokens come from `str.split` after
+    padding the parentheses, and their offsets from a vectorised scan of the characters: a token
+    starts at every parenthesis and wherever a word character follows a non-word character.
+    """
+    if ";" in text:
+        text = _COMMENT.sub(lambda m: " " * len(m.group()), text)
+    toks = text.replace("(", " ( ").replace(")", " ) ").split()
+    codes = np.frombuffer(text.encode("ascii"), dtype=np.uint8)
+    paren = (codes == 40) | (codes == 41)
+    word = ~(_ASCII_SPACE[codes] | paren)
+    starts = np.flatnonzero(paren | (word & ~np.concatenate(([False], word[:-1]))))
+    return toks, starts

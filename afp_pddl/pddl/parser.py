@@ -50,7 +50,7 @@ from afp_pddl.pddl.ast import (
     Variable,
     WhenEffect,
 )
-from afp_pddl.pddl.lexer import Tokens, read_text, tokenize
+from afp_pddl.pddl.lexer import Tokens, make_location, read_text, tokenize
 
 SUPPORTED_REQUIREMENTS = (
     ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
@@ -96,6 +96,10 @@ RESERVED = frozenset({
 
 _EOF = ""  # sentinel after the last token; never a real token
 
+MAX_DEPTH = 200
+"""Deepest nesting of conditions and effects accepted (keeps the parser off Python's recursion
+limit, so absurd input is a PDDLError and never a RecursionError)."""
+
 
 def parse_domain(text: str | bytes, file: str | None = None) -> Domain:
     """Parse the text of a domain file; `file` only labels error locations."""
@@ -133,11 +137,11 @@ class _Parser:
         self.tokens = tokens
         self.t = tokens.text + [_EOF]
         self.i = 0
+        self.depth = 0  # nesting of condition()/effect() calls
+        self.names: set[str] = set()  # tokens already known to be valid names
+        self.loc = tokens.loc
 
     # ------------------------------------------------------------------ low-level helpers
-
-    def loc(self, i: int) -> Location:
-        return self.tokens.loc(i)
 
     def where(self, i: int) -> str:
         """`line:col` of token i, for messages that refer to another place."""
@@ -460,8 +464,20 @@ class _Parser:
 
     # ------------------------------------------------------------------ conditions
 
+    def nested(self) -> None:
+        """Count one more level of condition/effect nesting; fail past MAX_DEPTH."""
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            self.fail(f"conditions or effects nested more than {MAX_DEPTH} deep")
+
     def condition(self) -> Condition:
         """A goal description: literal, and/or/not/imply, exists/forall, `=`."""
+        self.nested()
+        result = self._condition()
+        self.depth -= 1
+        return result
+
+    def _condition(self) -> Condition:
         o = self.open("a condition '(...)'")
         t = self.t
         hi = self.i
@@ -532,6 +548,12 @@ class _Parser:
 
     def effect(self) -> Effect:
         """An effect: literal, and, forall, when, `(increase (total-cost) X)`."""
+        self.nested()
+        result = self._effect()
+        self.depth -= 1
+        return result
+
+    def _effect(self) -> Effect:
         o = self.open("an effect '(...)'")
         t = self.t
         hi = self.i
@@ -654,11 +676,35 @@ class _Parser:
         return Problem(name, domain_name, requirements, tuple(objects), tuple(init), goal,
                        metric, self.loc(ni), self.loc(di))
 
+    def is_name(self, tok: str) -> bool:
+        """Whether tok is a valid name; valid ones are remembered (problems repeat names)."""
+        if _NAME.match(tok) and tok not in RESERVED:
+            self.names.add(tok)
+            return True
+        return False
+
     def init(self) -> list[Atom | FunctionAssign]:
         result: list[Atom | FunctionAssign] = []
         t = self.t
+        lines, cols, file = self.tokens.line, self.tokens.col, self.tokens.file
+        names, is_name = self.names, self.is_name
         while t[self.i] == "(":
+            # Fast path for the common `(pred obj ...)`; anything else takes the general path.
             o = self.i
+            head = t[o + 1]
+            if head in names or is_name(head):
+                j = o + 2
+                args: list[Constant] = []
+                tok = t[j]
+                while tok in names or is_name(tok):
+                    args.append(Constant(tok, make_location(file, lines[j], cols[j])))
+                    j += 1
+                    tok = t[j]
+                if tok == ")":
+                    result.append(Atom(head, tuple(args),
+                                       make_location(file, lines[o + 1], cols[o + 1])))
+                    self.i = j + 1
+                    continue
             hi = o + 1
             head = t[hi]
             if head == "=":
