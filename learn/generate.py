@@ -27,7 +27,7 @@ import numpy as np
 from geometry.errors import InputError, Location
 from learn import dataset as ds
 from learn.backends import Backend, LocalBackend
-from learn.labels import LABELS_VERSION, ShardPart, label_chunk
+from learn.labels import LABELS_VERSION, PLACE_GRASPS, ShardPart, label_chunk
 from learn.scene_sampler import SAMPLER_VERSION
 
 log = logging.getLogger(__name__)
@@ -46,6 +46,7 @@ class GenerateConfig:
     n_boxes: int = 2
     image_size: int = 64
     scenes_per_shard: int = 50
+    place_grasps: str = "all"  # or "one" (see learn.labels.label_scene)
 
     def validate(self) -> None:
         if not 1 <= self.scenes < SEED_STRIDE:
@@ -61,6 +62,9 @@ class GenerateConfig:
                              key="image-size")
         if self.scenes_per_shard < 1:
             raise InputError("expected at least 1 scene per shard", key="scenes-per-shard")
+        if self.place_grasps not in PLACE_GRASPS:
+            raise InputError(f"expected one of {', '.join(PLACE_GRASPS)}, got "
+                             f"{self.place_grasps!r}", key="place-grasps")
 
     @property
     def n_shards(self) -> int:
@@ -81,7 +85,8 @@ def shard_seeds(cfg: GenerateConfig, shard: int) -> list[int]:
 def shard_meta(cfg: GenerateConfig, shard: int) -> dict:
     """What a shard records about itself (checked when a rerun decides to keep it)."""
     return {"dataset_seed": cfg.seed, "n_boxes": cfg.n_boxes, "image_size": cfg.image_size,
-            "first_scene": shard * cfg.scenes_per_shard, "generator_version": GENERATOR_VERSION,
+            "first_scene": shard * cfg.scenes_per_shard, "place_grasps": cfg.place_grasps,
+            "generator_version": GENERATOR_VERSION,
             "sampler_version": SAMPLER_VERSION, "labels_version": LABELS_VERSION}
 
 
@@ -121,7 +126,8 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
     """Generate (or finish) the dataset `cfg` in directory `out`; returns the final manifest.
 
     progress(n) is called with the number of scenes finished (first with those already on disk);
-    on_shard(index, path) after each shard is written. `task_fn(seeds, n_boxes, image_size)`
+    on_shard(index, path) after each shard is written. `task_fn(seeds, n_boxes, image_size,
+    place_grasps)`
     labels a chunk of scenes (the default is the real labeller; tests may pass another).
     KeyboardInterrupt propagates after the finished shards and the manifest are safely written.
     """
@@ -164,7 +170,8 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
     for k in todo:
         seeds = shard_seeds(cfg, k)
         for j in range(0, len(seeds), chunk_size):
-            tasks.append((seeds[j:j + chunk_size], cfg.n_boxes, cfg.image_size))
+            tasks.append((seeds[j:j + chunk_size], cfg.n_boxes, cfg.image_size,
+                          cfg.place_grasps))
             task_shard.append(k)
     pending = {k: len(shard_seeds(cfg, k)) for k in todo}
     parts: dict[int, dict[int, ShardPart]] = {k: {} for k in todo}

@@ -47,6 +47,7 @@ log = logging.getLogger(__name__)
 LABELS_VERSION = 1
 TARGET_STREAM = 0x7A46
 CHECK_STREAM = 0xC4EC
+GRASP_STREAM = 0x6A5F
 TARGETS_PER_PLACEMENT = 2
 
 ITEM_PICK, ITEM_PLACE = 0, 1
@@ -146,9 +147,19 @@ def place_targets(scene: Scene, box_index: int, seed: int
     return out
 
 
+PLACE_GRASPS = ("all", "one")
+
+
 def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
-                checker: ActionChecker | None = None) -> ShardPart:
-    """Sample scene `seed`, label all of its actions, encode their images (see module doc)."""
+                checker: ActionChecker | None = None, place_grasps: str = "all") -> ShardPart:
+    """Sample scene `seed`, label all of its actions, encode their images (see module doc).
+
+    place_grasps: "all" labels every graspable grasp type per place target (the default);
+    "one" labels a single one, drawn per target from the seed (the paper's protocol: at most
+    12 labels per box, about half the checking time).
+    """
+    if place_grasps not in PLACE_GRASPS:
+        raise ValueError(f"place_grasps must be one of {PLACE_GRASPS}, got {place_grasps!r}")
     from geometry.encoding import encode  # B1's one encoding module
 
     own = checker is None
@@ -185,9 +196,11 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
                 ibox.append(bi), ikind.append(ITEM_PLACE)
                 iplace.append(PLACEMENT_ORDER.index(ptype))
                 ipose.append((target.x, target.y, target.z, target.yaw))
-                for g in GRASP_ORDER:
-                    if not checker.graspable(box, target, g):
-                        continue
+                grasps = [g for g in GRASP_ORDER if checker.graspable(box, target, g)]
+                if place_grasps == "one" and grasps:
+                    pick_one = np.random.default_rng([seed, GRASP_STREAM, bi, ti])
+                    grasps = [grasps[int(pick_one.integers(len(grasps)))]]
+                for g in grasps:
                     tc = time.perf_counter()
                     out = checker.place(scene, box.name, g, target,
                                         check_seed(seed, bi, ActionKind.PLACE, g, ti))
@@ -208,12 +221,13 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             checker.close()
 
 
-def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64) -> list[ShardPart]:
+def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64,
+                place_grasps: str = "all") -> list[ShardPart]:
     """Label several scenes with one checker: the task function that the local and Ray
     backends run."""
     checker = GeometryChecker()
     try:
-        return [label_scene(s, n_boxes, image_size, checker) for s in seeds]
+        return [label_scene(s, n_boxes, image_size, checker, place_grasps) for s in seeds]
     finally:
         checker.close()
 

@@ -54,10 +54,10 @@ class RuleChecker:
 CALLS: list[list[int]] = []
 
 
-def rule_chunk(seeds, n_boxes, image_size):
+def rule_chunk(seeds, n_boxes, image_size, place_grasps):
     CALLS.append(list(seeds))
     checker = RuleChecker()
-    return [label_scene(s, n_boxes, image_size, checker) for s in seeds]
+    return [label_scene(s, n_boxes, image_size, checker, place_grasps) for s in seeds]
 
 
 CFG = GenerateConfig(scenes=7, seed=3, n_boxes=2, image_size=16, scenes_per_shard=3)
@@ -86,6 +86,22 @@ def test_label_scene_structure():
     assert all((r == "") == bool(lab) for r, lab in zip(part.reason, part.label))
     # a pick item shows its box in the views and in the masks
     assert part.images[0, :5].any() and part.images[0, 5:].any()
+
+
+def test_one_place_grasp_per_target():
+    every = label_scene(11, 2, 16, RuleChecker())
+    one = label_scene(11, 2, 16, RuleChecker(), place_grasps="one")
+    assert np.array_equal(one.images, every.images)
+    place = one.action >= 6
+    items = one.item[place]
+    assert len(items) == len(set(items.tolist())) == 12  # one place label per target
+    assert (one.action[~place] == every.action[every.action < 6]).all()  # picks unchanged
+    for it, a in zip(items, one.action[place]):
+        assert a in every.action[(every.item == it)]
+    assert label_scene(11, 2, 16, RuleChecker(), place_grasps="one").action.tolist() == \
+        one.action.tolist()
+    with pytest.raises(InputError):
+        GenerateConfig(scenes=2, seed=1, place_grasps="some").validate()
 
 
 def test_write_read_round_trip(tmp_path):

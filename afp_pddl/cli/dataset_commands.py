@@ -53,6 +53,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="encoding size in pixels (default 64)")
     gen.add_argument("--scenes-per-shard", type=int, default=50, metavar="P",
                      help="scenes per shard file (default 50)")
+    gen.add_argument("--place-grasps", choices=("all", "one"), default="all",
+                     help="label every graspable grasp type per place target (default), or one "
+                          "drawn per target (the paper's 12 labels per box; faster)")
     gen.add_argument("--chunk", type=int, default=2, metavar="C",
                      help="scenes per task (default 2)")
     gen.set_defaults(func=run_generate)
@@ -75,7 +78,8 @@ def run_generate(args: argparse.Namespace) -> int:
     from learn.generate import GenerateConfig, generate
 
     cfg = GenerateConfig(scenes=args.scenes, seed=args.seed, n_boxes=args.boxes,
-                         image_size=args.image_size, scenes_per_shard=args.scenes_per_shard)
+                         image_size=args.image_size, scenes_per_shard=args.scenes_per_shard,
+                         place_grasps=args.place_grasps)
     cfg.validate()
     if args.chunk < 1:
         raise InputError(f"--chunk must be at least 1, got {args.chunk}", key="chunk")
