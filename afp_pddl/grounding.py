@@ -27,17 +27,21 @@ one `CondEffect` per disjunct).
 
 from __future__ import annotations
 
+import gc
 import itertools
 import logging
 import time
+from operator import itemgetter
 from dataclasses import dataclass, field
+from typing import Callable, Collection
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
+from afp_pddl.strips_compiler import compile_functions, instantiate_source
 from afp_pddl.normalize import (NormalAction, TypeTable, cost_value, fluent_predicates,
                                 function_values, normalize_action, term_value,
                                 uses_action_costs)
 from afp_pddl.pddl.ast import (And, Atom, Condition, Constant, Domain, Equals, Exists, ForAll,
-                               Imply, Not, Or, Problem, Truth, Variable)
+                               FunctionTerm, Imply, Not, Or, Problem, Truth, Variable)
 from afp_pddl.task import CondEffect, Operator, Task
 
 log = logging.getLogger(__name__)
@@ -67,14 +71,15 @@ class GroundingStats:
 
 
 class _Relation:
-    """The known tuples of one predicate with lazily built hash indexes on argument positions."""
+    """The known tuples of one predicate with lazily built hash indexes on argument positions
+    (keyed by the value itself for one position, by a tuple of values for several)."""
 
     __slots__ = ("facts", "members", "indexes")
 
     def __init__(self) -> None:
         self.facts: list[tuple[str, ...]] = []
         self.members: set[tuple[str, ...]] = set()
-        self.indexes: dict[tuple[int, ...], dict[tuple[str, ...], list[tuple[str, ...]]]] = {}
+        self.indexes: dict[tuple[int, ...], dict] = {}
 
     def add(self, args: tuple[str, ...]) -> bool:
         if args in self.members:
@@ -82,15 +87,21 @@ class _Relation:
         self.members.add(args)
         self.facts.append(args)
         for positions, index in self.indexes.items():
-            index.setdefault(tuple(args[p] for p in positions), []).append(args)
+            key = args[positions[0]] if len(positions) == 1 else tuple(args[p] for p in positions)
+            index.setdefault(key, []).append(args)
         return True
 
-    def index(self, positions: tuple[int, ...]) -> dict[tuple[str, ...], list[tuple[str, ...]]]:
+    def index(self, positions: tuple[int, ...]) -> dict:
         idx = self.indexes.get(positions)
         if idx is None:
             idx = {}
-            for args in self.facts:
-                idx.setdefault(tuple(args[p] for p in positions), []).append(args)
+            if len(positions) == 1:
+                p = positions[0]
+                for args in self.facts:
+                    idx.setdefault(args[p], []).append(args)
+            else:
+                for args in self.facts:
+                    idx.setdefault(tuple(args[q] for q in positions), []).append(args)
             self.indexes[positions] = idx
         return idx
 
@@ -98,23 +109,65 @@ class _Relation:
 # ----------------------------------------------------------------------------- join plans
 
 
-@dataclass
+@dataclass(frozen=True)
 class _Step:
-    """One atom of a join: look up (or scan) its relation, bind new variables, check."""
+    """One atom of a join plan over a partial binding (a tuple that grows step by step)."""
 
     predicate: str
+    delta: bool
     key_positions: tuple[int, ...]
-    key_sources: tuple[tuple[bool, object], ...]  # (is_var, var index | constant)
-    assign: tuple[tuple[int, int], ...]  # (arg position, var index) first bound here
-    repeats: tuple[tuple[int, int], ...]  # (arg position, var index) bound earlier in this atom
-    type_checks: tuple[tuple[int, frozenset | None], ...]
+    key_sources: tuple[tuple[bool, object], ...]  # (from_partial, partial position | constant)
+    extract: tuple[int, ...]  # atom argument positions appended to the partial binding
+    repeats: tuple[tuple[int, int], ...]  # (argument position, partial position) must agree
+    checks: tuple[tuple[int, frozenset], ...]  # (partial position, allowed objects)
     filters: tuple[tuple[object, object, bool, bool, bool], ...]
-    delta: bool = False
+
+
+@dataclass(frozen=True)
+class _Plan:
+    steps: list[_Step]
+    unbound: list[int]
+    """Variables in no join atom, enumerated over their objects after the steps."""
+    final_filters: tuple
+    permutation: tuple[int, ...]
+    """Variable v of the schema is at ``partial[permutation[v]]``."""
+
+
+def _key_function(sources: tuple[tuple[bool, object], ...]) -> Callable:
+    """partial binding -> index key (a value for one position, a tuple for several)."""
+    if all(from_part for from_part, _ in sources):
+        return itemgetter(*(i for _, i in sources))
+    if len(sources) == 1:
+        const = sources[0][1]
+        return lambda part: const
+    return lambda part: tuple(part[x] if from_part else x for from_part, x in sources)
+
+
+def _filters_ok(nb: tuple, filters) -> bool:
+    for left, right, equal, lv, rv in filters:
+        a = nb[left] if lv else left
+        b = nb[right] if rv else right
+        if (a == b) != equal:
+            return False
+    return True
+
+
+def _accept(nb: tuple, args: tuple, st: _Step) -> bool:
+    for pos, i in st.repeats:
+        if args[pos] != nb[i]:
+            return False
+    for i, allowed in st.checks:
+        if nb[i] not in allowed:
+            return False
+    return not st.filters or _filters_ok(nb, st.filters)
+
+
+# ----------------------------------------------------------------------------- schemas
 
 
 @dataclass
 class _Schema:
-    """A normalised action schema with what the join needs."""
+    """A normalised action schema with its compiled join plans and instantiation."""
 
     index: int
     normal: NormalAction
@@ -122,17 +175,27 @@ class _Schema:
     var_types: list[frozenset | None]
     var_objects: list[list[str]]
     seen: set[tuple[str, ...]] = field(default_factory=set)
+    joins: dict[int | None, "_Plan"] = field(default_factory=dict)
+    """Join plan per delta atom index (None: the full join of the first round)."""
+    inst: Callable | None = None
+    """Compiled instantiation when the schema is STRIPS-like (see `strips_compiler`)."""
+    fixed_cost: float | None = None
+    join_atoms: list[Atom] = field(default_factory=list)
+    """Core atoms left for the join (static unary and ground ones are decided up front)."""
+    never: bool = False
+    """True when a static ground precondition atom is false: no ground action at all."""
+    atom_vars: dict[int, tuple[frozenset, Atom]] = field(default_factory=dict)
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class _Candidate:
     """A ground action found reachable (or waiting to be)."""
 
     schema: _Schema
     args: tuple[str, ...]
-    pre: list[Conj]
-    add: set
-    delete: set
+    pre: list
+    add: Collection
+    delete: Collection
     cond: list[tuple[list[Conj], set, set]]
     cost: float
     enabled: bool = False
@@ -152,8 +215,11 @@ class _Grounder:
         self.reached: set[Fact] = set()
         self.new: dict[Fact, None] = {}
         self.candidates: list[_Candidate] = []
+        self.strips: list[tuple] = []
+        """STRIPS-like ground actions (schema, args, (pos, neg, add, delete), cost): enabled."""
         self.pending: list[_Candidate] = []
         self.stats = GroundingStats()
+        self._fits_memo: dict[tuple, tuple[bool, frozenset]] = {}
         for item in problem.init:
             if isinstance(item, Atom):
                 fact = (item.predicate,) + tuple(t.name for t in item.args)
@@ -165,6 +231,7 @@ class _Grounder:
         self.schemas = [self._schema(i, normalize_action(a)) for i, a in
                         enumerate(domain.actions)]
         self.stats.schemas = len(self.schemas)
+        self._prepare()
 
     def _rel(self, predicate: str) -> _Relation:
         rel = self.relations.get(predicate)
@@ -175,71 +242,161 @@ class _Grounder:
     def _schema(self, i: int, na: NormalAction) -> _Schema:
         var_index = {}
         var_types: list[frozenset | None] = []
-        var_objects = []
         for p in na.params:
             var_index[p.name] = len(var_types)
             objs = self.types.objects_of(p.types, p.type_loc or p.loc)
-            var_objects.append(objs)
             var_types.append(None if len(objs) == len(self.types.objects)
                              else self.types.members(p.types))
-        return _Schema(i, na, var_index, var_types, var_objects)
+        sch = _Schema(i, na, var_index, var_types, [])
+        # Static atoms without variables are decided now; static unary atoms on a variable
+        # (untyped domains' type predicates such as (truck ?t)) become object sets.
+        join_atoms = []
+        for a in na.core_atoms:
+            if a.predicate in self.fluents:
+                join_atoms.append(a)
+                continue
+            rel = self._rel(a.predicate)
+            if all(isinstance(t, Constant) for t in a.args):
+                if tuple(t.name for t in a.args) not in rel.members:
+                    sch.never = True
+                continue
+            if len(a.args) == 1:
+                v = self._var(sch, a.args[0])
+                allowed = frozenset(x[0] for x in rel.facts)
+                var_types[v] = allowed if var_types[v] is None else var_types[v] & allowed
+                continue
+            join_atoms.append(a)
+        sch.join_atoms = join_atoms
+        sch.var_objects = [self.types.objects if t is None else
+                           [o for o in self.types.objects if o in t] for t in var_types]
+        if self.use_costs:
+            if all(not isinstance(c.amount, FunctionTerm) for c in na.costs):
+                sch.fixed_cost = sum(cost_value(c, {}, self.values) for c in na.costs)
+        else:
+            sch.fixed_cost = 1
+        return sch
 
-    # -- joins --------------------------------------------------------------------------------
-    def _plan(self, sch: _Schema, delta_atom: int | None) -> tuple[list[_Step], list]:
-        """Order the core atoms (delta atom first, then most selective) into join steps;
-        also return the (in)equalities not decided by the atoms' variables."""
-        atoms = list(enumerate(sch.normal.core_atoms))
+    def _prepare(self) -> None:
+        """Plan every join (full, and one per fluent atom for the delta rounds) and compile the
+        STRIPS instantiations."""
+        sources = []
+        for sch in self.schemas:
+            for a in sch.join_atoms:
+                self._rel(a.predicate)
+            sch.joins[None] = self._plan(sch, None)
+            for i, a in enumerate(sch.join_atoms):
+                if a.predicate in self.fluents:
+                    sch.joins[i] = self._plan(sch, i)
+            if sch.normal.is_simple and all(not e.params and e.condition is None
+                                            for e in sch.normal.effects):
+                sources.append(self._inst_source(sch))
+        funcs = compile_functions(sources) if sources else {}
+        for sch in self.schemas:
+            sch.inst = funcs.get(f"inst_{sch.index}")
+
+    def _template(self, sch: _Schema, atom: Atom):
+        args = []
+        for t in atom.args:
+            if isinstance(t, Variable):
+                args.append((True, self._var(sch, t)))
+            else:
+                args.append((False, t.name))
+        return (atom.predicate, tuple(args))
+
+    def _inst_source(self, sch: _Schema) -> str:
+        na = sch.normal
+        pos = [self._template(sch, a) for a in na.core_atoms if a.predicate in self.fluents]
+        neg = [self._template(sch, a) for a in na.simple_negatives if a.predicate in self.fluents]
+        sneg = [self._template(sch, a) for a in na.simple_negatives
+                if a.predicate not in self.fluents]
+        add = [self._template(sch, e.atom) for e in na.effects if e.add]
+        dele = [self._template(sch, e.atom) for e in na.effects if not e.add]
+        return instantiate_source(f"inst_{sch.index}", pos, neg, sneg, add, dele)
+
+    # -- join plans ---------------------------------------------------------------------------
+    def _plan(self, sch: _Schema, delta_atom: int | None) -> "_Plan":
+        """Order the join atoms (the delta atom first, then greedily the most selective one
+        connected to what is bound) into steps over a growing partial-binding tuple."""
+        atoms = list(enumerate(sch.join_atoms))
         bound: set[int] = set()
-        order: list[Atom] = []
-        deltas: list[bool] = []
+        order: list[tuple[Atom, bool]] = []
         if delta_atom is not None:
-            order.append(atoms[delta_atom][1])
-            deltas.append(True)
-            atoms.pop(delta_atom)
-            bound.update(self._vars_of(sch, order[0]))
+            order.append((atoms.pop(delta_atom)[1], True))
+            bound.update(self._vars_of(sch, order[0][0]))
         while atoms:
             def score(item: tuple[int, Atom]) -> tuple:
                 a = item[1]
                 n_bound = sum(1 for t in a.args if isinstance(t, Constant) or
-                              sch.var_index[t.name] in bound)
+                              self._var(sch, t) in bound)
                 free = len(self._vars_of(sch, a) - bound)
                 size = len(self._rel(a.predicate).facts)
-                return (free > 0, size / (8.0 ** n_bound), item[0])
+                if a.predicate in self.fluents:
+                    size = max(size, 1) * 4  # fluent relations grow; statics do not
+                return (free > 0, bool(bound) and n_bound == 0, size / (8.0 ** n_bound),
+                        item[0])
             best = min(atoms, key=score)
             atoms.remove(best)
-            order.append(best[1])
-            deltas.append(False)
+            order.append((best[1], False))
             bound.update(self._vars_of(sch, best[1]))
+        layout: list[int] = []  # partial-binding position -> variable
+        where: dict[int, int] = {}  # variable -> partial-binding position
         steps = []
-        bound = set()
-        pending_filters = list(sch.normal.equalities)
-        for atom, is_delta in zip(order, deltas):
-            key_pos, key_src, assign, repeats = [], [], [], []
-            newly: set[int] = set()
+        pending = list(sch.normal.equalities)
+        for atom, is_delta in order:
+            key_pos, key_src, extract, repeats = [], [], [], []
+            newly: list[int] = []
             for pos, t in enumerate(atom.args):
                 if isinstance(t, Constant):
                     key_pos.append(pos)
                     key_src.append((False, t.name))
                     continue
                 v = self._var(sch, t)
-                if v in bound:
+                if v in where:
                     key_pos.append(pos)
-                    key_src.append((True, v))
+                    key_src.append((True, where[v]))
                 elif v in newly:
-                    repeats.append((pos, v))
+                    repeats.append((pos, len(layout) + newly.index(v)))
                 else:
-                    newly.add(v)
-                    assign.append((pos, v))
-            bound |= newly
-            checks = tuple((v, sch.var_types[v]) for v in sorted(newly)
-                           if sch.var_types[v] is not None)
-            filters, pending_filters = self._ready_filters(sch, pending_filters, bound)
-            steps.append(_Step(atom.predicate, tuple(key_pos), tuple(key_src), tuple(assign),
-                               tuple(repeats), checks, filters, is_delta))
-        return steps, pending_filters
+                    newly.append(v)
+                    extract.append(pos)
+            for v in newly:
+                where[v] = len(layout)
+                layout.append(v)
+            checks = []
+            for pos, v in zip(extract, newly):
+                allowed = sch.var_types[v]
+                if allowed is None:
+                    continue
+                if atom.predicate not in self.fluents and self._fits(atom, pos, allowed):
+                    continue  # every static tuple already fits the variable's type
+                checks.append((where[v], allowed))
+            filters, pending = self._ready_filters(sch, pending, where)
+            steps.append(_Step(atom.predicate, is_delta, tuple(key_pos), tuple(key_src),
+                               tuple(extract), tuple(repeats), tuple(checks), filters))
+        unbound = [v for v in range(len(sch.var_types)) if v not in where]
+        for v in unbound:
+            where[v] = len(layout)
+            layout.append(v)
+        final, _ = self._ready_filters(sch, pending, where)
+        return _Plan(steps, unbound, final, tuple(where[v] for v in range(len(sch.var_types))))
+
+    def _fits(self, atom: Atom, pos: int, allowed: frozenset) -> bool:
+        """True if every object at argument ``pos`` of the static ``atom``'s tuples is in
+        ``allowed`` (memoised per predicate, position and object set)."""
+        key = (atom.predicate, pos, id(allowed))
+        hit = self._fits_memo.get(key)
+        if hit is None:
+            values = {f[pos] for f in self._rel(atom.predicate).facts if len(f) > pos}
+            hit = self._fits_memo[key] = (values <= allowed, allowed)
+        return hit[0]
 
     def _vars_of(self, sch: _Schema, atom: Atom) -> set[int]:
-        return {self._var(sch, t) for t in atom.args if isinstance(t, Variable)}
+        key = id(atom)
+        hit = sch.atom_vars.get(key)
+        if hit is None:
+            hit = sch.atom_vars[key] = (frozenset(self._var(sch, t) for t in atom.args
+                                                  if isinstance(t, Variable)), atom)
+        return hit[0]
 
     def _var(self, sch: _Schema, t: Variable) -> int:
         try:
@@ -248,105 +405,122 @@ class _Grounder:
             raise PDDLError(f"free variable '{t.name}' in the precondition of action "
                             f"'{sch.normal.name}'", t.loc) from None
 
-    def _ready_filters(self, sch: _Schema, filters, bound: set[int]):
+    def _ready_filters(self, sch: _Schema, filters, where: dict[int, int]):
+        """Split (in)equalities into those decidable with the variables in ``where`` (as
+        (left, right, equal, left_is_var, right_is_var) over partial positions) and the rest."""
         ready, rest = [], []
         for left, right, equal in filters:
             lv = isinstance(left, Variable)
             rv = isinstance(right, Variable)
             li = self._var(sch, left) if lv else left.name
             ri = self._var(sch, right) if rv else right.name
-            if (not lv or li in bound) and (not rv or ri in bound):
-                ready.append((li, ri, equal, lv, rv))
+            if (not lv or li in where) and (not rv or ri in where):
+                ready.append((where[li] if lv else li, where[ri] if rv else ri, equal, lv, rv))
             else:
                 rest.append((left, right, equal))
         return tuple(ready), rest
 
     def _join(self, sch: _Schema, delta_atom: int | None, delta: dict[str, list]) -> None:
-        steps, leftover = self._plan(sch, delta_atom)
-        n = len(sch.var_objects)
-        vals: list = [None] * n
-        unbound = [v for v in range(n) if not any(v == a[1] for s in steps for a in s.assign)]
-        bound_after = set(v for s in steps for _, v in s.assign)
-        final_filters, _ = self._ready_filters(sch, leftover, bound_after | set(unbound))
+        """Run one join plan breadth-first over partial bindings; emit the new bindings."""
+        if sch.never:
+            return
+        plan: _Plan = sch.joins[delta_atom]
+        parts: list[tuple] = [()]
         relations = self.relations
-        emit = self._emit
-
-        def check_filters(filters) -> bool:
-            for li, ri, equal, lv, rv in filters:
-                a = vals[li] if lv else li
-                b = vals[ri] if rv else ri
-                if (a == b) != equal:
-                    return False
-            return True
-
-        def finish() -> None:
-            if not unbound:
-                if final_filters and not check_filters(final_filters):
-                    return
-                emit(sch, tuple(vals))
+        for st in plan.steps:
+            if not parts:
                 return
-            for combo in itertools.product(*(sch.var_objects[v] for v in unbound)):
-                for v, o in zip(unbound, combo):
-                    vals[v] = o
-                if final_filters and not check_filters(final_filters):
-                    continue
-                emit(sch, tuple(vals))
-
-        def rec(i: int) -> None:
-            if i == len(steps):
-                finish()
-                return
-            st = steps[i]
+            nxt: list[tuple] = []
+            app = nxt.append
+            ex = st.extract
+            n_ex = len(ex)
+            if n_ex == 1:
+                p0 = ex[0]
+            elif n_ex > 1:
+                getter = itemgetter(*ex)
+            plain = not (st.repeats or st.checks or st.filters)
             if st.delta:
                 cands = delta.get(st.predicate, ())
                 if st.key_positions:
                     want = tuple(src for _, src in st.key_sources)
-                    cands = [a for a in cands if tuple(a[p] for p in st.key_positions) == want]
+                    cands = [a for a in cands if tuple(a[q] for q in st.key_positions) == want]
+                lookup = None
+            elif st.key_positions:
+                idx = relations[st.predicate].index(st.key_positions)
+                lookup = _key_function(st.key_sources)
             else:
-                rel = relations.get(st.predicate)
-                if rel is None:
-                    return
-                if st.key_positions:
-                    key = tuple(vals[src] if is_var else src for is_var, src in st.key_sources)
-                    cands = rel.index(st.key_positions).get(key, ())
-                else:
-                    cands = rel.facts
-            assign, repeats, checks, filters = st.assign, st.repeats, st.type_checks, st.filters
-            for args in cands:
-                for pos, v in assign:
-                    vals[v] = args[pos]
-                ok = True
-                for pos, v in repeats:
-                    if args[pos] != vals[v]:
-                        ok = False
-                        break
-                if ok:
-                    for v, allowed in checks:
-                        if vals[v] not in allowed:
-                            ok = False
-                            break
-                if ok and filters and not check_filters(filters):
-                    ok = False
-                if ok:
-                    rec(i + 1)
-            for _, v in assign:
-                vals[v] = None
-
-        rec(0)
+                cands = relations[st.predicate].facts
+                lookup = None
+            for part in parts:
+                if lookup is not None:
+                    cands = idx.get(lookup(part))
+                    if not cands:
+                        continue
+                if plain:
+                    if n_ex == 0:
+                        app(part)
+                    elif n_ex == 1:
+                        for a in cands:
+                            app(part + (a[p0],))
+                    else:
+                        for a in cands:
+                            app(part + getter(a))
+                    continue
+                for a in cands:
+                    nb = part + ((a[p0],) if n_ex == 1 else getter(a) if n_ex else ())
+                    if _accept(nb, a, st):
+                        app(nb)
+            parts = nxt
+        if plan.unbound:
+            objs = [sch.var_objects[v] for v in plan.unbound]
+            parts = [part + combo for part in parts for combo in itertools.product(*objs)]
+        if plan.final_filters:
+            parts = [p for p in parts if _filters_ok(p, plan.final_filters)]
+        perm = plan.permutation
+        seen = sch.seen
+        found = []
+        identity = perm == tuple(range(len(perm)))
+        for part in parts:
+            b = part if identity else tuple(part[i] for i in perm)
+            if b not in seen:
+                seen.add(b)
+                found.append(b)
+        if found:
+            self._emit(sch, found)
 
     # -- ground candidates ------------------------------------------------------------------
-    def _emit(self, sch: _Schema, binding: tuple[str, ...]) -> None:
-        if binding in sch.seen:
+    def _emit(self, sch: _Schema, bindings: list[tuple[str, ...]]) -> None:
+        self.stats.candidates += len(bindings)
+        n_args = len(sch.normal.action.params)
+        if sch.inst is not None:
+            inst, static, reached, new = sch.inst, self.static, self.reached, self.new
+            strips = self.strips
+            cost = sch.fixed_cost
+            for b in bindings:
+                r = inst(b, static)
+                if r is None:
+                    continue
+                pos, neg, add, delete = r
+                if neg and not set(pos).isdisjoint(neg):
+                    continue
+                c = cost if cost is not None else self._cost(sch, b)
+                strips.append((sch, b[:n_args], r, c))
+                for f in add:
+                    if f not in reached:
+                        new[f] = None
             return
-        sch.seen.add(binding)
-        self.stats.candidates += 1
-        cand = self._instantiate(sch, binding)
-        if cand is None:
-            return
-        self.candidates.append(cand)
-        self._try_fire(cand)
-        if not cand.enabled or not all(cand.fired):
-            self.pending.append(cand)
+        for b in bindings:
+            cand = self._instantiate(sch, b)
+            if cand is None:
+                continue
+            self.candidates.append(cand)
+            self._try_fire(cand)
+            if not cand.enabled or not all(cand.fired):
+                self.pending.append(cand)
+
+    def _cost(self, sch: _Schema, binding: tuple[str, ...]) -> float:
+        env = {p.name: o for p, o in zip(sch.normal.params, binding)}
+        return sum(cost_value(c, env, self.values) for c in sch.normal.costs)
 
     def _instantiate(self, sch: _Schema, binding: tuple[str, ...]) -> _Candidate | None:
         na = sch.normal
@@ -371,13 +545,13 @@ class _Grounder:
             base = _product(base, rest, na.action.loc)
             if not base:
                 return None
-        add: set = set()
-        delete: set = set()
+        add: dict = {}  # dicts, not sets: their order, and so the grounding, is reproducible
+        delete: dict = {}
         conds: dict[tuple, tuple[list[Conj], set, set]] = {}
         for e in na.effects:
             if not e.params and e.condition is None:
                 fact = (e.atom.predicate,) + tuple(term_value(t, env) for t in e.atom.args)
-                (add if e.add else delete).add(fact)
+                (add if e.add else delete)[fact] = None
                 continue
             names = [p.name for p in e.params]
             domains = [self.types.objects_of(p.types, p.type_loc or p.loc) for p in e.params]
@@ -392,16 +566,14 @@ class _Grounder:
                 if not cdnf:
                     continue
                 if cdnf == _TRUE:
-                    (add if e.add else delete).add(fact)
+                    (add if e.add else delete)[fact] = None
                     continue
                 key = tuple(cdnf)
                 entry = conds.get(key)
                 if entry is None:
-                    entry = conds[key] = (cdnf, set(), set())
-                (entry[1] if e.add else entry[2]).add(fact)
-        cost = 1
-        if self.use_costs:
-            cost = sum(cost_value(c, env, self.values) for c in na.costs)
+                    entry = conds[key] = (cdnf, {}, {})
+                (entry[1] if e.add else entry[2])[fact] = None
+        cost = sch.fixed_cost if sch.fixed_cost is not None else self._cost(sch, binding)
         args = binding[:len(na.action.params)]
         cond_list = list(conds.values())
         return _Candidate(sch, args, base, add, delete, cond_list, cost,
@@ -410,7 +582,7 @@ class _Grounder:
     def _try_fire(self, cand: _Candidate) -> None:
         reached, new = self.reached, self.new
         if not cand.enabled:
-            if not any(p <= reached for p, _ in cand.pre):
+            if not any(reached.issuperset(p) for p, _ in cand.pre):
                 return
             cand.enabled = True
             for f in cand.add:
@@ -419,7 +591,7 @@ class _Grounder:
         for i, (cdnf, add, _d) in enumerate(cand.cond):
             if cand.fired[i]:
                 continue
-            if any(p <= reached for p, _ in cdnf):
+            if any(reached.issuperset(p) for p, _ in cdnf):
                 cand.fired[i] = True
                 for f in add:
                     if f not in reached:
@@ -508,7 +680,7 @@ class _Grounder:
                     still.append(cand)
             self.pending = still
             for sch in self.schemas:
-                for i, atom in enumerate(sch.normal.core_atoms):
+                for i, atom in enumerate(sch.join_atoms):
                     if atom.predicate in delta:
                         self._join(sch, i, delta)
 
@@ -535,30 +707,54 @@ def _product(a: list[Conj], b: list[Conj], loc: Location | None) -> list[Conj]:
 
 def _build_task(g: _Grounder) -> Task:
     facts = tuple(sorted(g.reached))
-    index = {f: i for i, f in enumerate(facts)}
+    bit = {f: 1 << i for i, f in enumerate(facts)}
+    get = bit.get
 
     def mask(fs) -> int:
         m = 0
         for f in fs:
-            i = index.get(f)
-            if i is not None:
-                m |= 1 << i
+            m |= get(f, 0)
         return m
 
-    def conj_masks(dnf: list[Conj]) -> list[tuple[int, int]]:
+    def conj_masks(dnf) -> list[tuple[int, int]]:
         out = []
-        for pos, neg in dnf:
-            if all(f in index for f in pos):
-                out.append((mask(pos), mask(neg)))
+        for conj in dnf:
+            m = 0
+            for f in conj[0]:
+                b = get(f)
+                if b is None:
+                    break
+                m |= b
+            else:
+                out.append((m, mask(conj[1])))
         return out
 
-    enabled = [c for c in g.candidates if c.enabled]
-    enabled.sort(key=lambda c: (c.schema.index, c.args))
     ops: list[Operator] = []
-    for cand in enabled:
+    for sch, args, (pos, neg, add_f, del_f), cost in g.strips:
+        # STRIPS-like: one conjunction whose positive facts were all reached
+        pre = 0
+        for f in pos:
+            pre |= bit[f]
+        negm = 0
+        for f in neg:
+            negm |= get(f, 0)
+        add = 0
+        for f in add_f:
+            add |= bit[f]
+        delete = 0
+        for f in del_f:
+            delete |= get(f, 0)
+        delete &= ~add
+        if not (add & ~pre) and not (delete & ~negm):
+            continue  # no effect at all
+        ops.append(Operator(len(ops), sch.normal.name, args, pre, negm, add, delete, (), cost))
+    for cand in g.candidates:
+        if not cand.enabled:
+            continue
         add_all = mask(cand.add)
         del_all = mask(cand.delete)
         conds = [(conj_masks(cdnf), mask(a), mask(d)) for cdnf, a, d in cand.cond]
+        name = cand.schema.normal.name
         for pre, neg in conj_masks(cand.pre):
             add, delete = add_all, del_all
             cond_effects = []
@@ -576,8 +772,8 @@ def _build_task(g: _Grounder) -> Task:
             delete &= ~add
             if not cond_effects and not (add & ~pre) and not (delete & ~neg):
                 continue  # no effect at all
-            ops.append(Operator(len(ops), cand.schema.normal.name, cand.args, pre, neg, add,
-                                delete, tuple(cond_effects), cand.cost))
+            ops.append(Operator(len(ops), name, cand.args, pre, neg, add, delete,
+                                tuple(cond_effects), cand.cost))
     goal_dnf = g._dnf(g.problem.goal, {}, True, g.problem.loc)
     goals = tuple(conj_masks(goal_dnf))
     init = mask(_init_fluents(g))
@@ -599,9 +795,15 @@ def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None
     value) and `PDDLUnsupportedError` for a condition whose DNF grows past `MAX_DNF`.
     """
     start = time.perf_counter()
-    g = _Grounder(domain, problem)
-    g.run()
-    task = _build_task(g)
+    gc_was_enabled = gc.isenabled()
+    gc.disable()  # grounding allocates many small tuples and frees nothing: no cycles to find
+    try:
+        g = _Grounder(domain, problem)
+        g.run()
+        task = _build_task(g)
+    finally:
+        if gc_was_enabled:
+            gc.enable()
     st = g.stats
     st.operators = len(task.operators)
     st.facts = len(task.facts)

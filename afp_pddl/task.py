@@ -47,7 +47,12 @@ def bits(mask: int) -> Iterator[int]:
 
 def bit_list(mask: int) -> list[int]:
     """`bits` as a list (for precomputed tuples)."""
-    return list(bits(mask))
+    out = []
+    while mask:
+        low = mask & -mask
+        out.append(low.bit_length() - 1)
+        mask ^= low
+    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,7 +113,8 @@ class Task:
 
     def __post_init__(self) -> None:
         self.fact_index = {f: i for i, f in enumerate(self.facts)}
-        self._build_successor_index()
+        self._buckets = None  # type: ignore[assignment]  # built on first use (search only)
+        self._always = ()
 
     # -- successor generation ---------------------------------------------------------------
     def _build_successor_index(self) -> None:
@@ -119,22 +125,25 @@ class Task:
         so a state visits only the buckets of its true facts, and each bucket is small.
         """
         freq = [0] * len(self.facts)
-        for op in self.operators:
-            for f in bits(op.pre):
+        pres = [bit_list(op.pre) for op in self.operators]
+        for pre in pres:
+            for f in pre:
                 freq[f] += 1
         buckets: dict[int, list[Operator]] = {}
         always: list[Operator] = []
-        for op in self.operators:
-            if not op.pre:
+        for op, pre in zip(self.operators, pres):
+            if not pre:
                 always.append(op)
                 continue
-            key = min(bits(op.pre), key=freq.__getitem__)
+            key = min(pre, key=freq.__getitem__)
             buckets.setdefault(key, []).append(op)
         self._buckets = {k: tuple(v) for k, v in buckets.items()}
         self._always = tuple(always)
 
     def applicable(self, state: int) -> list[Operator]:
         """The operators applicable in ``state``, in increasing index order."""
+        if self._buckets is None:
+            self._build_successor_index()
         result = [op for op in self._always if not state & op.neg]
         buckets = self._buckets
         s = state

@@ -1,0 +1,135 @@
+"""Parse + ground time per problem of the PDDL corpus, ours beside pyperplan's, in one run.
+
+    python bench/pddl.py [--corpus /work/shared/pddl] [--repeat 5] [--large]
+
+For every problem: our parse time (lexer, parser, semantic checks) and grounding time
+(relaxed reachability to the compact task), pyperplan 2.1's parse and ground through its Python
+API (`pyperplan.planner._parse`/`_ground`, which also removes irrelevant operators), the ground
+action counts of both, and the speed-up (pyperplan total / ours). Each figure is the minimum over
+``--repeat`` runs, ours and pyperplan's interleaved so that machine load hits both alike.
+``--large`` adds generated instances (bench/gen_large.py) with ~100k ground actions (ours
+only: pyperplan is timed on the smallest of them when ``--large-pyperplan`` is given).
+Pyperplan cannot read ADL, action costs or quantified preconditions: those rows show "-".
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import logging
+import sys
+import tempfile
+import time
+from contextlib import redirect_stdout
+from pathlib import Path
+
+# `python bench/pddl.py` puts bench/ first on sys.path, where bench/geometry.py would shadow the
+# `geometry` package: drop that entry before importing the project.
+_HERE = Path(__file__).resolve().parent
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
+
+from afp_pddl.grounding import ground  # noqa: E402
+from afp_pddl.pddl import load  # noqa: E402
+
+CORPUS = Path("/work/shared/pddl")
+
+
+def corpus_pairs(root: Path) -> list[tuple[str, Path, Path]]:
+    """(label, domain file, problem file) for every problem under ``root``."""
+    pairs = []
+    for d in sorted(p for p in root.iterdir() if p.is_dir()):
+        for prob in sorted(d.glob("*.pddl")):
+            if "domain" in prob.name:
+                continue
+            dom = d / "domain.pddl"
+            if not dom.exists():
+                dom = d / prob.name.replace(".pddl", "-domain.pddl")
+            pairs.append((f"{d.name}/{prob.name}", dom, prob))
+    return pairs
+
+
+def time_ours(dom: Path, prob: Path) -> tuple[float, float, int]:
+    t0 = time.perf_counter()
+    domain, problem = load(dom, prob)
+    t1 = time.perf_counter()
+    task = ground(domain, problem)
+    t2 = time.perf_counter()
+    return t1 - t0, t2 - t1, len(task.operators)
+
+
+def time_pyperplan(dom: Path, prob: Path) -> tuple[float, float, int] | None:
+    from pyperplan.planner import _ground, _parse
+    try:
+        with redirect_stdout(io.StringIO()):
+            t0 = time.perf_counter()
+            parsed = _parse(str(dom), str(prob))
+            t1 = time.perf_counter()
+            task = _ground(parsed)
+            t2 = time.perf_counter()
+    except Exception:  # pyperplan rejects ADL, costs, quantifiers: no figure then
+        return None
+    return t1 - t0, t2 - t1, len(task.operators)
+
+
+def best(runs: list) -> tuple:
+    return min(runs, key=lambda r: r[0] + r[1])
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--corpus", type=Path, default=CORPUS)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--large", action="store_true", help="add generated ~100k-action instances")
+    ap.add_argument("--large-pyperplan", action="store_true",
+                    help="also time pyperplan on the generated instances (slow)")
+    args = ap.parse_args()
+    logging.disable(logging.WARNING)
+    rows = []
+    pairs = corpus_pairs(args.corpus)
+    tmp = None
+    if args.large:
+        import importlib.util
+        spec = importlib.util.spec_from_file_location(
+            "gen_large", Path(__file__).resolve().parent / "gen_large.py")
+        gen_large = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(gen_large)
+        write_instance = gen_large.write_instance
+        tmp = tempfile.TemporaryDirectory()
+        for spec in ("logistics:100", "gripper:2500"):
+            dom, prob, label = write_instance(spec, Path(tmp.name))
+            pairs.append((label, dom, prob))
+    for label, dom, prob in pairs:
+        large = label.startswith("generated")
+        reps = 1 if large else args.repeat
+        ours, theirs = [], []
+        for _ in range(reps):
+            ours.append(time_ours(dom, prob))
+            if not large or args.large_pyperplan:
+                r = time_pyperplan(dom, prob)
+                if r is not None:
+                    theirs.append(r)
+        o = best(ours)
+        t = best(theirs) if theirs else None
+        rows.append((label, o, t))
+        print(f"{label} done", file=sys.stderr)
+    head = (f"| problem | ops (ours) | ops (pyperplan) | our parse ms | our ground ms | our total ms "
+            f"| pyperplan parse ms | pyperplan ground ms | pyperplan total ms | speed-up |")
+    print(head)
+    print("|" + "---|" * 10)
+    for label, o, t in rows:
+        ours_total = o[0] + o[1]
+        if t is None:
+            pp = ["-", "-", "-", "-"]
+            speed = "-"
+        else:
+            pp = [str(t[2]), f"{t[0] * 1e3:.1f}", f"{t[1] * 1e3:.1f}", f"{(t[0] + t[1]) * 1e3:.1f}"]
+            speed = f"{(t[0] + t[1]) / ours_total:.1f}x"
+        print(f"| {label} | {o[2]} | {pp[0]} | {o[0] * 1e3:.1f} | {o[1] * 1e3:.1f} | "
+              f"{ours_total * 1e3:.1f} | {pp[1]} | {pp[2]} | {pp[3]} | {speed} |")
+    if tmp is not None:
+        tmp.cleanup()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
