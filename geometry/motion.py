@@ -1,7 +1,7 @@
 """Joint-space motion for the Panda: dense straight-line checks, OMPL planning, Cartesian segments.
 
 `plan_motion` first tries the straight joint-space line (often valid and ~100x cheaper than a
-planner call), then OMPL (PyPI `ompl` 2.x) over a 7-D RealVectorStateSpace bounded by the Panda's
+planner call), then two straight lines through the home configuration, then OMPL (PyPI `ompl` 2.x) over a 7-D RealVectorStateSpace bounded by the Panda's
 joint limits, with the World's collision query as validity checker. The planner is chosen by name
 (`PLANNERS`: RRTConnect by default, RRT, PRM, KPIECE1, BKPIECE1, RRTstar), runs for at most
 `budget` seconds, and is seeded before every solve (`ompl.util.RNG.setSeed`) so the same seed
@@ -20,27 +20,30 @@ checking collision densely between the solutions.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
-from geometry.robot import LOWER, UPPER
+from geometry.robot import HOME_Q, LOWER, UPPER
 from geometry.world import Collision, World
 
 ou.setLogLevel(ou.LOG_NONE)
 
 MAX_STEP = 0.01
 """Largest joint change (rad, any joint) between two densely checked states (~0.6 degree)."""
-PLAN_STEP = 0.01
-"""OMPL's motion-validator resolution (rad, L2 in joint space) while searching."""
+PLAN_STEP = 0.02
+"""OMPL's motion-validator resolution (rad, L2 in joint space) while searching; the result is
+re-checked at MAX_STEP and, if that finds a collision, planned again at MAX_STEP."""
 CART_STEP = 0.01
 """Spacing of IK solutions along a Cartesian segment (m)."""
 MAX_JOINT_JUMP = 0.25
 """Largest joint change (rad) allowed between IK solutions 1 cm apart (continuity)."""
 DEFAULT_BUDGET = 0.25
+VIA_POINTS = (HOME_Q,)
+"""Tried as a two-segment path (q_start -> via -> q_goal) before calling OMPL."""
 
 PLANNERS = {
     "rrtconnect": og.RRTConnect,
@@ -56,7 +59,8 @@ PLANNERS = {
 class MotionResult:
     """A collision-free joint path (start and goal included) or why there is none.
 
-    status: 'direct' (straight line valid), 'planned' (OMPL), 'invalid_start', 'invalid_goal'
+    status: 'direct' (straight line valid), 'via' (two straight lines through a via point),
+    'planned' (OMPL), 'invalid_start', 'invalid_goal'
     (`collision` says what), 'timeout' (no path within the budget), 'recheck_failed'.
     """
 
@@ -80,18 +84,35 @@ def interpolate(qa, qb, max_step: float = MAX_STEP) -> np.ndarray:
     return qa + t * (qb - qa)
 
 
+def _bisection_order(n: int) -> list[int]:
+    """0..n-1 ordered coarse to fine (ends, middle, quarters, ...): a collision on a line is
+    usually found after a few checks instead of after half of them."""
+    if n <= 2:
+        return list(range(n))
+    order, seen = [n - 1, 0], {0, n - 1}
+    spans = [(0, n - 1)]
+    while spans:
+        nxt = []
+        for lo, hi in spans:
+            if hi - lo < 2:
+                continue
+            mid = (lo + hi) // 2
+            if mid not in seen:
+                seen.add(mid)
+                order.append(mid)
+            nxt += [(lo, mid), (mid, hi)]
+        spans = nxt
+    return order
+
+
 def segment_collision(world: World, qa, qb, max_step: float = MAX_STEP,
                       include_start: bool = True) -> Collision | None:
-    """First collision on the straight joint line qa -> qb, checked every max_step, or None."""
+    """First collision found on the straight joint line qa -> qb, checked every max_step
+    (coarse to fine), or None."""
     states = interpolate(qa, qb, max_step)
     if not include_start:
         states = states[1:]
-    # check the ends first: cheap rejection of most invalid lines
-    if len(states) > 2:
-        order = [len(states) - 1, *range(len(states) - 1)]
-    else:
-        order = range(len(states))
-    for i in order:
+    for i in _bisection_order(len(states)):
         c = world.collision(states[i])
         if c is not None:
             return c
@@ -128,14 +149,8 @@ def _ompl_seed(seed: int) -> int:
     return int((int(seed) * 2654435761 + 12345) % (2**31 - 1)) + 1
 
 
-@dataclass
-class _Counter:
-    n: int = 0
-    stats: dict = field(default_factory=dict)
-
-
 def _solve_ompl(world: World, q_start, q_goal, seed: int, budget: float, planner: str,
-                simplify: bool, counter: _Counter) -> list[np.ndarray] | None:
+                simplify: bool, step: float) -> list[np.ndarray] | None:
     space = ob.RealVectorStateSpace(7)
     bounds = ob.RealVectorBounds(7)
     for i in range(7):
@@ -146,14 +161,13 @@ def _solve_ompl(world: World, q_start, q_goal, seed: int, budget: float, planner
     q = np.zeros(7)
 
     def valid(state) -> bool:
-        counter.n += 1
         for i in range(7):
             q[i] = state[i]
         return world.collision(q) is None
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
-    si.setStateValidityCheckingResolution(PLAN_STEP / space.getMaximumExtent())
+    si.setStateValidityCheckingResolution(step / space.getMaximumExtent())
     start, goal = space.allocState(), space.allocState()
     for i in range(7):
         start[i] = float(q_start[i])
@@ -181,6 +195,7 @@ def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
                 simplify: bool = True, try_direct: bool = True) -> MotionResult:
     """A collision-free joint path q_start -> q_goal in the world as it is (held box included)."""
     t0 = time.perf_counter()
+    n0 = world.n_checks
     q_start, q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
     c = world.collision(q_start)
     if c is not None:
@@ -188,29 +203,35 @@ def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
     c = world.collision(q_goal)
     if c is not None:
         return MotionResult(None, "invalid_goal", c, time.perf_counter() - t0, 2)
-    n = 2
     if try_direct:
-        states = interpolate(q_start, q_goal)
-        n_direct = 0
-        hit = None
-        for s in states[1:-1]:
-            n_direct += 1
-            hit = world.collision(s)
-            if hit is not None:
-                break
-        n += n_direct
-        if hit is None:
-            return MotionResult([q_start, q_goal], "direct", None, time.perf_counter() - t0, n)
-    counter = _Counter()
-    path = _solve_ompl(world, q_start, q_goal, seed, budget, planner, simplify, counter)
-    n += counter.n
-    if path is None:
-        return MotionResult(None, "timeout", None, time.perf_counter() - t0, n, 1)
-    path[0], path[-1] = q_start, q_goal
-    c = path_collision(world, path)
-    if c is not None:  # OMPL checked more coarsely (PLAN_STEP) than MAX_STEP: reject the path
-        return MotionResult(None, "recheck_failed", c, time.perf_counter() - t0, n, 1)
-    return MotionResult(path, "planned", None, time.perf_counter() - t0, n, 1)
+        if segment_collision(world, q_start, q_goal) is None:
+            return MotionResult([q_start, q_goal], "direct", None, time.perf_counter() - t0,
+                                world.n_checks - n0)
+        for via in VIA_POINTS:
+            if (world.collision(via) is None
+                    and segment_collision(world, q_start, via, include_start=False) is None
+                    and segment_collision(world, via, q_goal, include_start=False) is None):
+                return MotionResult([q_start, np.array(via), q_goal], "via",
+                                    None, time.perf_counter() - t0, world.n_checks - n0)
+    calls = 0
+    c = None
+    for step in (PLAN_STEP, MAX_STEP):
+        left = budget - (time.perf_counter() - t0)
+        if left <= 0.0:
+            break
+        calls += 1
+        path = _solve_ompl(world, q_start, q_goal, seed, left, planner, simplify, step)
+        if path is None:
+            return MotionResult(None, "timeout", None, time.perf_counter() - t0,
+                                world.n_checks - n0, calls)
+        path[0], path[-1] = q_start, q_goal
+        c = path_collision(world, path)
+        if c is None:
+            return MotionResult(path, "planned", None, time.perf_counter() - t0,
+                                world.n_checks - n0, calls)
+        # OMPL checked at PLAN_STEP, coarser than MAX_STEP: plan again at MAX_STEP
+    return MotionResult(None, "recheck_failed" if c is not None else "timeout", c,
+                        time.perf_counter() - t0, world.n_checks - n0, calls)
 
 
 @dataclass

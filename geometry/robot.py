@@ -175,7 +175,8 @@ class Panda:
         qs, ps, quats = lib
         d = np.linalg.norm(ps - pos, axis=1) + 0.2 * 2.0 * np.arccos(
             np.minimum(1.0, np.abs(quats @ quat)))
-        return [qs[i] for i in np.argsort(d, kind="stable")[:k]]
+        idx = np.argpartition(d, k)[:k]
+        return [qs[i] for i in idx[np.lexsort((idx, d[idx]))]]
 
     def _build_library(self):
         """A fixed table of joint configurations and their hand poses (IK seeds).

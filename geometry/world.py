@@ -81,6 +81,7 @@ class World:
         self._box_poses: dict[str, Pose] = {}
         self._shapes: dict[tuple[float, float, float], int] = {}
         self.held: _Held | None = None
+        self.n_checks = 0   # collision queries answered so far (for statistics)
         self.robot = Panda(self.client)
         self._names[self.robot.body] = "panda"
         # link7 and the hand are rigidly joined through the collision-less link8
@@ -243,6 +244,7 @@ class World:
         """First collision of the arm (and held box) at `q` (or the current q), else None."""
         if q is not None:
             self.set_q(q)
+        self.n_checks += 1
         cid = self.client
         p.performCollisionDetection(physicsClientId=cid)
         tol = -self.tolerance
