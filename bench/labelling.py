@@ -1,10 +1,13 @@
 """Labelling throughput of the dataset generator, beside the paper's ~15 hours for 5000 scenes.
 
     python bench/labelling.py [--scenes 12] [--seed 900] [--workers 1,2] [--image-size 64]
+                              [--no-one]
 
 Both runs label the same scenes. 1 worker: scenes labelled in this process (`learn.labels.label_scene` with the real checks), so
 the per-check times are exact; K workers: `learn.generate.generate` on the local process pool
-into a temporary directory (what `afp-pddl dataset generate --workers K` does), wall clock.
+into a temporary directory (what `afp-pddl dataset generate --workers K` does), wall clock;
+and 1 worker again with `--place-grasps one` (one grasp type per place target, the paper's
+protocol) unless --no-one.
 "Per core" = scenes / (wall seconds x workers). The machine may be shared: the figures are upper
 bounds on the time a quiet core needs. Prints tables on stdout.
 
@@ -16,13 +19,19 @@ The paper (Ait Bouhsain et al., ICRA 2023): 5000 scenes (3000 train, 1000 val, 1
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
 
-import numpy as np
+# Run as `python bench/labelling.py`, this folder comes first on sys.path and bench/geometry.py
+# would shadow the `geometry` package: drop that entry (`python -m bench.labelling` needs none).
+if sys.path and os.path.abspath(sys.path[0]) == os.path.dirname(os.path.abspath(__file__)):
+    sys.path.pop(0)
+
+import numpy as np  # noqa: E402
 
 PAPER_SECONDS_PER_SCENE = 15 * 3600 / 5000
 PAPER_LABELS_PER_SCENE = 24
@@ -36,18 +45,18 @@ def _table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join(out)
 
 
-def bench_inline(seeds: list[int], image_size: int) -> dict:
+def bench_inline(seeds: list[int], image_size: int, place_grasps: str = "all") -> dict:
     from learn.labels import GeometryChecker, label_scene
 
     checker = GeometryChecker()
     label_scene(seeds[0] - 1, 2, image_size, checker)  # warm-up (imports, first World)
     parts = []
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     for s in seeds:
-        parts.append(label_scene(s, 2, image_size, checker))
-    wall = time.perf_counter() - t0
+        parts.append(label_scene(s, 2, image_size, checker, place_grasps))
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     checker.close()
-    return {"wall": wall, "parts": parts}
+    return {"wall": wall, "cpu": cpu, "parts": parts}
 
 
 def bench_pool(seeds_seed: int, n: int, workers: int, image_size: int) -> float:
@@ -68,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=900)
     ap.add_argument("--workers", default="1,2", help="comma-separated worker counts")
     ap.add_argument("--image-size", type=int, default=64)
+    ap.add_argument("--no-one", action="store_true",
+                    help="skip the extra 1-worker run with --place-grasps one")
     args = ap.parse_args(argv)
     from learn.generate import scene_seed
 
@@ -84,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = []
     per_scene_1 = res["wall"] / args.scenes
-    rows.append(["1 (inline)", f"{args.scenes}", f"{res['wall']:.1f}",
+    rows.append([f"1 (inline, {n_labels / args.scenes:.0f} labels/scene)", f"{args.scenes}", f"{res['wall']:.1f}",
                  f"{1 / per_scene_1:.3f}", f"{per_scene_1:.2f}",
                  f"{PAPER_SECONDS_PER_SCENE / per_scene_1:.1f}x"])
     for w in [int(x) for x in args.workers.split(",") if x.strip()]:
@@ -95,12 +106,23 @@ def main(argv: list[str] | None = None) -> int:
         rows.append([f"{w} (process pool)", f"{args.scenes}", f"{wall:.1f}",
                      f"{args.scenes / wall / w:.3f}", f"{per_core:.2f}",
                      f"{PAPER_SECONDS_PER_SCENE / per_core:.1f}x"])
+    if not args.no_one:
+        one = bench_inline(seeds, args.image_size, "one")
+        per = one["wall"] / args.scenes
+        n_one = sum(p.n_labels for p in one["parts"])
+        rows.append([f"1, place-grasps one ({n_one / args.scenes:.0f} labels/scene)",
+                     f"{args.scenes}", f"{one['wall']:.1f}", f"{1 / per:.3f}", f"{per:.2f}",
+                     f"{PAPER_SECONDS_PER_SCENE / per:.1f}x"])
     rows.append(["paper", "5000", f"{15 * 3600}", f"{1 / PAPER_SECONDS_PER_SCENE:.3f}",
                  f"{PAPER_SECONDS_PER_SCENE:.2f}", "1.0x"])
     print(f"Labelling throughput ({args.scenes} scenes of 2 boxes, {args.image_size} px, "
           f"seeds {seeds[0]}..)")
     print(_table(["workers", "scenes", "wall s", "scenes/s/core", "s/scene/core",
                   "vs paper (per core)"], rows))
+    cpu_scene = res["cpu"] / args.scenes
+    print(f"CPU time of this process, 1 worker: {cpu_scene:.2f} s per scene "
+          f"({PAPER_SECONDS_PER_SCENE / cpu_scene:.1f}x the paper): what a core that is not "
+          f"shared needs; the wall figures above include waiting for a busy machine's cores.")
     print()
     per_label = res["wall"] / n_labels
     paper_label = PAPER_SECONDS_PER_SCENE / PAPER_LABELS_PER_SCENE

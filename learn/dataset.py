@@ -174,27 +174,47 @@ def write_shard(directory: Path, index: int, parts: list[ShardPart], meta: dict)
     return path
 
 
-def read_shard(path: Path) -> dict[str, np.ndarray]:
+def _header(z, name: str) -> tuple[tuple[int, ...], np.dtype]:
+    """Shape and dtype of an npz member from its .npy header, without reading its data."""
+    with z.zip.open(f"{name}.npy") as f:
+        version = np.lib.format.read_magic(f)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(f)
+        else:
+            shape, _, dtype = np.lib.format.read_array_header_2_0(f)
+    return tuple(shape), dtype
+
+
+def read_shard(path: Path, with_images: bool = True) -> dict[str, np.ndarray]:
     """All members of a shard, checked for presence, dtype and consistent lengths; a missing,
-    truncated or malformed file raises InputError naming it."""
+    truncated or malformed file raises InputError naming it. `with_images=False` leaves the
+    images out (only their shape is read, as "images_shape"): for cheap scans."""
     path = Path(path)
     loc = Location(str(path))
     try:
         with np.load(path, allow_pickle=False) as z:
-            data = {name: z[name] for name in z.files}
+            missing = [n for n in MEMBERS if n not in z.files]
+            if missing:
+                raise InputError(f"shard has no member {missing[0]!r}", loc, key=missing[0])
+            shape, dtype = _header(z, "images")
+            data = {name: z[name] for name in MEMBERS if with_images or name != "images"}
     except FileNotFoundError:
         raise InputError("no such shard", loc) from None
     except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
         raise InputError(f"not a readable dataset shard ({exc})", loc) from None
+    data["images_shape"] = shape
+    if dtype != np.uint8 or len(shape) != 4:
+        raise InputError(f"expected uint8 with 4 dimension(s), got {dtype} {shape}", loc,
+                         key="images")
     for name, (dtype, ndim) in MEMBERS.items():
-        if name not in data:
-            raise InputError(f"shard has no member {name!r}", loc, key=name)
+        if name == "images":
+            continue
         arr = data[name]
         ok = arr.dtype.kind == "U" if dtype == "U" else arr.dtype == np.dtype(dtype)
         if not ok or arr.ndim != ndim:
             raise InputError(f"expected {dtype} with {ndim} dimension(s), got {arr.dtype} "
                              f"{arr.shape}", loc, key=name)
-    m, k = data["images"].shape[0], data["item"].shape[0]
+    m, k = shape[0], data["item"].shape[0]
     for name in ("action", "label", "reason"):
         if data[name].shape[0] != k:
             raise InputError(f"has {data[name].shape[0]} entries, expected {k} (one per label)",
@@ -203,6 +223,8 @@ def read_shard(path: Path) -> dict[str, np.ndarray]:
         if data[name].shape[0] != m:
             raise InputError(f"has {data[name].shape[0]} entries, expected {m} (one per image)",
                              loc, key=name)
+    if data["item_pose"].shape[1:] != (4,):
+        raise InputError("expected (M, 4) poses", loc, key="item_pose")
     if k and (data["item"].min() < 0 or data["item"].max() >= m):
         raise InputError("label refers to an image that is not in the shard", loc, key="item")
     if k and (data["action"].min() < 0 or data["action"].max() > 11):
@@ -246,8 +268,8 @@ def load(directory, allow_partial: bool = False) -> LabelledSet:
                          Location(str(directory)))
     if not paths:
         raise InputError("dataset has no shards", Location(str(directory)))
-    shards = [read_shard(p) for p in paths]
-    sizes = {s["images"].shape[1:] for s in shards if s["images"].shape[0]}
+    shards = [read_shard(p, with_images=False) for p in paths]
+    sizes = {s["images_shape"][1:] for s in shards if s["images_shape"][0]}
     if len(sizes) > 1:
         raise InputError(f"shards disagree on the image shape: {sorted(sizes)}",
                          Location(str(directory)))
@@ -258,15 +280,29 @@ def load(directory, allow_partial: bool = False) -> LabelledSet:
         items.append(s["item"].astype(np.int64) + offset)
         remap = np.array([code[str(r)] for r in s["reasons"]] + [-1], np.int8)
         labels_reason.append(remap[s["reason"]])  # -1 indexes the appended -1
-        offset += s["images"].shape[0]
+        offset += s["images_shape"][0]
     if offset >= 2 ** 31:
         raise InputError("dataset too large for int32 item indices", Location(str(directory)))
+    # images: one preallocated array, filled shard by shard (no second copy at the end)
+    shape = next(iter(sizes)) if sizes else tuple(shards[0]["images_shape"][1:])
+    images = np.empty((offset, *shape), np.uint8)
+    at = 0
+    for path, s in zip(paths, shards):
+        m = s["images_shape"][0]
+        if m:
+            try:
+                with np.load(path, allow_pickle=False) as z:
+                    images[at:at + m] = z["images"]
+            except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+                raise InputError(f"not a readable dataset shard ({exc})",
+                                 Location(str(path))) from None
+        at += m
 
     def cat(name):
         return np.concatenate([s[name] for s in shards])
 
     return LabelledSet(
-        images=cat("images"), item=np.concatenate(items).astype(np.int32),
+        images=images, item=np.concatenate(items).astype(np.int32),
         action=cat("action"), label=cat("label"), reason=np.concatenate(labels_reason),
         reasons=reasons, item_scene=cat("item_scene"), manifest=manifest,
         item_box=cat("item_box"), item_kind=cat("item_kind"),

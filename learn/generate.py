@@ -115,7 +115,7 @@ def _shard_ok(path: Path, cfg: GenerateConfig, index: int) -> bool:
 def _shard_summary(data: dict) -> dict:
     s = ds.summarize_arrays(data["label"], data["reason"], [str(r) for r in data["reasons"]],
                             data["action"])
-    return {"scenes": int(data["scene_seeds"].shape[0]), "items": int(data["images"].shape[0]),
+    return {"scenes": int(data["scene_seeds"].shape[0]), "items": int(data["images_shape"][0]),
             "labels": s["labels"], "feasible": s["feasible"]}
 
 
@@ -189,7 +189,7 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
             ordered = [parts[k][s] for s in shard_seeds(cfg, k)]
             path = ds.write_shard(out, k, ordered, shard_meta(cfg, k))
             del parts[k]
-            shards_info[path.name] = {**_shard_summary(ds.read_shard(path)),
+            shards_info[path.name] = {**_shard_summary(ds.read_shard(path, with_images=False)),
                                       "seconds": float(sum(p.seconds for p in ordered))}
             ds.write_json(manifest_path, manifest)
             if on_shard:
@@ -203,14 +203,14 @@ def _finish(cfg: GenerateConfig, out: Path, manifest: dict, backend: Backend, wa
     labels, reasons_all, actions, reason_names = [], [], [], []
     items = scenes = 0
     for path in ds.shard_paths(out):
-        data = ds.read_shard(path)
+        data = ds.read_shard(path, with_images=False)
         names = [str(r) for r in data["reasons"]]
         labels.append(data["label"])
         actions.append(data["action"])
         reasons_all.append(np.array([names[i] if i >= 0 else "" for i in data["reason"]],
                                     dtype=object))
         reason_names.extend(names)
-        items += int(data["images"].shape[0])
+        items += int(data["images_shape"][0])
         scenes += int(data["scene_seeds"].shape[0])
     names = sorted(set(reason_names))
     code = {r: i for i, r in enumerate(names)}
