@@ -150,26 +150,43 @@ def main(argv=None) -> int:
     rows.append(("check_place feasible", *stats(place_f), "ms"))
     rows.append(("check_place infeasible", *stats(place_i), "ms"))
 
-    # a 10-step plan: 5 boxes, each picked with a feasible type and placed at a free target
-    plan, used = [], set()
+    # a 10-step plan: 5 boxes, each picked with some type and placed at a free table target,
+    # every pair chosen so that it verifies from the state the previous pairs left (seed 0)
+    plan, state = [], None
     cur = dict(scene.placements)
-    for b, g, _ in feasible_picks:
-        if b.name in used or len(plan) >= 10:
-            continue
-        used.add(b.name)
-        tgt = free_targets(scene.with_placements(cur), b, rng, 1)[0]
-        plan += [Step(ActionKind.PICK, b.name, g, cur[b.name]),
-                 Step(ActionKind.PLACE, b.name, g, tgt)]
-        cur[b.name] = tgt
+    for b in scene.boxes:
+        if len(plan) >= 10:
+            break
+        done = False
+        for g in GraspType:
+            for tgt in free_targets(scene.with_placements(cur), b, rng, 4):
+                pair = [Step(ActionKind.PICK, b.name, g, cur[b.name]),
+                        Step(ActionKind.PLACE, b.name, g, tgt)]
+                r = verify(scene.with_placements(cur), pair, start=state, seed=0, world=world,
+                           budget=args.budget)
+                if r.ok:
+                    plan += pair
+                    state = r.step_results[-1].state
+                    cur[b.name] = tgt
+                    done = True
+                    break
+            if done:
+                break
     ver_t, ver_ok, ver_fail = [], 0, []
     for s in range(5):
-        r, dt = timed(verify, scene, plan, seed=s, world=world, budget=args.budget)
+        r, dt = timed(verify, scene, plan, seed=0, world=world, budget=args.budget)
         ver_t.append(dt)
         ver_ok += r.ok
+    rows.append((f"verify {len(plan)}-step plan, World reused, seed 0 ({ver_ok}/5 ok)",
+                 *stats(ver_t), "ms"))
+    other_t = []
+    for s in range(1, 6):
+        r, dt = timed(verify, scene, plan, seed=s, world=world, budget=args.budget)
+        other_t.append(dt)
         if not r.ok:
-            ver_fail.append((r.failed_step, r.reason))
-    rows.append((f"verify {len(plan)}-step plan, World reused ({ver_ok}/5 ok)", *stats(ver_t),
-                 "ms"))
+            ver_fail.append((s, r.failed_step, r.reason))
+    rows.append((f"verify {len(plan)}-step plan, seeds 1-5 ({5 - len(ver_fail)}/5 ok)",
+                 *stats(other_t), "ms"))
     world.close()
 
     try:
@@ -191,7 +208,7 @@ def main(argv=None) -> int:
         print(f"{name:58s} {med * k:8.2f}{unit} {p90 * k:8.2f}{unit} {n:6d}")
     print(f"infeasible reasons: {dict(sorted(reasons.items()))}", file=sys.stderr)
     if ver_fail:
-        print(f"verify failures (step, reason): {ver_fail}", file=sys.stderr)
+        print(f"verify failures (seed, step, reason): {ver_fail}", file=sys.stderr)
     return 0
 
 
