@@ -31,7 +31,7 @@ from pathlib import Path
 if sys.path and os.path.abspath(sys.path[0]) == os.path.dirname(os.path.abspath(__file__)):
     sys.path.pop(0)
 
-import numpy as np  # noqa: E402
+import numpy as np
 
 PAPER_SECONDS_PER_SCENE = 15 * 3600 / 5000
 PAPER_LABELS_PER_SCENE = 24
