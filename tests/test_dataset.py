@@ -327,3 +327,9 @@ def test_cli_interrupt_and_bad_input(tmp_path, capsys, monkeypatch):
                  str(tmp_path / "e")]) == 2
     assert "scenes" in capsys.readouterr().err
     assert main(["dataset", "show", str(tmp_path / "nothing")]) == 2
+
+
+def test_five_box_scenes_label_every_box():
+    part = label_scene(4, 5, 16, RuleChecker())
+    assert part.n_items == 5 * 7 and sorted(set(part.item_box.tolist())) == [0, 1, 2, 3, 4]
+    assert part.n_labels > 5 * 6

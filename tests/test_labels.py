@@ -110,3 +110,23 @@ def test_same_seed_same_labels_with_a_reused_world(labelled):
     for name in ("images", "item", "action", "label", "item_pose", "item_placement"):
         assert np.array_equal(getattr(first, name), getattr(again, name)), name
     assert first.reason == again.reason
+
+
+def test_home_configuration_is_free_in_sampled_scenes():
+    """Every check starts at HOME_Q: the sampler's robot keep-out must leave it collision-free
+    (checked in the real PyBullet world, for 2- and 5-box scenes)."""
+    from geometry.robot import HOME_Q
+    from geometry.world import World
+
+    world = None
+    try:
+        for seed in range(40):
+            scene = sample_scene(seed, 2 if seed < 30 else 5)
+            if world is None:
+                world = World(scene)
+            else:
+                world.reset(scene)
+            assert world.collision(HOME_Q) is None, seed
+    finally:
+        if world is not None:
+            world.close()
