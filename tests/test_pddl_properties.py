@@ -3,6 +3,7 @@ generated ASTs survive print -> parse unchanged."""
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -52,8 +53,9 @@ from afp_pddl.pddl.parser import RESERVED, SUPPORTED_REQUIREMENTS
 
 CORPUS = Path("/work/shared/pddl")
 FILES = sorted(CORPUS.glob("*/*.pddl"))
-SETTINGS = settings(max_examples=150, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow])
+# AFP_FUZZ_EXAMPLES=5000 for a deeper run than the default suite's.
+SETTINGS = settings(max_examples=int(os.environ.get("AFP_FUZZ_EXAMPLES", "150")), deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 
 
 def parses_or_pddl_error(text: str | bytes, check: bool = True) -> None:
