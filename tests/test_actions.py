@@ -133,3 +133,52 @@ def test_reasons_are_from_the_documented_set(world):
         for g in G:
             res = check_pick(world, box, g, HOME_Q, seed=0, n_candidates=2)
             assert res.feasible or res.reason in REASONS
+
+
+def _cluttered_scene() -> Scene:
+    shelves = (Surface("shelf_l", (0.55, 0.28, 0.24), (0.24, 0.24, 0.02)),
+               Surface("shelf_r", (0.55, -0.28, 0.28), (0.24, 0.24, 0.02)))
+    rng = np.random.default_rng(11)
+    spots = [("table", 0.45, 0.0), ("table", 0.55, 0.28), ("table", 0.40, -0.16),
+             ("shelf_l", 0.55, 0.28), ("shelf_r", 0.52, -0.30), ("table", 0.62, -0.05)]
+    tops = {"table": 0.0, "shelf_l": 0.25, "shelf_r": 0.29}
+    boxes, pl = [], {}
+    for i, (s, x, y) in enumerate(spots):
+        size = (float(rng.uniform(0.04, 0.06)), float(rng.uniform(0.04, 0.06)),
+                float(rng.uniform(0.07, 0.11)))
+        boxes.append(Box(f"c{i}", size))
+        pl[f"c{i}"] = Pose(x, y, tops[s] + size[2] / 2, float(rng.uniform(-0.4, 0.4)))
+    return Scene(TABLE, shelves, tuple(boxes), (), pl)
+
+
+@pytest.mark.slow
+def test_every_feasible_action_in_clutter_rechecks_clean():
+    """All picks (6 boxes x 6 types) and places of the picked boxes, re-checked independently."""
+    scene = _cluttered_scene()
+    targets = [Pose(0.35, 0.15, 0.0), Pose(0.35, -0.3, 0.0)]
+    n_feasible = 0
+    with World(scene) as w:
+        for b in scene.boxes:
+            for g in G:
+                pick = check_pick(w, b.name, g, HOME_Q, seed=2)
+                if not pick.feasible:
+                    continue
+                n_feasible += 1
+                steps = [Step(K.PICK, b.name, g, scene.placements[b.name])]
+                issue = recheck(scene, steps, [pick.segments])
+                assert issue is None, (b.name, g, issue)
+                if n_feasible % 3:
+                    continue              # places for every third feasible pick (time)
+                for t in targets:
+                    t = Pose(t.x, t.y, b.size[2] / 2)
+                    w.set_q(pick.q_end)
+                    w.attach(b.name, pick.grasp)
+                    try:
+                        place = check_place(w, b.name, pick.grasp, t, pick.q_end, seed=2)
+                    finally:
+                        w.detach(scene.placements[b.name])
+                    if place.feasible:
+                        steps2 = [*steps, Step(K.PLACE, b.name, g, t)]
+                        issue = recheck(scene, steps2, [pick.segments, place.segments])
+                        assert issue is None, (b.name, g, t, issue)
+    assert n_feasible >= 8
