@@ -482,7 +482,6 @@ class _Parser:
         t = self.t
         hi = self.i
         head = t[hi]
-        loc = self.loc(hi)
         if head == ")":
             self.i = hi + 1
             return And((), self.loc(o))
@@ -492,24 +491,26 @@ class _Parser:
             while t[self.i] == "(":
                 parts.append(self.condition())
             self.close(o)
-            return And(tuple(parts), loc) if head == "and" else Or(tuple(parts), loc)
+            kind = And if head == "and" else Or
+            return kind(tuple(parts), self.loc(hi))
         if head == "not":
             self.i = hi + 1
             inner = self.condition()
             self.close(o)
-            return Not(inner, loc)
+            return Not(inner, self.loc(hi))
         if head == "imply":
             self.i = hi + 1
             a = self.condition()
             b = self.condition()
             self.close(o)
-            return Imply(a, b, loc)
+            return Imply(a, b, self.loc(hi))
         if head == "exists" or head == "forall":
             self.i = hi + 1
             params = self.parameters(f"variable list of '{head}'")
             body = self.condition()
             self.close(o)
-            return Exists(params, body, loc) if head == "exists" else ForAll(params, body, loc)
+            kind = Exists if head == "exists" else ForAll
+            return kind(params, body, self.loc(hi))
         if head == "=":
             self.i = hi + 1
             nxt = t[self.i]
@@ -519,7 +520,7 @@ class _Parser:
             a = self.term()
             b = self.term()
             self.close(o)
-            return Equals(a, b, loc)
+            return Equals(a, b, self.loc(hi))
         if head in ("<", ">", "<=", ">="):
             self.unsupported(f"numeric comparison '({head} ...)' (numeric fluents) is not "
                              f"supported", hi)
@@ -558,7 +559,6 @@ class _Parser:
         t = self.t
         hi = self.i
         head = t[hi]
-        loc = self.loc(hi)
         if head == ")":
             self.i = hi + 1
             return AndEffect((), self.loc(o))
@@ -568,7 +568,7 @@ class _Parser:
             while t[self.i] == "(":
                 parts.append(self.effect())
             self.close(o)
-            return AndEffect(tuple(parts), loc)
+            return AndEffect(tuple(parts), self.loc(hi))
         if head == "not":
             self.i = hi + 1
             if t[self.i] == "(" and t[self.i + 1] in ("=", "not", "and", "or"):
@@ -576,19 +576,19 @@ class _Parser:
                           self.i + 1)
             atom = self.atom("an atom after '(not' in an effect")
             self.close(o)
-            return DelEffect(atom, loc)
+            return DelEffect(atom, self.loc(hi))
         if head == "forall":
             self.i = hi + 1
             params = self.parameters("variable list of 'forall'")
             inner = self.effect()
             self.close(o)
-            return ForAllEffect(params, inner, loc)
+            return ForAllEffect(params, inner, self.loc(hi))
         if head == "when":
             self.i = hi + 1
             cond = self.condition()
             inner = self.effect()
             self.close(o)
-            return WhenEffect(cond, inner, loc)
+            return WhenEffect(cond, inner, self.loc(hi))
         if head == "increase":
             self.i = hi + 1
             fo = self.open("'(total-cost)' after 'increase'")
@@ -604,7 +604,7 @@ class _Parser:
             self.close(fo)
             amount = self.cost_amount()
             self.close(o)
-            return IncreaseCost(amount, loc)
+            return IncreaseCost(amount, self.loc(hi))
         if head in ("decrease", "assign", "scale-up", "scale-down"):
             self.unsupported(f"numeric effect '({head} ...)': only '(increase (total-cost) N)' "
                              f"is supported", hi)
@@ -614,7 +614,8 @@ class _Parser:
         if head in ("or", "imply", "exists", "="):
             self.fail(f"'{head}' is a condition, not an effect (use 'when' for a conditional "
                       f"effect)", hi)
-        return AddEffect(self.atom_rest(o), loc)
+        atom = self.atom_rest(o)
+        return AddEffect(atom, atom.loc)
 
     def cost_amount(self) -> int | float | FunctionTerm:
         i = self.i
