@@ -255,7 +255,8 @@ def test_object_clashing_with_a_constant():
 
 
 def test_function_values_in_init():
-    err = problem_error(PROBLEM.replace("(= (dist a2 a1) 3)", "(= (dist a2 a1) 3) (= (dist a1 a2) 4)"))
+    err = problem_error(PROBLEM.replace("(= (dist a2 a1) 3)",
+                                        "(= (dist a2 a1) 3) (= (dist a1 a2) 4)"))
     assert "set to 3 at 4:11 and to 4 here" in err.message
     err = problem_error(PROBLEM.replace("(= (dist a2 a1) 3)", "(= (dist a2) 3)"))
     assert "wrong number of arguments for function 'dist'" in err.message
