@@ -81,9 +81,9 @@ class VerifyResult:
     reason: str | None = None
     detail: str = ""
     step_results: list[StepResult] = field(default_factory=list)
-    n_motion_calls: int = 0
-    n_infeasible: int = 0
-    n_actions_checked: int = 0
+    n_motion_calls: int = 0      # actions checked (the paper's "motion-planning calls")
+    n_infeasible: int = 0        # of those, the infeasible ones
+    n_planner_calls: int = 0     # plan_motion calls inside them (straight line, via, OMPL)
     time: float = 0.0
     start: PlanState | None = None
 
@@ -182,8 +182,8 @@ def _run(world: World, steps, state: PlanState, seed, budget, max_regrasps, plan
     while i < len(steps):
         step = steps[i]
         res = _check(world, step, q, seed * 1000 + i, budget, planner)
-        out.n_actions_checked += 1
-        out.n_motion_calls += res.n_motion_calls
+        out.n_motion_calls += 1
+        out.n_planner_calls += res.n_motion_calls
         if (not res.feasible and step.kind == ActionKind.PLACE and i > 0 and results
                 and steps[i - 1].kind == ActionKind.PICK and steps[i - 1].box == step.box
                 and len(results) == i):
@@ -217,8 +217,8 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, seed, budget, m
         world.detach(pick_step.pose)             # undo the pick
         pick = _check(world, pick_step, before, seed * 1000 + i - 1 + 100 * k, budget, planner,
                       skip=tuple(used))
-        out.n_actions_checked += 1
-        out.n_motion_calls += pick.n_motion_calls
+        out.n_motion_calls += 1
+        out.n_planner_calls += pick.n_motion_calls
         if not pick.feasible:
             out.n_infeasible += 1
             # put the hand back as it was after the original pick, report the place failure
@@ -229,8 +229,8 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, seed, budget, m
         _apply(world, pick_step, pick)
         results[i - 1] = StepResult(pick_step, pick, _snapshot(world, pick.q_end))
         failed = _check(world, steps[i], pick.q_end, seed * 1000 + i + 100 * k, budget, planner)
-        out.n_actions_checked += 1
-        out.n_motion_calls += failed.n_motion_calls
+        out.n_motion_calls += 1
+        out.n_planner_calls += failed.n_motion_calls
         if failed.feasible:
             return failed
     return failed

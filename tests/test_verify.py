@@ -49,7 +49,7 @@ def test_four_step_plan_verifies(verified):
     assert r.ok, (r.failed_step, r.reason, r.detail)
     assert r.failed_step is None and r.reason is None
     assert len(r.trajectory) == 4 and all(len(t) >= 2 for t in r.trajectory)
-    assert r.n_motion_calls >= 4 and r.n_infeasible == 0
+    assert r.n_motion_calls == 4 and r.n_infeasible == 0 and r.n_planner_calls >= 4
     # the arm continues where the last step left it
     for k in range(1, 4):
         assert np.array_equal(r.trajectory[k][0], r.trajectory[k - 1][-1])
@@ -92,7 +92,8 @@ def test_infeasible_step_reports_index_and_reason(world):
     assert r.failed_step == 3 and r.reason == "grasp_collision" and "shelf" in r.detail
     assert r.n_infeasible >= 1 and len(r.trajectory) == 3
     # the regrasp tried other top_y grasps of "b" before giving up
-    assert r.n_actions_checked > 4
+    # 3 feasible steps, the failing place, then twice (another pick, the place again)
+    assert r.n_motion_calls == 3 + 1 + 2 * 2 and r.n_infeasible == 3
 
 
 def test_continue_from_a_verified_prefix(verified, world):
