@@ -266,6 +266,8 @@ def test_domain_syntax_errors(text, message, line_col):
      "expected a function value (a number), found 'x'", (1, 49)),
     ("(define (problem p) (:domain d) (:goal (p)) (:metric minimise (total-cost)))",
      "expected 'minimize' after ':metric', found 'minimise'", (1, 54)),
+    ("(define (problem p) (:domain d) (:init (= (f a) 1e999)) (:goal (p)))",
+     "expected a function value (a number), found '1e999'", (1, 49)),
     ("(define (problem p) (:domain d) (:objects a - ) (:goal (p)))",
      "expected a type after '-'", (1, 47)),
     ("(define (domain d))", "this is a domain file, expected a problem", (1, 10)),

@@ -15,6 +15,7 @@ not enforced (real IPC files use quantifiers without declaring them).
 
 from __future__ import annotations
 
+import math
 import re
 from pathlib import Path
 
@@ -122,11 +123,13 @@ def parse_problem_file(path: str | Path) -> Problem:
 
 
 def parse_number(token: str) -> int | float | None:
-    """`token` as an int or a float when it is a PDDL number, else None."""
+    """`token` as an int or a float when it is a PDDL number, else None (also for a float too
+    large to represent, such as 1e999, which would print back as 'inf')."""
     if _INT.match(token):
         return int(token)
     if _FLOAT.match(token):
-        return float(token)
+        value = float(token)
+        return value if math.isfinite(value) else None
     return None
 
 
