@@ -59,7 +59,8 @@ def bench_inline(seeds: list[int], image_size: int, place_grasps: str = "all") -
     return {"wall": wall, "cpu": cpu, "parts": parts}
 
 
-def bench_pool(seeds_seed: int, n: int, workers: int, image_size: int) -> float:
+def bench_pool(seeds_seed: int, n: int, workers: int, image_size: int) -> tuple[float, float]:
+    """(wall seconds, CPU seconds per scene in the workers) of a pool run."""
     from learn.backends import LocalBackend
     from learn.generate import GenerateConfig, generate
 
@@ -67,8 +68,8 @@ def bench_pool(seeds_seed: int, n: int, workers: int, image_size: int) -> float:
                          scenes_per_shard=max(1, n // 2))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
-        generate(cfg, Path(tmp), LocalBackend(workers), chunk_size=1)
-        return time.perf_counter() - t0
+        man = generate(cfg, Path(tmp), LocalBackend(workers), chunk_size=1)
+        return time.perf_counter() - t0, man["time"]["cpu_seconds_per_scene"]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,35 +95,36 @@ def main(argv: list[str] | None = None) -> int:
     scene_secs = np.array([p.seconds for p in parts])
 
     rows = []
-    per_scene_1 = res["wall"] / args.scenes
-    rows.append([f"1 (inline, {n_labels / args.scenes:.0f} labels/scene)", f"{args.scenes}", f"{res['wall']:.1f}",
-                 f"{1 / per_scene_1:.3f}", f"{per_scene_1:.2f}",
-                 f"{PAPER_SECONDS_PER_SCENE / per_scene_1:.1f}x"])
+
+    def row(name: str, wall: float, workers: int, cpu_per_scene: float | None) -> list[str]:
+        per_core = wall * workers / args.scenes
+        cpu = "-" if cpu_per_scene is None else (
+            f"{cpu_per_scene:.2f} ({PAPER_SECONDS_PER_SCENE / cpu_per_scene:.1f}x)")
+        return [name, f"{args.scenes}", f"{wall:.1f}", f"{1 / per_core:.3f}", f"{per_core:.2f}",
+                f"{PAPER_SECONDS_PER_SCENE / per_core:.1f}x", cpu]
+
+    rows.append(row(f"1 (inline, {n_labels / args.scenes:.0f} labels/scene)", res["wall"], 1,
+                    res["cpu"] / args.scenes))
     for w in [int(x) for x in args.workers.split(",") if x.strip()]:
         if w == 1:
             continue
-        wall = bench_pool(args.seed, args.scenes, w, args.image_size)  # the same scenes
-        per_core = wall * w / args.scenes
-        rows.append([f"{w} (process pool)", f"{args.scenes}", f"{wall:.1f}",
-                     f"{args.scenes / wall / w:.3f}", f"{per_core:.2f}",
-                     f"{PAPER_SECONDS_PER_SCENE / per_core:.1f}x"])
+        wall, cpu = bench_pool(args.seed, args.scenes, w, args.image_size)  # the same scenes
+        rows.append(row(f"{w} (process pool)", wall, w, cpu))
     if not args.no_one:
         one = bench_inline(seeds, args.image_size, "one")
-        per = one["wall"] / args.scenes
         n_one = sum(p.n_labels for p in one["parts"])
-        rows.append([f"1, place-grasps one ({n_one / args.scenes:.0f} labels/scene)",
-                     f"{args.scenes}", f"{one['wall']:.1f}", f"{1 / per:.3f}", f"{per:.2f}",
-                     f"{PAPER_SECONDS_PER_SCENE / per:.1f}x"])
-    rows.append(["paper", "5000", f"{15 * 3600}", f"{1 / PAPER_SECONDS_PER_SCENE:.3f}",
-                 f"{PAPER_SECONDS_PER_SCENE:.2f}", "1.0x"])
+        rows.append(row(f"1, place-grasps one ({n_one / args.scenes:.0f} labels/scene)",
+                        one["wall"], 1, one["cpu"] / args.scenes))
+    rows.append(["paper (~24 labels/scene)", "5000", f"{15 * 3600}",
+                 f"{1 / PAPER_SECONDS_PER_SCENE:.3f}", f"{PAPER_SECONDS_PER_SCENE:.2f}", "1.0x",
+                 "-"])
     print(f"Labelling throughput ({args.scenes} scenes of 2 boxes, {args.image_size} px, "
-          f"seeds {seeds[0]}..)")
-    print(_table(["workers", "scenes", "wall s", "scenes/s/core", "s/scene/core",
-                  "vs paper (per core)"], rows))
-    cpu_scene = res["cpu"] / args.scenes
-    print(f"CPU time of this process, 1 worker: {cpu_scene:.2f} s per scene "
-          f"({PAPER_SECONDS_PER_SCENE / cpu_scene:.1f}x the paper): what a core that is not "
-          f"shared needs; the wall figures above include waiting for a busy machine's cores.")
+          f"seeds {seeds[0]}..); load average at the end {os.getloadavg()[0]:.1f} on "
+          f"{os.cpu_count()} cores")
+    print(_table(["workers", "scenes", "wall s", "scenes/s/core", "wall s/scene/core",
+                  "vs paper", "CPU s/scene (vs paper)"], rows))
+    print("CPU s/scene: CPU time of the labelling process(es) per scene, what a core that is "
+          "not shared needs;\nthe wall figures include waiting for the cores of a busy machine.")
     print()
     per_label = res["wall"] / n_labels
     paper_label = PAPER_SECONDS_PER_SCENE / PAPER_LABELS_PER_SCENE

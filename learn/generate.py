@@ -158,7 +158,8 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
         path = out / ds.shard_name(k)
         if _shard_ok(path, cfg, k):
             if path.name not in shards_info:
-                shards_info[path.name] = {**_shard_summary(ds.read_shard(path)), "seconds": None}
+                shards_info[path.name] = {**_shard_summary(ds.read_shard(path)),
+                                          "seconds": None, "cpu_seconds": None}
         else:
             shards_info.pop(path.name, None)
             todo.append(k)
@@ -190,7 +191,8 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
             path = ds.write_shard(out, k, ordered, shard_meta(cfg, k))
             del parts[k]
             shards_info[path.name] = {**_shard_summary(ds.read_shard(path, with_images=False)),
-                                      "seconds": float(sum(p.seconds for p in ordered))}
+                                      "seconds": float(sum(p.seconds for p in ordered)),
+                                      "cpu_seconds": float(sum(p.cpu_seconds for p in ordered))}
             ds.write_json(manifest_path, manifest)
             if on_shard:
                 on_shard(k, path)
@@ -217,6 +219,8 @@ def _finish(cfg: GenerateConfig, out: Path, manifest: dict, backend: Backend, wa
     reason = np.array([code[r] if r else -1 for arr in reasons_all for r in arr], np.int64)
     summary = ds.summarize_arrays(np.concatenate(labels), reason, names, np.concatenate(actions))
     secs = [v["seconds"] for v in manifest["shards"].values()]
+    cpu = [v.get("cpu_seconds") for v in manifest["shards"].values()
+           if v.get("cpu_seconds") is not None]
     known = [s for s in secs if s is not None]
     labelled_scenes = sum(v["scenes"] for v in manifest["shards"].values()
                           if v["seconds"] is not None)
@@ -232,6 +236,9 @@ def _finish(cfg: GenerateConfig, out: Path, manifest: dict, backend: Backend, wa
         "time": {"labelling_seconds": float(sum(known)), "timed_scenes": labelled_scenes,
                  "seconds_per_scene_per_core": (sum(known) / labelled_scenes
                                                 if labelled_scenes else None),
+                 "cpu_seconds": float(sum(cpu)),
+                 "cpu_seconds_per_scene": sum(cpu) / labelled_scenes if labelled_scenes and cpu
+                 else None,
                  "last_run_wall_seconds": wall, "last_run_scenes": n_done_run,
                  "last_run_backend": backend.name, "last_run_workers": backend.workers},
         "rate": {"scenes_per_second": n_done_run / wall if wall > 0 and n_done_run else None,

@@ -99,6 +99,7 @@ class ShardPart:
     reason: list[str]
     check_seconds: np.ndarray
     seconds: float = 0.0  # wall time of the whole scene (not stored in shards: not deterministic)
+    cpu_seconds: float = 0.0  # CPU time of the labelling process for the scene (same)
     extra: dict = field(default_factory=dict)
 
     @property
@@ -165,7 +166,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
     own = checker is None
     if own:
         checker = GeometryChecker()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         scene = sample_scene(seed, n_boxes)
         checker.begin_scene(scene)
@@ -215,7 +216,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             item=np.asarray(item, np.int32),
             action=np.asarray(action, np.int8), label=np.asarray(label, np.uint8),
             reason=reason, check_seconds=np.asarray(secs, np.float32),
-            seconds=time.perf_counter() - t0)
+            seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
     finally:
         if own:
             checker.close()

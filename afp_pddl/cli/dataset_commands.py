@@ -163,6 +163,9 @@ def summary_lines(directory: Path) -> list[str]:
             f"time             {t.get('labelling_seconds', 0):.1f} s of labelling for "
             f"{t.get('timed_scenes', 0)} scenes" + (f" = {per:.2f} s per scene per core" if per
                                                      else ""))
+        if t.get("cpu_seconds_per_scene"):
+            lines.append(f"  CPU              {t['cpu_seconds_per_scene']:.2f} s per scene (the "
+                         f"labelling processes' own CPU time)")
         if r.get("scenes_per_second"):
             lines.append(f"  last run         {t.get('last_run_scenes')} scenes in "
                          f"{t.get('last_run_wall_seconds', 0):.1f} s = "
