@@ -88,6 +88,11 @@ class VerifyResult:
     start: PlanState | None = None
 
     @property
+    def n_actions_checked(self) -> int:
+        """Same as n_motion_calls (the name used by earlier callers)."""
+        return self.n_motion_calls
+
+    @property
     def segments(self) -> list[list[Segment]]:
         """Per step, its segments (with what the hand holds in each)."""
         return [sr.result.segments for sr in self.step_results if sr.result.feasible]

@@ -10,7 +10,13 @@ joined link7/hand pair excluded here), and the held box vs everything but the ha
 The robot base is never checked against the table it stands on.
 
 A contact counts as a collision when the signed distance is below `-tolerance` (default 0.5 mm),
-so a box resting on a surface (distance 0) is not a collision.
+so a box resting on a surface (distance 0) is not a collision. Bullet's contact breaking
+threshold is set to 1 mm, so no contact point survives from one query to the next: the answer
+depends only on the configuration, not on what was checked before.
+
+Limitation: static bodies are not checked against each other, and the robot's base link is
+static, so a surface or standing box that intersects the base (never a valid scene) is not
+reported.
 
 Building a World costs tens of milliseconds (URDF loading); reuse one with `reset(scene)` or
 `set_box_pose` instead of rebuilding.
@@ -35,6 +41,7 @@ from geometry.robot import (
 from geometry.scene import Box, Pose, Scene, Surface
 
 COLLISION_TOL = 5e-4
+CONTACT_BREAKING = 1e-3
 
 
 @dataclass(frozen=True)
@@ -72,6 +79,11 @@ class World:
     def __init__(self, scene: Scene, *, tolerance: float = COLLISION_TOL):
         with stdout_silenced():
             self.client = p.connect(p.DIRECT)
+        # Bullet keeps contact points between queries while bodies move less than this; a small
+        # value drops them at once, so each query's answer depends only on the configuration
+        # (with the default 2 cm, 1% of penetration depths depended on the previous query).
+        p.setPhysicsEngineParameter(contactBreakingThreshold=CONTACT_BREAKING,
+                                    physicsClientId=self.client)
         self.tolerance = tolerance
         self.scene = scene
         self._names: dict[int, str] = {}
@@ -241,22 +253,25 @@ class World:
             self._move_held()
 
     def collision(self, q=None) -> Collision | None:
-        """First collision of the arm (and held box) at `q` (or the current q), else None."""
+        """The deepest collision of the arm (and held box) at `q` (or the current q), else None.
+
+        The deepest rather than the first, so that the answer does not depend on the order of
+        Bullet's pair cache (which depends on the world's history)."""
         if q is not None:
             self.set_q(q)
         self.n_checks += 1
         cid = self.client
         p.performCollisionDetection(physicsClientId=cid)
-        tol = -self.tolerance
-        rb = self.robot.body
-        for cp in p.getContactPoints(bodyA=rb, physicsClientId=cid):
-            if cp[8] < tol:
-                return self._describe(cp)
+        worst = None
+        depth = -self.tolerance
+        for cp in p.getContactPoints(bodyA=self.robot.body, physicsClientId=cid):
+            if cp[8] < depth:
+                worst, depth = cp, cp[8]
         if self.held is not None:
             for cp in p.getContactPoints(bodyA=self.held.body, physicsClientId=cid):
-                if cp[8] < tol:
-                    return self._describe(cp)
-        return None
+                if cp[8] < depth:
+                    worst, depth = cp, cp[8]
+        return None if worst is None else self._describe(worst)
 
     def is_free(self, q) -> bool:
         return self.collision(q) is None

@@ -145,3 +145,12 @@ def test_stdout_stays_clean():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
     assert out.stdout == ""
+
+
+def test_answer_does_not_depend_on_the_previous_query(world):
+    rng = np.random.default_rng(5)
+    for q in rng.uniform(LOWER, UPPER, size=(150, 7)):
+        fresh = world.collision(q)
+        world.collision(q + rng.normal(0, 0.02, 7))     # a nearby configuration first
+        again = world.collision(q)
+        assert fresh == again
