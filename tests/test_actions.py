@@ -182,3 +182,25 @@ def test_every_feasible_action_in_clutter_rechecks_clean():
                         issue = recheck(scene, steps2, [pick.segments, place.segments])
                         assert issue is None, (b.name, g, t, issue)
     assert n_feasible >= 8
+
+
+def test_reused_world_gives_the_same_answers_as_a_fresh_one():
+    """World.reset after another scene: every pick result identical to a fresh World's."""
+    other = _cluttered_scene()
+
+    def run(w):
+        out = []
+        for b in ("front", "under", "wide"):
+            for g in (G.TOP_Y, G.FRONT, G.RIGHT):
+                r = check_pick(w, b, g, HOME_Q, seed=4)
+                out.append((r.feasible, r.reason, r.detail, [q.tolist() for q in r.trajectory]))
+        return out
+
+    with World(SCENE) as w:
+        fresh = run(w)
+    with World(other) as w:
+        for b in other.boxes[:3]:
+            check_pick(w, b.name, G.TOP_X, HOME_Q, seed=0)
+        w.reset(SCENE)
+        reused = run(w)
+    assert fresh == reused
