@@ -204,17 +204,17 @@ def test_missing_paren_before_the_next_action():
     with pytest.raises(PDDLError) as e:
         parse_domain(text)
     assert e.value.message.startswith("expected ':parameters', ':precondition', ':effect' or ')'"
-                                      " to close '(:action move' opened at 6:3, found '('")
+                                      " to close '(:action move' opened at 6:3, found '(:action'")
     assert where(e) == (10, 3)
 
 
 def test_unclosed_predicates_section():
-    with pytest.raises(PDDLError, match=r"to close '\(:predicates' opened at 1:20, found '\('"):
+    with pytest.raises(PDDLError, match=r"to close '\(:predicates' opened at 1:20, found '\(:action'"):
         parse_domain("(define (domain d) (:predicates (p) (q)\n (:action a))")
 
 
 def test_text_after_the_end():
-    with pytest.raises(PDDLError, match=r"unexpected '\(' after the end of the domain") as e:
+    with pytest.raises(PDDLError, match=r"unexpected '\(define' after the end of the domain") as e:
         parse_domain("(define (domain d))\n(define (domain e))")
     assert where(e) == (2, 1)
 
@@ -242,7 +242,7 @@ def test_text_after_the_end():
     ("(define (domain d) (:action a :precondition (p ?x 3)))",
      "numeric term 3 (numeric fluents are not supported)", (1, 51)),
     ("(define (domain d) (:action a :precondition (p (f ?x))))",
-     "expected ')' to close '(p' opened at 1:45, found '('", (1, 48)),
+     "expected ')' to close '(p' opened at 1:45, found '(f'", (1, 48)),
     ("(define (domain d) (:action a :effect (increase 5 5)))",
      "expected '(total-cost)' after 'increase', found '5'", (1, 49)),
 ])
@@ -261,7 +261,7 @@ def test_domain_syntax_errors(text, message, line_col):
     ("(define (problem p) (:domain d) (:init (p)))", "problem 'p' has no '(:goal ...)' section",
      (1, 18)),
     ("(define (problem p) (:domain d) (:init (p (q))) (:goal (p)))",
-     "expected ')' to close '(p' opened at 1:40, found '('", (1, 43)),
+     "expected ')' to close '(p' opened at 1:40, found '(q'", (1, 43)),
     ("(define (problem p) (:domain d) (:init (= (f a) x)) (:goal (p)))",
      "expected a function value (a number), found 'x'", (1, 49)),
     ("(define (problem p) (:domain d) (:goal (p)) (:metric minimise (total-cost)))",

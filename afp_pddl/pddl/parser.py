@@ -152,8 +152,14 @@ class _Parser:
         return f"{loc.line}:{loc.col}"
 
     def found(self, i: int) -> str:
-        tok = self.t[i]
-        return "end of file" if tok == _EOF else f"'{tok}'"
+        """What token i is, for "found ..." in messages: `'(:action'` rather than just `'('`."""
+        t = self.t
+        tok = t[i]
+        if tok == _EOF:
+            return "end of file"
+        if tok == "(" and t[i + 1] not in ("(", ")", _EOF):
+            return f"'({t[i + 1]}'"
+        return f"'{tok}'"
 
     def fail(self, message: str, i: int | None = None) -> None:
         raise PDDLError(message, self.loc(self.i if i is None else i))
