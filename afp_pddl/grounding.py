@@ -72,38 +72,44 @@ class GroundingStats:
 
 class _Relation:
     """The known tuples of one predicate with lazily built hash indexes on argument positions
-    (keyed by the value itself for one position, by a tuple of values for several)."""
+    (keyed by the value itself for one position, by a tuple of values for several). An index may
+    also keep only the tuples whose objects at some positions lie in given sets (the types of
+    the variables bound there), so that a join never walks past tuples of the wrong type."""
 
     __slots__ = ("facts", "members", "indexes")
 
     def __init__(self) -> None:
         self.facts: list[tuple[str, ...]] = []
         self.members: set[tuple[str, ...]] = set()
-        self.indexes: dict[tuple[int, ...], dict] = {}
+        self.indexes: dict[tuple, tuple[dict, tuple[int, ...], tuple]] = {}
 
     def add(self, args: tuple[str, ...]) -> bool:
         if args in self.members:
             return False
         self.members.add(args)
         self.facts.append(args)
-        for positions, index in self.indexes.items():
+        for index, positions, filters in self.indexes.values():
+            if filters and not all(args[p] in allowed for p, allowed in filters):
+                continue
             key = args[positions[0]] if len(positions) == 1 else tuple(args[p] for p in positions)
             index.setdefault(key, []).append(args)
         return True
 
-    def index(self, positions: tuple[int, ...]) -> dict:
-        idx = self.indexes.get(positions)
-        if idx is None:
-            idx = {}
-            if len(positions) == 1:
-                p = positions[0]
-                for args in self.facts:
-                    idx.setdefault(args[p], []).append(args)
-            else:
-                for args in self.facts:
-                    idx.setdefault(tuple(args[q] for q in positions), []).append(args)
-            self.indexes[positions] = idx
-        return idx
+    def index(self, positions: tuple[int, ...], filters: tuple = ()) -> dict:
+        """The index on ``positions`` of the tuples passing ``filters`` ((position, allowed
+        object set) pairs); built on first use, then kept up to date by `add`."""
+        ikey = (positions, tuple((p, id(allowed)) for p, allowed in filters))
+        entry = self.indexes.get(ikey)
+        if entry is None:
+            idx: dict = {}
+            for args in self.facts:
+                if filters and not all(args[p] in allowed for p, allowed in filters):
+                    continue
+                key = (args[positions[0]] if len(positions) == 1 else
+                       tuple(args[p] for p in positions))
+                idx.setdefault(key, []).append(args)
+            entry = self.indexes[ikey] = (idx, positions, filters)
+        return entry[0]
 
 
 # ----------------------------------------------------------------------------- join plans
@@ -121,6 +127,8 @@ class _Step:
     repeats: tuple[tuple[int, int], ...]  # (argument position, partial position) must agree
     checks: tuple[tuple[int, frozenset], ...]  # (partial position, allowed objects)
     filters: tuple[tuple[object, object, bool, bool, bool], ...]
+    index_filters: tuple[tuple[int, frozenset], ...] = ()
+    """Type checks done by the relation index itself (non-delta steps) instead of ``checks``."""
 
 
 @dataclass(frozen=True)
@@ -363,16 +371,21 @@ class _Grounder:
                 where[v] = len(layout)
                 layout.append(v)
             checks = []
+            index_filters = []
             for pos, v in zip(extract, newly):
                 allowed = sch.var_types[v]
                 if allowed is None:
                     continue
                 if atom.predicate not in self.fluents and self._fits(atom, pos, allowed):
                     continue  # every static tuple already fits the variable's type
-                checks.append((where[v], allowed))
+                if is_delta:
+                    checks.append((where[v], allowed))
+                else:
+                    index_filters.append((pos, allowed))
             filters, pending = self._ready_filters(sch, pending, where)
             steps.append(_Step(atom.predicate, is_delta, tuple(key_pos), tuple(key_src),
-                               tuple(extract), tuple(repeats), tuple(checks), filters))
+                               tuple(extract), tuple(repeats), tuple(checks), filters,
+                               tuple(index_filters)))
         unbound = [v for v in range(len(sch.var_types)) if v not in where]
         for v in unbound:
             where[v] = len(layout)
@@ -446,8 +459,12 @@ class _Grounder:
                     cands = [a for a in cands if tuple(a[q] for q in st.key_positions) == want]
                 lookup = None
             elif st.key_positions:
-                idx = relations[st.predicate].index(st.key_positions)
+                idx = relations[st.predicate].index(st.key_positions, st.index_filters)
                 lookup = _key_function(st.key_sources)
+            elif st.index_filters:
+                cands = [a for lst in relations[st.predicate].index(
+                    (0,), st.index_filters).values() for a in lst]
+                lookup = None
             else:
                 cands = relations[st.predicate].facts
                 lookup = None
@@ -637,15 +654,25 @@ class _Grounder:
     @staticmethod
     def _combine(parts, conjunction: bool, loc: Location | None) -> list[Conj]:
         if conjunction:
-            result = _TRUE
+            pos: set = set()
+            neg: set = set()
+            multi = []
             for part in parts:
                 d = part()
                 if not d:
                     return []
-                if d is not _TRUE and d != _TRUE:
-                    result = _product(result, d, loc)
-                    if not result:
-                        return []
+                if len(d) == 1:  # one conjunction: just collect its literals (linear time)
+                    pos.update(d[0][0])
+                    neg.update(d[0][1])
+                else:
+                    multi.append(d)
+            if not pos.isdisjoint(neg):
+                return []
+            result = [(frozenset(pos), frozenset(neg))] if (pos or neg) else _TRUE
+            for d in multi:
+                result = _product(result, d, loc)
+                if not result:
+                    return []
             return result
         out: dict[Conj, None] = {}
         for part in parts:
@@ -705,10 +732,24 @@ def _product(a: list[Conj], b: list[Conj], loc: Location | None) -> list[Conj]:
 # ----------------------------------------------------------------------------- the task
 
 
+EAGER_MASKS = 8192
+"""Tasks with at most this many facts get their operator bitmasks at once; larger ones when
+first searched (see `afp_pddl.task.Operator`)."""
+
+
 def _build_task(g: _Grounder) -> Task:
     facts = tuple(sorted(g.reached))
-    bit = {f: 1 << i for i, f in enumerate(facts)}
-    get = bit.get
+    index = {f: i for i, f in enumerate(facts)}
+    eager = len(facts) <= EAGER_MASKS
+    if eager:
+        bit = {f: 1 << i for f, i in index.items()}
+        get = bit.get
+    else:
+        bit = None
+
+        def get(f, default=None):
+            i = index.get(f)
+            return default if i is None else 1 << i
 
     def mask(fs) -> int:
         m = 0
@@ -730,7 +771,18 @@ def _build_task(g: _Grounder) -> Task:
         return out
 
     ops: list[Operator] = []
-    for sch, args, (pos, neg, add_f, del_f), cost in g.strips:
+    if not eager:  # masks deferred to Task.prepare(): keep sorted fact tuples
+        for sch, args, (pos, neg, add_f, del_f), cost in g.strips:
+            pre_i = {index[f] for f in pos}
+            add_i = {index[f] for f in add_f}
+            neg_i = {i for i in map(index.get, neg) if i is not None}
+            del_i = {i for i in map(index.get, del_f) if i is not None} - add_i
+            if add_i <= pre_i and del_i <= neg_i:
+                continue  # no effect at all
+            ops.append(Operator(len(ops), sch.normal.name, args, None, None, None, None, (),
+                                cost, tuple(sorted(pre_i)), tuple(sorted(neg_i)),
+                                tuple(sorted(add_i)), tuple(sorted(del_i))))
+    for sch, args, (pos, neg, add_f, del_f), cost in (g.strips if eager else ()):
         # STRIPS-like: one conjunction whose positive facts were all reached
         pre = 0
         for f in pos:

@@ -70,18 +70,28 @@ class Operator:
     """A ground action (one conjunction of its precondition, when that was a disjunction).
 
     Identity semantics (``eq=False``): two operators are the same only if they are the same
-    object; ``index`` is the operator's position in ``task.operators``.
+    object; ``index`` is the operator's position in ``task.operators``. On a very large task
+    (more than `afp_pddl.grounding.EAGER_MASKS` facts) the bitmasks ``pre``, ``neg``, ``add``,
+    ``delete`` are None until `Task.prepare` (called by ``applicable``/``apply`` and the
+    heuristics) builds them from the sorted fact tuples ``pre_facts``/``neg_facts``/
+    ``add_facts``/``del_facts``, which are filled only in that case: a Python int costs memory
+    up to its highest bit, so 100k operators over 30k facts would need about a gigabyte of
+    masks. Use ``bits(op.pre)`` for the facts of a prepared operator.
     """
 
     index: int
     name: str
     args: tuple[str, ...]
-    pre: int
-    neg: int
-    add: int
-    delete: int
+    pre: int | None
+    neg: int | None
+    add: int | None
+    delete: int | None
     cond: tuple[CondEffect, ...] = ()
     cost: float = 1
+    pre_facts: tuple[int, ...] = ()
+    neg_facts: tuple[int, ...] = ()
+    add_facts: tuple[int, ...] = ()
+    del_facts: tuple[int, ...] = ()
 
     @property
     def label(self) -> str:
@@ -116,8 +126,22 @@ class Task:
         self._buckets = None  # type: ignore[assignment]  # built on first use (search only)
         self._always = ()
 
+    def prepare(self) -> None:
+        """Build any operator bitmasks still missing (see `Operator`); idempotent, cheap when
+        they exist."""
+        if self.operators and self.operators[-1].pre is not None and \
+                self.operators[0].pre is not None:
+            return
+        for op in self.operators:
+            if op.pre is None:
+                op.pre = _mask(op.pre_facts)
+                op.neg = _mask(op.neg_facts)
+                op.add = _mask(op.add_facts)
+                op.delete = _mask(op.del_facts)
+
     # -- successor generation ---------------------------------------------------------------
     def _build_successor_index(self) -> None:
+        self.prepare()
         """Index each operator under one of its positive precondition facts.
 
         The key is the precondition fact that occurs in the fewest operators' preconditions
@@ -125,7 +149,7 @@ class Task:
         so a state visits only the buckets of its true facts, and each bucket is small.
         """
         freq = [0] * len(self.facts)
-        pres = [bit_list(op.pre) for op in self.operators]
+        pres = [op.pre_facts or bit_list(op.pre) for op in self.operators]
         for pre in pres:
             for f in pre:
                 freq[f] += 1
@@ -159,9 +183,10 @@ class Task:
         return result
 
     # -- semantics ----------------------------------------------------------------------------
-    @staticmethod
-    def apply(state: int, op: Operator) -> int:
+    def apply(self, state: int, op: Operator) -> int:
         """The state after applying ``op`` in ``state`` (``op`` is assumed applicable)."""
+        if op.add is None:
+            self.prepare()
         if not op.cond:
             return (state & ~op.delete) | op.add
         add, delete = op.add, op.delete
@@ -213,3 +238,10 @@ class Task:
 
 def _op_index(op: Operator) -> int:
     return op.index
+
+
+def _mask(facts: Sequence[int]) -> int:
+    m = 0
+    for f in facts:
+        m |= 1 << f
+    return m

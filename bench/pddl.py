@@ -95,7 +95,7 @@ def main() -> int:
         spec.loader.exec_module(gen_large)
         write_instance = gen_large.write_instance
         tmp = tempfile.TemporaryDirectory()
-        for spec in ("logistics:100", "gripper:2500"):
+        for spec in ("logistics:250", "gripper:12500"):
             dom, prob, label = write_instance(spec, Path(tmp.name))
             pairs.append((label, dom, prob))
     for label, dom, prob in pairs:

@@ -37,6 +37,7 @@ class RelaxedTask:
 
     @classmethod
     def from_task(cls, task: Task) -> "RelaxedTask":
+        task.prepare()
         pre, pre_mask, add, cost, op_of = [], [], [], [], []
 
         def push(p: int, a: int, c: float, i: int) -> None:
