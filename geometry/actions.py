@@ -53,6 +53,10 @@ from geometry.world import Collision, World
 LIFT = 0.03
 """Height of the straight lift after a grasp and of the descent before a release (m)."""
 
+PLACE_CLEARANCE = 0.001
+"""The box is released this high above its target pose (m): IK may leave the hand up to 1 mm
+off, which must not push the box into its support; it then stands exactly at the target."""
+
 REASONS = ("not_graspable", "no_ik", "grasp_collision", "approach_collision", "no_path")
 _RANK = {r: i for i, r in enumerate(REASONS)}
 
@@ -244,6 +248,7 @@ def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_
 def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, max_plans,
            planner, t0) -> ActionResult:
     pos, quat = grasp.hand_pose(target)
+    pos = pos + np.array([0.0, 0.0, PLACE_CLEARANCE])
     up = pos + np.array([0.0, 0.0, LIFT])
     back_pos = pos - PREGRASP_DISTANCE * grasp.approach(target)
     fail = _Failure()

@@ -106,6 +106,7 @@ IK_ANG_TOL = np.radians(1.0)
 _LIMIT_EPS = 1e-6
 
 IK_ITERATIONS = 50
+IK_REFINE = 3
 _IK_DAMPING = [0.01] * 9   # every movable joint (7 arm + 2 fingers)
 
 
@@ -201,12 +202,14 @@ class Panda:
         )
         return np.array(sol[:7])
 
-    def _accept(self, q: np.ndarray, pos, quat) -> bool:
+    def _error(self, q: np.ndarray, pos, quat) -> tuple[float, float] | None:
+        """(position error m, angle error rad) of q, or None if q is out of limits or
+        the errors exceed IK_POS_TOL / IK_ANG_TOL."""
         if not within_limits(q):
-            return False
+            return None
         fp, fq = self.fk(q)
-        return (float(np.linalg.norm(fp - np.asarray(pos))) < IK_POS_TOL
-                and quat_angle(fq, quat) < IK_ANG_TOL)
+        e = (float(np.linalg.norm(fp - np.asarray(pos))), quat_angle(fq, quat))
+        return e if e[0] < IK_POS_TOL and e[1] < IK_ANG_TOL else None
 
     def ik(self, pos, quat, rng: np.random.Generator | None = None, *, restarts: int = 8,
            seeds: list | None = None) -> np.ndarray | None:
@@ -217,8 +220,11 @@ class Panda:
         pose is nearest the target, half random draws from `rng`. From each seed one PyBullet
         damped-least-squares solve (joint damping 0.01: with PyBullet's default damping only
         about half of reachable poses converge). A solution counts only if it is within the
-        joint limits and its FK is within 1 mm and 1 degree of the target. Targets farther than
-        `MAX_REACH` from the shoulder are rejected at once.
+        joint limits and its FK is within 1 mm and 1 degree of the target; it is then polished
+        by up to `IK_REFINE` more solves from itself (the first solve leaves 10% of solutions
+        0.3-1 mm off; polished, they are ~1e-7 m off, which matters when a box is put down
+        exactly onto a surface). Targets farther than `MAX_REACH` from the shoulder are
+        rejected at once.
         """
         pos = np.asarray(pos, dtype=float)
         quat = np.asarray(quat, dtype=float)
@@ -234,8 +240,18 @@ class Panda:
             cand_seeds.append(rng.uniform(LOWER, UPPER))
         for seed in cand_seeds:
             q = _wrap_into_limits(self._solve_from(seed, pos, quat))
-            if self._accept(q, pos, quat):
-                return q
+            err = self._error(q, pos, quat)
+            if err is None:
+                continue
+            for _ in range(IK_REFINE):      # polish: a few more solves from the solution
+                if err[0] < 1e-6 and err[1] < 1e-5:
+                    break
+                q2 = _wrap_into_limits(self._solve_from(q, pos, quat))
+                e2 = self._error(q2, pos, quat)
+                if e2 is None or e2[0] + 0.1 * e2[1] >= err[0] + 0.1 * err[1]:
+                    break
+                q, err = q2, e2
+            return q
         return None
 
 
