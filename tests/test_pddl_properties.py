@@ -147,16 +147,17 @@ def test_mutated_real_pddl_raises_only_pddl_errors(case):
 @SETTINGS
 @given(st.text(alphabet=st.characters(max_codepoint=127), max_size=300))
 def test_fast_ascii_scanner_agrees_with_the_regex_scanner(text):
-    fast_toks, fast_starts = scan_ascii(text)
+    fast_toks, fast_starts, newlines = scan_ascii(text)
     toks, starts = scan_regex(text)
     assert fast_toks == toks
     assert fast_starts.tolist() == starts.tolist()
+    assert newlines.tolist() == [i for i, c in enumerate(text) if c == "\n"]
 
 
 def test_scanners_agree_on_the_corpus():
     for path in FILES:
         text = path.read_text().lower()
-        fast_toks, fast_starts = scan_ascii(text)
+        fast_toks, fast_starts, _ = scan_ascii(text)
         toks, starts = scan_regex(text)
         assert fast_toks == toks and fast_starts.tolist() == starts.tolist(), path
 

@@ -107,15 +107,15 @@ def tokenize(text: str | bytes, file: str | None = None) -> Tokens:
         raise PDDLError("binary input, not PDDL text (it contains NUL characters)", Location(file))
     text = text.removeprefix("\ufeff")
     if text.isascii():
-        toks, starts = scan_ascii(text.lower())  # lower() keeps offsets for ASCII text
+        toks, starts, newlines = scan_ascii(text.lower())  # lower() keeps ASCII offsets
     else:
         toks, starts = scan_regex(text)
         toks = [tok.lower() for tok in toks]
+        newlines = np.array([m.start() for m in _NEWLINE.finditer(text)], dtype=np.int64)
     if not toks:
         what = "empty file" if not text.strip() else "no PDDL in file (only comments)"
         raise PDDLError(f"{what}: expected '(define ...'", Location(file, 1, 1))
     # Line and column of every token at once: the newlines before each start offset.
-    newlines = np.array([m.start() for m in _NEWLINE.finditer(text)], dtype=np.int64)
     line0 = np.searchsorted(newlines, starts)  # 0-based line = number of newlines before
     line_start = np.concatenate(([0], newlines + 1))[line0]
     lines = (line0 + 1).tolist()
@@ -142,8 +142,9 @@ def scan_regex(text: str) -> tuple[list[str], np.ndarray]:
     return toks, starts
 
 
-def scan_ascii(text: str) -> tuple[list[str], np.ndarray]:
-    """The same as `scan_regex` for ASCII text, about five times faster.
+def scan_ascii(text: str) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """The same as `scan_regex` for ASCII text, about five times faster; also returns the
+    offsets of the newlines.
 
     Comments are blanked (same length, so offsets hold), the tokens come from `str.split` after
     padding the parentheses, and their offsets from a vectorised scan of the characters: a token
@@ -156,4 +157,4 @@ def scan_ascii(text: str) -> tuple[list[str], np.ndarray]:
     paren = (codes == 40) | (codes == 41)
     word = ~(_ASCII_SPACE[codes] | paren)
     starts = np.flatnonzero(paren | (word & ~np.concatenate(([False], word[:-1]))))
-    return toks, starts
+    return toks, starts, np.flatnonzero(codes == 10)
