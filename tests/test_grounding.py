@@ -1,0 +1,222 @@
+"""Normalisation and grounding: every corpus problem grounds; counts agree with Fast Downward
+where no invariant reasoning is involved; ADL constructs (negation, equality, disjunction,
+quantifiers, conditional effects, either, action costs) ground to the right operators."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from afp_pddl.errors import PDDLError
+from afp_pddl.grounding import ground
+from afp_pddl.pddl import check_problem, load, parse_domain, parse_problem
+from afp_pddl.normalize import fluent_predicates
+from afp_pddl.task import bits
+from pddl_corpus import PROBLEMS
+
+pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
+
+# Fast Downward prunes further with mutex invariants (e.g. blocks' (stack a a) needs (holding a)
+# and (clear a), which FD's invariant synthesis knows to be mutex) and with goal relevance
+# (rovers); we do neither, so there we only require a superset.
+EXACT_FD_OPS = {"gripper", "elevators-opt08-strips", "trucks", "childsnack-opt14-strips",
+                "storage", "briefcaseworld", "miconic-simpleadl"}
+
+
+def _ground(p):
+    domain, problem = load(p.domain, p.problem)
+    return domain, problem, ground(domain, problem)
+
+
+@pytest.mark.parametrize("p", PROBLEMS, ids=lambda p: p.id)
+def test_corpus_problem_grounds(p):
+    domain, problem, task = _ground(p)
+    assert task.operators and task.facts
+    assert len(task.goals) >= 1
+    if p.domain_name in EXACT_FD_OPS:
+        assert len(task.operators) == p.fd_ops
+    elif p.domain_name == "miconic-fulladl":
+        # FD compiles the quantified preconditions into axioms and counts more; we evaluate
+        # them over the (static) passenger facts: stop at either floor, one up, one down.
+        assert sorted(op.name for op in task.operators) == ["down", "stop", "stop", "up"]
+    else:
+        assert len(task.operators) >= p.fd_ops
+    static = {pr.name for pr in domain.predicates} - fluent_predicates(domain)
+    assert not any(f[0] in static for f in task.facts), "static facts must be compiled away"
+    # every operator changes something, and its add/delete sets are disjoint (add wins)
+    for op in task.operators:
+        assert op.add & op.delete == 0
+        assert (op.add & ~op.pre) or (op.delete & ~op.neg) or op.cond
+
+
+def test_grounding_is_deterministic():
+    p = next(p for p in PROBLEMS if p.domain_name == "miconic-fulladl")
+    labels = [[(op.label, op.pre, op.add) for op in _ground(p)[2].operators] for _ in range(2)]
+    assert labels[0] == labels[1]
+
+
+@pytest.mark.parametrize("p", [p for p in PROBLEMS if p.domain_name in
+                               ("briefcaseworld", "trucks", "depot")], ids=lambda p: p.id)
+def test_successor_generator_matches_scan(p):
+    """applicable() (indexed) returns exactly the operators a full scan finds, on a random walk."""
+    _, _, task = _ground(p)
+    rng = random.Random(0)
+    state = task.init
+    for _ in range(40):
+        scan = [op for op in task.operators if op.is_applicable(state)]
+        assert task.applicable(state) == scan
+        if not scan:
+            break
+        state = task.apply(state, rng.choice(scan))
+
+
+DOMAIN = """
+(define (domain adl-test)
+  (:requirements :adl :action-costs)
+  (:types room item - object box - item ball - item)
+  (:constants hall - room)
+  (:predicates (at ?i - item ?r - room) (door ?a ?b - room) (open ?a ?b - room)
+               (lit ?r - room) (carried ?i - item) (heavy ?i - item) (alarm))
+  (:functions (total-cost) - number (dist ?a ?b - room) - number)
+  (:action walk
+    :parameters (?a ?b - room)
+    :precondition (and (door ?a ?b) (not (= ?a ?b))
+                       (or (open ?a ?b) (lit ?b)))
+    :effect (and (increase (total-cost) (dist ?a ?b))
+                 (forall (?i - item) (when (carried ?i) (and (at ?i ?b) (not (at ?i ?a)))))))
+  (:action grab
+    :parameters (?i - (either box ball) ?r - room)
+    :precondition (and (at ?i ?r) (not (heavy ?i))
+                       (forall (?j - item) (imply (heavy ?j) (not (carried ?j)))))
+    :effect (and (carried ?i) (increase (total-cost) 2)))
+  (:action ring
+    :parameters (?r - room)
+    :precondition (exists (?i - ball) (at ?i ?r))
+    :effect (alarm)))
+"""
+
+PROBLEM = """
+(define (problem adl-test-1) (:domain adl-test)
+  (:objects kitchen - room b1 - box ball1 - ball)
+  (:init (door hall kitchen) (door kitchen hall) (open hall kitchen) (lit hall)
+         (at b1 hall) (at ball1 kitchen) (heavy b1)
+         (= (dist hall kitchen) 3) (= (dist kitchen hall) 4) (= (total-cost) 0))
+  (:goal (and (at ball1 hall) (alarm)))
+  (:metric minimize (total-cost)))
+"""
+
+
+@pytest.fixture()
+def adl_task():
+    domain = parse_domain(DOMAIN)
+    problem = parse_problem(PROBLEM)
+    check_problem(problem, domain)
+    return ground(domain, problem)
+
+
+def _ops(task, name):
+    return {op.args: op for op in task.operators if op.name == name}
+
+
+def test_adl_constructs(adl_task):
+    task = adl_task
+    assert task.has_costs
+    walks = _ops(task, "walk")
+    # (door ?a ?b) is static: only the two doors; (= ?a ?b) excluded; costs from :init
+    assert set(walks) == {("hall", "kitchen"), ("kitchen", "hall")}
+    assert walks[("hall", "kitchen")].cost == 3 and walks[("kitchen", "hall")].cost == 4
+    # (or (open ?a ?b) (lit ?b)) is static (open and lit never change) and true for both
+    # doors, so walking has no fluent precondition left
+    assert all(op.pre == 0 and op.neg == 0 for op in walks.values())
+    # forall/when: one conditional effect per item that can be carried
+    cond_items = {task.facts[next(bits(c.pre))][1] for c in walks[("kitchen", "hall")].cond}
+    assert cond_items == {"ball1"}  # b1 is heavy and never carried: its effect is unreachable
+    # either-typed parameter; b1 is heavy (static), so only the ball can be grabbed
+    grabs = _ops(task, "grab")
+    assert set(grabs) == {("ball1", "kitchen"), ("ball1", "hall")}
+    assert all(op.cost == 2 for op in grabs.values())
+    # exists in a precondition: a disjunction over balls, ring needs (at ball1 ?r)
+    rings = _ops(task, "ring")
+    assert set(rings) == {("kitchen",), ("hall",)}
+    assert rings[("kitchen",)].pre == task.mask([("at", "ball1", "kitchen")])
+
+
+def test_adl_semantics_by_replay(adl_task):
+    task = adl_task
+    s = task.init
+    grab = _ops(task, "grab")[("ball1", "kitchen")]
+    assert grab in task.applicable(s)
+    s = task.apply(s, grab)
+    walk = _ops(task, "walk")[("kitchen", "hall")]
+    assert walk in task.applicable(s)
+    s2 = task.apply(s, walk)
+    assert s2 >> task.fact_index[("at", "ball1", "hall")] & 1
+    assert not s2 >> task.fact_index[("at", "ball1", "kitchen")] & 1
+    assert task.unsatisfied_goals(s2) == 1  # (alarm) still missing
+    s3 = task.apply(s2, _ops(task, "ring")[("hall",)])
+    assert task.is_goal(s3)
+
+
+def test_disjunctive_precondition_splits_into_operators():
+    domain = parse_domain("""
+    (define (domain d) (:requirements :strips :disjunctive-preconditions :negative-preconditions)
+      (:predicates (p) (q) (r) (done))
+      (:action a :parameters () :precondition (or (p) (and (q) (not (r)))) :effect (done))
+      (:action setq :parameters () :precondition (p) :effect (and (q) (not (p))))
+      (:action setr :parameters () :precondition (q) :effect (r)))""")
+    problem = parse_problem("(define (problem x) (:domain d) (:init (p)) (:goal (done)))")
+    task = ground(domain, problem)
+    a_ops = [op for op in task.operators if op.name == "a"]
+    assert len(a_ops) == 2
+    pre_sets = sorted((task.state_atoms(op.pre), task.state_atoms(op.neg)) for op in a_ops)
+    assert pre_sets == [(["(p)"], []), (["(q)"], ["(r)"])]
+    # a negative literal on a fact that can never become true is dropped
+    problem2 = parse_problem("(define (problem y) (:domain d) (:init (q)) (:goal (done)))")
+    domain2 = parse_domain("""
+    (define (domain d) (:requirements :strips :disjunctive-preconditions :negative-preconditions)
+      (:predicates (p) (q) (r) (done))
+      (:action a :parameters () :precondition (and (q) (not (r))) :effect (done)))""")
+    (op,) = ground(domain2, problem2).operators
+    assert op.neg == 0
+
+
+def test_unreachable_goal_gives_empty_goal_disjunction():
+    domain = parse_domain("""(define (domain d) (:requirements :strips)
+      (:predicates (p) (q)) (:action a :parameters () :precondition (p) :effect (q)))""")
+    problem = parse_problem("(define (problem x) (:domain d) (:init) (:goal (q)))")
+    task = ground(domain, problem)
+    assert task.operators == ()
+    assert task.goals == ()
+    assert not task.is_goal(task.init)
+
+
+def test_missing_function_value_is_a_located_error():
+    domain = parse_domain(DOMAIN, "dom.pddl")
+    problem = parse_problem(PROBLEM.replace("(= (dist kitchen hall) 4)", ""), "prob.pddl")
+    with pytest.raises(PDDLError, match=r"no value for \(dist kitchen hall\)") as exc:
+        ground(domain, problem)
+    assert exc.value.location.file == "dom.pddl" and exc.value.location.line is not None
+
+
+def test_unit_cost_without_metric():
+    domain = parse_domain(DOMAIN)
+    problem = parse_problem(PROBLEM.replace("(:metric minimize (total-cost))", ""))
+    task = ground(domain, problem)
+    assert not task.has_costs
+    assert {op.cost for op in task.operators} == {1}
+
+
+def test_large_generated_instance_grounds(tmp_path):
+    """A generated logistics instance (the benchmark's, scaled down) grounds to the expected
+    number of operators: 2*P*C*L loads/unloads by truck, 2*P*A*C by plane, drives and flights."""
+    import importlib.util
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location(
+        "gen_large", Path(__file__).resolve().parent.parent / "bench" / "gen_large.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    dom, prob, _ = gen.write_instance("logistics:20", tmp_path)
+    task = ground(*load(dom, prob))
+    P, C, L, A = 20, 20, 5, 5
+    assert len(task.operators) == 2 * P * C * L + 2 * P * A * C + C * L * (L - 1) + A * C * (C - 1)
