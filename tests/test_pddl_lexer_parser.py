@@ -66,6 +66,12 @@ def test_locations_of_non_ascii_text_and_of_every_token():
     assert [toks.line_col(i) for i in range(5)] == [(1, 1), (1, 2), (3, 3), (4, 1), (4, 3)]
 
 
+def test_non_ascii_comments_keep_locations():
+    toks = tokenize("; Gerevini & Saetti, Università\n(a ; café\n  b)")
+    assert toks.text == ["(", "a", "b", ")"]
+    assert [toks.line_col(i) for i in range(4)] == [(2, 1), (2, 2), (3, 3), (3, 4)]
+
+
 def test_empty_and_comment_only_input_is_a_clear_error():
     with pytest.raises(PDDLError, match="empty file") as e:
         parse_domain("", "d.pddl")

@@ -106,6 +106,10 @@ def tokenize(text: str | bytes, file: str | None = None) -> Tokens:
     if "\x00" in text:
         raise PDDLError("binary input, not PDDL text (it contains NUL characters)", Location(file))
     text = text.removeprefix("\ufeff")
+    if not text.isascii() and ";" in text:
+        # Non-ASCII letters are most often in comments (authors' names): blank the comments
+        # (same length, so offsets hold) and the text may be ASCII after all.
+        text = _COMMENT.sub(_blank, text)
     if text.isascii():
         toks, starts, newlines = scan_ascii(text.lower())  # lower() keeps ASCII offsets
     else:
@@ -123,6 +127,10 @@ def tokenize(text: str | bytes, file: str | None = None) -> Tokens:
     end_line = len(newlines)
     end_col = len(text) - (int(newlines[-1]) + 1 if end_line else 0) + 1
     return Tokens(file, toks, lines, cols, (end_line + 1, end_col))
+
+
+def _blank(m: re.Match) -> str:
+    return " " * len(m.group())
 
 
 def scan_regex(text: str) -> tuple[list[str], np.ndarray]:
@@ -151,7 +159,7 @@ def scan_ascii(text: str) -> tuple[list[str], np.ndarray, np.ndarray]:
     starts at every parenthesis and wherever a word character follows a non-word character.
     """
     if ";" in text:
-        text = _COMMENT.sub(lambda m: " " * len(m.group()), text)
+        text = _COMMENT.sub(_blank, text)
     toks = text.replace("(", " ( ").replace(")", " ) ").split()
     codes = np.frombuffer(text.encode("ascii"), dtype=np.uint8)
     paren = (codes == 40) | (codes == 41)
