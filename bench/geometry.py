@@ -207,6 +207,8 @@ def main(argv=None) -> int:
         k = scale[unit]
         print(f"{name:58s} {med * k:8.2f}{unit} {p90 * k:8.2f}{unit} {n:6d}")
     print(f"infeasible reasons: {dict(sorted(reasons.items()))}", file=sys.stderr)
+    print(f"load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs; "
+          f"OMPL budget {args.budget} s per action", file=sys.stderr)
     if ver_fail:
         print(f"verify failures (seed, step, reason): {ver_fail}", file=sys.stderr)
     return 0

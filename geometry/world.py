@@ -34,6 +34,7 @@ from geometry.robot import (
     FINGER_LINKS,
     HAND_LINK,
     LINK_NAMES,
+    TCP_LINK,
     Panda,
     p,
     stdout_silenced,
@@ -67,6 +68,7 @@ class _Held:
     grasp: Grasp
     body: int
     hand_T_box: np.ndarray
+    offset: tuple[list[float], list[float]]   # hand_T_box as (pos, quat) for PyBullet
 
 
 def _quat_yaw(yaw: float) -> list[float]:
@@ -207,7 +209,10 @@ class World:
         for link in (HAND_LINK, *FINGER_LINKS):
             p.setCollisionFilterPair(body, self.robot.body, -1, link, 0,
                                      physicsClientId=self.client)
-        self.held = _Held(box.name, box, grasp, body, invert(grasp.box_T_hand))
+        hand_T_box = invert(grasp.box_T_hand)
+        offset = matrix_pose(hand_T_box)
+        self.held = _Held(box.name, box, grasp, body, hand_T_box,
+                          (offset[0].tolist(), offset[1].tolist()))
         self._move_held()
 
     def attach_new(self, box: Box, grasp: Grasp) -> None:
@@ -225,10 +230,11 @@ class World:
 
     def _move_held(self) -> None:
         h = self.held
-        pos, quat = self.robot.tcp_pose()
-        bp, bq = matrix_pose(pose_matrix(pos, quat) @ h.hand_T_box)
-        p.resetBasePositionAndOrientation(h.body, bp.tolist(), bq.tolist(),
-                                          physicsClientId=self.client)
+        s = p.getLinkState(self.robot.body, TCP_LINK, computeForwardKinematics=True,
+                           physicsClientId=self.client)
+        bp, bq = p.multiplyTransforms(s[4], s[5], h.offset[0], h.offset[1],
+                                      physicsClientId=self.client)
+        p.resetBasePositionAndOrientation(h.body, bp, bq, physicsClientId=self.client)
 
     def _drop_held(self) -> None:
         h = self.held
