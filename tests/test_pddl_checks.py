@@ -192,6 +192,9 @@ def test_cost_function_checks():
     assert err.message == "unknown function 'dst' (did you mean 'dist'?)"
     err = domain_error(DOMAIN.replace("(increase (total-cost) 1)", "(increase (total-cost) -1)"))
     assert err.message == "negative action cost -1"
+    err = domain_error(DOMAIN.replace("(increase (total-cost) 1)",
+                                      "(increase (total-cost) (total-cost))"))
+    assert "a cost cannot be '(total-cost)' itself" in err.message
 
 
 def test_predicate_used_as_a_type_is_refused_as_unsupported():

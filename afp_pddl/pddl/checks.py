@@ -389,6 +389,9 @@ class _Checker:
             case IncreaseCost(amount):
                 self.used.add(":action-costs")
                 if isinstance(amount, FunctionTerm):
+                    if amount.name == "total-cost":
+                        raise PDDLError("a cost cannot be '(total-cost)' itself: use a number "
+                                        "or a static function", amount.loc)
                     self.function_term(amount, scope)
                 elif amount < 0:
                     raise PDDLError(f"negative action cost {amount}", eff.loc)
