@@ -1,11 +1,11 @@
-"""The PDDL lexer: text -> tokens with line and column, in one regular-expression pass.
+"""The PDDL lexer: text -> lower-cased tokens with line and column.
 
 Tokens are `(`, `)` and words (names, `?variables`, `:keywords`, numbers, `-`), all lower-cased
 since PDDL is case-insensitive; `;` starts a comment that runs to the end of the line. The lexer
 also refuses inputs that are not PDDL text at all (binary data, invalid UTF-8, nothing but
-whitespace and comments). The scan runs in the regular-expression engine and line/column of all
-tokens are computed at once from their offsets (numpy), so there is no Python loop per character
-and almost none per token.
+whitespace and comments). The scan runs in C (`str.split` and a vectorised numpy pass over the
+characters for ASCII text, one regular expression otherwise) and the line/column of all tokens are
+computed at once from their offsets, so there is no Python loop per character or per token.
 """
 
 from __future__ import annotations
@@ -82,7 +82,8 @@ def decode(data: bytes, file: str | None = None) -> str:
     except UnicodeDecodeError as exc:
         before = data[: exc.start]
         line = before.count(b"\n") + 1
-        col = len(before) - (before.rfind(b"\n") + 1) + 1
+        line_text = before[before.rfind(b"\n") + 1:].decode("utf-8", errors="replace")
+        col = len(line_text) + 1  # in characters, like every other column
         raise PDDLError(
             f"not UTF-8 text: invalid byte 0x{data[exc.start]:02x} (PDDL files must be UTF-8)",
             Location(file, line, col),
