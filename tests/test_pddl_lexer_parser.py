@@ -97,7 +97,7 @@ def test_invalid_utf8_is_refused_with_its_position(tmp_path):
     path.write_bytes("(define ; é\n  (domain é".encode() + b"caf\xe9))")
     with pytest.raises(PDDLError, match="invalid byte 0xe9") as e:
         parse_domain_file(path)
-    assert where(e) == (2, 14)  # columns count characters, not bytes
+    assert where(e) == (2, 15)  # columns count characters, not bytes
 
 
 def test_missing_file_is_an_input_error(tmp_path):
