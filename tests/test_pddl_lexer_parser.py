@@ -86,6 +86,10 @@ def test_binary_file_is_refused(tmp_path):
     with pytest.raises(PDDLError, match="binary file") as e:
         parse_domain_file(path)
     assert e.value.location.file == str(path)
+    assert where(e) == (1, 8)  # the first NUL byte
+    with pytest.raises(PDDLError, match="binary file") as e:
+        parse_problem("(define\n (problem \x00))")
+    assert where(e) == (2, 11)
 
 
 def test_invalid_utf8_is_refused_with_its_position(tmp_path):

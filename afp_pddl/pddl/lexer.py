@@ -75,19 +75,25 @@ class Tokens:
 
 def decode(data: bytes, file: str | None = None) -> str:
     """Bytes of a PDDL file -> text; binary data or invalid UTF-8 raise a located PDDLError."""
-    if b"\x00" in data:
-        raise PDDLError("binary file, not PDDL text (it contains NUL bytes)", Location(file))
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise PDDLError("binary file, not PDDL text (it contains NUL bytes)",
+                        _byte_location(data, nul, file))
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        before = data[: exc.start]
-        line = before.count(b"\n") + 1
-        line_text = before[before.rfind(b"\n") + 1:].decode("utf-8", errors="replace")
-        col = len(line_text) + 1  # in characters, like every other column
         raise PDDLError(
             f"not UTF-8 text: invalid byte 0x{data[exc.start]:02x} (PDDL files must be UTF-8)",
-            Location(file, line, col),
+            _byte_location(data, exc.start, file),
         ) from None
+
+
+def _byte_location(data: bytes, offset: int, file: str | None) -> Location:
+    """Line and column (in characters, like every other column) of byte `offset` of `data`."""
+    before = data[:offset]
+    line = before.count(b"\n") + 1
+    line_text = before[before.rfind(b"\n") + 1:].decode("utf-8", errors="replace")
+    return Location(file, line, len(line_text) + 1)
 
 
 def read_text(path: str | Path) -> str:
@@ -105,7 +111,7 @@ def tokenize(text: str | bytes, file: str | None = None) -> Tokens:
     if isinstance(text, bytes):
         text = decode(text, file)
     if "\x00" in text:
-        raise PDDLError("binary input, not PDDL text (it contains NUL characters)", Location(file))
+        return tokenize(text.encode("utf-8", errors="replace"), file)  # decode() says where
     text = text.removeprefix("\ufeff")
     if not text.isascii() and ";" in text:
         # Non-ASCII letters are most often in comments (authors' names): blank the comments
