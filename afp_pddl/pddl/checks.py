@@ -110,8 +110,8 @@ def type_hierarchy(domain: Domain) -> TypeHierarchy:
             raise PDDLError("the root type 'object' cannot have a parent type", decl.loc)
         for p in decl.parents:
             if p not in parents:
-                # A parent that is not declared itself is an implicit subtype of object
-                # (as Fast Downward and VAL read it; real domains rely on this).
+                # A parent that is not declared itself is read as an implicit subtype of
+                # object: hand-written domains often leave the top of the hierarchy out.
                 log.debug("%s: type '%s' is used as a parent but not declared; it is taken as "
                           "a subtype of object", decl.loc, p)
                 parents[p] = ("object",)
