@@ -143,9 +143,12 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
     if manifest_path.exists():
         old = ds.read_manifest(out)
         if old.get("config") != record:
+            was = old.get("config") or {}
+            diff = ", ".join(f"{k} {was.get(k)!r} (now {v!r})" for k, v in record.items()
+                             if was.get(k) != v)
             raise InputError(
-                f"directory holds another dataset ({old.get('config')}); use an empty "
-                f"directory or the same options", Location(str(manifest_path)))
+                f"directory holds another dataset ({diff}); use an empty directory or the "
+                f"same options", Location(str(manifest_path)))
         manifest = old
     manifest.update({"generator": GENERATOR, "config": record, "n_shards": cfg.n_shards,
                      "scene_seeds": {"rule": f"seed * {SEED_STRIDE} + i",
