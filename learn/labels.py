@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -100,7 +100,6 @@ class ShardPart:
     check_seconds: np.ndarray
     seconds: float = 0.0  # wall time of the whole scene (not stored in shards: not deterministic)
     cpu_seconds: float = 0.0  # CPU time of the labelling process for the scene (same)
-    extra: dict = field(default_factory=dict)
 
     @property
     def n_items(self) -> int:
@@ -237,8 +236,8 @@ class GeometryChecker:
     """The real checks: `geometry.actions.check_pick` / `check_place` from `HOME_Q` in a
     `geometry.world.World` of the scene.
 
-    `reuse_world=False` (the default) builds a fresh World per scene (~0.18 s, ~6% of a scene's
-    labelling): with `World.reset` reuse, a few checks were seen to end with another failure
+    `reuse_world=False` (the default) builds a fresh World per scene (~0.08 s of CPU, ~10% of a
+    scene's labelling): with `World.reset` reuse, a few checks were seen to end with another failure
     reason (the feasibility label itself did not change) depending on which scenes the World
     had shown before, which would make shards depend on how scenes are spread over workers.
     Within a scene the checks always run in the same order, so a fresh World per scene gives
