@@ -45,8 +45,20 @@ DEFAULT_BUDGET = 0.25
 VIA_POINTS = (HOME_Q,)
 """Tried as a two-segment path (q_start -> via -> q_goal) before calling OMPL."""
 
+RRTCONNECT_RANGE = 0.4
+"""RRTConnect's extension length (rad). OMPL's default (0.2 x the space's extent, ~2.4 rad)
+timed out in 4 of 41 hard transit/transfer problems of the bench scenes at 0.25 s; 0.4 in none,
+at about the same mean time."""
+
+
+def _rrtconnect(si):
+    planner = og.RRTConnect(si)
+    planner.setRange(RRTCONNECT_RANGE)
+    return planner
+
+
 PLANNERS = {
-    "rrtconnect": og.RRTConnect,
+    "rrtconnect": _rrtconnect,
     "rrt": og.RRT,
     "prm": og.PRM,
     "kpiece": og.KPIECE1,
