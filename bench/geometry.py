@@ -57,11 +57,12 @@ def bench_scene(seed: int) -> Scene:
     return Scene(table, shelves, tuple(boxes), (), placements)
 
 
-def stats(xs) -> tuple[float, float, int]:
+def stats(xs) -> tuple[float, float, float, int]:
+    """(median, 90th percentile, mean, count)."""
     a = np.asarray(xs, float)
     if a.size == 0:
-        return (float("nan"), float("nan"), 0)
-    return (float(np.median(a)), float(np.percentile(a, 90)), int(a.size))
+        return (float("nan"), float("nan"), float("nan"), 0)
+    return (float(np.median(a)), float(np.percentile(a, 90)), float(np.mean(a)), int(a.size))
 
 
 def timed(fn, *a, **kw):
@@ -202,10 +203,10 @@ def main(argv=None) -> int:
         rows.append(("encoding.encode 64x64", *stats(enc_t), "ms"))
 
     scale = {"us": 1e6, "ms": 1e3}
-    print(f"{'what':58s} {'median':>10s} {'p90':>10s} {'n':>6s}")
-    for name, med, p90, n, unit in rows:
+    print(f"{'what':58s} {'median':>10s} {'p90':>10s} {'mean':>10s} {'n':>6s}")
+    for name, med, p90, mean, n, unit in rows:
         k = scale[unit]
-        print(f"{name:58s} {med * k:8.2f}{unit} {p90 * k:8.2f}{unit} {n:6d}")
+        print(f"{name:58s} {med * k:8.2f}{unit} {p90 * k:8.2f}{unit} {mean * k:8.2f}{unit} {n:6d}")
     print(f"infeasible reasons: {dict(sorted(reasons.items()))}", file=sys.stderr)
     print(f"load average at the end: {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs; "
           f"OMPL budget {args.budget} s per action", file=sys.stderr)
