@@ -136,11 +136,14 @@ class Panda:
 
     _library: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # constant IK seed table
 
-    def __init__(self, client: int):
+    def __init__(self, client: int, *, visual: bool = False):
+        flags = p.URDF_USE_SELF_COLLISION
+        if not visual:  # the visual meshes cost ~0.4 s to load and only matter for pictures
+            flags |= p.URDF_IGNORE_VISUAL_SHAPES
         self.client = client
         self.body = p.loadURDF(
             os.path.join(DATA_PATH, URDF), basePosition=(0, 0, 0), useFixedBase=True,
-            flags=p.URDF_USE_SELF_COLLISION, physicsClientId=client,
+            flags=flags, physicsClientId=client,
         )
         for j in FINGER_JOINTS:
             p.resetJointState(self.body, j, FINGER_OPEN, physicsClientId=client)

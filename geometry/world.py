@@ -18,8 +18,9 @@ Limitation: static bodies are not checked against each other, and the robot's ba
 static, so a surface or standing box that intersects the base (never a valid scene) is not
 reported.
 
-Building a World costs tens of milliseconds (URDF loading); reuse one with `reset(scene)` or
-`set_box_pose` instead of rebuilding.
+Building a World costs ~50-100 ms (URDF collision meshes; visual meshes are skipped unless
+`visual=True`); reuse one with `reset(scene)` or `set_box_pose` instead of rebuilding: a reset
+World answers exactly as a fresh one (tested).
 """
 
 from __future__ import annotations
@@ -78,7 +79,8 @@ def _quat_yaw(yaw: float) -> list[float]:
 class World:
     """PyBullet world of a scene. Use as a context manager or call `close()`."""
 
-    def __init__(self, scene: Scene, *, tolerance: float = COLLISION_TOL):
+    def __init__(self, scene: Scene, *, tolerance: float = COLLISION_TOL, visual: bool = False):
+        """`visual=True` also loads the Panda's visual meshes (for camera pictures)."""
         with stdout_silenced():
             self.client = p.connect(p.DIRECT)
         # Bullet keeps contact points between queries while bodies move less than this; a small
@@ -96,7 +98,7 @@ class World:
         self._shapes: dict[tuple[float, float, float], int] = {}
         self.held: _Held | None = None
         self.n_checks = 0   # collision queries answered so far (for statistics)
-        self.robot = Panda(self.client)
+        self.robot = Panda(self.client, visual=visual)
         self._names[self.robot.body] = "panda"
         # link7 and the hand are rigidly joined through the collision-less link8
         p.setCollisionFilterPair(self.robot.body, self.robot.body, 6, HAND_LINK, 0,
