@@ -5,8 +5,8 @@ The model is `franka_panda/panda.urdf` from `pybullet_data`, fixed base at the w
 The *hand frame* used everywhere in this package (grasps, FK, IK) is the URDF link
 `panda_grasptarget`: 0.105 m along the `panda_hand` z axis, i.e. the point midway between the two
 finger pads. Its z axis is the approach direction (out of the palm, along the fingers), its y axis
-is the direction in which the fingers open and close, x = y cross z. Geometry of the hand measured
-in that frame (from the URDF's collision meshes, see `bench/geometry.py` history):
+is the direction in which the fingers open and close, x = y cross z. Geometry of the hand in that
+frame, measured on the URDF's collision shapes with closest-point probes:
 
 - inner faces of the open fingers (0.04 m each) at |y| = 0.0384 m: a box side up to
   `MAX_GRASP_WIDTH` = 0.070 m fits between them with >= 3 mm clearance on each side;

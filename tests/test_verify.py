@@ -13,7 +13,7 @@ import pytest
 from geometry.grasp_types import ActionKind as K
 from geometry.grasp_types import GraspType as G
 from geometry.scene import Box, Pose, Scene, Surface
-from geometry.trajectory import recheck, segments_from_json, to_json
+from geometry.trajectory import recheck, save_json, segments_from_json, to_json
 from geometry.verify import Step, verify
 from geometry.world import World
 
@@ -110,8 +110,10 @@ def test_start_with_a_full_hand(verified, world):
     assert r.ok
 
 
-def test_json_export_round_trip_and_recheck(verified):
-    data = json.loads(json.dumps(to_json(verified, PLAN)))
+def test_json_export_round_trip_and_recheck(verified, tmp_path):
+    save_json(tmp_path / "traj.json", verified, PLAN)
+    data = json.loads((tmp_path / "traj.json").read_text(encoding="utf-8"))
+    assert data == json.loads(json.dumps(to_json(verified, PLAN)))
     assert data["ok"] and data["joint_names"][0] == "panda_joint1"
     assert [s["kind"] for s in data["steps"]] == ["pick", "place", "pick", "place"]
     holding = [seg["holding"] for seg in data["steps"][0]["segments"]]
