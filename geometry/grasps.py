@@ -13,7 +13,7 @@ Types, seen from the robot (x forward, y left, z up):
   The gripper is horizontal: the fingers close along the box's other horizontal axis.
 
 A side is graspable when the box's extent along the closing axis is at most
-`robot.MAX_GRASP_WIDTH` (0.07 m, the open fingers' inner gap minus 3 mm per side).
+`robot.MAX_GRASP_WIDTH` (0.07 m, the open fingers' inner gap of ~0.078 m minus ~4 mm per side).
 
 Free parameters sampled by `grasp_candidates`: for top grasps the finger depth below the top face
 and an offset along the face; for side grasps the height of the grasp point on the side and the

@@ -8,8 +8,8 @@ finger pads. Its z axis is the approach direction (out of the palm, along the fi
 is the direction in which the fingers open and close, x = y cross z. Geometry of the hand in that
 frame, measured on the URDF's collision shapes with closest-point probes:
 
-- inner faces of the open fingers (0.04 m each) at |y| = 0.0384 m: a box side up to
-  `MAX_GRASP_WIDTH` = 0.070 m fits between them with >= 3 mm clearance on each side;
+- inner faces of the open fingers (0.04 m each) at |y| ~ 0.039 m: a box side up to
+  `MAX_GRASP_WIDTH` = 0.070 m fits between them with ~4 mm clearance on each side;
 - finger tips reach `FINGERTIP_BEYOND_TCP` = 0.011 m beyond the frame origin along z;
 - the palm starts `PALM_BEHIND_TCP` = 0.035 m behind it and is 0.068 m thick along x,
   0.19 m wide along y; a finger is 0.024 m thick along x.

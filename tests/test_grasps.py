@@ -100,3 +100,23 @@ def test_grasp_is_box_relative_so_a_place_reuses_it():
     T = pose_matrix(*g.hand_pose(target))
     box_in_hand = invert(T) @ np.array([target.x, target.y, target.z, 1.0])
     assert np.allclose(box_in_hand[:3], invert(g.box_T_hand)[:3, 3], atol=1e-9)
+
+
+def test_max_width_fits_between_the_open_fingers_and_wider_does_not():
+    from geometry.scene import Scene, Surface
+    from geometry.world import World
+
+    pose = Pose(0.5, 0.0, 0.05)
+    fits = Box("fits", (MAX_GRASP_WIDTH, 0.05, 0.10))
+    g = nominal_grasp(fits, pose, G.TOP_X)
+    scene = Scene(Surface("table", (0.4, 0.0, -0.025), (1.6, 1.6, 0.05)), (), (fits,), (),
+                  {"fits": pose})
+    with World(scene) as w:
+        q = w.robot.ik(*g.hand_pose(pose), np.random.default_rng(0))
+        assert q is not None
+        assert w.collision(q) is None
+        w.remove_box("fits")
+        w.add_box(Box("too_wide", (0.082, 0.05, 0.10)), pose)   # inner gap of the fingers ~0.078
+        c = w.collision(q)
+        assert c is not None and "too_wide" in c.names
+        assert {"panda_leftfinger", "panda_rightfinger"} & set(c.names)
