@@ -95,11 +95,12 @@ class LMCut:
                 return INF
             if gval == 0:
                 return h
-            # goal zone: goal facts and every pcf of a zero-cost op adding a goal-zone fact
+            # goal zone: the costliest goal fact (the artificial goal operator's precondition
+            # choice) and every pcf of a zero-cost operator adding a goal-zone fact
             zone = bytearray(rt.n_facts)
-            stack = [g for g in goal if cost[g] > 0]
-            for g in stack:
-                zone[g] = 1
+            top = max(goal, key=cost.__getitem__)
+            stack = [top]
+            zone[top] = 1
             while stack:
                 f = stack.pop()
                 for r in self._achievers[f]:

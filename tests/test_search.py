@@ -1,0 +1,173 @@
+"""Search engine and heuristics: A* with admissible heuristics finds INDEX.md's optimal costs,
+GBFS finds valid plans, the engine's limits and goal hook (reject + prune subtree) behave."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from afp_pddl.grounding import ground
+from afp_pddl.heuristics import HAdd, HFF, BlindHeuristic, HMax, LMCut
+from afp_pddl.pddl import load, parse_domain, parse_problem
+from afp_pddl.planner import solve_task
+from afp_pddl.search import BestFirstSearch, SearchStatus, astar, gbfs
+from pddl_corpus import PROBLEMS
+
+pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
+
+FAST = {"blocks/probBLOCKS-4-1.pddl", "blocks/probBLOCKS-4-2.pddl", "blocks/probBLOCKS-5-2.pddl",
+        "briefcaseworld/pfile1.pddl", "briefcaseworld/pfile2.pddl", "briefcaseworld/pfile3.pddl",
+        "depot/pfile1.pddl", "gripper/prob01.pddl", "gripper/prob02.pddl", "rovers/p01.pddl",
+        "rovers/p02.pddl", "storage/p01.pddl", "storage/p02.pddl", "storage/p03.pddl",
+        "miconic-simpleadl/s1-0.pddl", "miconic-simpleadl/s1-1.pddl",
+        "miconic-simpleadl/s1-2.pddl", "miconic-fulladl/f1-0.pddl", "miconic-fulladl/f1-1.pddl",
+        "miconic-fulladl/f1-2.pddl"}
+SLOW = {"gripper/prob03.pddl", "depot/pfile2.pddl", "rovers/p03.pddl", "trucks/p01.pddl",
+        "trucks/p02.pddl", "logistics00/problogistics-4-0.pddl",
+        "logistics00/problogistics-4-1.pddl", "logistics00/problogistics-4-2.pddl",
+        "elevators-opt08-strips/p01.pddl"}
+BY_ID = {p.id: p for p in PROBLEMS}
+
+
+def _task(pid: str):
+    p = BY_ID[pid]
+    return p, ground(*load(p.domain, p.problem))
+
+
+def _replay(task, plan) -> int:
+    state = task.init
+    for op in plan:
+        assert op.is_applicable(state), f"{op.label} not applicable"
+        state = task.apply(state, op)
+    assert task.is_goal(state)
+    return state
+
+
+@pytest.mark.parametrize("pid", sorted(FAST))
+def test_astar_hmax_finds_index_optimal_cost(pid):
+    p, task = _task(pid)
+    result = solve_task(task, "astar-hmax", time_limit=30)
+    assert result.status is SearchStatus.SOLVED
+    assert result.cost == p.optimal
+    _replay(task, result.plan)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pid", sorted(SLOW))
+def test_astar_hmax_finds_index_optimal_cost_slow(pid):
+    p, task = _task(pid)
+    result = solve_task(task, "astar-hmax", time_limit=120)
+    assert result.status is SearchStatus.SOLVED
+    assert result.cost == p.optimal
+    _replay(task, result.plan)
+
+
+@pytest.mark.parametrize("pid", ["blocks/probBLOCKS-5-2.pddl", "gripper/prob01.pddl",
+                                 "briefcaseworld/pfile3.pddl", "miconic-fulladl/f1-0.pddl"])
+def test_astar_lmcut_and_blind_optimal(pid):
+    p, task = _task(pid)
+    for name in ("astar-lmcut", "astar-blind"):
+        result = solve_task(task, name, time_limit=30)
+        assert result.status is SearchStatus.SOLVED and result.cost == p.optimal, name
+
+
+@pytest.mark.parametrize("pid", sorted(FAST))
+def test_admissible_heuristics_bound_the_optimal_cost(pid):
+    p, task = _task(pid)
+    hmax, lmcut, blind = HMax(task)(task.init), LMCut(task)(task.init), BlindHeuristic(task)(
+        task.init)
+    assert blind <= hmax <= lmcut <= p.optimal
+    assert HFF(task)(task.init) >= hmax  # a relaxed plan costs at least h_max
+
+
+def test_heuristics_are_zero_on_goal_and_infinite_on_dead_ends():
+    domain = parse_domain("""(define (domain d) (:requirements :strips)
+      (:predicates (p) (q) (g))
+      (:action a :parameters () :precondition (p) :effect (and (g) (not (p))))
+      (:action b :parameters () :precondition (q) :effect (p)))""")
+    task = ground(domain, parse_problem(
+        "(define (problem x) (:domain d) (:init (p)) (:goal (g)))"))
+    (a,) = [op for op in task.operators if op.name == "a"]
+    goal_state = task.apply(task.init, a)
+    for h in (HMax(task), HAdd(task), HFF(task), LMCut(task), BlindHeuristic(task)):
+        assert h(goal_state) == 0
+        assert h(task.init) == 1
+        assert h(0) == math.inf or isinstance(h, BlindHeuristic)  # nothing true: unreachable
+
+
+@pytest.mark.parametrize("preferred,lazy", [(False, False), (True, False), (True, True)])
+def test_gbfs_variants_find_valid_plans(preferred, lazy):
+    for pid in ("depot/pfile3.pddl", "trucks/p03.pddl", "elevators-opt08-strips/p01.pddl"):
+        _, task = _task(pid)
+        result = gbfs(task, HFF(task), preferred=preferred, lazy=lazy, time_limit=30)
+        assert result.solved
+        _replay(task, result.plan)
+        assert result.cost == task.plan_cost(result.plan)
+
+
+def test_unsolvable_problem_exhausts_the_search():
+    domain = parse_domain("""(define (domain d) (:requirements :strips :negative-preconditions)
+      (:predicates (p) (q) (g))
+      (:action a :parameters () :precondition (and (p) (not (q))) :effect (q))
+      (:action b :parameters () :precondition (and (q) (not (p))) :effect (g)))""")
+    task = ground(domain, parse_problem(
+        "(define (problem x) (:domain d) (:init (p)) (:goal (g)))"))
+    for result in (astar(task, BlindHeuristic(task)), gbfs(task, HFF(task))):
+        assert result.status is SearchStatus.UNSOLVABLE and result.plan is None
+
+
+def _depth_priority(task):
+    """The TAMP search's symbolic part: plan depth plus unsatisfied goal atoms."""
+    return lambda node: (node.depth + task.unsatisfied_goals(node.state),)
+
+
+def test_node_and_time_limits():
+    _, task = _task("gripper/prob02.pddl")
+    r = astar(task, BlindHeuristic(task), node_limit=10)
+    assert r.status is SearchStatus.NODE_LIMIT and r.stats.expanded == 10
+    r = BestFirstSearch(task, _depth_priority(task), duplicate_detection=False,
+                        time_limit=0.05).run()
+    assert r.status is SearchStatus.TIME_LIMIT
+    assert 0.05 <= r.stats.time < 2
+
+
+def test_tree_search_goal_hook_rejects_and_prunes_subtrees():
+    """The TAMP contract: on_goal may reject a goal node and prune the node reached by step k;
+    the search then never returns or expands anything below that node."""
+    _, task = _task("gripper/prob01.pddl")
+    pruned_first_steps: set[str] = set()
+    offered = []  # (plan's first step, first steps pruned before this goal was offered)
+
+    def on_goal(node, search):
+        first = node.plan()[0].label
+        offered.append((first, set(pruned_first_steps)))
+        if len(pruned_first_steps) < 3:  # reject the first three plans, pruning at step 1
+            pruned_first_steps.add(first)
+            search.prune(node.path_nodes()[1])
+            return False
+        return True
+
+    greedy = lambda node: (task.unsatisfied_goals(node.state), node.depth)  # noqa: E731
+    result = BestFirstSearch(task, greedy, duplicate_detection=False, on_goal=on_goal).run()
+    assert result.solved
+    assert len(pruned_first_steps) == 3 and result.stats.goals_rejected == 3
+    assert result.plan[0].label not in pruned_first_steps
+    for first, pruned_before in offered:
+        assert first not in pruned_before
+    _replay(task, result.plan)
+
+
+def test_rejected_goal_without_prune_is_expanded_further():
+    """Rejecting a goal node without pruning keeps its subtree: a longer plan through it can
+    still be accepted (completeness of the TAMP search)."""
+    _, task = _task("briefcaseworld/pfile1.pddl")
+    calls = []
+
+    def on_goal(node, search):
+        calls.append(node.depth)
+        return len(calls) > 1
+
+    result = BestFirstSearch(task, _depth_priority(task), duplicate_detection=False,
+                             on_goal=on_goal).run()
+    assert result.solved and len(calls) == 2 and calls[1] > calls[0]
