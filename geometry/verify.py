@@ -121,12 +121,15 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
            held: tuple[str, Grasp | GraspType] | None = None, seed: int = 0,
            budget: float = DEFAULT_BUDGET, start: PlanState | None = None,
            world: World | None = None, max_regrasps: int = 2,
-           planner: str = "rrtconnect") -> VerifyResult:
+           planner: str = "rrtconnect", first_index: int = 0) -> VerifyResult:
     """Replay `steps` in order; see the module docstring.
 
     `world` may be an existing World to reuse (it is reset to the scene; building one costs
     ~0.1-0.2 s); otherwise a World is created and closed here. `budget` is the OMPL time per
-    action. Step i uses seed `seed * 1000 + i` (+ 100 per regrasp), so results are deterministic.
+    action. Step i uses seed `seed * 1000 + first_index + i` (+ 100 per regrasp), so results
+    are deterministic; continuing a plan from the state after its step k with
+    `start=..., first_index=k + 1` draws exactly what a replay of the whole plan would draw
+    (failed_step and the step indices in the result stay relative to `steps`).
     """
     t0 = time.perf_counter()
     state = start if start is not None else _start_state(scene, q_start, held)
@@ -135,7 +138,8 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
         world = World(scene.with_placements(state.placements))
     try:
         _load(world, scene, state)
-        return _run(world, steps, state, seed, budget, max_regrasps, planner, t0)
+        return _run(world, steps, state, seed * 1000 + first_index, budget, max_regrasps,
+                    planner, t0)
     finally:
         if own:
             world.close()
@@ -178,7 +182,7 @@ def _check(world: World, step: Step, q, seed: int, budget: float, planner: str,
                        budget=budget, planner=planner)
 
 
-def _run(world: World, steps, state: PlanState, seed, budget, max_regrasps, planner,
+def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, planner,
          t0) -> VerifyResult:
     out = VerifyResult(ok=False, start=state)
     q = state.q
@@ -186,13 +190,13 @@ def _run(world: World, steps, state: PlanState, seed, budget, max_regrasps, plan
     i = 0
     while i < len(steps):
         step = steps[i]
-        res = _check(world, step, q, seed * 1000 + i, budget, planner)
+        res = _check(world, step, q, base + i, budget, planner)
         out.n_motion_calls += 1
         out.n_planner_calls += res.n_motion_calls
         if (not res.feasible and step.kind == ActionKind.PLACE and i > 0 and results
                 and steps[i - 1].kind == ActionKind.PICK and steps[i - 1].box == step.box
                 and len(results) == i):
-            res = _regrasp(world, steps, i, results, out, seed, budget, max_regrasps, planner,
+            res = _regrasp(world, steps, i, results, out, base, budget, max_regrasps, planner,
                            res)
         if not res.feasible:
             out.n_infeasible += 1
@@ -211,7 +215,7 @@ def _run(world: World, steps, state: PlanState, seed, budget, max_regrasps, plan
     return out
 
 
-def _regrasp(world: World, steps, i, results, out: VerifyResult, seed, budget, max_regrasps,
+def _regrasp(world: World, steps, i, results, out: VerifyResult, base, budget, max_regrasps,
              planner, failed: ActionResult) -> ActionResult:
     """Retry the pick at i-1 with other candidates, then the place at i again."""
     pick_step = steps[i - 1]
@@ -220,7 +224,7 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, seed, budget, m
     for k in range(1, max_regrasps + 1):
         out.n_infeasible += 1                    # the failed place
         world.detach(pick_step.pose)             # undo the pick
-        pick = _check(world, pick_step, before, seed * 1000 + i - 1 + 100 * k, budget, planner,
+        pick = _check(world, pick_step, before, base + i - 1 + 100 * k, budget, planner,
                       skip=tuple(used))
         out.n_motion_calls += 1
         out.n_planner_calls += pick.n_motion_calls
@@ -233,7 +237,7 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, seed, budget, m
         used.append(pick.grasp)
         _apply(world, pick_step, pick)
         results[i - 1] = StepResult(pick_step, pick, _snapshot(world, pick.q_end))
-        failed = _check(world, steps[i], pick.q_end, seed * 1000 + i + 100 * k, budget, planner)
+        failed = _check(world, steps[i], pick.q_end, base + i + 100 * k, budget, planner)
         out.n_motion_calls += 1
         out.n_planner_calls += failed.n_motion_calls
         if failed.feasible:

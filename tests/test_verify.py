@@ -98,9 +98,12 @@ def test_infeasible_step_reports_index_and_reason(world):
 
 def test_continue_from_a_verified_prefix(verified, world):
     state = verified.step_results[1].state
-    rest = verify(SCENE, PLAN[2:], start=state, seed=0, world=world)
+    rest = verify(SCENE, PLAN[2:], start=state, seed=0, world=world, first_index=2)
     assert rest.ok
     assert np.array_equal(rest.trajectory[0][0], verified.step_results[1].q_end)
+    # with first_index the continuation draws what the full replay drew: same trajectory
+    for t1, t2 in zip(rest.trajectory, verified.trajectory[2:]):
+        assert len(t1) == len(t2) and all(np.array_equal(a, b) for a, b in zip(t1, t2))
 
 
 def test_start_with_a_full_hand(verified, world):
