@@ -164,7 +164,7 @@ def main(argv=None) -> int:
                 pair = [Step(ActionKind.PICK, b.name, g, cur[b.name]),
                         Step(ActionKind.PLACE, b.name, g, tgt)]
                 r = verify(scene.with_placements(cur), pair, start=state, seed=0, world=world,
-                           budget=args.budget)
+                           budget=args.budget, first_index=len(plan))
                 if r.ok:
                     plan += pair
                     state = r.step_results[-1].state
