@@ -54,3 +54,15 @@ def corpus_problems() -> list[CorpusProblem]:
 
 
 PROBLEMS = corpus_problems()
+
+
+_PLANS: dict[str, object] = {}
+
+
+def gbfs_result(p: CorpusProblem):
+    """The planner's default (GBFS) result on a corpus problem, computed once per test run and
+    shared by the test files that check its plans."""
+    if p.id not in _PLANS:
+        from afp_pddl.planner import plan
+        _PLANS[p.id] = plan(p.domain, p.problem, time_limit=60)
+    return _PLANS[p.id]
