@@ -31,17 +31,39 @@ import gc
 import itertools
 import logging
 import time
-from operator import itemgetter
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
-from typing import Callable, Collection
+from operator import itemgetter
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
+from afp_pddl.normalize import (
+    NormalAction,
+    TypeTable,
+    cost_value,
+    fluent_predicates,
+    function_values,
+    normalize_action,
+    term_value,
+    uses_action_costs,
+)
+from afp_pddl.pddl.ast import (
+    And,
+    Atom,
+    Condition,
+    Constant,
+    Domain,
+    Equals,
+    Exists,
+    ForAll,
+    FunctionTerm,
+    Imply,
+    Not,
+    Or,
+    Problem,
+    Truth,
+    Variable,
+)
 from afp_pddl.strips_compiler import compile_functions, instantiate_source
-from afp_pddl.normalize import (NormalAction, TypeTable, cost_value, fluent_predicates,
-                                function_values, normalize_action, term_value,
-                                uses_action_costs)
-from afp_pddl.pddl.ast import (And, Atom, Condition, Constant, Domain, Equals, Exists, ForAll,
-                               FunctionTerm, Imply, Not, Or, Problem, Truth, Variable)
 from afp_pddl.task import CondEffect, Operator, Task
 
 log = logging.getLogger(__name__)
@@ -76,7 +98,7 @@ class _Relation:
     also keep only the tuples whose objects at some positions lie in given sets (the types of
     the variables bound there), so that a join never walks past tuples of the wrong type."""
 
-    __slots__ = ("facts", "members", "indexes")
+    __slots__ = ("facts", "indexes", "members")
 
     def __init__(self) -> None:
         self.facts: list[tuple[str, ...]] = []
@@ -183,7 +205,7 @@ class _Schema:
     var_types: list[frozenset | None]
     var_objects: list[list[str]]
     seen: set[tuple[str, ...]] = field(default_factory=set)
-    joins: dict[int | None, "_Plan"] = field(default_factory=dict)
+    joins: dict[int | None, _Plan] = field(default_factory=dict)
     """Join plan per delta atom index (None: the full join of the first round)."""
     inst: Callable | None = None
     """Compiled instantiation when the schema is STRIPS-like (see `strips_compiler`)."""
@@ -322,7 +344,7 @@ class _Grounder:
         return instantiate_source(f"inst_{sch.index}", pos, neg, sneg, add, dele)
 
     # -- join plans ---------------------------------------------------------------------------
-    def _plan(self, sch: _Schema, delta_atom: int | None) -> "_Plan":
+    def _plan(self, sch: _Schema, delta_atom: int | None) -> _Plan:
         """Order the join atoms (the delta atom first, then greedily the most selective one
         connected to what is bound) into steps over a growing partial-binding tuple."""
         atoms = list(enumerate(sch.join_atoms))
@@ -517,7 +539,7 @@ class _Grounder:
                 r = inst(b, static)
                 if r is None:
                     continue
-                pos, neg, add, delete = r
+                pos, neg, add, _delete = r
                 if neg and not set(pos).isdisjoint(neg):
                     continue
                 c = cost if cost is not None else self._cost(sch, b)
@@ -868,4 +890,4 @@ def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None
     return task
 
 
-__all__ = ["ground", "GroundingStats", "MAX_DNF"]
+__all__ = ["MAX_DNF", "GroundingStats", "ground"]

@@ -19,10 +19,29 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
-from afp_pddl.pddl.ast import (Action, AddEffect, And, AndEffect, Atom, Condition, Constant,
-                               DelEffect, Domain, Effect, Equals, ForAllEffect, FunctionAssign,
-                               FunctionTerm, IncreaseCost, Not, Problem, Term, TypedName,
-                               Variable, WhenEffect)
+from afp_pddl.pddl.ast import (
+    Action,
+    AddEffect,
+    And,
+    AndEffect,
+    Atom,
+    Condition,
+    Constant,
+    DelEffect,
+    Domain,
+    Effect,
+    Equals,
+    ForAllEffect,
+    FunctionAssign,
+    FunctionTerm,
+    IncreaseCost,
+    Not,
+    Problem,
+    Term,
+    TypedName,
+    Variable,
+    WhenEffect,
+)
 
 
 class TypeTable:
@@ -98,7 +117,7 @@ def flatten_effects(effect: Effect | None) -> tuple[list[EffectEntry], list[Incr
         if isinstance(e, AndEffect):
             for part in e.parts:
                 walk(part, params, conds)
-        elif isinstance(e, AddEffect) or isinstance(e, DelEffect):
+        elif isinstance(e, (AddEffect, DelEffect)):
             cond = None if not conds else conds[0] if len(conds) == 1 else And(conds)
             entries.append(EffectEntry(params, cond, e.atom, isinstance(e, AddEffect)))
         elif isinstance(e, ForAllEffect):

@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from afp_pddl.grounding import GroundingStats, ground
-from afp_pddl.heuristics import HAdd, HFF, BlindHeuristic, HMax, LMCut
+from afp_pddl.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.pddl import load
 from afp_pddl.pddl.ast import Domain, Problem
 from afp_pddl.plan_io import format_plan
@@ -98,8 +98,8 @@ class PlanResult:
             f"search: {self.search} ({SEARCHES[self.search].description})",
             f"status: {self.status.value}",
             f"task: {g.operators} operators, {g.facts} facts",
-            f"parse {self.parse_time:.3f} s, ground {self.ground_time:.3f} s, "
-            f"search {self.search_stats.time:.3f} s",
+            (f"parse {self.parse_time:.3f} s, ground {self.ground_time:.3f} s, "
+             f"search {self.search_stats.time:.3f} s"),
             f"search: {self.search_stats.summary()}",
         ]
         if self.solved:

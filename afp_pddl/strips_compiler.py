@@ -17,7 +17,7 @@ integer indices reach the source, so the text is always valid Python doing exact
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 Template = tuple[str, tuple[tuple[bool, object], ...]]
 """A ground-fact template: predicate and, per argument, (is_var, var index | constant name)."""

@@ -31,8 +31,8 @@ operators), ``task.apply(state, op)``, ``task.is_goal(state)``, ``task.unsatisfi
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import Iterator, Sequence
 
 Fact = tuple[str, ...]
 

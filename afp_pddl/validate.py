@@ -11,14 +11,35 @@ which step, and which part of the precondition is unsatisfied, or which goal ato
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 from afp_pddl.errors import Location
-from afp_pddl.normalize import (TypeTable, cost_value, flatten_effects, function_values,
-                                uses_action_costs)
-from afp_pddl.pddl.ast import (Action, And, Atom, Condition, Constant, Domain, Equals, Exists,
-                               ForAll, Imply, Not, Or, Problem, Term, Truth, Variable)
+from afp_pddl.normalize import (
+    TypeTable,
+    cost_value,
+    flatten_effects,
+    function_values,
+    uses_action_costs,
+)
+from afp_pddl.pddl.ast import (
+    Action,
+    And,
+    Atom,
+    Condition,
+    Constant,
+    Domain,
+    Equals,
+    Exists,
+    ForAll,
+    Imply,
+    Not,
+    Or,
+    Problem,
+    Term,
+    Truth,
+    Variable,
+)
 from afp_pddl.pddl.printer import print_condition
 from afp_pddl.plan_io import PlanStep
 
@@ -128,27 +149,15 @@ def validate_plan(domain: Domain, problem: Problem, steps: Sequence[PlanStep]
                         for a in problem.init if isinstance(a, Atom)}
     cost: float = 0
     for i, step in enumerate(steps, 1):
-        def fail(reason: str) -> ValidationResult:
+        reason = _step_problem(step, actions, ev)
+        if reason is not None:
             return ValidationResult(False, i - 1, cost, i, step.label, step.loc, reason)
-
-        action = actions.get(step.name)
-        if action is None:
-            return fail(f"unknown action '{step.name}' (the domain has: "
-                        f"{', '.join(sorted(actions))})")
-        if len(step.args) != len(action.params):
-            return fail(f"'{action.name}' takes {len(action.params)} arguments, "
-                        f"the step gives {len(step.args)}")
-        env: dict[str, str] = {}
-        for param, obj in zip(action.params, step.args):
-            if obj not in ev.types.object_types:
-                return fail(f"unknown object '{obj}'")
-            if obj not in ev.types.members(param.types):
-                return fail(f"object '{obj}' is not of type {' or '.join(param.types)} "
-                            f"(parameter {param.name})")
-            env[param.name] = obj
+        action = actions[step.name]
+        env = dict(zip((p.name for p in action.params), step.args))
         if action.precondition is not None and not ev.holds(action.precondition, env, state):
-            return fail("precondition not satisfied: "
-                        + ev.why_false(action.precondition, env, state))
+            why = ev.why_false(action.precondition, env, state)
+            return ValidationResult(False, i - 1, cost, i, step.label, step.loc,
+                                    "precondition not satisfied: " + why)
         entries, costs = flatten_effects(action.effect)
         adds: set[Fact] = set()
         dels: set[Fact] = set()
@@ -170,6 +179,23 @@ def validate_plan(domain: Domain, problem: Problem, steps: Sequence[PlanStep]
         reason = "" if unsat else ev.why_false(problem.goal, {}, state)
         return ValidationResult(False, len(steps), cost, None, None, None, reason, unsat)
     return ValidationResult(True, len(steps), cost)
+
+
+def _step_problem(step: PlanStep, actions: dict[str, Action], ev: _Evaluator) -> str | None:
+    """Why a step cannot even be bound to its action schema (None when it can)."""
+    action = actions.get(step.name)
+    if action is None:
+        return f"unknown action '{step.name}' (the domain has: {', '.join(sorted(actions))})"
+    if len(step.args) != len(action.params):
+        return (f"'{action.name}' takes {len(action.params)} arguments, "
+                f"the step gives {len(step.args)}")
+    for param, obj in zip(action.params, step.args):
+        if obj not in ev.types.object_types:
+            return f"unknown object '{obj}'"
+        if obj not in ev.types.members(param.types):
+            return (f"object '{obj}' is not of type {' or '.join(param.types)} "
+                    f"(parameter {param.name})")
+    return None
 
 
 def _goal_literals(goal: Condition) -> list[Condition] | None:

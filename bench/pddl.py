@@ -28,8 +28,8 @@ from pathlib import Path
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
-from afp_pddl.grounding import ground  # noqa: E402
-from afp_pddl.pddl import load  # noqa: E402
+from afp_pddl.grounding import ground
+from afp_pddl.pddl import load
 
 CORPUS = Path("/work/shared/pddl")
 
@@ -66,7 +66,7 @@ def time_pyperplan(dom: Path, prob: Path) -> tuple[float, float, int] | None:
             t1 = time.perf_counter()
             task = _ground(parsed)
             t2 = time.perf_counter()
-    except Exception:  # pyperplan rejects ADL, costs, quantifiers: no figure then
+    except Exception:  # noqa: BLE001 - pyperplan rejects ADL/costs/quantifiers in many ways
         return None
     return t1 - t0, t2 - t1, len(task.operators)
 
@@ -112,8 +112,8 @@ def main() -> int:
         t = best(theirs) if theirs else None
         rows.append((label, o, t))
         print(f"{label} done", file=sys.stderr)
-    head = (f"| problem | ops (ours) | ops (pyperplan) | our parse ms | our ground ms | our total ms "
-            f"| pyperplan parse ms | pyperplan ground ms | pyperplan total ms | speed-up |")
+    head = ("| problem | ops (ours) | ops (pyperplan) | our parse ms | our ground ms | our total ms "
+            "| pyperplan parse ms | pyperplan ground ms | pyperplan total ms | speed-up |")
     print(head)
     print("|" + "---|" * 10)
     for label, o, t in rows:

@@ -7,10 +7,10 @@ import subprocess
 import sys
 
 import pytest
+from pddl_corpus import CORPUS
 
 from afp_pddl.cli.main import main
 from afp_pddl.plan_io import parse_plan
-from pddl_corpus import CORPUS
 
 D = CORPUS / "gripper" / "domain.pddl"
 P = CORPUS / "gripper" / "prob01.pddl"
@@ -128,6 +128,6 @@ def test_help(capsys, argv):
 def test_console_script_plan():
     """The real entry point in a fresh interpreter: stdout carries the plan and nothing else."""
     proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "plan", str(D), str(P)],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 0
     assert proc.stdout.startswith("(") and proc.stdout.endswith("(unit cost)\n")

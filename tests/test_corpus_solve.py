@@ -6,11 +6,11 @@ from __future__ import annotations
 import time
 
 import pytest
+from pddl_corpus import PROBLEMS, gbfs_result
 
 from afp_pddl.pddl import load
 from afp_pddl.plan_io import parse_plan
 from afp_pddl.validate import validate_plan
-from pddl_corpus import PROBLEMS, gbfs_result
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 

@@ -13,11 +13,11 @@ from contextlib import redirect_stdout
 from importlib import resources
 
 import pytest
+from pddl_corpus import PROBLEMS, gbfs_result
 
 from afp_pddl.grounding import ground
 from afp_pddl.pddl import load
 from afp_pddl.planner import solve_task
-from pddl_corpus import PROBLEMS, gbfs_result
 
 
 def _validate_binary():
@@ -40,7 +40,7 @@ def test_val_accepts_our_plans(p, tmp_path):
     plan_file = tmp_path / "plan.txt"
     plan_file.write_text(result.plan_text(), encoding="utf-8")
     proc = subprocess.run([str(VALIDATE), str(p.domain), str(p.problem), str(plan_file)],
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=60, check=False)
     assert proc.returncode == 0 and "Plan valid" in proc.stdout, proc.stdout + proc.stderr
     value = re.search(r"Final value: (\S+)", proc.stdout)
     assert value and float(value.group(1)) == result.cost

@@ -7,13 +7,13 @@ from __future__ import annotations
 import random
 
 import pytest
+from pddl_corpus import PROBLEMS
 
 from afp_pddl.errors import PDDLError
 from afp_pddl.grounding import ground
-from afp_pddl.pddl import check_problem, load, parse_domain, parse_problem
 from afp_pddl.normalize import fluent_predicates
+from afp_pddl.pddl import check_problem, load, parse_domain, parse_problem
 from afp_pddl.task import bits
-from pddl_corpus import PROBLEMS
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 
@@ -31,7 +31,7 @@ def _ground(p):
 
 @pytest.mark.parametrize("p", PROBLEMS, ids=lambda p: p.id)
 def test_corpus_problem_grounds(p):
-    domain, problem, task = _ground(p)
+    domain, _problem, task = _ground(p)
     assert task.operators and task.facts
     assert len(task.goals) >= 1
     if p.domain_name in EXACT_FD_OPS:

@@ -6,13 +6,13 @@ from __future__ import annotations
 import math
 
 import pytest
+from pddl_corpus import PROBLEMS
 
 from afp_pddl.grounding import ground
-from afp_pddl.heuristics import HAdd, HFF, BlindHeuristic, HMax, LMCut
+from afp_pddl.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.pddl import load, parse_domain, parse_problem
 from afp_pddl.planner import solve_task
 from afp_pddl.search import BestFirstSearch, SearchStatus, astar, gbfs
-from pddl_corpus import PROBLEMS
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 
@@ -148,7 +148,7 @@ def test_tree_search_goal_hook_rejects_and_prunes_subtrees():
             return False
         return True
 
-    greedy = lambda node: (task.unsatisfied_goals(node.state), node.depth)  # noqa: E731
+    greedy = lambda node: (task.unsatisfied_goals(node.state), node.depth)
     result = BestFirstSearch(task, greedy, duplicate_detection=False, on_goal=on_goal).run()
     assert result.solved
     assert len(pruned_first_steps) == 3 and result.stats.goals_rejected == 3

@@ -16,10 +16,10 @@ own relaxed operator whose precondition is the operator's precondition plus the 
 """
 
 from afp_pddl.heuristics.blind import BlindHeuristic
-from afp_pddl.heuristics.relaxation import HAdd, HFF, HMax, RelaxedTask
 from afp_pddl.heuristics.lmcut import LMCut
+from afp_pddl.heuristics.relaxation import HFF, HAdd, HMax, RelaxedTask
 
 HEURISTICS = {"blind": BlindHeuristic, "hmax": HMax, "hadd": HAdd, "hff": HFF, "lmcut": LMCut}
 """Heuristic names (as used on the command line) -> classes taking the task."""
 
-__all__ = ["BlindHeuristic", "HMax", "HAdd", "HFF", "LMCut", "RelaxedTask", "HEURISTICS"]
+__all__ = ["HEURISTICS", "HFF", "BlindHeuristic", "HAdd", "HMax", "LMCut", "RelaxedTask"]

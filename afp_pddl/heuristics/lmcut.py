@@ -39,8 +39,7 @@ class LMCut:
         best = INF
         for goal in self.relaxed.goals:
             v = self._lmcut(state, goal)
-            if v < best:
-                best = v
+            best = min(best, v)
         return best
 
     # -- one goal conjunction ---------------------------------------------------------------
@@ -123,7 +122,12 @@ class LMCut:
                 elif p == -2:
                     roots.append(r)
 
-            def visit(r: int) -> None:
+            todo = roots  # relaxed operators whose pcf has been reached
+            while todo or frontier:
+                if not todo:
+                    todo = list(ops_from.get(frontier.pop(), ()))
+                    continue
+                r = todo.pop()
                 hits_zone = False
                 for a in rt.add[r]:
                     if zone[a]:
@@ -134,13 +138,6 @@ class LMCut:
                 if hits_zone and r not in in_cut:
                     in_cut.add(r)
                     cut.append(r)
-
-            for r in roots:
-                visit(r)
-            while frontier:
-                f = frontier.pop()
-                for r in ops_from.get(f, ()):
-                    visit(r)
             if not cut:  # cannot happen for a finite positive h_max; stay safe
                 return h
             m = min(costs[r] for r in cut)

@@ -36,7 +36,7 @@ class RelaxedTask:
     goals: list[tuple[int, ...]]
 
     @classmethod
-    def from_task(cls, task: Task) -> "RelaxedTask":
+    def from_task(cls, task: Task) -> RelaxedTask:
         task.prepare()
         pre, pre_mask, add, cost, op_of = [], [], [], [], []
 

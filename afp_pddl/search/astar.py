@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 from afp_pddl.search.engine import BestFirstSearch, Node, SearchResult
 from afp_pddl.task import Task

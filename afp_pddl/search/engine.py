@@ -42,8 +42,9 @@ import heapq
 import itertools
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 from afp_pddl.task import Operator, Task
 
@@ -64,7 +65,7 @@ class Node:
     """A search node: a state, how it was reached, and per-node values set by the priority."""
 
     state: int
-    parent: "Node | None"
+    parent: Node | None
     op: Operator | None
     g: float
     depth: int
@@ -87,7 +88,7 @@ class Node:
         ops.reverse()
         return ops
 
-    def path_nodes(self) -> list["Node"]:
+    def path_nodes(self) -> list[Node]:
         """The nodes from the root to this one: ``path_nodes()[k]`` is reached by step k (the
         root is ``[0]``)."""
         nodes = []
