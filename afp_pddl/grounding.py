@@ -33,7 +33,8 @@ import logging
 import time
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
-from operator import itemgetter
+from functools import reduce
+from operator import itemgetter, or_
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
 from afp_pddl.normalize import (
@@ -516,14 +517,16 @@ class _Grounder:
         if plan.final_filters:
             parts = [p for p in parts if _filters_ok(p, plan.final_filters)]
         perm = plan.permutation
+        if perm != tuple(range(len(perm))):
+            if len(perm) == 1:
+                parts = [(part[perm[0]],) for part in parts]
+            else:
+                parts = list(map(itemgetter(*perm), parts))
         seen = sch.seen
-        found = []
-        identity = perm == tuple(range(len(perm)))
-        for part in parts:
-            b = part if identity else tuple(part[i] for i in perm)
-            if b not in seen:
-                seen.add(b)
-                found.append(b)
+        found = [b for b in parts if b not in seen]
+        if len(found) > 1:
+            found = list(dict.fromkeys(found))  # one binding may come from several partials
+        seen.update(found)
         if found:
             self._emit(sch, found)
 
@@ -804,24 +807,18 @@ def _build_task(g: _Grounder) -> Task:
             ops.append(Operator(len(ops), sch.normal.name, args, None, None, None, None, (),
                                 cost, tuple(sorted(pre_i)), tuple(sorted(neg_i)),
                                 tuple(sorted(add_i)), tuple(sorted(del_i))))
-    for sch, args, (pos, neg, add_f, del_f), cost in (g.strips if eager else ()):
-        # STRIPS-like: one conjunction whose positive facts were all reached
-        pre = 0
-        for f in pos:
-            pre |= bit[f]
-        negm = 0
-        for f in neg:
-            negm |= get(f, 0)
-        add = 0
-        for f in add_f:
-            add |= bit[f]
-        delete = 0
-        for f in del_f:
-            delete |= get(f, 0)
-        delete &= ~add
-        if not (add & ~pre) and not (delete & ~negm):
-            continue  # no effect at all
-        ops.append(Operator(len(ops), sch.normal.name, args, pre, negm, add, delete, (), cost))
+    if eager:
+        one, zeros = bit.__getitem__, itertools.repeat(0)
+        append = ops.append
+        for sch, args, (pos, neg, add_f, del_f), cost in g.strips:
+            # STRIPS-like: one conjunction whose positive facts were all reached
+            pre = reduce(or_, map(one, pos), 0)
+            negm = reduce(or_, map(get, neg, zeros), 0) if neg else 0
+            add = reduce(or_, map(one, add_f), 0)
+            delete = reduce(or_, map(get, del_f, zeros), 0) & ~add
+            if not (add & ~pre) and not (delete & ~negm):
+                continue  # no effect at all
+            append(Operator(len(ops), sch.normal.name, args, pre, negm, add, delete, (), cost))
     for cand in g.candidates:
         if not cand.enabled:
             continue
