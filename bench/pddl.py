@@ -75,6 +75,17 @@ def best(runs: list) -> tuple:
     return min(runs, key=lambda r: r[0] + r[1])
 
 
+def _row(label: str, o: tuple, t: tuple | None) -> str:
+    ours_total = o[0] + o[1]
+    if t is None:
+        pp, speed = ["-", "-", "-", "-"], "-"
+    else:
+        pp = [str(t[2]), f"{t[0] * 1e3:.1f}", f"{t[1] * 1e3:.1f}", f"{(t[0] + t[1]) * 1e3:.1f}"]
+        speed = f"{(t[0] + t[1]) / ours_total:.1f}x"
+    return (f"| {label} | {o[2]} | {pp[0]} | {o[0] * 1e3:.1f} | {o[1] * 1e3:.1f} | "
+            f"{ours_total * 1e3:.1f} | {pp[1]} | {pp[2]} | {pp[3]} | {speed} |")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--corpus", type=Path, default=CORPUS)
@@ -84,7 +95,6 @@ def main() -> int:
                     help="also time pyperplan on the generated instances (slow)")
     args = ap.parse_args()
     logging.disable(logging.WARNING)
-    rows = []
     pairs = corpus_pairs(args.corpus)
     tmp = None
     if args.large:
@@ -95,9 +105,12 @@ def main() -> int:
         spec.loader.exec_module(gen_large)
         write_instance = gen_large.write_instance
         tmp = tempfile.TemporaryDirectory()
-        for spec in ("logistics:250", "gripper:12500"):
-            dom, prob, label = write_instance(spec, Path(tmp.name))
+        for which in ("logistics:250", "gripper:12500"):
+            dom, prob, label = write_instance(which, Path(tmp.name))
             pairs.append((label, dom, prob))
+    print("| problem | ops (ours) | ops (pyperplan) | our parse ms | our ground ms | our total ms "
+          "| pyperplan parse ms | pyperplan ground ms | pyperplan total ms | speed-up |")
+    print("|" + "---|" * 10, flush=True)
     for label, dom, prob in pairs:
         large = label.startswith("generated")
         reps = 1 if large else args.repeat
@@ -108,24 +121,7 @@ def main() -> int:
                 r = time_pyperplan(dom, prob)
                 if r is not None:
                     theirs.append(r)
-        o = best(ours)
-        t = best(theirs) if theirs else None
-        rows.append((label, o, t))
-        print(f"{label} done", file=sys.stderr)
-    head = ("| problem | ops (ours) | ops (pyperplan) | our parse ms | our ground ms | our total ms "
-            "| pyperplan parse ms | pyperplan ground ms | pyperplan total ms | speed-up |")
-    print(head)
-    print("|" + "---|" * 10)
-    for label, o, t in rows:
-        ours_total = o[0] + o[1]
-        if t is None:
-            pp = ["-", "-", "-", "-"]
-            speed = "-"
-        else:
-            pp = [str(t[2]), f"{t[0] * 1e3:.1f}", f"{t[1] * 1e3:.1f}", f"{(t[0] + t[1]) * 1e3:.1f}"]
-            speed = f"{(t[0] + t[1]) / ours_total:.1f}x"
-        print(f"| {label} | {o[2]} | {pp[0]} | {o[0] * 1e3:.1f} | {o[1] * 1e3:.1f} | "
-              f"{ours_total * 1e3:.1f} | {pp[1]} | {pp[2]} | {pp[3]} | {speed} |")
+        print(_row(label, best(ours), best(theirs) if theirs else None), flush=True)
     if tmp is not None:
         tmp.cleanup()
     return 0
