@@ -1,1 +1,12 @@
-"""learning side: scenes, labels, AFP-Net; knows no PDDL"""
+"""learning side: scenes, labels, AFP-Net; knows no PDDL
+
+OpenMP's default wait policy makes idle torch threads spin; on a machine whose cores are busy
+with other work (parallel labelling, other users) two spinning threads made training 10x slower
+than one thread (measured: 16 vs 170 images/s), and PASSIVE removes that (144 images/s). The
+policy is read when torch's OpenMP runtime loads, so it is set here, before `learn.model`
+imports torch, unless the user already chose one.
+"""
+
+import os as _os
+
+_os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
