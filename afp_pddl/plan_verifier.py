@@ -79,7 +79,7 @@ class GeometricVerifier:
                          seed=self.seed, budget=self.budget, world=self._world,
                          planner=self.planner)
         else:
-            res = verify(self.scene, rest, start=state, seed=self.seed + start_at,
+            res = verify(self.scene, rest, start=state, seed=self.seed, first_index=start_at,
                          budget=self.budget, world=self._world, planner=self.planner)
         results = list(prior)
         for j, sr in enumerate(res.step_results):
@@ -88,7 +88,7 @@ class GeometricVerifier:
             results.append(sr)
             if self.use_cache:
                 self._cache[keys[start_at + j]] = (sr.state, list(results))
-        verdict = Verdict(res.ok, motion_calls=res.n_actions_checked,
+        verdict = Verdict(res.ok, motion_calls=res.n_motion_calls,
                           infeasible_motions=res.n_infeasible, time=res.time,
                           reason=res.reason, detail=res.detail)
         if not res.ok:

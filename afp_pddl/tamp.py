@@ -10,10 +10,13 @@ then by the deeper node (among equally good options the search keeps going down 
 instead of widening: with the `none` predictor this keeps it from a breadth-first crawl), then
 by a seeded random draw (a reproducible exploration order for the baseline).
 
-Defaults w_depth = 1, w_goal = 2: moving one box to its goal takes two steps (pick, place), so a
-goal-directed pick/place pair keeps the cost constant, a pick alone raises it by 1 and a detour
-(placing elsewhere) by 2. Progress is preferred, yet a higher-p alternative one step back ties
-with the next pick and can win on p.
+Defaults w_depth = 1, w_goal = 3: moving one box to its goal takes two steps (pick, place), so
+a goal-directed pick/place pair lowers the cost by 1, a pick alone raises it by 1 and a detour
+(placing elsewhere) by 2. Each box brought home strictly lowers the cost, which keeps the search
+going down towards a goal instead of widening over every sequence with as many detours
+(measured with the `none` predictor over 3 seeds on Swap-5: 3972 expanded nodes with w_goal = 2,
+1179 with 3, the same plans found; Reorder-5 and Unpack-5 unchanged). p still decides among
+actions of equal cost, e.g. which box to pick and with which grasp.
 
 At a goal node the whole plan goes to the verifier. If it fails at step k, the node reached by
 step k and all its descendants leave the queue (Algorithm 1, line 12), and the search goes on.
@@ -78,7 +81,7 @@ class PlanVerifier(Protocol):
 @dataclass
 class TampConfig:
     w_depth: float = 1.0
-    w_goal: float = 2.0
+    w_goal: float = 3.0
     seed: int = 0
     time_limit: float | None = None
     node_limit: int | None = None

@@ -111,7 +111,7 @@ class TampRun:
 def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           time_limit: float | None = None, node_limit: int | None = None,
           model: str | None = None, budget: float = DEFAULT_BUDGET,
-          planner: str = "rrtconnect", w_depth: float = 1.0, w_goal: float = 2.0,
+          planner: str = "rrtconnect", w_depth: float = 1.0, w_goal: float = 3.0,
           remember_failures: bool = False) -> TampRun:
     pred = make_predictor(predictor, tp.bridge, seed=seed, model=model)
     verifier = GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner)

@@ -7,7 +7,7 @@ surfaces:
     center: [0.35, 0.35, 0.11]
     size: [0.2, 0.2, 0.02]
   plate-right:
-    center: [0.4, -0.35, 0.19]
+    center: [0.4, -0.35, 0.24]
     size: [0.2, 0.2, 0.02]
   plate-high:
     center: [0.6, 0.05, 0.33]

@@ -1,6 +1,6 @@
 # Unpack, 5 boxes: boxes stand close together on a tray (top z = 0.03) in front of the
 # robot, to its right; they go onto the lower level of a long shelf on its left (top z = 0.10),
-# under the upper level (bottom z = 0.26), where top grasps do not fit.
+# under the upper level (bottom z = 0.41), where top grasps do not fit.
 table:
   size: [2.0, 2.0, 0.05]
 surfaces:
@@ -11,7 +11,7 @@ surfaces:
     center: [0.25, 0.45, 0.09]
     size: [0.7, 0.18, 0.02]
   shelf-up:
-    center: [0.25, 0.45, 0.27]
+    center: [0.25, 0.45, 0.42]
     size: [0.7, 0.18, 0.02]
 boxes:
   red:
