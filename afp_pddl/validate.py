@@ -58,6 +58,8 @@ class ValidationResult:
     step_loc: Location | None = None
     reason: str = ""
     unsatisfied_goals: list[str] = field(default_factory=list)
+    state: frozenset[tuple[str, ...]] = frozenset()
+    """The ground atoms true after the last applied step (static ones included)."""
 
     def message(self) -> str:
         """A sentence for a user: why the plan is (in)valid."""
@@ -151,13 +153,14 @@ def validate_plan(domain: Domain, problem: Problem, steps: Sequence[PlanStep]
     for i, step in enumerate(steps, 1):
         reason = _step_problem(step, actions, ev)
         if reason is not None:
-            return ValidationResult(False, i - 1, cost, i, step.label, step.loc, reason)
+            return ValidationResult(False, i - 1, cost, i, step.label, step.loc, reason,
+                                    state=frozenset(state))
         action = actions[step.name]
         env = dict(zip((p.name for p in action.params), step.args))
         if action.precondition is not None and not ev.holds(action.precondition, env, state):
             why = ev.why_false(action.precondition, env, state)
             return ValidationResult(False, i - 1, cost, i, step.label, step.loc,
-                                    "precondition not satisfied: " + why)
+                                    "precondition not satisfied: " + why, state=frozenset(state))
         entries, costs = flatten_effects(action.effect)
         adds: set[Fact] = set()
         dels: set[Fact] = set()
@@ -177,8 +180,9 @@ def validate_plan(domain: Domain, problem: Problem, steps: Sequence[PlanStep]
                 if not ev.holds(lit, {}, state):
                     unsat.append(_show(lit, {}))
         reason = "" if unsat else ev.why_false(problem.goal, {}, state)
-        return ValidationResult(False, len(steps), cost, None, None, None, reason, unsat)
-    return ValidationResult(True, len(steps), cost)
+        return ValidationResult(False, len(steps), cost, None, None, None, reason, unsat,
+                                frozenset(state))
+    return ValidationResult(True, len(steps), cost, state=frozenset(state))
 
 
 def _step_problem(step: PlanStep, actions: dict[str, Action], ev: _Evaluator) -> str | None:

@@ -220,3 +220,36 @@ def test_large_generated_instance_grounds(tmp_path):
     task = ground(*load(dom, prob))
     P, C, L, A = 20, 20, 5, 5
     assert len(task.operators) == 2 * P * C * L + 2 * P * A * C + C * L * (L - 1) + A * C * (C - 1)
+
+
+@pytest.mark.parametrize("pid", ["miconic-fulladl/f1-0.pddl", "briefcaseworld/pfile3.pddl",
+                                 "trucks/p01.pddl", "elevators-opt08-strips/p01.pddl",
+                                 "storage/p03.pddl", "depot/pfile2.pddl"])
+def test_grounded_semantics_agree_with_the_lifted_validator(pid):
+    """Random walks in the grounded task replay step by step under the lifted PDDL semantics
+    (the validator): same applicability, same resulting states, same costs."""
+    from afp_pddl.plan_io import steps_of
+    from afp_pddl.validate import validate_plan
+    p = next(q for q in PROBLEMS if q.id == pid)
+    domain, problem, task = _ground(p)
+    fluent = fluent_predicates(domain)
+    rng = random.Random(1)
+    for _ in range(5):
+        state, walk = task.init, []
+        for _ in range(25):
+            ops = task.applicable(state)
+            if not ops:
+                break
+            live = {(op.name, op.args) for op in ops}  # DNF splits share name and args
+            blocked = [op for op in task.operators if (op.name, op.args) not in live]
+            if blocked:  # an operator the task says is inapplicable fails the lifted check too
+                bad = validate_plan(domain, problem, steps_of(walk + [rng.choice(blocked)]))
+                assert bad.failed_step == len(walk) + 1, bad.message()
+            op = rng.choice(ops)
+            walk.append(op)
+            state = task.apply(state, op)
+        verdict = validate_plan(domain, problem, steps_of(walk))
+        assert verdict.failed_step is None, verdict.message()
+        lifted = {f for f in verdict.state if f[0] in fluent}
+        assert lifted == {task.facts[i] for i in bits(state)}
+        assert verdict.cost == task.plan_cost(walk)
