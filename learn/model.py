@@ -40,6 +40,7 @@ class AFPNetConfig:
     stem_width: int = 16
     stem_kernel: int = 5
     stem_pool: bool = False  # a 3x3/2 max-pool after the stem (ResNet's), off for 64x64 inputs
+    coord_channels: bool = False  # CoordConv: 2 extra stem inputs holding the pixel coordinates
     widths: tuple[int, ...] = (16, 32, 64, 128)
     blocks: tuple[int, ...] = (1, 1, 1, 1)
     latent_dim: int = 256
@@ -110,8 +111,10 @@ class ImageEncoder(nn.Module):
     def __init__(self, cfg: AFPNetConfig) -> None:
         super().__init__()
         k = cfg.stem_kernel
+        self.coord_channels = cfg.coord_channels
+        c_in = cfg.in_channels + (2 if cfg.coord_channels else 0)
         stem: list[nn.Module] = [
-            nn.Conv2d(cfg.in_channels, cfg.stem_width, k, stride=2, padding=k // 2, bias=False),
+            nn.Conv2d(c_in, cfg.stem_width, k, stride=2, padding=k // 2, bias=False),
             nn.BatchNorm2d(cfg.stem_width),
             nn.ReLU(inplace=True),
         ]
@@ -129,8 +132,20 @@ class ImageEncoder(nn.Module):
         self.fc = nn.Linear(c * side * side, cfg.latent_dim)
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
+        if self.coord_channels:
+            images = torch.cat([images, _coords(images)], dim=1)
         x = self.stages(self.stem(images))
         return torch.relu(self.fc(torch.flatten(x, 1)))
+
+
+def _coords(images: torch.Tensor) -> torch.Tensor:
+    """(B, 2, H, W): row and column coordinates in [-1, 1] (CoordConv, Liu et al. 2018), so
+    the first convolutions know where in the workspace they are looking."""
+    b, _, h, w = images.shape
+    rows = torch.linspace(-1.0, 1.0, h, device=images.device, dtype=images.dtype)
+    cols = torch.linspace(-1.0, 1.0, w, device=images.device, dtype=images.dtype)
+    grid = torch.stack(torch.meshgrid(rows, cols, indexing="ij"))
+    return grid.unsqueeze(0).expand(b, -1, -1, -1)
 
 
 class AFPNet(nn.Module):

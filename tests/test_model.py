@@ -96,3 +96,18 @@ def test_config_round_trip_and_validation():
     with pytest.raises(ValueError, match="same length"):
         AFPNetConfig(widths=(8, 16), blocks=(1,))
     assert AFPNetConfig(stem_pool=True).feature_map_size() == 2
+
+
+def test_coord_channels_variant():
+    torch.manual_seed(5)
+    cfg = AFPNetConfig(**{**SMALL.to_dict(), "coord_channels": True,
+                          "widths": (8, 16), "blocks": (1, 1)})
+    model = AFPNet(cfg).eval()
+    assert model.encoder.stem[0].in_channels == 12
+    x = torch.zeros(2, 10, 32, 32)  # an empty image still gives position-dependent features
+    with torch.no_grad():
+        assert model.encode(x).shape == (2, cfg.latent_dim)
+    # configs without the key (older checkpoints) load with the default, off
+    d = SMALL.to_dict()
+    d.pop("coord_channels")
+    assert AFPNetConfig.from_dict(d).coord_channels is False

@@ -81,6 +81,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--stem-width", type=int, default=d_cfg.stem_width)
     tr.add_argument("--stem-pool", action="store_true",
                     help="max-pool after the stem (faster, coarser)")
+    tr.add_argument("--coord-channels", action=argparse.BooleanOptionalAction,
+                    default=d_cfg.coord_channels,
+                    help="CoordConv: give the stem the pixel coordinates as 2 extra inputs")
     tr.add_argument("--latent-dim", type=int, default=d_cfg.latent_dim)
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
@@ -145,7 +148,8 @@ def run_train(args: argparse.Namespace) -> int:
     _, c, h, _ = train_set.images.shape
     try:
         config = AFPNetConfig(image_size=h, in_channels=c, stem_width=args.stem_width,
-                              stem_pool=args.stem_pool, widths=args.widths, blocks=args.blocks,
+                              stem_pool=args.stem_pool, coord_channels=args.coord_channels,
+                              widths=args.widths, blocks=args.blocks,
                               latent_dim=args.latent_dim, hidden_dims=args.hidden,
                               dropout=args.dropout)
     except ValueError as exc:
