@@ -6,19 +6,29 @@ Pipeline (each step in its own function):
    cost terms) and the objects per type.
 2. Relaxed reachability, semi-naive: the first round joins every schema's core atoms over the
    initial facts (static facts included); later rounds join only with at least one atom matched
-   against the facts new in the last round. Joins bind one atom at a time, most selective first,
-   through hash indexes on the bound argument positions, so no product over all objects is ever
-   built (parameters that occur in no core atom are enumerated over their type last). Each
-   ground candidate's full precondition (negations, `or`, `imply`, quantifiers expanded over
-   typed objects, static atoms and equalities evaluated) becomes a DNF over fluent literals;
-   it is *enabled* once one disjunct's positive atoms are reached (negative literals are
-   relaxed away), and then its add effects (conditional ones once their condition is reachable)
-   become reached facts. Repeat until no new fact appears.
-3. `_build_task`: fluent facts reached become integers 0..n-1 (sorted, so the result does not
-   depend on hashing), each enabled candidate becomes one `Operator` per DNF disjunct whose
-   atoms are all reachable, with static facts gone, deletes of unreachable facts dropped, add-
-   after-delete semantics applied, and operators without any effect dropped (as Fast Downward's
-   translator does, e.g. gripper's ``(move rooma rooma)``).
+   against the facts new in the last round. Static unary atoms (the type predicates of untyped
+   domains) and ground static atoms are decided before any join. A join binds one atom at a
+   time, most selective first and connected to what is already bound, breadth-first over
+   partial bindings, through hash indexes on the bound argument positions that keep only tuples
+   of the right types; so no product over all objects is ever built (parameters that occur in
+   no core atom are enumerated over their type last). STRIPS-like schemas are instantiated by
+   small compiled functions (`afp_pddl.strips_compiler`); for the others each ground
+   candidate's full precondition (negations, `or`, `imply`, quantifiers expanded over typed
+   objects, static atoms and equalities evaluated) becomes a DNF over fluent literals. A
+   candidate is *enabled* once one disjunct's positive atoms are reached (negative literals
+   are relaxed away); then its add effects (conditional ones once their condition is
+   reachable) become reached facts. Repeat until no new fact appears.
+3. `_build_task`: fluent facts reached become integers 0..n-1 (sorted; every container whose
+   order matters is a list or dict, so the task does not depend on string hashing), each
+   enabled candidate becomes one `Operator` per DNF disjunct whose atoms are all reachable,
+   with static facts gone, deletes of unreachable facts dropped, add-after-delete semantics
+   applied, and operators without any effect dropped (as Fast Downward's translator does, e.g.
+   gripper's ``(move rooma rooma)``). Tasks over more than `EAGER_MASKS` facts keep sorted fact
+   tuples and build the bitmasks when first searched.
+
+Not done (Fast Downward does both, hence its smaller counts on blocks, depot, logistics,
+rovers): removing operators whose preconditions are mutex by invariant synthesis, and removing
+operators irrelevant to the goal.
 
 Disjunctions are handled by splitting into several operators (DNF; an error past `MAX_DNF`
 disjuncts), conditional effects are kept as `CondEffect`s (a disjunctive effect condition gives

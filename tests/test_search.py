@@ -22,11 +22,11 @@ FAST = {"blocks/probBLOCKS-4-1.pddl", "blocks/probBLOCKS-4-2.pddl", "blocks/prob
         "rovers/p02.pddl", "storage/p01.pddl", "storage/p02.pddl", "storage/p03.pddl",
         "miconic-simpleadl/s1-0.pddl", "miconic-simpleadl/s1-1.pddl",
         "miconic-simpleadl/s1-2.pddl", "miconic-fulladl/f1-0.pddl", "miconic-fulladl/f1-1.pddl",
-        "miconic-fulladl/f1-2.pddl"}
-SLOW = {"gripper/prob03.pddl", "depot/pfile2.pddl", "rovers/p03.pddl", "trucks/p01.pddl",
-        "trucks/p02.pddl", "logistics00/problogistics-4-0.pddl",
-        "logistics00/problogistics-4-1.pddl", "logistics00/problogistics-4-2.pddl",
-        "elevators-opt08-strips/p01.pddl"}
+        "miconic-fulladl/f1-2.pddl", "gripper/prob03.pddl", "trucks/p01.pddl",
+        "logistics00/problogistics-4-2.pddl",
+        "elevators-opt08-strips/p01.pddl"}  # action costs from static functions: cost 42
+SLOW = {"depot/pfile2.pddl", "rovers/p03.pddl", "trucks/p02.pddl",
+        "logistics00/problogistics-4-0.pddl", "logistics00/problogistics-4-1.pddl"}
 BY_ID = {p.id: p for p in PROBLEMS}
 
 
