@@ -214,12 +214,9 @@ requirements = st.lists(st.sampled_from(SUPPORTED_REQUIREMENTS), unique=True, ma
 @st.composite
 def type_decls(draw):
     decl_names = draw(st.lists(names, unique=True, max_size=4))
-    decls = [TypeDecl(n, tuple(draw(st.lists(st.one_of(names, st.just("object")),
-                                             min_size=1, max_size=2, unique=True))))
-             for n in decl_names]
-    if draw(st.booleans()):  # the root declared explicitly, anywhere in the list
-        decls.insert(draw(st.integers(0, len(decls))), TypeDecl("object", ()))
-    return tuple(decls)
+    return tuple(TypeDecl(n, tuple(draw(st.lists(st.one_of(names, st.just("object")),
+                                                 min_size=1, max_size=2, unique=True))))
+                 for n in decl_names)
 
 
 domains = st.builds(

@@ -18,8 +18,10 @@ How to walk it (for normalisation, grounding, printing):
   problem object).
 - A `TypedName` has `types`: one type normally, several for `(either t1 t2)`; an untyped name
   has `types == ("object",)`. A `TypeDecl` has `parents`: normally one, several when the same type
-  is declared twice with different parents (storage's `area`) or `(either ...)` is its parent,
-  and `()` only for the root `object` itself when declared.
+  is declared twice with different parents (storage's `area`) or `(either ...)` is its parent.
+  The root `object` is implicit: the parser drops a declaration of `object` without a parent.
+  A parent need not be declared itself (it is then a subtype of `object`, see
+  `checks.type_hierarchy`).
 
 All names (predicates, types, objects, variables, actions, keywords, requirements) are lower-case:
 PDDL is case-insensitive and the lexer folds case. Requirements keep their colon (`":typing"`).

@@ -344,10 +344,11 @@ class _Parser:
                 requirements = self.requirements()
             elif key == ":types":
                 for tn in self.typed_list(False, "type name"):
-                    parents = () if tn.name == "object" and tn.types == ("object",) else tn.types
+                    if tn.name == "object" and tn.types == ("object",):
+                        continue  # declaring the root adds nothing; it is always there
                     lst = types.setdefault(tn.name, [])
                     type_locs.setdefault(tn.name, tn.loc)
-                    lst.extend(p for p in parents if p not in lst)
+                    lst.extend(p for p in tn.types if p not in lst)
             elif key == ":constants":
                 constants = self.typed_list(False, "constant name")
             elif key == ":predicates":

@@ -2,7 +2,9 @@
 problems) for every AST the parser produces.
 
 The output is indented for reading; long conjunctions break over lines. `Truth` (only built by
-passes, never by the parser) prints as `(and)`, which parses back as `And(())`.
+passes, never by the parser) prints as `(and)`, which parses back as `And(())`. An action whose
+precondition or effect is None prints without that section, as PDDL allows; VAL's parser
+insists on both, so code that builds actions for VAL should give `And(())`/`AndEffect(())`.
 """
 
 from __future__ import annotations
@@ -44,11 +46,10 @@ def print_domain(domain: Domain) -> str:
     if domain.requirements:
         out.append(f"  (:requirements {' '.join(domain.requirements)})")
     if domain.types:
-        # The root `object` (parents ()) prints as `object - object`, which reads back as the
-        # root and keeps the declaration order.
+        # One `name - parent` per parent: a type declared with two parents reads back as one
+        # TypeDecl with both (the parser merges them).
         items = [(decl.name, (p,)) for decl in domain.types for p in decl.parents or ("object",)]
-        has_root = any(not decl.parents for decl in domain.types)
-        out.append(_section(":types", _typed_groups(items, force_types=has_root)))
+        out.append(_section(":types", _typed_groups(items, force_types=False)))
     if domain.constants:
         out.append(_section(":constants", _typed_groups(
             [(n.name, n.types) for n in domain.constants], False)))
