@@ -501,6 +501,8 @@ class _Grounder:
             else:
                 cands = relations[st.predicate].facts
                 lookup = None
+            if lookup is None and not cands:
+                return  # nothing matches this atom (e.g. a nullary fact not reached yet)
             for part in parts:
                 if lookup is not None:
                     cands = idx.get(lookup(part))

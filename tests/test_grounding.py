@@ -253,3 +253,17 @@ def test_grounded_semantics_agree_with_the_lifted_validator(pid):
         lifted = {f for f in verdict.state if f[0] in fluent}
         assert lifted == {task.facts[i] for i in bits(state)}
         assert verdict.cost == task.plan_cost(walk)
+
+
+def test_nullary_precondition_not_yet_reached():
+    """A schema waits for a nullary fluent precondition until it is reached (regression)."""
+    domain = parse_domain("""(define (domain d) (:requirements :strips)
+      (:predicates (p ?x) (q) (g ?x) (r))
+      (:action a :parameters (?x) :precondition (and (p ?x) (q)) :effect (g ?x))
+      (:action b :parameters () :precondition (r) :effect (q)))""")
+    unreachable = parse_problem(
+        "(define (problem x) (:domain d) (:objects o) (:init (p o)) (:goal (g o)))")
+    assert ground(domain, unreachable).operators == ()
+    reachable = parse_problem(
+        "(define (problem x) (:domain d) (:objects o) (:init (p o) (r)) (:goal (g o)))")
+    assert sorted(op.label for op in ground(domain, reachable).operators) == ["(a o)", "(b)"]
