@@ -267,3 +267,64 @@ def test_nullary_precondition_not_yet_reached():
     reachable = parse_problem(
         "(define (problem x) (:domain d) (:objects o) (:init (p o) (r)) (:goal (g o)))")
     assert sorted(op.label for op in ground(domain, reachable).operators) == ["(a o)", "(b)"]
+
+
+def _naive_ground(domain, problem):
+    """Reference for STRIPS domains: every binding over the typed objects, a naive relaxed
+    fixpoint, then the operators with an effect (what `ground` must produce, op for op)."""
+    import itertools
+
+    from afp_pddl.normalize import TypeTable, conjuncts, flatten_effects
+    from afp_pddl.pddl.ast import Atom, Equals, Not
+    types = TypeTable(domain, problem)
+    facts = {(a.predicate,) + tuple(t.name for t in a.args) for a in problem.init
+             if isinstance(a, Atom)}
+    val = lambda t, env: env.get(t.name, t.name)  # noqa: E731
+    actions = []
+    for action in domain.actions:
+        names = [p.name for p in action.params]
+        for combo in itertools.product(*(types.objects_of(p.types) for p in action.params)):
+            env = dict(zip(names, combo))
+            pre, ok = [], True
+            for c in conjuncts(action.precondition):
+                if isinstance(c, Atom):
+                    pre.append((c.predicate,) + tuple(val(t, env) for t in c.args))
+                elif isinstance(c, Equals):
+                    ok &= val(c.left, env) == val(c.right, env)
+                elif isinstance(c, Not) and isinstance(c.condition, Equals):
+                    ok &= val(c.condition.left, env) != val(c.condition.right, env)
+                else:
+                    raise AssertionError(f"not STRIPS: {c}")
+            if ok:
+                entries, _ = flatten_effects(action.effect)
+                eff = [(e.add, (e.atom.predicate,) + tuple(val(t, env) for t in e.atom.args))
+                       for e in entries]
+                actions.append((action.name, combo, pre, eff))
+    reached, changed = set(facts), True
+    while changed:
+        changed = False
+        for _, _, pre, eff in actions:
+            if all(f in reached for f in pre):
+                for add, f in eff:
+                    if add and f not in reached:
+                        reached.add(f)
+                        changed = True
+    labels = set()
+    for name, combo, pre, eff in actions:
+        if all(f in reached for f in pre):
+            adds = {f for add, f in eff if add}
+            dels = {f for add, f in eff if not add and f in reached} - adds
+            if adds - set(pre) or dels:
+                labels.add("(" + " ".join((name,) + combo) + ")")
+    return labels
+
+
+@pytest.mark.parametrize("pid", ["blocks/probBLOCKS-4-1.pddl", "gripper/prob01.pddl",
+                                 "logistics00/problogistics-4-0.pddl", "storage/p02.pddl",
+                                 "rovers/p02.pddl",
+                                 "childsnack-opt14-strips/child-snack_pfile01.pddl",
+                                 pytest.param("depot/pfile1.pddl", marks=pytest.mark.slow)])
+def test_operators_match_a_naive_reference_grounder(pid):
+    p = next(q for q in PROBLEMS if q.id == pid)
+    domain, problem, task = _ground(p)
+    assert {op.label for op in task.operators} == _naive_ground(domain, problem)
