@@ -279,7 +279,7 @@ def _naive_ground(domain, problem):
     types = TypeTable(domain, problem)
     facts = {(a.predicate,) + tuple(t.name for t in a.args) for a in problem.init
              if isinstance(a, Atom)}
-    val = lambda t, env: env.get(t.name, t.name)  # noqa: E731
+    val = lambda t, env: env.get(t.name, t.name)
     actions = []
     for action in domain.actions:
         names = [p.name for p in action.params]
@@ -294,7 +294,7 @@ def _naive_ground(domain, problem):
                 elif isinstance(c, Not) and isinstance(c.condition, Equals):
                     ok &= val(c.condition.left, env) != val(c.condition.right, env)
                 else:
-                    raise AssertionError(f"not STRIPS: {c}")
+                    raise TypeError(f"not STRIPS: {c}")
             if ok:
                 entries, _ = flatten_effects(action.effect)
                 eff = [(e.add, (e.atom.predicate,) + tuple(val(t, env) for t in e.atom.args))
