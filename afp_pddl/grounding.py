@@ -871,6 +871,54 @@ def _init_fluents(g: _Grounder) -> set[Fact]:
     return out
 
 
+def prune_irrelevant(task: Task) -> Task:
+    """A copy of ``task`` without the operators that cannot help reach the goal.
+
+    Backward relevance: a fact is needed true if the goal or the precondition of a relevant
+    operator asks for it, needed false if one asks for its negation, and both if it occurs in
+    an effect condition of a relevant operator; an operator is relevant if it adds a fact needed
+    true or deletes one needed false. Fixpoint over the operators; the rest are dropped and the
+    survivors renumbered. Dropping an irrelevant step from any plan leaves a valid plan that is
+    no more costly (its effects only make needed facts "more" right), so solvability and the
+    optimal cost are unchanged. Pyperplan prunes the same way; Fast Downward prunes by
+    causal-graph relevance of whole variables, which keeps more (e.g. all of trucks' time
+    steps).
+    """
+    task.prepare()
+    need_pos = need_neg = 0
+    for pos, neg in task.goals:
+        need_pos |= pos
+        need_neg |= neg
+    adds, dels = [], []
+    for op in task.operators:
+        a, d = op.add, op.delete
+        for c in op.cond:
+            a |= c.add
+            d |= c.delete
+        adds.append(a)
+        dels.append(d)
+    relevant = [False] * len(task.operators)
+    changed = True
+    while changed:
+        changed = False
+        for i, op in enumerate(task.operators):
+            if relevant[i] or not (adds[i] & need_pos or dels[i] & need_neg):
+                continue
+            relevant[i] = changed = True
+            need_pos |= op.pre
+            need_neg |= op.neg
+            for c in op.cond:  # an effect condition matters both ways: true or false
+                need_pos |= c.pre | c.neg
+                need_neg |= c.pre | c.neg
+    ops = []
+    for op, keep in zip(task.operators, relevant):
+        if keep:
+            ops.append(Operator(len(ops), op.name, op.args, op.pre, op.neg, op.add, op.delete,
+                                op.cond, op.cost))
+    return Task(task.name, task.facts, task.init, task.goals, tuple(ops),
+                has_costs=task.has_costs)
+
+
 def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None) -> Task:
     """Ground ``problem`` of ``domain`` into a compact `Task` by relaxed reachability.
 

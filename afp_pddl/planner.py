@@ -1,4 +1,5 @@
-"""The classical planner in one call: parse, check, ground, search, return a `PlanResult`.
+"""The classical planner in one call: parse, check, ground (relaxed reachability, then
+relevance pruning), search, return a `PlanResult`.
 
     from afp_pddl.planner import plan
     result = plan("domain.pddl", "p01.pddl", search="gbfs-ff", time_limit=60)
@@ -20,7 +21,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from afp_pddl.grounding import GroundingStats, ground
+from afp_pddl.grounding import GroundingStats, ground, prune_irrelevant
 from afp_pddl.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.pddl import load
 from afp_pddl.pddl.ast import Domain, Problem
@@ -97,7 +98,8 @@ class PlanResult:
         lines = [
             f"search: {self.search} ({SEARCHES[self.search].description})",
             f"status: {self.status.value}",
-            f"task: {g.operators} operators, {g.facts} facts",
+            (f"task: {len(self.task.operators)} operators ({g.operators} reachable, the rest "
+             f"irrelevant to the goal), {g.facts} facts"),
             (f"parse {self.parse_time:.3f} s, ground {self.ground_time:.3f} s, "
              f"search {self.search_stats.time:.3f} s"),
             f"search: {self.search_stats.summary()}",
@@ -134,7 +136,7 @@ def plan_problem(domain: Domain, problem: Problem, *, search: str | None = None,
     name = choose_search(search, optimal)
     start = time.perf_counter()
     gstats = GroundingStats()
-    task = ground(domain, problem, gstats)
+    task = prune_irrelevant(ground(domain, problem, gstats))
     ground_time = time.perf_counter() - start
     remaining = None if time_limit is None else max(time_limit - parse_time - ground_time, 0.0)
     result = solve_task(task, name, time_limit=remaining, node_limit=node_limit)

@@ -171,3 +171,36 @@ def test_rejected_goal_without_prune_is_expanded_further():
     result = BestFirstSearch(task, _depth_priority(task), duplicate_detection=False,
                              on_goal=on_goal).run()
     assert result.solved and len(calls) == 2 and calls[1] > calls[0]
+
+
+@pytest.mark.parametrize("pid", ["trucks/p01.pddl", "logistics00/problogistics-4-2.pddl",
+                                 "briefcaseworld/pfile3.pddl", "miconic-fulladl/f1-0.pddl",
+                                 "elevators-opt08-strips/p01.pddl"])
+def test_relevance_pruning_keeps_the_optimal_cost(pid):
+    from afp_pddl.grounding import prune_irrelevant
+    p, task = _task(pid)
+    pruned = prune_irrelevant(task)
+    assert len(pruned.operators) <= len(task.operators)
+    assert [op.index for op in pruned.operators] == list(range(len(pruned.operators)))
+    result = solve_task(pruned, "astar-lmcut" if "logistics" in pid else "astar-hmax",
+                        time_limit=60)
+    assert result.solved and result.cost == p.optimal
+    _replay(pruned, result.plan)
+
+
+def test_relevance_pruning_drops_exactly_the_useless_operators():
+    domain = parse_domain("""(define (domain d) (:requirements :strips :negative-preconditions
+                                                        :conditional-effects)
+      (:predicates (a) (b) (c) (g) (x) (y))
+      (:action want :parameters () :precondition (a) :effect (g))
+      (:action give-a :parameters () :precondition (b) :effect (a))
+      (:action noise :parameters () :precondition (b) :effect (c))
+      (:action block :parameters () :precondition (a) :effect (x))
+      (:action cond :parameters () :precondition (b) :effect (when (not (y)) (g)))
+      (:action set-y :parameters () :precondition (b) :effect (y)))""")
+    problem = parse_problem("(define (problem p) (:domain d) (:init (b)) (:goal (g)))")
+    from afp_pddl.grounding import prune_irrelevant
+    kept = {op.name for op in prune_irrelevant(ground(domain, problem)).operators}
+    # set-y matters: it switches off cond's conditional effect (an effect condition counts
+    # both ways); noise and block add facts nothing needs
+    assert kept == {"want", "give-a", "cond", "set-y"}
