@@ -62,9 +62,10 @@ SEARCHES: dict[str, SearchConfig] = {
     "astar-lmcut": SearchConfig("A*, LM-cut (optimal)", True, _astar(LMCut)),
 }
 DEFAULT_SEARCH = "gbfs-ff"
-OPTIMAL_SEARCH = "astar-hmax"
-"""What ``--optimal`` runs: h_max, because in this pure-Python implementation it beats LM-cut
-in time on the corpus (LM-cut expands far fewer nodes but each evaluation costs much more)."""
+OPTIMAL_SEARCH = "astar-lmcut"
+"""What ``--optimal`` runs: LM-cut expands one to two orders of magnitude fewer nodes than
+h_max; per node it costs more, so h_max wins on small symmetric tasks (gripper), LM-cut on the
+rest (logistics 4-0: 0.25 s against 4.6 s)."""
 
 
 @dataclass
@@ -98,8 +99,9 @@ class PlanResult:
         lines = [
             f"search: {self.search} ({SEARCHES[self.search].description})",
             f"status: {self.status.value}",
-            (f"task: {len(self.task.operators)} operators ({g.operators} reachable, the rest "
-             f"irrelevant to the goal), {g.facts} facts"),
+            (f"task: {len(self.task.operators)} operators"
+             + (f" ({g.operators} reachable, the rest irrelevant to the goal)"
+                if g.operators != len(self.task.operators) else "") + f", {g.facts} facts"),
             (f"parse {self.parse_time:.3f} s, ground {self.ground_time:.3f} s, "
              f"search {self.search_stats.time:.3f} s"),
             f"search: {self.search_stats.summary()}",

@@ -15,7 +15,7 @@ import sys
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl import load
 from afp_pddl.plan_io import read_plan, write_plan
-from afp_pddl.planner import SEARCHES, choose_search, plan
+from afp_pddl.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES, choose_search, plan
 from afp_pddl.search import SearchStatus
 from afp_pddl.validate import validate_plan
 
@@ -28,8 +28,8 @@ def add_plan_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
     lines = ", ".join(f"{k} ({v.description})" for k, v in SEARCHES.items())
     parser.add_argument("--search", choices=list(SEARCHES), default=None,
-                        help=f"search configuration (default gbfs-ff; with --optimal "
-                             f"astar-hmax): {lines}")
+                        help=f"search configuration (default {DEFAULT_SEARCH}; with --optimal "
+                             f"{OPTIMAL_SEARCH}): {lines}")
     parser.add_argument("--optimal", action="store_true",
                         help="return a cost-optimal plan (A* with an admissible heuristic)")
     parser.add_argument("--out", metavar="PLAN", help="also write the plan to this file")

@@ -87,8 +87,8 @@ class LMCut:
             return 0
         costs = list(rt.cost)
         h = 0.0
+        cost, pcf = self._hmax_pcf(state, costs)
         while True:
-            cost, pcf = self._hmax_pcf(state, costs)
             gval = max((cost[g] for g in goal), default=0)
             if gval == INF:
                 return INF
@@ -144,3 +144,40 @@ class LMCut:
             h += m
             for r in cut:
                 costs[r] -= m
+            self._decrease(cut, cost, pcf, costs)
+
+    def _decrease(self, cut: list[int], cost: list[float], pcf: list[int],
+                  costs: list[float]) -> None:
+        """Update h_max fact costs and precondition choices after the cut operators got
+        cheaper (incremental h_max, as in Fast Downward: values only ever decrease, so a
+        Dijkstra from the changed operators' effects suffices; an operator's choice is re-made
+        only when its chosen precondition got cheaper)."""
+        rt = self.relaxed
+        add, pre, pre_of = rt.add, rt.pre, rt.pre_of
+        heap: list[tuple[float, int]] = []
+        for r in cut:
+            p = pcf[r]
+            v = costs[r] + (cost[p] if p >= 0 else 0)
+            for a in add[r]:
+                if v < cost[a]:
+                    cost[a] = v
+                    heap.append((v, a))
+        heapq.heapify(heap)
+        pop, push = heapq.heappop, heapq.heappush
+        while heap:
+            c, f = pop(heap)
+            if c > cost[f]:
+                continue
+            for r in pre_of[f]:
+                if pcf[r] != f:
+                    continue  # its costliest precondition is another fact: value unchanged
+                best, bv = f, c
+                for q in pre[r]:
+                    if cost[q] > bv:
+                        best, bv = q, cost[q]
+                pcf[r] = best
+                v = bv + costs[r]
+                for a in add[r]:
+                    if v < cost[a]:
+                        cost[a] = v
+                        push(heap, (v, a))
