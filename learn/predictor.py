@@ -116,10 +116,12 @@ class AfpPredictor:
         self._cache.clear()
         self._hits = self._misses = 0
 
-    def key(self, scene: Scene, box: str, pose: Pose) -> tuple:
+    def key(self, scene: Scene, box: str, pose: Pose, config_key: tuple | None = None) -> tuple:
+        """The cache key of (scene configuration, box, pose); `config_key` may pass a
+        precomputed `configuration_key(scene)`."""
         r = self.resolution
-        return (configuration_key(scene, r), box, _q(scene.box(box).size, r),
-                _q((*pose.position, pose.yaw), r))
+        conf = configuration_key(scene, r) if config_key is None else config_key
+        return (conf, box, _q(scene.box(box).size, r), _q((*pose.position, pose.yaw), r))
 
     def _remember(self, key: tuple, latent: torch.Tensor) -> None:
         if self.cache_size == 0:
@@ -139,7 +141,8 @@ class AfpPredictor:
     def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> torch.Tensor:
         """(N, latent_dim) latents of (box, pose) items in `scene`, from the cache where
         possible; the misses are encoded in one batch."""
-        keys = [self.key(scene, box, pose) for box, pose in items]
+        conf = configuration_key(scene, self.resolution)
+        keys = [self.key(scene, box, pose, conf) for box, pose in items]
         found: dict[tuple, torch.Tensor] = {}
         todo: dict[tuple, tuple[str, Pose]] = {}
         for k, item in zip(keys, items):
