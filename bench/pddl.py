@@ -3,9 +3,9 @@
     python bench/pddl.py [--corpus /work/shared/pddl] [--repeat 5] [--large]
 
 For every problem: our parse time (lexer, parser, semantic checks) and grounding time
-(relaxed reachability to the compact task), pyperplan 2.1's parse and ground through its Python
-API (`pyperplan.planner._parse`/`_ground`, which also removes irrelevant operators), the ground
-action counts of both, and the speed-up (pyperplan total / ours). Each figure is the minimum over
+(relaxed reachability to the compact task, then relevance pruning), pyperplan 2.1's parse and
+ground through its Python API (`pyperplan.planner._parse`/`_ground`, which also removes
+irrelevant operators but does no reachability analysis), the ground action counts of both, and the speed-up (pyperplan total / ours). Each figure is the minimum over
 ``--repeat`` runs, ours and pyperplan's interleaved so that machine load hits both alike.
 ``--large`` adds generated instances (bench/gen_large.py) with ~100k ground actions (ours
 only: pyperplan is timed on the smallest of them when ``--large-pyperplan`` is given).
@@ -28,7 +28,7 @@ from pathlib import Path
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
-from afp_pddl.grounding import ground
+from afp_pddl.grounding import ground, prune_irrelevant
 from afp_pddl.pddl import load
 
 CORPUS = Path("/work/shared/pddl")
@@ -48,13 +48,16 @@ def corpus_pairs(root: Path) -> list[tuple[str, Path, Path]]:
     return pairs
 
 
-def time_ours(dom: Path, prob: Path) -> tuple[float, float, int]:
+def time_ours(dom: Path, prob: Path) -> tuple[float, float, str]:
+    """Parse+check time, ground+relevance time (pyperplan's grounding also prunes irrelevant
+    operators), and the operator counts "reachable/relevant"."""
     t0 = time.perf_counter()
     domain, problem = load(dom, prob)
     t1 = time.perf_counter()
     task = ground(domain, problem)
+    relevant = prune_irrelevant(task)
     t2 = time.perf_counter()
-    return t1 - t0, t2 - t1, len(task.operators)
+    return t1 - t0, t2 - t1, f"{len(task.operators)}/{len(relevant.operators)}"
 
 
 def time_pyperplan(dom: Path, prob: Path) -> tuple[float, float, int] | None:
@@ -108,7 +111,8 @@ def main() -> int:
         for which in ("logistics:250", "gripper:12500"):
             dom, prob, label = write_instance(which, Path(tmp.name))
             pairs.append((label, dom, prob))
-    print("| problem | ops (ours) | ops (pyperplan) | our parse ms | our ground ms | our total ms "
+    print("| problem | ops (ours: reachable/relevant) | ops (pyperplan) | our parse ms "
+          "| our ground ms | our total ms "
           "| pyperplan parse ms | pyperplan ground ms | pyperplan total ms | speed-up |")
     print("|" + "---|" * 10, flush=True)
     for label, dom, prob in pairs:
