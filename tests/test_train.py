@@ -295,9 +295,10 @@ class RuleChecker:
         pass
 
 
-def rule_chunk(seeds, n_boxes, image_size):
+def rule_chunk(seeds, n_boxes, image_size, *rest):
+    """learn.labels.label_chunk with the rule checker (extra options passed through)."""
     from learn.labels import label_scene
-    return [label_scene(s, n_boxes, image_size, RuleChecker()) for s in seeds]
+    return [label_scene(s, n_boxes, image_size, RuleChecker(), *rest) for s in seeds]
 
 
 @pytest.fixture(scope="module")
