@@ -75,7 +75,7 @@ from afp_pddl.pddl.ast import (
     Variable,
 )
 from afp_pddl.strips_compiler import compile_functions, instantiate_source
-from afp_pddl.task import CondEffect, Operator, Task
+from afp_pddl.task import CondEffect, Operator, Task, bits
 
 log = logging.getLogger(__name__)
 
@@ -884,7 +884,8 @@ def prune_irrelevant(task: Task) -> Task:
     causal-graph relevance of whole variables, which keeps more (e.g. all of trucks' time
     steps).
     """
-    task.prepare()
+    if task.operators and task.operators[0].pre is None:
+        return _prune_irrelevant_sets(task)
     need_pos = need_neg = 0
     for pos, neg in task.goals:
         need_pos |= pos
@@ -917,6 +918,51 @@ def prune_irrelevant(task: Task) -> Task:
                                 op.cond, op.cost))
     return Task(task.name, task.facts, task.init, task.goals, tuple(ops),
                 has_costs=task.has_costs)
+
+
+def _prune_irrelevant_sets(task: Task) -> Task:
+    """`prune_irrelevant` over fact sets, for huge tasks whose bitmasks are still deferred."""
+    def facts(op: Operator, attr: str) -> tuple[int, ...]:
+        mask = getattr(op, attr)
+        return getattr(op, _TUPLE_OF[attr]) if mask is None else tuple(bits(mask))
+    need_pos: set[int] = set()
+    need_neg: set[int] = set()
+    for pos, neg in task.goals:
+        need_pos.update(bits(pos))
+        need_neg.update(bits(neg))
+    adds, dels = [], []
+    for op in task.operators:
+        a, d = set(facts(op, "add")), set(facts(op, "delete"))
+        for c in op.cond:
+            a.update(bits(c.add))
+            d.update(bits(c.delete))
+        adds.append(a)
+        dels.append(d)
+    relevant = [False] * len(task.operators)
+    changed = True
+    while changed:
+        changed = False
+        for i, op in enumerate(task.operators):
+            if relevant[i] or (need_pos.isdisjoint(adds[i]) and need_neg.isdisjoint(dels[i])):
+                continue
+            relevant[i] = changed = True
+            need_pos.update(facts(op, "pre"))
+            need_neg.update(facts(op, "neg"))
+            for c in op.cond:
+                both = set(bits(c.pre | c.neg))
+                need_pos |= both
+                need_neg |= both
+    ops = []
+    for op, keep in zip(task.operators, relevant):
+        if keep:
+            ops.append(Operator(len(ops), op.name, op.args, op.pre, op.neg, op.add, op.delete,
+                                op.cond, op.cost, op.pre_facts, op.neg_facts, op.add_facts,
+                                op.del_facts))
+    return Task(task.name, task.facts, task.init, task.goals, tuple(ops),
+                has_costs=task.has_costs)
+
+
+_TUPLE_OF = {"pre": "pre_facts", "neg": "neg_facts", "add": "add_facts", "delete": "del_facts"}
 
 
 def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None) -> Task:

@@ -181,6 +181,9 @@ def test_relevance_pruning_keeps_the_optimal_cost(pid):
     p, task = _task(pid)
     pruned = prune_irrelevant(task)
     assert len(pruned.operators) <= len(task.operators)
+    from afp_pddl.grounding import _prune_irrelevant_sets  # the huge-task variant agrees
+    assert [op.label for op in _prune_irrelevant_sets(task).operators] == \
+        [op.label for op in pruned.operators]
     assert [op.index for op in pruned.operators] == list(range(len(pruned.operators)))
     result = solve_task(pruned, "astar-lmcut" if "logistics" in pid else "astar-hmax",
                         time_limit=60)
