@@ -6,7 +6,8 @@ For every problem: our parse time (lexer, parser, semantic checks) and grounding
 (relaxed reachability to the compact task, then relevance pruning), pyperplan 2.1's parse and
 ground through its Python API (`pyperplan.planner._parse`/`_ground`, which also removes
 irrelevant operators but does no reachability analysis), the ground action counts of both, and the speed-up (pyperplan total / ours). Each figure is the minimum over
-``--repeat`` runs, ours and pyperplan's interleaved so that machine load hits both alike.
+``--repeat`` runs, ours and pyperplan's interleaved so that machine load hits both alike, each
+run after a `gc.collect()` and with the collector off, as `timeit` does.
 ``--large`` adds generated instances (bench/gen_large.py) with ~100k ground actions (ours
 only: pyperplan is timed on the smallest of them when ``--large-pyperplan`` is given).
 Pyperplan cannot read ADL, action costs or quantified preconditions: those rows show "-".
@@ -15,6 +16,7 @@ Pyperplan cannot read ADL, action costs or quantified preconditions: those rows 
 from __future__ import annotations
 
 import argparse
+import gc
 import io
 import logging
 import sys
@@ -74,6 +76,18 @@ def time_pyperplan(dom: Path, prob: Path) -> tuple[float, float, int] | None:
     return t1 - t0, t2 - t1, len(task.operators)
 
 
+def timed(fn, *args):
+    """Run one measurement as `timeit` does: collect garbage first, no collection during the
+    run (for ours and pyperplan alike), so a collection owed to earlier work is not billed to
+    whichever run happens to trigger it."""
+    gc.collect()
+    gc.disable()
+    try:
+        return fn(*args)
+    finally:
+        gc.enable()
+
+
 def best(runs: list) -> tuple:
     return min(runs, key=lambda r: r[0] + r[1])
 
@@ -120,9 +134,9 @@ def main() -> int:
         reps = 1 if large else args.repeat
         ours, theirs = [], []
         for _ in range(reps):
-            ours.append(time_ours(dom, prob))
+            ours.append(timed(time_ours, dom, prob))
             if not large or args.large_pyperplan:
-                r = time_pyperplan(dom, prob)
+                r = timed(time_pyperplan, dom, prob)
                 if r is not None:
                     theirs.append(r)
         print(_row(label, best(ours), best(theirs) if theirs else None), flush=True)
