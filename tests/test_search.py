@@ -175,7 +175,7 @@ def test_rejected_goal_without_prune_is_expanded_further():
 
 @pytest.mark.parametrize("pid", ["trucks/p01.pddl", "logistics00/problogistics-4-2.pddl",
                                  "briefcaseworld/pfile3.pddl", "miconic-fulladl/f1-0.pddl",
-                                 "elevators-opt08-strips/p01.pddl"])
+                                 "rovers/p03.pddl"])
 def test_relevance_pruning_keeps_the_optimal_cost(pid):
     from afp_pddl.grounding import prune_irrelevant
     p, task = _task(pid)
