@@ -80,6 +80,17 @@ def _param_types(domain: Domain, actions: dict[str, ActionBinding], attr: str) -
     return tuple(types)
 
 
+def default_scene_path(problem_path: str | Path) -> Path:
+    p = Path(problem_path)
+    return p.with_name(p.name[:-5] + ".scene.yaml" if p.name.endswith(".pddl")
+                       else p.name + ".scene.yaml")
+
+
+def default_bridge_path(domain_path: str | Path) -> Path:
+    return Path(domain_path).with_name("bridge.yaml")
+
+
+
 _ACTION_KEYS = ("kind", "object", "grasp", "pose")
 
 

@@ -13,11 +13,11 @@ scene is the problem file with `.pddl` replaced by `.scene.yaml`.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
 
-from afp_pddl.binding import Binding, load_binding
+from afp_pddl.binding import Binding, default_bridge_path, default_scene_path, load_binding
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl.ast import Atom, Domain, Problem
 from afp_pddl.pddl.checks import objects_by_type
@@ -26,16 +26,6 @@ from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
 from geometry.scene_file import load_scene, validate_placements
 from geometry.verify import Step
-
-
-def default_scene_path(problem_path: str | Path) -> Path:
-    p = Path(problem_path)
-    return p.with_name(p.name[:-5] + ".scene.yaml" if p.name.endswith(".pddl")
-                       else p.name + ".scene.yaml")
-
-
-def default_bridge_path(domain_path: str | Path) -> Path:
-    return Path(domain_path).with_name("bridge.yaml")
 
 
 @dataclass(frozen=True)
@@ -75,7 +65,7 @@ class Bridge:
     @classmethod
     def load(cls, domain: Domain, problem: Problem, task: Task, *, domain_path: str | Path,
              problem_path: str | Path, scene_path: str | Path | None = None,
-             bridge_path: str | Path | None = None) -> "Bridge":
+             bridge_path: str | Path | None = None) -> Bridge:
         bpath = Path(bridge_path) if bridge_path else default_bridge_path(domain_path)
         spath = Path(scene_path) if scene_path else default_scene_path(problem_path)
         binding = load_binding(bpath, domain)

@@ -16,8 +16,9 @@ a low p only delays it, so the search stays complete.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol, Sequence
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
@@ -63,7 +64,7 @@ class OraclePredictor:
 
     name = "oracle"
 
-    def __init__(self, bridge: "Bridge", *, seed: int = 0, budget: float | None = None):
+    def __init__(self, bridge: Bridge, *, seed: int = 0, budget: float | None = None):
         from geometry.world import World  # heavy import only when used
 
         self.bridge = bridge
@@ -71,7 +72,7 @@ class OraclePredictor:
         self.budget = budget
         self.stats = PredictorStats()
         self._world = World(bridge.scene.with_placements({}))
-        self._cache: dict[tuple["Config", int], float] = {}
+        self._cache: dict[tuple[Config, int], float] = {}
 
     def close(self) -> None:
         self._world.close()
@@ -92,7 +93,7 @@ class OraclePredictor:
         self.stats.time += time.perf_counter() - t0
         return out
 
-    def _check(self, config: "Config", op: Operator) -> float:
+    def _check(self, config: Config, op: Operator) -> float:
         from geometry.actions import check_pick, check_place
         from geometry.grasps import nominal_grasp
         from geometry.robot import HOME_Q
@@ -121,7 +122,7 @@ class AfpNetPredictor:
 
     name = "afpnet"
 
-    def __init__(self, bridge: "Bridge", model: str | None = None, *, threads: int | None = None):
+    def __init__(self, bridge: Bridge, model: str | None = None, *, threads: int | None = None):
         try:
             from learn.predictor import AfpPredictor, default_model_path
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
@@ -154,7 +155,7 @@ class AfpNetPredictor:
 PREDICTORS = ("none", "oracle", "afpnet")
 
 
-def make_predictor(name: str, bridge: "Bridge | None", *, seed: int = 0,
+def make_predictor(name: str, bridge: Bridge | None, *, seed: int = 0,
                    model: str | None = None) -> FeasibilityPredictor:
     if name == "none":
         return NonePredictor()

@@ -11,8 +11,8 @@ that pick's grasp if the place after it fails.) Operators that move no box are s
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 from afp_pddl.bridge import Bridge
 from afp_pddl.tamp import Verdict
@@ -56,7 +56,7 @@ class GeometricVerifier:
     def close(self) -> None:
         self._world.close()
 
-    def __enter__(self) -> "GeometricVerifier":
+    def __enter__(self) -> GeometricVerifier:
         return self
 
     def __exit__(self, *exc) -> None:

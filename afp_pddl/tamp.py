@@ -48,8 +48,9 @@ import itertools
 import logging
 import random
 import time
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol, Sequence
+from typing import TYPE_CHECKING, Any, Protocol
 
 from afp_pddl.search.engine import SearchStatus
 from afp_pddl.task import Operator, Task
@@ -126,15 +127,15 @@ class TampNode:
     """A state reached by one action sequence (the tree node of the paper)."""
 
     state: int
-    parent: "TampNode | None"
+    parent: TampNode | None
     op: Operator | None
     depth: int
     p: float = 1.0
-    children: list["TampNode"] = field(default_factory=list)
+    children: list[TampNode] = field(default_factory=list)
     pruned: bool = False
     expanded: bool = False
 
-    def path(self) -> list["TampNode"]:
+    def path(self) -> list[TampNode]:
         """Root first: `path()[k]` is the node reached by step k (the root is [0])."""
         nodes = []
         n: TampNode | None = self
@@ -148,7 +149,7 @@ class TampNode:
         return [n.op for n in self.path()[1:]]
 
 
-def plan_tamp(task: Task, predictor: "FeasibilityPredictor", verifier: PlanVerifier,
+def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
               config: TampConfig | None = None, *, failure_key=None) -> TampResult:
     """Find a task plan that the verifier accepts (see the module docstring).
 

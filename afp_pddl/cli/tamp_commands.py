@@ -15,9 +15,8 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
-from afp_pddl.bridge import default_scene_path
+from afp_pddl.binding import default_scene_path
 from afp_pddl.errors import InputError, Location
 from afp_pddl.feasibility import PREDICTORS
 
