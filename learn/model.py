@@ -4,6 +4,10 @@ Image encoder: a small ResNet (BasicBlocks) with a 10-channel stride-2 stem, the
 FC+ReLU to a latent vector. Action encoder: FC+ReLU on the 12-dim one-hot. The two are
 concatenated and an MLP with dropout gives one logit (sigmoid outside the network).
 
+Defaults (measured on this 2-core machine, see the docstring of `AFPNetConfig`): widths
+(16, 32, 64, 128), one BasicBlock per stage, a 5x5 stride-2 stem followed by ResNet's 3x3/2
+max-pool, so a 64x64 input ends as a 2x2x128 map; latent 256, action 32, MLP (256, 64).
+
 Why flatten and not global average pooling: the encoding is a set of orthographic views of a
 fixed workspace, so *where* something is in the image is exactly what decides reachability (how
 far the box is from the robot, whether a plate hangs above it). Global pooling throws the
@@ -31,6 +35,14 @@ class AFPNetConfig:
 
     `grasp_order` and `action_order` pin the meaning of the one-hot, so a checkpoint trained with
     another order is detected instead of silently giving wrong answers.
+
+    How the defaults were chosen (1 torch thread on the shared, loaded 2-core machine; labels
+    from the real checks): on 120 training / 40 validation scenes every variant tried reached
+    the same validation AUC within noise (0.70-0.715: without the stem pool, with it, 3 stages,
+    CoordConv, mirror augmentation), so the data, not the network, was the limit there. On 1550
+    scenes (21.7k images) the stem pool was better per epoch (AUC 0.751 vs 0.734 after 2
+    epochs; 0.804 after 6) and twice as fast (~450 vs ~245 images/s), so it is on by default.
+    Wider nets (32..256) train 2.5x slower for no gain on the small set.
     """
 
     image_size: int = 64
@@ -39,7 +51,7 @@ class AFPNetConfig:
     action_order: tuple[str, ...] = tuple(k.value for k in ACTION_ORDER)
     stem_width: int = 16
     stem_kernel: int = 5
-    stem_pool: bool = False  # a 3x3/2 max-pool after the stem (ResNet's), off for 64x64 inputs
+    stem_pool: bool = True  # ResNet's 3x3/2 max-pool after the stem (measured: see below)
     coord_channels: bool = False  # CoordConv: 2 extra stem inputs holding the pixel coordinates
     widths: tuple[int, ...] = (16, 32, 64, 128)
     blocks: tuple[int, ...] = (1, 1, 1, 1)

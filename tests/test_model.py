@@ -18,7 +18,7 @@ def test_default_config_shapes():
     cfg = model.config
     assert (cfg.in_channels, cfg.image_size) == (10, 64)
     assert cfg.grasp_order == tuple(g.value for g in GRASP_ORDER)
-    assert cfg.feature_map_size() == 4
+    assert cfg.feature_map_size() == 2
     x = torch.rand(3, 10, 64, 64)
     z = model.encode(x)
     assert z.shape == (3, cfg.latent_dim) and (z >= 0).all()  # FC+ReLU
@@ -95,7 +95,7 @@ def test_config_round_trip_and_validation():
         AFPNetConfig(image_size=36, widths=(8, 16, 32), blocks=(1, 1, 1))
     with pytest.raises(ValueError, match="same length"):
         AFPNetConfig(widths=(8, 16), blocks=(1,))
-    assert AFPNetConfig(stem_pool=True).feature_map_size() == 2
+    assert AFPNetConfig(stem_pool=False).feature_map_size() == 4
 
 
 def test_coord_channels_variant():

@@ -30,7 +30,7 @@ SMALL = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1),
 # For the tests that check *learning* in a few seconds: a wider head, and no dropout, which
 # slows the first epochs down on such a small problem.
 LEARN = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=32,
-                     action_dim=16, hidden_dims=(64,), dropout=0.0)
+                     action_dim=16, hidden_dims=(64,), dropout=0.0, stem_pool=False)
 
 
 @pytest.fixture(autouse=True)

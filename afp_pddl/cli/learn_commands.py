@@ -79,8 +79,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--blocks", type=_int_list, default=d_cfg.blocks, metavar="B1,B2,...",
                     help="BasicBlocks per stage (default 1 each)")
     tr.add_argument("--stem-width", type=int, default=d_cfg.stem_width)
-    tr.add_argument("--stem-pool", action="store_true",
-                    help="max-pool after the stem (faster, coarser)")
+    tr.add_argument("--stem-pool", action=argparse.BooleanOptionalAction,
+                    default=d_cfg.stem_pool,
+                    help="ResNet's 3x3/2 max-pool after the stem (default on: 2x faster, and "
+                         "better per epoch on 1550 scenes)")
     tr.add_argument("--coord-channels", action=argparse.BooleanOptionalAction,
                     default=d_cfg.coord_channels,
                     help="CoordConv: give the stem the pixel coordinates as 2 extra inputs")
