@@ -1,6 +1,9 @@
 """AFP-Net prediction latency on CPU and training throughput; prints a table on stdout.
 
-    python bench/predict.py [--model M] [--threads N] [--trials 200] [--scenes 20]
+    python -m bench.predict [--model M] [--threads N] [--trials 200] [--scenes 20]
+
+(run it as a module from the repository root: `python bench/predict.py` puts bench/ first on
+sys.path, where bench/geometry.py hides the geometry package.)
 
 Uncached: one (scene, box) query with an empty cache = the ten exact views
 (`geometry.encoding.encode`) + the ResNet encoder + the decoder for its 12 actions; the views
@@ -17,8 +20,13 @@ architecture with random weights is timed (the latency does not depend on the we
 
 from __future__ import annotations
 
-import argparse
 import os
+
+# as `learn/__init__.py` does, but before torch is imported here: idle OpenMP threads must not
+# spin on a busy machine
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import argparse
 import statistics
 import time
 
@@ -131,28 +139,29 @@ def main() -> None:
           f"{info.misses} misses")
 
     # training throughput
-    torch.set_num_threads(args.train_threads)
-    train_model = AFPNet(cfg).train()
-    opt = torch.optim.Adam(train_model.parameters(), lr=5e-4, weight_decay=1e-4)
     n_img = max(1, round(128 / args.actions_per_image))
-    x = torch.rand(n_img, cfg.in_channels, size, size)
-    inv = torch.randint(0, n_img, (128,))
-    a = torch.randint(0, cfg.n_actions, (128,))
-    y = torch.randint(0, 2, (128,)).float()
-
-    def step():
-        loss = torch.nn.functional.binary_cross_entropy_with_logits(
-            train_model.decode(train_model.encode(x)[inv], a), y)
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
-
-    t = timed(step, args.train_steps, warmup=3)
-    per = statistics.median(t)
     print()
-    print(f"training throughput ({args.train_threads} thread(s), batches of 128 actions over "
-          f"{n_img} images): {n_img / per:.0f} images/s, {128 / per:.0f} actions/s, "
-          f"{per * 1000:.1f} ms per step")
+    print(f"training throughput, batches of 128 actions over {n_img} images "
+          f"(OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}):")
+    print(f"{'threads':>7} {'images/s':>9} {'actions/s':>10} {'ms/step':>8}")
+    for threads in sorted({1, args.train_threads}):
+        torch.set_num_threads(threads)
+        train_model = AFPNet(cfg).train()
+        opt = torch.optim.Adam(train_model.parameters(), lr=5e-4, weight_decay=1e-4)
+        x = torch.rand(n_img, cfg.in_channels, size, size)
+        inv = torch.randint(0, n_img, (128,))
+        a = torch.randint(0, cfg.n_actions, (128,))
+        y = torch.randint(0, 2, (128,)).float()
+
+        def step(m=train_model, o=opt, x=x, inv=inv, a=a, y=y):
+            loss = torch.nn.functional.binary_cross_entropy_with_logits(
+                m.decode(m.encode(x)[inv], a), y)
+            o.zero_grad()
+            loss.backward()
+            o.step()
+
+        per = statistics.median(timed(step, args.train_steps, warmup=3))
+        print(f"{threads:>7} {n_img / per:9.0f} {128 / per:10.0f} {per * 1000:8.1f}")
 
 
 if __name__ == "__main__":
