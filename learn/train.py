@@ -47,6 +47,7 @@ from geometry.errors import InputError, Location
 from geometry.grasp_types import GRASP_ORDER, GraspType
 from learn import checkpoint
 from learn.metrics import binary_metrics
+from learn.config import TrainOptions
 from learn.model import AFPNet, AFPNetConfig
 
 log = logging.getLogger(__name__)
@@ -157,25 +158,6 @@ def split_by_scene(data, val_fraction: float, seed: int, source: str = "<data>"
     val_scenes = rng.permutation(scenes)[:n_val]
     in_val = np.isin(item_scene[full.item], val_scenes)
     return full.select(~in_val), full.select(in_val)
-
-
-@dataclass
-class TrainOptions:
-    """The paper's set-up by default (Adam lr 5e-4, batch 128, weight decay 1e-4)."""
-
-    epochs: int = 30
-    batch_size: int = 128
-    lr: float = 5e-4
-    weight_decay: float = 1e-4
-    patience: int = 5        # epochs without a better validation AUC before stopping
-    min_delta: float = 1e-4  # an AUC gain below this does not count as better
-    seed: int = 0
-    threads: int | None = None  # torch intra-op threads; None: all cores
-    device: str = "cpu"
-    max_minutes: float | None = None  # stop after the epoch that passes this budget
-    eval_batch: int = 512  # images per encoder call in validation
-    augment_mirror: bool = False  # mirror half of each batch's images across the x-z plane
-    progress: bool = True  # tqdm bar on stderr
 
 
 @dataclass

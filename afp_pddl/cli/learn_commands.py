@@ -41,8 +41,7 @@ def _int_list(text: str) -> tuple[int, ...]:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from learn.model import AFPNetConfig
-    from learn.train import TrainOptions
+    from learn.config import AFPNetConfig, TrainOptions
 
     d_cfg, d_opt = AFPNetConfig(), TrainOptions()
     tr = subparsers.add_parser(

@@ -1,0 +1,97 @@
+"""The configurations of AFP-Net and of its training, as plain dataclasses (no torch here).
+
+Kept apart from `learn.model` / `learn.train` so that the command line can show their defaults
+without importing torch (about 2 s on this machine).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, N_ACTIONS
+
+
+@dataclass(frozen=True)
+class AFPNetConfig:
+    """Everything needed to rebuild the network and to feed it correctly; stored in checkpoints.
+
+    `grasp_order` and `action_order` pin the meaning of the one-hot, so a checkpoint trained with
+    another order is detected instead of silently giving wrong answers.
+
+    How the defaults were chosen (1 torch thread on the shared, loaded 2-core machine; labels
+    from the real checks): on 120 training / 40 validation scenes every variant tried reached
+    the same validation AUC within noise (0.70-0.715: without the stem pool, with it, 3 stages,
+    CoordConv, mirror augmentation), so the data, not the network, was the limit there. On 1550
+    scenes (21.7k images) the stem pool was better per epoch (AUC 0.751 vs 0.734 after 2
+    epochs; 0.804 after 6) and twice as fast (~450 vs ~245 images/s), so it is on by default.
+    Wider nets (32..256) train 2.5x slower for no gain on the small set.
+    """
+
+    image_size: int = 64
+    in_channels: int = 10
+    grasp_order: tuple[str, ...] = tuple(g.value for g in GRASP_ORDER)
+    action_order: tuple[str, ...] = tuple(k.value for k in ACTION_ORDER)
+    stem_width: int = 16
+    stem_kernel: int = 5
+    stem_pool: bool = True  # ResNet's 3x3/2 max-pool after the stem (measured: see below)
+    coord_channels: bool = False  # CoordConv: 2 extra stem inputs holding the pixel coordinates
+    widths: tuple[int, ...] = (16, 32, 64, 128)
+    blocks: tuple[int, ...] = (1, 1, 1, 1)
+    latent_dim: int = 256
+    action_dim: int = 32
+    hidden_dims: tuple[int, ...] = (256, 64)
+    dropout: float = 0.2
+
+    def __post_init__(self) -> None:
+        if len(self.widths) != len(self.blocks) or not self.widths:
+            raise ValueError("widths and blocks must be non-empty and of the same length")
+        if self.image_size % self.downsampling() != 0:
+            raise ValueError(
+                f"image_size {self.image_size} must be a multiple of the total stride "
+                f"{self.downsampling()}"
+            )
+        if len(self.grasp_order) * len(self.action_order) != N_ACTIONS:
+            raise ValueError("grasp_order x action_order must give the 12 actions")
+
+    @property
+    def n_actions(self) -> int:
+        return len(self.grasp_order) * len(self.action_order)
+
+    def downsampling(self) -> int:
+        """Total stride of the encoder: stem 2, optional pool 2, then 2 per stage after the first."""
+        return 2 * (2 if self.stem_pool else 1) * 2 ** (len(self.widths) - 1)
+
+    def feature_map_size(self) -> int:
+        return self.image_size // self.downsampling()
+
+    def to_dict(self) -> dict:
+        """Plain types only (lists for tuples), for a `weights_only` checkpoint."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> AFPNetConfig:
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown config keys: {', '.join(sorted(unknown))}")
+        kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+        return cls(**kwargs)
+
+
+@dataclass
+class TrainOptions:
+    """The paper's set-up by default (Adam lr 5e-4, batch 128, weight decay 1e-4)."""
+
+    epochs: int = 30
+    batch_size: int = 128
+    lr: float = 5e-4
+    weight_decay: float = 1e-4
+    patience: int = 5        # epochs without a better validation AUC before stopping
+    min_delta: float = 1e-4  # an AUC gain below this does not count as better
+    seed: int = 0
+    threads: int | None = None  # torch intra-op threads; None: all cores
+    device: str = "cpu"
+    max_minutes: float | None = None  # stop after the epoch that passes this budget
+    eval_batch: int = 512  # images per encoder call in validation
+    augment_mirror: bool = False  # mirror half of each batch's images across the x-z plane
+    progress: bool = True  # tqdm bar on stderr
