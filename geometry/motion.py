@@ -6,8 +6,31 @@ of the two ends (shoulder back, elbow bent: the hand rises), then OMPL (PyPI `om
 joint limits, with the World's collision query as validity checker. The planner is chosen by name
 (`PLANNERS`: RRTConnect by default, RRT, PRM, KPIECE1, BKPIECE1, RRTstar), runs for at most
 `budget` seconds, and is seeded before every solve (`ompl.util.RNG.setSeed`) so the same seed
-gives the same path, in one process and across processes. The result is shortcut-simplified and
-re-checked densely (every joint moving at most `MAX_STEP` rad between checked states).\nSimplification is a greedy shortcut (`shortcut`), deterministic and much cheaper than OMPL's.
+gives the same path, in one process and across processes. The result is shortcut-simplified
+(`shortcut`: greedy, deterministic and much cheaper than OMPL's) and re-checked.
+
+Clearance (why free-space motions cannot graze anything between two checked states): every
+free-space line (straight line, via path, OMPL path, shortcut) is checked with
+`free_path_collision`, which keeps a clearance `CLEARANCE` (5 mm) from everything at the checked
+states and spaces them by a *Cartesian* bound, not a joint step. A point at distance r from a
+revolute axis moves at most r |dq| when the joint turns by dq; `World.lever_arms()` bounds r per
+joint (R_i, held box included), so between two states of a straight joint line no point of the
+arm or the held box moves more than D = sum_i R_i |dq_i| (`displacement_bound`). Distances are
+1-Lipschitz in that displacement (for a link pair of the arm itself too: their relative motion
+comes from the joints between them only, also bounded by D), so a checked state with clearance
+c certifies every state on the line within displacement c of it. Checked states are spaced by
+D <= 2 * CLEARANCE, so each state between two of them is within D/2 <= CLEARANCE of one that
+has CLEARANCE: nothing on the line is nearer than 0. With MAX_STEP alone (every joint <= 0.01
+rad) D reaches sum_i R_i * 0.01 = 4.7 cm on the Panda, which is how 1.5-2 mm grazes got through.
+
+The two ends of a motion (a pre-grasp, the end of a lift or retreat) may legitimately be nearer
+than CLEARANCE to something (they come from the Cartesian segments). Near an end the states are
+placed by conservative advancement instead: a state with clearance c covers displacement
+c + 0.9 * tolerance around it (an end is accepted by the planner with up to `tolerance`
+penetration, and the independent re-check counts as a collision only deeper than that), and
+the next state is placed where the covered intervals still overlap, until the uniformly spaced
+interior states take over. Cartesian segments (approach, lift, descent, retreat) keep the plain
+penetration test at MAX_STEP: their fingers come within millimetres of the target box by design.
 
 OMPL's console log is switched off when this module is imported (OMPL's logger is process-wide).
 All OMPL objects live inside one function call, so none outlive the interpreter (no nanobind
@@ -20,7 +43,6 @@ checking collision densely between the solutions.
 
 from __future__ import annotations
 
-import itertools
 import time
 from dataclasses import dataclass
 
@@ -30,7 +52,7 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from geometry.robot import HOME_Q, LOWER, UPPER
-from geometry.world import Collision, World
+from geometry.world import CLEARANCE, Collision, World
 
 ou.setLogLevel(ou.LOG_NONE)
 
@@ -136,6 +158,107 @@ def segment_collision(world: World, qa, qb, max_step: float = MAX_STEP,
     return None
 
 
+def displacement_bound(world: World, qa, qb) -> float:
+    """Upper bound (m) on how far any point of the arm or the held box moves along the straight
+    joint line qa -> qb (see the module docstring)."""
+    return float(world.lever_arms() @ np.abs(np.asarray(qb, float) - np.asarray(qa, float)))
+
+
+END_SLACK = 0.9
+"""Fraction of the World's tolerance an end neighbourhood may use (see the module docstring)."""
+_MIN_RADIUS = 1e-4
+_MAX_SHRINK = 12
+
+
+def _radius(world: World, q, margin: float) -> tuple[float, Collision | None]:
+    """Displacement around q certified collision-free (<= 0: none), and the nearest pair."""
+    c, d = world.nearest(q, margin)
+    if d >= margin:
+        return margin, None
+    return d + END_SLACK * world.tolerance, c
+
+
+def _walk(world: World, q_end, q_other, length: float, r0: float, target: float,
+          margin: float) -> Collision | None:
+    """Conservative advancement from q_end towards q_other along their line (`length` = its
+    displacement bound) until the certified displacement reaches `target`."""
+    u, r = 0.0, r0
+    while u + r < target:
+        nxt = min(u + 2.0 * r, length)
+        for _ in range(_MAX_SHRINK):
+            q = q_end + (q_other - q_end) * (nxt / length)
+            r_next, c = _radius(world, q, margin)
+            if r_next < _MIN_RADIUS:
+                return c if c is not None else world.collision(q, margin)
+            if nxt - r_next <= u + r:
+                break
+            nxt = u + r + r_next   # the intervals would not overlap: come closer
+        else:   # the clearance keeps shrinking ahead: treat as blocked
+            return c if c is not None else world.collision(q, margin)
+        u, r = nxt, r_next
+    return None
+
+
+def free_segment_collision(world: World, qa, qb, margin: float = CLEARANCE, *,
+                           a_end: bool = False, b_end: bool = False,
+                           check_a: bool = True) -> Collision | None:
+    """None if no state on the straight joint line qa -> qb comes nearer than 0 to anything
+    (deeper than the tolerance near an end), else the collision (or too-near pair) found.
+
+    Interior states (and a non-end qa / qb) must keep `margin`; `a_end` / `b_end` mark the
+    motion's ends, which need only be collision-free (their neighbourhood is walked).
+    `check_a=False` skips the margin test of qa (already done by the previous segment)."""
+    qa, qb = np.asarray(qa, float), np.asarray(qb, float)
+    length = displacement_bound(world, qa, qb)
+    n = max(1, int(np.ceil(length / (2.0 * margin))))
+    radii = []
+    for q, is_end, check in ((qa, a_end, check_a), (qb, b_end, True)):
+        if is_end:
+            r, c = _radius(world, q, margin)
+            if r < _MIN_RADIUS:
+                return c if c is not None else world.collision(q, margin)
+        else:
+            if check:
+                c = world.collision(q, margin)
+                if c is not None:
+                    return c
+            r = margin
+        radii.append(r)
+    if n > 1:
+        for i in _bisection_order(n - 1):
+            q = qa + (qb - qa) * ((i + 1) / n)
+            c = world.collision(q, margin)
+            if c is not None:
+                return c
+        targets = (length / n - margin, length / n - margin)
+    else:
+        targets = (length - radii[1], length - radii[0])
+    if radii[0] < targets[0]:
+        c = _walk(world, qa, qb, length, radii[0], targets[0], margin)
+        if c is not None:
+            return c
+    if radii[1] < targets[1]:
+        c = _walk(world, qb, qa, length, radii[1], targets[1], margin)
+        if c is not None:
+            return c
+    return None
+
+
+def free_path_collision(world: World, path, margin: float = CLEARANCE) -> Collision | None:
+    """`free_segment_collision` along a piecewise-linear motion: path[0] and path[-1] are its
+    ends, every other waypoint keeps `margin`."""
+    path = [np.asarray(q, float) for q in path]
+    if len(path) == 1:
+        return world.collision(path[0])
+    last = len(path) - 2
+    for i in range(len(path) - 1):
+        c = free_segment_collision(world, path[i], path[i + 1], margin, a_end=(i == 0),
+                                   b_end=(i == last), check_a=(i == 0))
+        if c is not None:
+            return c
+    return None
+
+
 def path_collision(world: World, path, max_step: float = MAX_STEP) -> Collision | None:
     """First collision along a piecewise-linear joint path, or None."""
     if len(path) == 1:
@@ -147,15 +270,20 @@ def path_collision(world: World, path, max_step: float = MAX_STEP) -> Collision 
     return None
 
 
-def shortcut(world: World, path: list[np.ndarray]) -> list[np.ndarray]:
+def shortcut(world: World, path: list[np.ndarray],
+             margin: float = CLEARANCE) -> list[np.ndarray]:
     """Greedy, deterministic shortcutting: from each kept state jump to the farthest later state
-    that a dense straight line reaches. (OMPL's own simplifier spends most of a planning call
-    on B-spline smoothing; this costs a few hundred checks.)"""
+    that a clearance-checked straight line reaches (`free_segment_collision`; path[0] and
+    path[-1] are the motion's ends). (OMPL's own simplifier spends most of a planning call on
+    B-spline smoothing; this costs a few hundred checks.)"""
+    last = len(path) - 1
     out = [path[0]]
     i = 0
-    while i < len(path) - 1:
-        j = len(path) - 1
-        while j > i + 1 and segment_collision(world, path[i], path[j]) is not None:
+    while i < last:
+        j = last
+        while j > i + 1 and free_segment_collision(world, path[i], path[j], margin,
+                                                   a_end=(i == 0), b_end=(j == last),
+                                                   check_a=False) is not None:
             j -= 1
         out.append(path[j])
         i = j
@@ -180,10 +308,9 @@ def _via_paths(q_start: np.ndarray, q_goal: np.ndarray) -> list[list[np.ndarray]
 
 
 def _chain_free(world: World, path: list[np.ndarray]) -> bool:
-    if any(world.collision(v) is not None for v in path[1:-1]):
+    if any(world.collision(v, CLEARANCE) is not None for v in path[1:-1]):
         return False
-    return all(segment_collision(world, a, b, include_start=False) is None
-               for a, b in itertools.pairwise(path))
+    return free_path_collision(world, path) is None
 
 
 def _ompl_seed(seed: int) -> int:
@@ -200,11 +327,17 @@ def _solve_ompl(world: World, q_start, q_goal, seed: int, budget: float, planner
     space.setBounds(bounds)
     ss = og.SimpleSetup(space)
     q = np.zeros(7)
+    q_start, q_goal = np.asarray(q_start, float), np.asarray(q_goal, float)
+    levers = world.lever_arms()
 
     def valid(state) -> bool:
+        # the clearance to keep grows from 0 at the motion's ends (which may be near things)
+        # to CLEARANCE half a clearance-spacing away; the result is checked exactly afterwards
         for i in range(7):
             q[i] = state[i]
-        return world.collision(q) is None
+        near = min(float(levers @ np.abs(q - q_start)), float(levers @ np.abs(q - q_goal)))
+        margin = min(CLEARANCE, 0.5 * near)
+        return world.collision(q, margin) is None
 
     ss.setStateValidityChecker(valid)
     si = ss.getSpaceInformation()
@@ -245,7 +378,7 @@ def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
     if c is not None:
         return MotionResult(None, "invalid_goal", c, time.perf_counter() - t0, 2)
     if try_direct:
-        if segment_collision(world, q_start, q_goal) is None:
+        if free_path_collision(world, [q_start, q_goal]) is None:
             return MotionResult([q_start, q_goal], "direct", None, time.perf_counter() - t0,
                                 world.n_checks - n0)
         for path in _via_paths(q_start, q_goal):
@@ -264,11 +397,12 @@ def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
             return MotionResult(None, "timeout", None, time.perf_counter() - t0,
                                 world.n_checks - n0, calls)
         path[0], path[-1] = q_start, q_goal
-        c = path_collision(world, path)
+        c = free_path_collision(world, path)
         if c is None:
             return MotionResult(path, "planned", None, time.perf_counter() - t0,
                                 world.n_checks - n0, calls)
-        # OMPL checked at PLAN_STEP, coarser than MAX_STEP: plan again at MAX_STEP
+        # OMPL checked its motions at PLAN_STEP without the exact clearance bound: plan again
+        # at MAX_STEP
     return MotionResult(None, "recheck_failed" if c is not None else "timeout", c,
                         time.perf_counter() - t0, world.n_checks - n0, calls)
 

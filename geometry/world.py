@@ -10,9 +10,19 @@ joined link7/hand pair excluded here), and the held box vs everything but the ha
 The robot base is never checked against the table it stands on.
 
 A contact counts as a collision when the signed distance is below `-tolerance` (default 0.5 mm),
-so a box resting on a surface (distance 0) is not a collision. Bullet's contact breaking
-threshold is set to 1 mm, so no contact point survives from one query to the next: the answer
-depends only on the configuration, not on what was checked before.
+so a box resting on a surface (distance 0) is not a collision; `collision(q, margin=m)` instead
+counts everything nearer than m (a clearance test, used by free-space motions), and
+`clearance(q, cap)` returns the distance to the nearest thing, capped at `cap`.
+
+History independence: Bullet's contact breaking threshold is `CONTACT_BREAKING` (6 mm, above
+every margin asked for), so its persistent manifolds may keep stale points from earlier queries
+and its GJK warm-starts from the last separating axis: the raw depths depend (slightly, ~1% of
+them) on what was checked before. The broad pass is only used to find *candidate* pairs: the
+current closest point of every pair nearer than the threshold is always in its manifold, so
+every pair that may be nearer than the asked distance is among the pairs with some point that
+near; each candidate is then measured again with `getClosestPoints` on that link pair, which
+builds a fresh algorithm every call. Answers depend only on the configuration (tested against a
+fresh World); states with no candidate (most free ones) cost no extra query.
 
 Limitation: static bodies are not checked against each other, and the robot's base link is
 static, so a surface or standing box that intersects the base (never a valid scene) is not
@@ -43,7 +53,10 @@ from geometry.robot import (
 from geometry.scene import Box, Pose, Scene, Surface
 
 COLLISION_TOL = 5e-4
-CONTACT_BREAKING = 1e-3
+CLEARANCE = 5e-3
+"""Clearance (m) that free-space motions keep from everything (see `geometry.motion`)."""
+CONTACT_BREAKING = CLEARANCE + 1e-3
+"""Bullet reports contact points up to this distance; it must exceed every margin asked for."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +112,8 @@ class World:
         self.held: _Held | None = None
         self.n_checks = 0   # collision queries answered so far (for statistics)
         self.robot = Panda(self.client, visual=visual)
+        self._arm_levers, self._hand_chain = self._lever_bounds()
+        self._levers = self._arm_levers
         self._names[self.robot.body] = "panda"
         # link7 and the hand are rigidly joined through the collision-less link8
         p.setCollisionFilterPair(self.robot.body, self.robot.body, 6, HAND_LINK, 0,
@@ -128,6 +143,9 @@ class World:
         return body
 
     def _build_surfaces(self, scene: Scene) -> None:
+        if self._static_surfaces:   # filter pairs outlive bodies and ids are reused: undo it
+            p.setCollisionFilterPair(self.robot.body, self.table_body, -1, -1, 1,
+                                     physicsClientId=self.client)
         for body in self._static_surfaces:
             p.removeBody(body, physicsClientId=self.client)
             self._names.pop(body, None)
@@ -216,6 +234,14 @@ class World:
         self.held = _Held(box.name, box, grasp, body, hand_T_box,
                           (offset[0].tolist(), offset[1].tolist()))
         self._move_held()
+        # the held box is rigid with the hand: its farthest corner from the hand link's origin
+        # extends every joint's lever arm through the hand
+        hand = np.array(p.getLinkState(self.robot.body, HAND_LINK,
+                                       computeForwardKinematics=True,
+                                       physicsClientId=self.client)[4])
+        corners = box_corners(box, self.held_box_pose())
+        rho = float(np.max(np.linalg.norm(corners - hand, axis=1)))
+        self._levers = np.maximum(self._arm_levers, self._hand_chain + rho)
 
     def attach_new(self, box: Box, grasp: Grasp) -> None:
         """Hold a box that is not standing in the world (e.g. a plan starting with a full hand)."""
@@ -240,9 +266,15 @@ class World:
 
     def _drop_held(self) -> None:
         h = self.held
+        # PyBullet keeps filter pairs by body id after the body is gone, and reuses ids: a box
+        # added later (e.g. this one put down again) would silently pass through the hand
+        for link in (HAND_LINK, *FINGER_LINKS):
+            p.setCollisionFilterPair(h.body, self.robot.body, -1, link, 1,
+                                     physicsClientId=self.client)
         p.removeBody(h.body, physicsClientId=self.client)
         self._names.pop(h.body, None)
         self.held = None
+        self._levers = self._arm_levers
 
     def detach(self, pose: Pose | None = None) -> Pose:
         """Release the held box where the hand has it (or at `pose`, e.g. the exact target)."""
@@ -260,26 +292,50 @@ class World:
         if self.held is not None:
             self._move_held()
 
-    def collision(self, q=None) -> Collision | None:
+    def collision(self, q=None, margin: float = 0.0) -> Collision | None:
         """The deepest collision of the arm (and held box) at `q` (or the current q), else None.
 
+        With `margin` = 0 a collision is a penetration deeper than `tolerance`; with
+        `margin` > 0 (at most `CONTACT_BREAKING`) anything nearer than `margin` counts, so
+        `collision(q, margin=m) is None` means every part is at least m from everything.
         The deepest rather than the first, so that the answer does not depend on the order of
         Bullet's pair cache (which depends on the world's history)."""
+        limit = margin if margin > 0.0 else -self.tolerance
+        worst, d = self.nearest(q, limit)
+        return None if worst is None or d >= limit else worst
+
+    def clearance(self, q=None, cap: float = CLEARANCE) -> float:
+        """Distance (m) from the arm (and held box) at `q` to the nearest obstacle or non-adjacent
+        own link, capped at `cap` (<= `CONTACT_BREAKING`); negative when penetrating."""
+        return min(self.nearest(q, cap)[1], cap)
+
+    def nearest(self, q=None, limit: float = CLEARANCE) -> tuple[Collision | None, float]:
+        """The nearest pair at `q` if it is nearer than `limit` (<= `CONTACT_BREAKING`), with
+        its distance measured afresh; (None, inf) when nothing is that near."""
+        if limit > CONTACT_BREAKING + 1e-12:
+            raise ValueError(f"margin {limit} m beyond the contact threshold {CONTACT_BREAKING}")
         if q is not None:
             self.set_q(q)
         self.n_checks += 1
         cid = self.client
         p.performCollisionDetection(physicsClientId=cid)
-        worst = None
-        depth = -self.tolerance
+        pairs = set()
         for cp in p.getContactPoints(bodyA=self.robot.body, physicsClientId=cid):
-            if cp[8] < depth:
-                worst, depth = cp, cp[8]
+            if cp[8] < limit:
+                pairs.add((cp[1], cp[2], cp[3], cp[4]))
         if self.held is not None:
             for cp in p.getContactPoints(bodyA=self.held.body, physicsClientId=cid):
-                if cp[8] < depth:
-                    worst, depth = cp, cp[8]
-        return None if worst is None else self._describe(worst)
+                if cp[8] < limit:
+                    pairs.add((cp[1], cp[2], cp[3], cp[4]))
+        if not pairs:
+            return None, math.inf
+        best, dist = None, math.inf
+        for a, b, la, lb in sorted(pairs):
+            for cp in p.getClosestPoints(a, b, CONTACT_BREAKING, linkIndexA=la, linkIndexB=lb,
+                                         physicsClientId=cid):
+                if cp[8] < dist:
+                    best, dist = cp, cp[8]
+        return (None if best is None else self._describe(best)), dist
 
     def is_free(self, q) -> bool:
         return self.collision(q) is None
@@ -294,6 +350,60 @@ class World:
 
     def body_names(self) -> dict[int, str]:
         return dict(self._names)
+
+    # ---- displacement bounds -------------------------------------------------------------
+
+    def lever_arms(self) -> np.ndarray:
+        """Per arm joint i, an upper bound R_i (m) on the distance from joint i's axis to any
+        point of the links it moves and of the held box, in every configuration.
+
+        A point at distance r from a revolute axis moves at most r |dq| when the joint turns by
+        dq, so along a straight joint-space line qa -> qb no point of the arm or the held box
+        moves more than sum_i R_i |qb_i - qa_i| (`geometry.motion.displacement_bound`)."""
+        return self._levers.copy()
+
+    def _lever_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(R_i for the arm alone, chain length from each joint's origin to the hand's origin).
+
+        R_i = max over links k moved by joint i of (sum of the fixed distances between the
+        joint origins on the way from i to k) + rho_k, where rho_k bounds the distance from
+        link k's origin to its collision geometry (the farthest corner of its AABB in the link
+        frame; the AABB contains the geometry). The axis of joint i passes through the origin
+        of link i, so by the triangle inequality R_i bounds the distance in any configuration.
+        """
+        rb, cid = self.robot.body, self.client
+        n = p.getNumJoints(rb, physicsClientId=cid)
+        states = p.getLinkStates(rb, list(range(n)), computeForwardKinematics=True,
+                                 physicsClientId=cid)
+        origin = [np.array(s[4]) for s in states]
+        parent = [p.getJointInfo(rb, k, physicsClientId=cid)[16] for k in range(n)]
+        rho = np.zeros(n)
+        for k in range(n):
+            if p.getCollisionShapeData(rb, k, physicsClientId=cid):
+                lo, hi = (np.array(v) for v in p.getAABB(rb, k, physicsClientId=cid))
+                corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                                    for z in (lo[2], hi[2])])
+                rho[k] = float(np.max(np.linalg.norm(corners - origin[k], axis=1)))
+
+        def chain(i: int, k: int) -> float | None:
+            """Path length of joint origins from link i down to link k, None if k is not
+            moved by joint i."""
+            length = 0.0
+            while k != i:
+                if k < 0:
+                    return None
+                length += float(np.linalg.norm(origin[k] - origin[parent[k]]))
+                k = parent[k]
+            return length
+
+        arms, hand = np.zeros(7), np.zeros(7)
+        for i in range(7):
+            for k in range(i, n):
+                length = chain(i, k)
+                if length is not None:
+                    arms[i] = max(arms[i], length + rho[k])
+            hand[i] = chain(i, HAND_LINK)
+        return arms, hand
 
     # ---- lifetime ------------------------------------------------------------------------
 
