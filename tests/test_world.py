@@ -154,3 +154,30 @@ def test_answer_does_not_depend_on_the_previous_query(world):
         world.collision(q + rng.normal(0, 0.02, 7))     # a nearby configuration first
         again = world.collision(q)
         assert fresh == again
+
+
+
+def test_a_box_picked_and_put_down_again_answers_as_in_a_fresh_world(world):
+    """PyBullet keeps collision filter pairs by body id after the body is removed, and reuses
+    ids: the hand/finger filter of a held box must not survive into the box standing again
+    (it did, after a few pick cycles: a later transit passed the hand through a box placed
+    earlier in the plan; before the fix ~40% of these configurations disagreed)."""
+    rng = np.random.default_rng(0)
+    box_pose = world.box_pose("a")
+    for gt in (G.TOP_Y, G.TOP_X, G.FRONT):
+        g = nominal_grasp(SCENE.box("a"), box_pose, gt)
+        q = world.robot.ik(*g.hand_pose(box_pose), rng)
+        assert q is not None
+        world.set_q(q)
+        world.attach("a", g)
+        world.detach(box_pose)
+    q_grasp = world.robot.ik(*nominal_grasp(SCENE.box("a"), box_pose, G.TOP_Y)
+                             .hand_pose(box_pose), rng)
+    hits = 0
+    with World(SCENE) as fresh:
+        for _ in range(200):
+            q = np.clip(q_grasp + rng.normal(0, 0.08, 7), LOWER, UPPER)
+            c = world.collision(q)
+            assert c == fresh.collision(q)
+            hits += c is not None and "a" in c.names
+    assert hits > 20      # the sample does probe the box
