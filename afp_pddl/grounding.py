@@ -43,8 +43,7 @@ import logging
 import time
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
-from functools import reduce
-from operator import itemgetter, or_
+from operator import itemgetter
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
 from afp_pddl.normalize import (
@@ -74,7 +73,7 @@ from afp_pddl.pddl.ast import (
     Truth,
     Variable,
 )
-from afp_pddl.strips_compiler import compile_functions, instantiate_source
+from afp_pddl.strips_compiler import build_source, compile_functions, emit_source
 from afp_pddl.task import CondEffect, Operator, Task, bits
 
 log = logging.getLogger(__name__)
@@ -218,8 +217,10 @@ class _Schema:
     seen: set[tuple[str, ...]] = field(default_factory=set)
     joins: dict[int | None, _Plan] = field(default_factory=dict)
     """Join plan per delta atom index (None: the full join of the first round)."""
-    inst: Callable | None = None
+    emit: Callable | None = None
     """Compiled instantiation when the schema is STRIPS-like (see `strips_compiler`)."""
+    templates: tuple | None = None
+    """(pos, neg, add, delete) fact templates of a STRIPS-like schema, for its build function."""
     fixed_cost: float | None = None
     join_atoms: list[Atom] = field(default_factory=list)
     """Core atoms left for the join (static unary and ground ones are decided up front)."""
@@ -256,8 +257,8 @@ class _Grounder:
         self.reached: set[Fact] = set()
         self.new: dict[Fact, None] = {}
         self.candidates: list[_Candidate] = []
-        self.strips: list[tuple] = []
-        """STRIPS-like ground actions (schema, args, (pos, neg, add, delete), cost): enabled."""
+        self.strips: list[tuple[_Schema, list[tuple[str, ...]]]] = []
+        """STRIPS-like ground actions, enabled: batches (schema, bindings) in emission order."""
         self.pending: list[_Candidate] = []
         self.stats = GroundingStats()
         self._fits_memo: dict[tuple, tuple[bool, frozenset]] = {}
@@ -330,10 +331,10 @@ class _Grounder:
                     sch.joins[i] = self._plan(sch, i)
             if sch.normal.is_simple and all(not e.params and e.condition is None
                                             for e in sch.normal.effects):
-                sources.append(self._inst_source(sch))
+                sources.append(self._emit_source(sch))
         funcs = compile_functions(sources) if sources else {}
         for sch in self.schemas:
-            sch.inst = funcs.get(f"inst_{sch.index}")
+            sch.emit = funcs.get(f"emit_{sch.index}")
 
     def _template(self, sch: _Schema, atom: Atom):
         args = []
@@ -344,7 +345,7 @@ class _Grounder:
                 args.append((False, t.name))
         return (atom.predicate, tuple(args))
 
-    def _inst_source(self, sch: _Schema) -> str:
+    def _emit_source(self, sch: _Schema) -> str:
         na = sch.normal
         pos = [self._template(sch, a) for a in na.core_atoms if a.predicate in self.fluents]
         neg = [self._template(sch, a) for a in na.simple_negatives if a.predicate in self.fluents]
@@ -352,7 +353,8 @@ class _Grounder:
                 if a.predicate not in self.fluents]
         add = [self._template(sch, e.atom) for e in na.effects if e.add]
         dele = [self._template(sch, e.atom) for e in na.effects if not e.add]
-        return instantiate_source(f"inst_{sch.index}", pos, neg, sneg, add, dele)
+        sch.templates = (pos, neg, add, dele)
+        return emit_source(f"emit_{sch.index}", pos, neg, sneg, add)
 
     # -- join plans ---------------------------------------------------------------------------
     def _plan(self, sch: _Schema, delta_atom: int | None) -> _Plan:
@@ -545,23 +547,11 @@ class _Grounder:
     # -- ground candidates ------------------------------------------------------------------
     def _emit(self, sch: _Schema, bindings: list[tuple[str, ...]]) -> None:
         self.stats.candidates += len(bindings)
-        n_args = len(sch.normal.action.params)
-        if sch.inst is not None:
-            inst, static, reached, new = sch.inst, self.static, self.reached, self.new
-            strips = self.strips
-            cost = sch.fixed_cost
-            for b in bindings:
-                r = inst(b, static)
-                if r is None:
-                    continue
-                pos, neg, add, _delete = r
-                if neg and not set(pos).isdisjoint(neg):
-                    continue
-                c = cost if cost is not None else self._cost(sch, b)
-                strips.append((sch, b[:n_args], r, c))
-                for f in add:
-                    if f not in reached:
-                        new[f] = None
+        if sch.emit is not None:
+            kept: list[tuple[str, ...]] = []
+            sch.emit(bindings, self.static, self.reached, self.new, kept)
+            if kept:
+                self.strips.append((sch, kept))
             return
         for b in bindings:
             cand = self._instantiate(sch, b)
@@ -808,29 +798,14 @@ def _build_task(g: _Grounder) -> Task:
         return out
 
     ops: list[Operator] = []
-    if not eager:  # masks deferred to Task.prepare(): keep sorted fact tuples
-        for sch, args, (pos, neg, add_f, del_f), cost in g.strips:
-            pre_i = {index[f] for f in pos}
-            add_i = {index[f] for f in add_f}
-            neg_i = {i for i in map(index.get, neg) if i is not None}
-            del_i = {i for i in map(index.get, del_f) if i is not None} - add_i
-            if add_i <= pre_i and del_i <= neg_i:
-                continue  # no effect at all
-            ops.append(Operator(len(ops), sch.normal.name, args, None, None, None, None, (),
-                                cost, tuple(sorted(pre_i)), tuple(sorted(neg_i)),
-                                tuple(sorted(add_i)), tuple(sorted(del_i))))
-    if eager:
-        one, zeros = bit.__getitem__, itertools.repeat(0)
-        append = ops.append
-        for sch, args, (pos, neg, add_f, del_f), cost in g.strips:
-            # STRIPS-like: one conjunction whose positive facts were all reached
-            pre = reduce(or_, map(one, pos), 0)
-            negm = reduce(or_, map(get, neg, zeros), 0) if neg else 0
-            add = reduce(or_, map(one, add_f), 0)
-            delete = reduce(or_, map(get, del_f, zeros), 0) & ~add
-            if not (add & ~pre) and not (delete & ~negm):
-                continue  # no effect at all
-            append(Operator(len(ops), sch.normal.name, args, pre, negm, add, delete, (), cost))
+    if g.strips:  # STRIPS-like: one conjunction whose positive facts were all reached
+        used = {id(sch): sch for sch, _ in g.strips}
+        funcs = compile_functions([build_source(f"build_{sch.index}", *sch.templates, eager)
+                                   for sch in used.values()])
+        one = bit if eager else index
+        for sch, bindings in g.strips:
+            funcs[f"build_{sch.index}"](bindings, one, one.get, ops, Operator, sch.normal.name,
+                                        sch.fixed_cost, lambda b, sch=sch: g._cost(sch, b))
     for cand in g.candidates:
         if not cand.enabled:
             continue
@@ -872,7 +847,8 @@ def _init_fluents(g: _Grounder) -> set[Fact]:
 
 
 def prune_irrelevant(task: Task) -> Task:
-    """A copy of ``task`` without the operators that cannot help reach the goal.
+    """A copy of ``task`` without the operators that cannot help reach the goal (operators
+    whose index stays the same are shared with ``task``, not copied).
 
     Backward relevance: a fact is needed true if the goal or the precondition of a relevant
     operator asks for it, needed false if one asks for its negation, and both if it occurs in
@@ -890,34 +866,49 @@ def prune_irrelevant(task: Task) -> Task:
     for pos, neg in task.goals:
         need_pos |= pos
         need_neg |= neg
-    adds, dels = [], []
-    for op in task.operators:
-        a, d = op.add, op.delete
-        for c in op.cond:
-            a |= c.add
-            d |= c.delete
-        adds.append(a)
-        dels.append(d)
-    relevant = [False] * len(task.operators)
-    changed = True
-    while changed:
-        changed = False
-        for i, op in enumerate(task.operators):
-            if relevant[i] or not (adds[i] & need_pos or dels[i] & need_neg):
+    ops = task.operators
+    adds = [op.add for op in ops]
+    dels = [op.delete for op in ops]
+    for i, op in enumerate(ops):
+        if op.cond:
+            for c in op.cond:
+                adds[i] |= c.add
+                dels[i] |= c.delete
+    relevant = [False] * len(ops)
+    remaining = range(len(ops))
+    while remaining:  # each pass keeps only the operators not (yet) found relevant
+        rest = []
+        for i in remaining:
+            if not (adds[i] & need_pos or dels[i] & need_neg):
+                rest.append(i)
                 continue
-            relevant[i] = changed = True
+            relevant[i] = True
+            op = ops[i]
             need_pos |= op.pre
             need_neg |= op.neg
             for c in op.cond:  # an effect condition matters both ways: true or false
                 need_pos |= c.pre | c.neg
                 need_neg |= c.pre | c.neg
-    ops = []
-    for op, keep in zip(task.operators, relevant):
-        if keep:
-            ops.append(Operator(len(ops), op.name, op.args, op.pre, op.neg, op.add, op.delete,
-                                op.cond, op.cost))
-    return Task(task.name, task.facts, task.init, task.goals, tuple(ops),
+        if len(rest) == len(remaining):
+            break
+        remaining = rest
+    return Task(task.name, task.facts, task.init, task.goals, _renumbered(ops, relevant),
                 has_costs=task.has_costs)
+
+
+def _renumbered(ops: tuple[Operator, ...], keep: list[bool]) -> tuple[Operator, ...]:
+    """The kept operators with indices 0..k-1. Those whose index does not change are shared
+    with the input (all of them when nothing is dropped); the others are copies."""
+    out = []
+    for op, k in zip(ops, keep):
+        if not k:
+            continue
+        if op.index != len(out):
+            op = Operator(len(out), op.name, op.args, op.pre, op.neg, op.add, op.delete,
+                          op.cond, op.cost, op.pre_facts, op.neg_facts, op.add_facts,
+                          op.del_facts)
+        out.append(op)
+    return ops if len(out) == len(ops) else tuple(out)
 
 
 def _prune_irrelevant_sets(task: Task) -> Task:
@@ -952,14 +943,8 @@ def _prune_irrelevant_sets(task: Task) -> Task:
                 both = set(bits(c.pre | c.neg))
                 need_pos |= both
                 need_neg |= both
-    ops = []
-    for op, keep in zip(task.operators, relevant):
-        if keep:
-            ops.append(Operator(len(ops), op.name, op.args, op.pre, op.neg, op.add, op.delete,
-                                op.cond, op.cost, op.pre_facts, op.neg_facts, op.add_facts,
-                                op.del_facts))
-    return Task(task.name, task.facts, task.init, task.goals, tuple(ops),
-                has_costs=task.has_costs)
+    return Task(task.name, task.facts, task.init, task.goals,
+                _renumbered(task.operators, relevant), has_costs=task.has_costs)
 
 
 _TUPLE_OF = {"pre": "pre_facts", "neg": "neg_facts", "add": "add_facts", "delete": "del_facts"}

@@ -2,22 +2,43 @@
 
 For a schema whose precondition is a conjunction of literals and whose effects are
 unconditional literals, grounding one binding means building a handful of fact tuples. A generic
-walk over the AST costs several calls per fact; instead we write, per schema, one function
+walk over the AST costs several calls per fact; instead we write, per schema, two functions that
+each loop over a batch of bindings (tuples of object names, one per parameter):
 
-    def inst_3(b, static):            # b: the binding tuple, static: set of static facts
-        v0, v1, = b[0], b[1],
-        if ('road', v1, v0,) in static: return None      # (not (road ?y ?x)), static
-        return (('at', v0,), ), (), (('at', v1,), ), (('at', v0,), )
+    def emit_3(bindings, static, reached, new, out):   # during relaxed reachability
+        app = out.append
+        for b in bindings:
+            v0, v1, = b[0], b[1],
+            if ('road', v1, v0,) in static: continue   # (not (road ?y ?x)), static
+            app(b)                                       # a ground action: keep its binding
+            f = ('at', v1,)                              # its add effects become reached
+            if f not in reached: new[f] = None
 
-returning (positive fluent preconditions, negative fluent preconditions, adds, deletes), and
-compile all of them in one ``compile()`` call per problem (a few lines per schema, so the compile
-costs well under a millisecond). Only ``repr()`` of plain strings from the PDDL input and
-integer indices reach the source, so the text is always valid Python doing exactly this.
+    def build_3(bindings, one, get, ops, Op, name, cost, cost_of):   # into the task
+        app = ops.append
+        for b in bindings:
+            v0, v1, = b[0], b[1],
+            c = cost if cost is not None else cost_of(b)
+            pre = one[('at', v0,)]                       # bitmask of the fluent preconditions
+            neg = 0
+            add = one[('at', v1,)]
+            delete = (get(('at', v0,), 0)) & ~add
+            if not (add & ~pre) and not (delete & ~neg): continue   # no effect at all
+            app(Op(len(ops), name, b, pre, neg, add, delete, (), c))
+
+(``build`` has a second form for huge tasks that keeps sorted fact-index tuples instead of
+masks, see `afp_pddl.task.Operator`.) All emit functions of a problem are compiled in one
+``compile()`` call, the build functions in another. The compiled functions are memoised by their
+source text (`functools.lru_cache`, a bounded cache of pure results): the source depends only
+on the domain's schemas, so grounding another problem of the same domain, or the same one again,
+reuses them. Only ``repr()`` of plain strings from the PDDL input and integer indices reach the
+source, so the text is always valid Python doing exactly this.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import lru_cache
 
 Template = tuple[str, tuple[tuple[bool, object], ...]]
 """A ground-fact template: predicate and, per argument, (is_var, var index | constant name)."""
@@ -32,27 +53,89 @@ def _fact(t: Template) -> str:
     return "(" + ", ".join([repr(pred)] + [_operand(a, v) for v, a in args]) + ",)"
 
 
-def instantiate_source(name: str, pos: list[Template], neg: list[Template],
-                       static_neg: list[Template], add: list[Template],
-                       delete: list[Template]) -> str:
-    """Python source of ``name(b, static) -> (pos, neg, add, delete) | None``."""
-    vars_used = sorted({a for t in pos + neg + static_neg + add + delete for v, a in t[1] if v})
-    out = [f"def {name}(b, static):"]
-    if vars_used:
-        out.append("    " + ", ".join(f"v{v}" for v in vars_used) + ", = "
-                   + ", ".join(f"b[{v}]" for v in vars_used) + ",")
-    for t in static_neg:
-        out.append(f"    if {_fact(t)} in static: return None")
+def _unpack(templates: list[Template]) -> list[str]:
+    used = sorted({a for t in templates for v, a in t[1] if v})
+    if not used:
+        return []
+    return ["        " + ", ".join(f"v{v}" for v in used) + ", = "
+            + ", ".join(f"b[{v}]" for v in used) + ","]
 
-    def tup(ts: list[Template]) -> str:
-        return "(" + "".join(_fact(t) + ", " for t in ts) + ")"
-    out.append(f"    return {tup(pos)}, {tup(neg)}, {tup(add)}, {tup(delete)}")
+
+def emit_source(name: str, pos: list[Template], neg: list[Template],
+                static_neg: list[Template], add: list[Template]) -> str:
+    """Python source of ``name(bindings, static, reached, new, out)``: appends to ``out`` the
+    bindings whose action can apply (no static negative precondition true, no fluent both
+    required and forbidden) and marks their add effects not in ``reached`` as ``new``."""
+    out = [f"def {name}(bindings, static, reached, new, out):", "    app = out.append",
+           "    for b in bindings:"]
+    out += _unpack(pos + neg + static_neg + add)
+    for t in static_neg:
+        out.append(f"        if {_fact(t)} in static: continue")
+    if pos and neg:
+        out.append("        if not {" + "".join(_fact(t) + ", " for t in pos) + "}.isdisjoint(("
+                   + "".join(_fact(t) + ", " for t in neg) + ")): continue")
+    out.append("        app(b)")
+    for t in add:
+        out.append(f"        f = {_fact(t)}")
+        out.append("        if f not in reached: new[f] = None")
+    return "\n".join(out) + "\n"
+
+
+def build_source(name: str, pos: list[Template], neg: list[Template], add: list[Template],
+                 delete: list[Template], masks: bool) -> str:
+    """Python source of ``name(bindings, one, get, ops, Op, name, cost, cost_of)``: appends to
+    ``ops`` one operator ``Op`` per binding that has an effect, numbered by its position, with
+    cost ``cost`` (``cost_of(binding)`` when None). With ``masks``, ``one`` maps every reached
+    fact to its bit and ``get`` is ``one.get``; without, ``one`` maps facts to their indices, and
+    the operator gets sorted index tuples instead of bitmasks (``get`` is ``one.get`` then too).
+    Facts never reached (negative preconditions, deletes) are dropped."""
+    out = [f"def {name}(bindings, one, get, ops, Op, name, cost, cost_of):",
+           "    app = ops.append", "    for b in bindings:"]
+    out += _unpack(pos + neg + add + delete)
+    out.append("        c = cost if cost is not None else cost_of(b)")
+
+    def ored(ts: list[Template], fn: str) -> str:
+        if not ts:
+            return "0"
+        if fn == "one":
+            return " | ".join(f"one[{_fact(t)}]" for t in ts)
+        return "(" + " | ".join(f"get({_fact(t)}, 0)" for t in ts) + ")"
+
+    def index_set(ts: list[Template], reached: bool) -> str:
+        if not ts:
+            return "set()"
+        if reached:
+            return "{" + "".join(f"one[{_fact(t)}], " for t in ts) + "}"
+        return ("{i for i in (" + "".join(f"get({_fact(t)}), " for t in ts)
+                + ") if i is not None}")
+    if masks:
+        out.append(f"        pre = {ored(pos, 'one')}")
+        out.append(f"        neg = {ored(neg, 'get')}")
+        out.append(f"        add = {ored(add, 'one')}")
+        out.append(f"        delete = {ored(delete, 'get')} & ~add")
+        out.append("        if not (add & ~pre) and not (delete & ~neg): continue")
+        out.append("        app(Op(len(ops), name, b, pre, neg, add, delete, (), c))")
+    else:
+        out.append(f"        pre = {index_set(pos, True)}")
+        out.append(f"        neg = {index_set(neg, False)}")
+        out.append(f"        add = {index_set(add, True)}")
+        out.append(f"        delete = {index_set(delete, False)} - add")
+        out.append("        if add <= pre and delete <= neg: continue")
+        out.append("        app(Op(len(ops), name, b, None, None, None, None, (), c, "
+                   "tuple(sorted(pre)), tuple(sorted(neg)), tuple(sorted(add)), "
+                   "tuple(sorted(delete))))")
     return "\n".join(out) + "\n"
 
 
 def compile_functions(sources: list[str], filename: str = "<afp-pddl grounding>"
                       ) -> dict[str, Callable]:
-    """Compile the sources in one go; returns the functions by name."""
+    """Compile the sources in one go; returns the functions by name (a fresh dict; the
+    functions themselves are shared with earlier calls on the same sources)."""
+    return dict(_compiled(tuple(sources), filename))
+
+
+@lru_cache(maxsize=256)
+def _compiled(sources: tuple[str, ...], filename: str) -> tuple[tuple[str, Callable], ...]:
     namespace: dict[str, object] = {}
     exec(compile("\n".join(sources), filename, "exec"), namespace)  # noqa: S102 - see docstring
-    return {k: v for k, v in namespace.items() if callable(v)}
+    return tuple((k, v) for k, v in namespace.items() if callable(v))
