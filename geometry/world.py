@@ -24,6 +24,10 @@ near; each candidate is then measured again with `getClosestPoints` on that link
 builds a fresh algorithm every call. Answers depend only on the configuration (tested against a
 fresh World); states with no candidate (most free ones) cost no extra query.
 
+Collision filter pairs (held box vs hand and fingers, base vs table) are set back to "collide"
+before their body is removed: PyBullet keys them by body id, keeps them after the body is gone
+and reuses ids, so a box picked a few times and put down again used to pass through the hand.
+
 Limitation: static bodies are not checked against each other, and the robot's base link is
 static, so a surface or standing box that intersects the base (never a valid scene) is not
 reported.
