@@ -147,7 +147,7 @@ class _Relation:
 # ----------------------------------------------------------------------------- join plans
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class _Step:
     """One atom of a join plan over a partial binding (a tuple that grows step by step)."""
 
@@ -163,7 +163,7 @@ class _Step:
     """Type checks done by the relation index itself (non-delta steps) instead of ``checks``."""
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class _Plan:
     steps: list[_Step]
     unbound: list[int]
@@ -213,10 +213,10 @@ class _Schema:
     normal: NormalAction
     var_index: dict[str, int]
     var_types: list[frozenset | None]
-    var_objects: list[list[str]]
     seen: set[tuple[str, ...]] = field(default_factory=set)
     joins: dict[int | None, _Plan] = field(default_factory=dict)
-    """Join plan per delta atom index (None: the full join of the first round)."""
+    """Join plan per delta atom index (None: the full join of the first round), made when
+    first needed."""
     emit: Callable | None = None
     """Compiled instantiation when the schema is STRIPS-like (see `strips_compiler`)."""
     templates: tuple | None = None
@@ -262,6 +262,8 @@ class _Grounder:
         self.pending: list[_Candidate] = []
         self.stats = GroundingStats()
         self._fits_memo: dict[tuple, tuple[bool, frozenset]] = {}
+        self._sizes: dict[str, int] = {}
+        """Relation sizes when the joins are first planned (see `_prepare`)."""
         for item in problem.init:
             if isinstance(item, Atom):
                 fact = (item.predicate,) + tuple(t.name for t in item.args)
@@ -289,7 +291,7 @@ class _Grounder:
             objs = self.types.objects_of(p.types, p.type_loc or p.loc)
             var_types.append(None if len(objs) == len(self.types.objects)
                              else self.types.members(p.types))
-        sch = _Schema(i, na, var_index, var_types, [])
+        sch = _Schema(i, na, var_index, var_types)
         # Static atoms without variables are decided now; static unary atoms on a variable
         # (untyped domains' type predicates such as (truck ?t)) become object sets.
         join_atoms = []
@@ -309,8 +311,6 @@ class _Grounder:
                 continue
             join_atoms.append(a)
         sch.join_atoms = join_atoms
-        sch.var_objects = [self.types.objects if t is None else
-                           [o for o in self.types.objects if o in t] for t in var_types]
         if self.use_costs:
             if all(not isinstance(c.amount, FunctionTerm) for c in na.costs):
                 sch.fixed_cost = sum(cost_value(c, {}, self.values) for c in na.costs)
@@ -319,22 +319,28 @@ class _Grounder:
         return sch
 
     def _prepare(self) -> None:
-        """Plan every join (full, and one per fluent atom for the delta rounds) and compile the
-        STRIPS instantiations."""
+        """Take the relation sizes that order the joins, and compile the STRIPS
+        instantiations. The join plans (full, and one per fluent atom for the delta rounds)
+        are made when first needed (many delta plans never are), from these sizes: so a plan
+        does not depend on when it is made."""
         sources = []
         for sch in self.schemas:
             for a in sch.join_atoms:
                 self._rel(a.predicate)
-            sch.joins[None] = self._plan(sch, None)
-            for i, a in enumerate(sch.join_atoms):
-                if a.predicate in self.fluents:
-                    sch.joins[i] = self._plan(sch, i)
+        self._sizes = {p: len(rel.facts) for p, rel in self.relations.items()}
+        for sch in self.schemas:
             if sch.normal.is_simple and all(not e.params and e.condition is None
                                             for e in sch.normal.effects):
                 sources.append(self._emit_source(sch))
         funcs = compile_functions(sources) if sources else {}
         for sch in self.schemas:
             sch.emit = funcs.get(f"emit_{sch.index}")
+
+    def _objects(self, allowed: frozenset | None) -> list[str]:
+        """The objects in ``allowed`` (all when None), in declaration order."""
+        if allowed is None:
+            return self.types.objects
+        return [o for o in self.types.objects if o in allowed]
 
     def _template(self, sch: _Schema, atom: Atom):
         args = []
@@ -347,40 +353,44 @@ class _Grounder:
 
     def _emit_source(self, sch: _Schema) -> str:
         na = sch.normal
-        pos = [self._template(sch, a) for a in na.core_atoms if a.predicate in self.fluents]
-        neg = [self._template(sch, a) for a in na.simple_negatives if a.predicate in self.fluents]
-        sneg = [self._template(sch, a) for a in na.simple_negatives
-                if a.predicate not in self.fluents]
-        add = [self._template(sch, e.atom) for e in na.effects if e.add]
-        dele = [self._template(sch, e.atom) for e in na.effects if not e.add]
+        fl = self.fluents
+        pos = tuple(self._template(sch, a) for a in na.core_atoms if a.predicate in fl)
+        neg = tuple(self._template(sch, a) for a in na.simple_negatives if a.predicate in fl)
+        sneg = tuple(self._template(sch, a) for a in na.simple_negatives if a.predicate not in fl)
+        add = tuple(self._template(sch, e.atom) for e in na.effects if e.add)
+        dele = tuple(self._template(sch, e.atom) for e in na.effects if not e.add)
         sch.templates = (pos, neg, add, dele)
-        return emit_source(f"emit_{sch.index}", pos, neg, sneg, add)
+        return emit_source(f"emit_{sch.index}", pos, neg, sneg, add, len(sch.var_types))
 
     # -- join plans ---------------------------------------------------------------------------
     def _plan(self, sch: _Schema, delta_atom: int | None) -> _Plan:
         """Order the join atoms (the delta atom first, then greedily the most selective one
         connected to what is bound) into steps over a growing partial-binding tuple."""
-        atoms = list(enumerate(sch.join_atoms))
+        # Per atom, once: (position, atom, its variables, per argument its variable or None
+        # for a constant, relation size weight): the greedy order below only scores these.
+        infos = []
+        for i, a in enumerate(sch.join_atoms):
+            size = self._sizes[a.predicate]
+            if a.predicate in self.fluents:
+                size = max(size, 1) * 4  # fluent relations grow; statics do not
+            infos.append((i, a, self._vars_of(sch, a),
+                          tuple(self._var(sch, t) if isinstance(t, Variable) else None
+                                for t in a.args), size))
         bound: set[int] = set()
         order: list[tuple[Atom, bool]] = []
         if delta_atom is not None:
-            order.append((atoms.pop(delta_atom)[1], True))
-            bound.update(self._vars_of(sch, order[0][0]))
-        while atoms:
-            def score(item: tuple[int, Atom]) -> tuple:
-                a = item[1]
-                n_bound = sum(1 for t in a.args if isinstance(t, Constant) or
-                              self._var(sch, t) in bound)
-                free = len(self._vars_of(sch, a) - bound)
-                size = len(self._rel(a.predicate).facts)
-                if a.predicate in self.fluents:
-                    size = max(size, 1) * 4  # fluent relations grow; statics do not
-                return (free > 0, bool(bound) and n_bound == 0, size / (8.0 ** n_bound),
-                        item[0])
-            best = min(atoms, key=score)
-            atoms.remove(best)
+            first = infos.pop(delta_atom)
+            order.append((first[1], True))
+            bound.update(first[2])
+        while infos:
+            def score(info: tuple) -> tuple:
+                n_bound = sum(1 for v in info[3] if v is None or v in bound)
+                return (not info[2] <= bound, bool(bound) and n_bound == 0,
+                        info[4] / (8.0 ** n_bound), info[0])
+            best = min(infos, key=score) if len(infos) > 1 else infos[0]
+            infos.remove(best)
             order.append((best[1], False))
-            bound.update(self._vars_of(sch, best[1]))
+            bound.update(best[2])
         layout: list[int] = []  # partial-binding position -> variable
         where: dict[int, int] = {}  # variable -> partial-binding position
         steps = []
@@ -472,7 +482,9 @@ class _Grounder:
         """Run one join plan breadth-first over partial bindings; emit the new bindings."""
         if sch.never:
             return
-        plan: _Plan = sch.joins[delta_atom]
+        plan = sch.joins.get(delta_atom)
+        if plan is None:
+            plan = sch.joins[delta_atom] = self._plan(sch, delta_atom)
         parts: list[tuple] = [()]
         relations = self.relations
         for st in plan.steps:
@@ -526,7 +538,7 @@ class _Grounder:
                         app(nb)
             parts = nxt
         if plan.unbound:
-            objs = [sch.var_objects[v] for v in plan.unbound]
+            objs = [self._objects(sch.var_types[v]) for v in plan.unbound]
             parts = [part + combo for part in parts for combo in itertools.product(*objs)]
         if plan.final_filters:
             parts = [p for p in parts if _filters_ok(p, plan.final_filters)]
@@ -800,7 +812,8 @@ def _build_task(g: _Grounder) -> Task:
     ops: list[Operator] = []
     if g.strips:  # STRIPS-like: one conjunction whose positive facts were all reached
         used = {id(sch): sch for sch, _ in g.strips}
-        funcs = compile_functions([build_source(f"build_{sch.index}", *sch.templates, eager)
+        funcs = compile_functions([build_source(f"build_{sch.index}", *sch.templates, eager,
+                                                len(sch.var_types))
                                    for sch in used.values()])
         one = bit if eager else index
         for sch, bindings in g.strips:
@@ -875,8 +888,11 @@ def prune_irrelevant(task: Task) -> Task:
                 adds[i] |= c.add
                 dels[i] |= c.delete
     relevant = [False] * len(ops)
-    remaining = range(len(ops))
-    while remaining:  # each pass keeps only the operators not (yet) found relevant
+    # Each pass keeps only the operators not (yet) found relevant. Passes run backwards:
+    # grounding emits operators roughly in forward reachability order, so backwards most
+    # chains of relevance are found in one pass. (The fixpoint is the same in any order.)
+    remaining = range(len(ops) - 1, -1, -1)
+    while remaining:
         rest = []
         for i in remaining:
             if not (adds[i] & need_pos or dels[i] & need_neg):
@@ -899,6 +915,8 @@ def prune_irrelevant(task: Task) -> Task:
 def _renumbered(ops: tuple[Operator, ...], keep: list[bool]) -> tuple[Operator, ...]:
     """The kept operators with indices 0..k-1. Those whose index does not change are shared
     with the input (all of them when nothing is dropped); the others are copies."""
+    if all(keep):
+        return ops
     out = []
     for op, k in zip(ops, keep):
         if not k:

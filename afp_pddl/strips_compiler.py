@@ -53,22 +53,28 @@ def _fact(t: Template) -> str:
     return "(" + ", ".join([repr(pred)] + [_operand(a, v) for v, a in args]) + ",)"
 
 
-def _unpack(templates: list[Template]) -> list[str]:
+def _unpack(templates: tuple[Template, ...], arity: int | None) -> list[str]:
     used = sorted({a for t in templates for v, a in t[1] if v})
     if not used:
         return []
+    if arity is not None and used == list(range(arity)):  # the whole binding: plain unpacking
+        return ["        " + ", ".join(f"v{v}" for v in used) + ", = b"]
     return ["        " + ", ".join(f"v{v}" for v in used) + ", = "
             + ", ".join(f"b[{v}]" for v in used) + ","]
 
 
-def emit_source(name: str, pos: list[Template], neg: list[Template],
-                static_neg: list[Template], add: list[Template]) -> str:
+@lru_cache(maxsize=1024)
+def emit_source(name: str, pos: tuple[Template, ...], neg: tuple[Template, ...],
+                static_neg: tuple[Template, ...], add: tuple[Template, ...],
+                arity: int | None = None) -> str:
     """Python source of ``name(bindings, static, reached, new, out)``: appends to ``out`` the
     bindings whose action can apply (no static negative precondition true, no fluent both
-    required and forbidden) and marks their add effects not in ``reached`` as ``new``."""
+    required and forbidden) and marks their add effects not in ``reached`` as ``new``.
+    ``arity``: the length of every binding, if known (it allows plain unpacking). Memoised
+    (hence tuples, not lists)."""
     out = [f"def {name}(bindings, static, reached, new, out):", "    app = out.append",
            "    for b in bindings:"]
-    out += _unpack(pos + neg + static_neg + add)
+    out += _unpack(pos + neg + static_neg + add, arity)
     for t in static_neg:
         out.append(f"        if {_fact(t)} in static: continue")
     if pos and neg:
@@ -81,45 +87,61 @@ def emit_source(name: str, pos: list[Template], neg: list[Template],
     return "\n".join(out) + "\n"
 
 
-def build_source(name: str, pos: list[Template], neg: list[Template], add: list[Template],
-                 delete: list[Template], masks: bool) -> str:
+@lru_cache(maxsize=1024)
+def build_source(name: str, pos: tuple[Template, ...], neg: tuple[Template, ...],
+                 add: tuple[Template, ...], delete: tuple[Template, ...], masks: bool,
+                 arity: int | None = None) -> str:
     """Python source of ``name(bindings, one, get, ops, Op, name, cost, cost_of)``: appends to
     ``ops`` one operator ``Op`` per binding that has an effect, numbered by its position, with
     cost ``cost`` (``cost_of(binding)`` when None). With ``masks``, ``one`` maps every reached
     fact to its bit and ``get`` is ``one.get``; without, ``one`` maps facts to their indices, and
     the operator gets sorted index tuples instead of bitmasks (``get`` is ``one.get`` then too).
-    Facts never reached (negative preconditions, deletes) are dropped."""
+    Facts never reached (negative preconditions, deletes) are dropped. Each distinct reached
+    fact is looked up once (a delete is usually also a precondition). Memoised."""
     out = [f"def {name}(bindings, one, get, ops, Op, name, cost, cost_of):",
            "    app = ops.append", "    for b in bindings:"]
-    out += _unpack(pos + neg + add + delete)
+    out += _unpack(pos + neg + add + delete, arity)
     out.append("        c = cost if cost is not None else cost_of(b)")
+    known: dict[Template, str] = {}  # templates of reached facts -> local holding bit / index
+    for t in pos + add:
+        if t not in known:
+            known[t] = f"r{len(known)}"
+            out.append(f"        {known[t]} = one[{_fact(t)}]")
 
-    def ored(ts: list[Template], fn: str) -> str:
-        if not ts:
-            return "0"
-        if fn == "one":
-            return " | ".join(f"one[{_fact(t)}]" for t in ts)
-        return "(" + " | ".join(f"get({_fact(t)}, 0)" for t in ts) + ")"
+    def reached(ts: tuple[Template, ...]) -> list[str]:
+        return list(dict.fromkeys(known[t] for t in ts))
 
-    def index_set(ts: list[Template], reached: bool) -> str:
-        if not ts:
-            return "set()"
-        if reached:
-            return "{" + "".join(f"one[{_fact(t)}], " for t in ts) + "}"
-        return ("{i for i in (" + "".join(f"get({_fact(t)}), " for t in ts)
-                + ") if i is not None}")
+    def maybe(ts: tuple[Template, ...]) -> tuple[list[str], list[str]]:
+        """(locals of reached facts, lookups of facts that may not have been reached)"""
+        sure = list(dict.fromkeys(known[t] for t in ts if t in known))
+        unsure = list(dict.fromkeys(_fact(t) for t in ts if t not in known))
+        return sure, unsure
+
     if masks:
-        out.append(f"        pre = {ored(pos, 'one')}")
-        out.append(f"        neg = {ored(neg, 'get')}")
-        out.append(f"        add = {ored(add, 'one')}")
-        out.append(f"        delete = {ored(delete, 'get')} & ~add")
+        def ored(ts: tuple[Template, ...]) -> str:
+            sure, unsure = maybe(ts)
+            terms = sure + [f"get({f}, 0)" for f in unsure]
+            return "(" + " | ".join(terms) + ")" if terms else "0"
+        out.append(f"        pre = {' | '.join(reached(pos)) or '0'}")
+        out.append(f"        neg = {ored(neg)}")
+        out.append(f"        add = {' | '.join(reached(add)) or '0'}")
+        out.append(f"        delete = {ored(delete)} & ~add")
         out.append("        if not (add & ~pre) and not (delete & ~neg): continue")
         out.append("        app(Op(len(ops), name, b, pre, neg, add, delete, (), c))")
     else:
-        out.append(f"        pre = {index_set(pos, True)}")
-        out.append(f"        neg = {index_set(neg, False)}")
-        out.append(f"        add = {index_set(add, True)}")
-        out.append(f"        delete = {index_set(delete, False)} - add")
+        def index_set(ts: tuple[Template, ...]) -> str:
+            sure, unsure = maybe(ts)
+            parts = []
+            if sure:
+                parts.append("{" + "".join(x + ", " for x in sure) + "}")
+            if unsure:
+                parts.append("{i for i in (" + "".join(f"get({f}), " for f in unsure)
+                             + ") if i is not None}")
+            return " | ".join(parts) if parts else "set()"
+        out.append(f"        pre = {index_set(pos)}")
+        out.append(f"        neg = {index_set(neg)}")
+        out.append(f"        add = {index_set(add)}")
+        out.append(f"        delete = ({index_set(delete)}) - add")
         out.append("        if add <= pre and delete <= neg: continue")
         out.append("        app(Op(len(ops), name, b, None, None, None, None, (), c, "
                    "tuple(sorted(pre)), tuple(sorted(neg)), tuple(sorted(add)), "
