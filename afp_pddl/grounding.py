@@ -43,6 +43,7 @@ import logging
 import time
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
+from functools import lru_cache
 from operator import itemgetter
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
@@ -157,10 +158,11 @@ class _Step:
     key_sources: tuple[tuple[bool, object], ...]  # (from_partial, partial position | constant)
     extract: tuple[int, ...]  # atom argument positions appended to the partial binding
     repeats: tuple[tuple[int, int], ...]  # (argument position, partial position) must agree
-    checks: tuple[tuple[int, frozenset], ...]  # (partial position, allowed objects)
+    checks: tuple[tuple[int, int], ...]  # (partial position, variable: its type's objects)
     filters: tuple[tuple[object, object, bool, bool, bool], ...]
-    index_filters: tuple[tuple[int, frozenset], ...] = ()
-    """Type checks done by the relation index itself (non-delta steps) instead of ``checks``."""
+    index_filters: tuple[tuple[int, int], ...] = ()
+    """Type checks done by the relation index itself (non-delta steps) instead of ``checks``:
+    (argument position, variable whose type's objects are allowed there)."""
 
 
 @dataclass(slots=True)
@@ -192,14 +194,78 @@ def _filters_ok(nb: tuple, filters) -> bool:
     return True
 
 
-def _accept(nb: tuple, args: tuple, st: _Step) -> bool:
+def _accept(nb: tuple, args: tuple, st: _Step, checks: tuple) -> bool:
     for pos, i in st.repeats:
         if args[pos] != nb[i]:
             return False
-    for i, allowed in st.checks:
+    for i, allowed in checks:
         if nb[i] not in allowed:
             return False
     return not st.filters or _filters_ok(nb, st.filters)
+
+
+@lru_cache(maxsize=4096)
+def _plan_steps(shape: tuple, order: tuple[int, ...], delta_first: bool) -> _Plan:
+    """The steps joining the atoms of ``shape`` (see `_Grounder._shape`) in ``order`` (the
+    first one matched against the delta facts if ``delta_first``) over a growing partial
+    binding. Type checks name variables (resolved to object sets per problem by `_join`), so
+    the plan holds plain values only and is shared by every problem of a domain."""
+    atoms, _fluent, typed, fits, eqs, n_vars = shape
+    layout: list[int] = []  # partial-binding position -> variable
+    where: dict[int, int] = {}  # variable -> partial-binding position
+    steps = []
+    pending = list(eqs)
+    for k, ai in enumerate(order):
+        is_delta = delta_first and k == 0
+        pred, args = atoms[ai]
+        key_pos, key_src, extract, repeats = [], [], [], []
+        newly: list[int] = []
+        for pos, (is_var, v) in enumerate(args):
+            if not is_var:
+                key_pos.append(pos)
+                key_src.append((False, v))
+            elif v in where:
+                key_pos.append(pos)
+                key_src.append((True, where[v]))
+            elif v in newly:
+                repeats.append((pos, len(layout) + newly.index(v)))
+            else:
+                newly.append(v)
+                extract.append(pos)
+        for v in newly:
+            where[v] = len(layout)
+            layout.append(v)
+        checks = []
+        index_filters = []
+        for pos, v in zip(extract, newly):
+            if not typed[v] or (ai, pos) in fits:
+                continue  # untyped, or every static tuple already fits the variable's type
+            if is_delta:
+                checks.append((where[v], v))
+            else:
+                index_filters.append((pos, v))
+        filters, pending = _ready_filters(pending, where)
+        steps.append(_Step(pred, is_delta, tuple(key_pos), tuple(key_src), tuple(extract),
+                           tuple(repeats), tuple(checks), filters, tuple(index_filters)))
+    unbound = [v for v in range(n_vars) if v not in where]
+    for v in unbound:
+        where[v] = len(layout)
+        layout.append(v)
+    final, _ = _ready_filters(pending, where)
+    return _Plan(steps, unbound, final, tuple(where[v] for v in range(n_vars)))
+
+
+def _ready_filters(filters: list, where: dict[int, int]) -> tuple[tuple, list]:
+    """Split (in)equalities (((is_var, var | constant), (is_var, ...), equal)) into those
+    decidable with the variables in ``where`` (as (left, right, equal, left_is_var,
+    right_is_var) over partial positions) and the rest."""
+    ready, rest = [], []
+    for (lv, li), (rv, ri), equal in filters:
+        if (not lv or li in where) and (not rv or ri in where):
+            ready.append((where[li] if lv else li, where[ri] if rv else ri, equal, lv, rv))
+        else:
+            rest.append(((lv, li), (rv, ri), equal))
+    return tuple(ready), rest
 
 
 # ----------------------------------------------------------------------------- schemas
@@ -227,6 +293,9 @@ class _Schema:
     never: bool = False
     """True when a static ground precondition atom is false: no ground action at all."""
     atom_vars: dict[int, tuple[frozenset, Atom]] = field(default_factory=dict)
+    shape: tuple | None = None
+    """What its join plans depend on besides the atom order (see `_Grounder._shape`)."""
+    atom_info: tuple = ()
 
 
 @dataclass(eq=False, slots=True)
@@ -365,78 +434,62 @@ class _Grounder:
     # -- join plans ---------------------------------------------------------------------------
     def _plan(self, sch: _Schema, delta_atom: int | None) -> _Plan:
         """Order the join atoms (the delta atom first, then greedily the most selective one
-        connected to what is bound) into steps over a growing partial-binding tuple."""
-        # Per atom, once: (position, atom, its variables, per argument its variable or None
-        # for a constant, relation size weight): the greedy order below only scores these.
-        infos = []
-        for i, a in enumerate(sch.join_atoms):
-            size = self._sizes[a.predicate]
-            if a.predicate in self.fluents:
-                size = max(size, 1) * 4  # fluent relations grow; statics do not
-            infos.append((i, a, self._vars_of(sch, a),
-                          tuple(self._var(sch, t) if isinstance(t, Variable) else None
-                                for t in a.args), size))
+        connected to what is bound), then lay them out as steps (`_plan_steps`, memoised:
+        the steps depend only on the schema's shape and that order, not on the problem)."""
+        shape = self._shape(sch)
         bound: set[int] = set()
-        order: list[tuple[Atom, bool]] = []
+        infos = list(sch.atom_info)
+        order: list[int] = []
         if delta_atom is not None:
             first = infos.pop(delta_atom)
-            order.append((first[1], True))
-            bound.update(first[2])
+            order.append(first[0])
+            bound.update(first[1])
         while infos:
             def score(info: tuple) -> tuple:
-                n_bound = sum(1 for v in info[3] if v is None or v in bound)
-                return (not info[2] <= bound, bool(bound) and n_bound == 0,
-                        info[4] / (8.0 ** n_bound), info[0])
+                n_bound = sum(1 for v in info[2] if v is None or v in bound)
+                return (not info[1] <= bound, bool(bound) and n_bound == 0,
+                        info[3] / (8.0 ** n_bound), info[0])
             best = min(infos, key=score) if len(infos) > 1 else infos[0]
             infos.remove(best)
-            order.append((best[1], False))
-            bound.update(best[2])
-        layout: list[int] = []  # partial-binding position -> variable
-        where: dict[int, int] = {}  # variable -> partial-binding position
-        steps = []
-        pending = list(sch.normal.equalities)
-        for atom, is_delta in order:
-            key_pos, key_src, extract, repeats = [], [], [], []
-            newly: list[int] = []
-            for pos, t in enumerate(atom.args):
-                if isinstance(t, Constant):
-                    key_pos.append(pos)
-                    key_src.append((False, t.name))
-                    continue
-                v = self._var(sch, t)
-                if v in where:
-                    key_pos.append(pos)
-                    key_src.append((True, where[v]))
-                elif v in newly:
-                    repeats.append((pos, len(layout) + newly.index(v)))
-                else:
-                    newly.append(v)
-                    extract.append(pos)
-            for v in newly:
-                where[v] = len(layout)
-                layout.append(v)
-            checks = []
-            index_filters = []
-            for pos, v in zip(extract, newly):
-                allowed = sch.var_types[v]
-                if allowed is None:
-                    continue
-                if atom.predicate not in self.fluents and self._fits(atom, pos, allowed):
-                    continue  # every static tuple already fits the variable's type
-                if is_delta:
-                    checks.append((where[v], allowed))
-                else:
-                    index_filters.append((pos, allowed))
-            filters, pending = self._ready_filters(sch, pending, where)
-            steps.append(_Step(atom.predicate, is_delta, tuple(key_pos), tuple(key_src),
-                               tuple(extract), tuple(repeats), tuple(checks), filters,
-                               tuple(index_filters)))
-        unbound = [v for v in range(len(sch.var_types)) if v not in where]
-        for v in unbound:
-            where[v] = len(layout)
-            layout.append(v)
-        final, _ = self._ready_filters(sch, pending, where)
-        return _Plan(steps, unbound, final, tuple(where[v] for v in range(len(sch.var_types))))
+            order.append(best[0])
+            bound.update(best[1])
+        return _plan_steps(shape, tuple(order), delta_atom is not None)
+
+    def _shape(self, sch: _Schema) -> tuple:
+        """What the steps of a join plan of ``sch`` depend on besides the atom order, as plain
+        values: per join atom its predicate and arguments ((True, variable) | (False,
+        constant)) and whether it is fluent; per variable whether its type restricts it; the
+        (atom, argument position) pairs of static atoms whose tuples all have the type of the
+        variable there (no check needed); the (in)equalities; the number of variables. Also
+        fills ``sch.atom_info`` for ordering: (atom, its variables, per argument its variable
+        or None, relation size weight)."""
+        if sch.shape is not None:
+            return sch.shape
+        atoms = tuple(self._template(sch, a) for a in sch.join_atoms)
+        fluent = tuple(a.predicate in self.fluents for a in sch.join_atoms)
+        vt = sch.var_types
+        fits = []
+        info = []
+        for ai, (a, (pred, args)) in enumerate(zip(sch.join_atoms, atoms)):
+            size = self._sizes[pred]
+            if fluent[ai]:
+                size = max(size, 1) * 4  # fluent relations grow; statics do not
+            info.append((ai, frozenset(x for v, x in args if v),
+                         tuple(x if v else None for v, x in args), size))
+            if fluent[ai]:
+                continue
+            for pos, (is_var, v) in enumerate(args):
+                if is_var and vt[v] is not None and self._fits(a, pos, vt[v]):
+                    fits.append((ai, pos))
+        eqs = tuple((self._term(sch, left), self._term(sch, right), equal)
+                    for left, right, equal in sch.normal.equalities)
+        sch.atom_info = tuple(info)
+        sch.shape = (atoms, fluent, tuple(t is not None for t in vt), frozenset(fits), eqs,
+                     len(vt))
+        return sch.shape
+
+    def _term(self, sch: _Schema, t) -> tuple[bool, object]:
+        return (True, self._var(sch, t)) if isinstance(t, Variable) else (False, t.name)
 
     def _fits(self, atom: Atom, pos: int, allowed: frozenset) -> bool:
         """True if every object at argument ``pos`` of the static ``atom``'s tuples is in
@@ -463,21 +516,6 @@ class _Grounder:
             raise PDDLError(f"free variable '{t.name}' in the precondition of action "
                             f"'{sch.normal.name}'", t.loc) from None
 
-    def _ready_filters(self, sch: _Schema, filters, where: dict[int, int]):
-        """Split (in)equalities into those decidable with the variables in ``where`` (as
-        (left, right, equal, left_is_var, right_is_var) over partial positions) and the rest."""
-        ready, rest = [], []
-        for left, right, equal in filters:
-            lv = isinstance(left, Variable)
-            rv = isinstance(right, Variable)
-            li = self._var(sch, left) if lv else left.name
-            ri = self._var(sch, right) if rv else right.name
-            if (not lv or li in where) and (not rv or ri in where):
-                ready.append((where[li] if lv else li, where[ri] if rv else ri, equal, lv, rv))
-            else:
-                rest.append((left, right, equal))
-        return tuple(ready), rest
-
     def _join(self, sch: _Schema, delta_atom: int | None, delta: dict[str, list]) -> None:
         """Run one join plan breadth-first over partial bindings; emit the new bindings."""
         if sch.never:
@@ -487,6 +525,7 @@ class _Grounder:
             plan = sch.joins[delta_atom] = self._plan(sch, delta_atom)
         parts: list[tuple] = [()]
         relations = self.relations
+        vt = sch.var_types
         for st in plan.steps:
             if not parts:
                 return
@@ -499,6 +538,8 @@ class _Grounder:
             elif n_ex > 1:
                 getter = itemgetter(*ex)
             plain = not (st.repeats or st.checks or st.filters)
+            checks = tuple((i, vt[v]) for i, v in st.checks) if st.checks else ()
+            ifilters = tuple((p, vt[v]) for p, v in st.index_filters) if st.index_filters else ()
             if st.delta:
                 cands = delta.get(st.predicate, ())
                 if st.key_positions:
@@ -506,11 +547,11 @@ class _Grounder:
                     cands = [a for a in cands if tuple(a[q] for q in st.key_positions) == want]
                 lookup = None
             elif st.key_positions:
-                idx = relations[st.predicate].index(st.key_positions, st.index_filters)
+                idx = relations[st.predicate].index(st.key_positions, ifilters)
                 lookup = _key_function(st.key_sources)
-            elif st.index_filters:
+            elif ifilters:
                 cands = [a for lst in relations[st.predicate].index(
-                    (0,), st.index_filters).values() for a in lst]
+                    (0,), ifilters).values() for a in lst]
                 lookup = None
             else:
                 cands = relations[st.predicate].facts
@@ -534,7 +575,7 @@ class _Grounder:
                     continue
                 for a in cands:
                     nb = part + ((a[p0],) if n_ex == 1 else getter(a) if n_ex else ())
-                    if _accept(nb, a, st):
+                    if _accept(nb, a, st, checks):
                         app(nb)
             parts = nxt
         if plan.unbound:
