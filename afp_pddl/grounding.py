@@ -51,7 +51,6 @@ from afp_pddl.normalize import (
     NormalAction,
     TypeTable,
     cost_value,
-    fluent_predicates,
     function_values,
     normalize_action,
     term_value,
@@ -121,6 +120,8 @@ class _Relation:
             return False
         self.members.add(args)
         self.facts.append(args)
+        if not self.indexes:
+            return True
         for index, positions, filters in self.indexes.values():
             if filters and not all(args[p] in allowed for p, allowed in filters):
                 continue
@@ -318,7 +319,9 @@ class _Grounder:
         self.domain = domain
         self.problem = problem
         self.types = TypeTable(domain, problem)
-        self.fluents = fluent_predicates(domain)
+        normals = [normalize_action(a) for a in domain.actions]
+        # the predicates some effect changes (as `fluent_predicates`, from the normal forms)
+        self.fluents = {e.atom.predicate for na in normals for e in na.effects}
         self.use_costs = uses_action_costs(problem)
         self.values = function_values(problem)
         self.relations: dict[str, _Relation] = {}
@@ -333,16 +336,16 @@ class _Grounder:
         self._fits_memo: dict[tuple, tuple[bool, frozenset]] = {}
         self._sizes: dict[str, int] = {}
         """Relation sizes when the joins are first planned (see `_prepare`)."""
+        fluents = self.fluents
         for item in problem.init:
             if isinstance(item, Atom):
-                fact = (item.predicate,) + tuple(t.name for t in item.args)
-                self._rel(item.predicate).add(fact[1:])
-                if item.predicate in self.fluents:
-                    self.reached.add(fact)
+                args = tuple([t.name for t in item.args])
+                self._rel(item.predicate).add(args)
+                if item.predicate in fluents:
+                    self.reached.add((item.predicate,) + args)
                 else:
-                    self.static.add(fact)
-        self.schemas = [self._schema(i, normalize_action(a)) for i, a in
-                        enumerate(domain.actions)]
+                    self.static.add((item.predicate,) + args)
+        self.schemas = [self._schema(i, na) for i, na in enumerate(normals)]
         self.stats.schemas = len(self.schemas)
         self._prepare()
 
@@ -545,6 +548,12 @@ class _Grounder:
                 if st.key_positions:
                     want = tuple(src for _, src in st.key_sources)
                     cands = [a for a in cands if tuple(a[q] for q in st.key_positions) == want]
+                if checks:  # the delta step comes first: partial position i is argument ex[i]
+                    for i, allowed in checks:
+                        q = ex[i]
+                        cands = [a for a in cands if a[q] in allowed]
+                    checks = ()
+                    plain = not (st.repeats or st.filters)
                 lookup = None
             elif st.key_positions:
                 idx = relations[st.predicate].index(st.key_positions, ifilters)
