@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from operator import itemgetter
 
+from afp_pddl import strips_compiler
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
 from afp_pddl.normalize import (
     NormalAction,
@@ -567,6 +568,12 @@ class _Grounder:
                 lookup = None
             if lookup is None and not cands:
                 return  # nothing matches this atom (e.g. a nullary fact not reached yet)
+            if plain and lookup is None:  # the same candidates for every partial: a product
+                if n_ex == 0:
+                    continue  # a ground atom that holds: every partial goes on
+                ext = [(a[p0],) for a in cands] if n_ex == 1 else list(map(getter, cands))
+                parts = [part + e for part in parts for e in ext]
+                continue
             for part in parts:
                 if lookup is not None:
                     cands = idx.get(lookup(part))
@@ -1046,4 +1053,11 @@ def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None
     return task
 
 
-__all__ = ["MAX_DNF", "GroundingStats", "ground"]
+def clear_caches() -> None:
+    """Forget the join plans and compiled instantiation code memoised across problems (they
+    depend only on a domain's schemas; a benchmark of cold starts calls this)."""
+    _plan_steps.cache_clear()
+    strips_compiler.clear_caches()
+
+
+__all__ = ["MAX_DNF", "GroundingStats", "clear_caches", "ground"]

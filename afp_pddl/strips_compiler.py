@@ -161,3 +161,10 @@ def _compiled(sources: tuple[str, ...], filename: str) -> tuple[tuple[str, Calla
     namespace: dict[str, object] = {}
     exec(compile("\n".join(sources), filename, "exec"), namespace)  # noqa: S102 - see docstring
     return tuple((k, v) for k, v in namespace.items() if callable(v))
+
+
+def clear_caches() -> None:
+    """Forget the memoised sources and compiled functions."""
+    _compiled.cache_clear()
+    emit_source.cache_clear()
+    build_source.cache_clear()
