@@ -1,6 +1,6 @@
 """Parse + ground time per problem of the PDDL corpus, ours beside pyperplan's, in one run.
 
-    python bench/pddl.py [--corpus /work/shared/pddl] [--repeat 5] [--large]
+    python bench/pddl.py [--corpus /work/shared/pddl] [--repeat 5] [--large] [--cold]
 
 For every problem: our parse time (lexer, parser, semantic checks) and grounding time
 (relaxed reachability to the compact task, then relevance pruning), pyperplan 2.1's parse and
@@ -11,6 +11,9 @@ run after a `gc.collect()` and with the collector off, as `timeit` does.
 ``--large`` adds generated instances (bench/gen_large.py) with ~100k ground actions (ours
 only: pyperplan is timed on the smallest of them when ``--large-pyperplan`` is given).
 Pyperplan cannot read ADL, action costs or quantified preconditions: those rows show "-".
+Our grounder memoises, per domain, its join plans and compiled instantiation code (they depend
+only on the action schemas), so after the first run of a domain those are reused; ``--cold``
+clears them before each of our runs (`afp_pddl.grounding.clear_caches`), timing first runs.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from pathlib import Path
 _HERE = Path(__file__).resolve().parent
 sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
 
-from afp_pddl.grounding import ground, prune_irrelevant
+from afp_pddl.grounding import clear_caches, ground, prune_irrelevant
 from afp_pddl.pddl import load
 
 CORPUS = Path("/work/shared/pddl")
@@ -50,9 +53,12 @@ def corpus_pairs(root: Path) -> list[tuple[str, Path, Path]]:
     return pairs
 
 
-def time_ours(dom: Path, prob: Path) -> tuple[float, float, str]:
+def time_ours(dom: Path, prob: Path, cold: bool = False) -> tuple[float, float, str]:
     """Parse+check time, ground+relevance time (pyperplan's grounding also prunes irrelevant
-    operators), and the operator counts "reachable/relevant"."""
+    operators), and the operator counts "reachable/relevant". ``cold``: forget what earlier
+    runs memoised first."""
+    if cold:
+        clear_caches()
     t0 = time.perf_counter()
     domain, problem = load(dom, prob)
     t1 = time.perf_counter()
@@ -108,6 +114,8 @@ def main() -> int:
     ap.add_argument("--corpus", type=Path, default=CORPUS)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--large", action="store_true", help="add generated ~100k-action instances")
+    ap.add_argument("--cold", action="store_true",
+                    help="clear our memoised plans and compiled code before each of our runs")
     ap.add_argument("--large-pyperplan", action="store_true",
                     help="also time pyperplan on the generated instances (slow)")
     args = ap.parse_args()
@@ -134,7 +142,7 @@ def main() -> int:
         reps = 1 if large else args.repeat
         ours, theirs = [], []
         for _ in range(reps):
-            ours.append(timed(time_ours, dom, prob))
+            ours.append(timed(time_ours, dom, prob, args.cold))
             if not large or args.large_pyperplan:
                 r = timed(time_pyperplan, dom, prob)
                 if r is not None:
