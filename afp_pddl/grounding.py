@@ -605,11 +605,17 @@ class _Grounder:
                 parts = [(part[perm[0]],) for part in parts]
             else:
                 parts = list(map(itemgetter(*perm), parts))
-        seen = sch.seen
-        found = [b for b in parts if b not in seen]
-        if len(found) > 1:
-            found = list(dict.fromkeys(found))  # one binding may come from several partials
-        seen.update(found)
+        if delta_atom is None:
+            # The first round's full join (once per schema) matches initial facts only; every
+            # later binding instantiates some atom to a fact new in its round, so it differs
+            # from all of these: they need not be remembered.
+            found = parts if len(parts) <= 1 else list(dict.fromkeys(parts))
+        else:
+            seen = sch.seen
+            found = [b for b in parts if b not in seen]
+            if len(found) > 1:
+                found = list(dict.fromkeys(found))  # one binding may come from several partials
+            seen.update(found)
         if found:
             self._emit(sch, found)
 
