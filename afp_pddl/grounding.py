@@ -11,8 +11,13 @@ Pipeline (each step in its own function):
    time, most selective first and connected to what is already bound, breadth-first over
    partial bindings, through hash indexes on the bound argument positions that keep only tuples
    of the right types; so no product over all objects is ever built (parameters that occur in
-   no core atom are enumerated over their type last). STRIPS-like schemas are instantiated by
-   small compiled functions (`afp_pddl.strips_compiler`); for the others each ground
+   no core atom are enumerated over their type last). Join plans are made when first needed,
+   from the relation sizes at the start; their steps depend only on the schema's shape and the
+   atom order, and are memoised across problems (`clear_caches` forgets them). STRIPS-like
+   schemas are instantiated by small compiled functions that loop over a batch of bindings
+   (`afp_pddl.strips_compiler`, also memoised): during the fixpoint they only mark the add
+   effects reached, and `_build_task` has a second one per schema build the operators' masks
+   straight from the fact tuples. For the other schemas each ground
    candidate's full precondition (negations, `or`, `imply`, quantifiers expanded over typed
    objects, static atoms and equalities evaluated) becomes a DNF over fluent literals. A
    candidate is *enabled* once one disjunct's positive atoms are reached (negative literals
@@ -28,7 +33,7 @@ Pipeline (each step in its own function):
 
 Not done (Fast Downward does both, hence its smaller counts on blocks, depot, logistics,
 rovers): removing operators whose preconditions are mutex by invariant synthesis, and removing
-operators irrelevant to the goal.
+operators irrelevant to the goal (`prune_irrelevant` does that, on request).
 
 Disjunctions are handled by splitting into several operators (DNF; an error past `MAX_DNF`
 disjuncts), conditional effects are kept as `CondEffect`s (a disjunctive effect condition gives
