@@ -45,7 +45,7 @@ from geometry.grasps import (
     invert,
     pose_matrix,
 )
-from geometry.motion import DEFAULT_BUDGET, cartesian_path, plan_motion
+from geometry.motion import CHECKS_PER_SECOND, DEFAULT_BUDGET, cartesian_path, plan_motion
 from geometry.robot import MAX_GRASP_WIDTH
 from geometry.scene import Pose
 from geometry.world import Collision, World
@@ -202,7 +202,7 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
         m = plan_motion(world, q_start, q_pre, seed=seed + 7919 * n_motion,
                         budget=budget - plan_time, planner=planner)
         n_motion += 1
-        plan_time += m.time
+        plan_time += m.n_checks / CHECKS_PER_SECOND
         if not m.ok:
             what = f": {m.collision}" if m.collision is not None else ""
             fail.note("no_path", f"transit to the pre-grasp of {box}: {m.status}{what}",
@@ -289,7 +289,7 @@ def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, 
         m = plan_motion(world, q_start, descend[0], seed=seed + 7919 * n_motion,
                         budget=budget - plan_time, planner=planner)
         n_motion += 1
-        plan_time += m.time
+        plan_time += m.n_checks / CHECKS_PER_SECOND
         if not m.ok:
             what = f": {m.collision}" if m.collision is not None else ""
             fail.note("no_path", f"transfer of {box}: {m.status}{what}", m.collision)

@@ -5,7 +5,7 @@ planner call), then straight lines through the home configuration or through "li
 of the two ends (shoulder back, elbow bent: the hand rises), then OMPL (PyPI `ompl` 2.x) over a 7-D RealVectorStateSpace bounded by the Panda's
 joint limits, with the World's collision query as validity checker. The planner is chosen by name
 (`PLANNERS`: RRTConnect by default, RRT, PRM, KPIECE1, BKPIECE1, RRTstar), runs for at most
-`budget` seconds, and is seeded before every solve (`ompl.util.RNG.setSeed`) so the same seed
+`budget` seconds' worth of validity checks (`CHECKS_PER_SECOND`, so not the clock), and is seeded before every solve (`ompl.util.RNG.setSeed`) so the same seed
 gives the same path, in one process and across processes. The result is shortcut-simplified
 (`shortcut`: greedy, deterministic and much cheaper than OMPL's) and re-checked.
 
@@ -66,6 +66,13 @@ CART_STEP = 0.01
 MAX_JOINT_JUMP = 0.25
 """Largest joint change (rad) allowed between IK solutions 1 cm apart (continuity)."""
 DEFAULT_BUDGET = 0.25
+CHECKS_PER_SECOND = 40_000
+"""How a time budget is spent: as validity checks, at a nominal 25 us each (the measured median
+of a collision check in a 4-surface, 10-box scene). Counting checks instead of reading the clock
+makes a planner's answer independent of machine load: the same seed gives the same path, and
+the same `no_path`, on a busy laptop, in CI, or in a Ray worker. A wall-clock cap of
+`WALL_CAP` times the budget still bounds a pathologically slow machine."""
+WALL_CAP = 20.0
 VIA_POINTS = (HOME_Q,)
 """Tried as a two-segment path (q_start -> via -> q_goal) before calling OMPL."""
 LIFTS = ((0.3, 0.3), (0.5, 0.3))
@@ -317,8 +324,8 @@ def _ompl_seed(seed: int) -> int:
     return int((int(seed) * 2654435761 + 12345) % (2**31 - 1)) + 1
 
 
-def _solve_ompl(world: World, q_start, q_goal, seed: int, budget: float, planner: str,
-                simplify: bool, step: float) -> list[np.ndarray] | None:
+def _solve_ompl(world: World, q_start, q_goal, seed: int, max_checks: int, planner: str,
+                simplify: bool, step: float, deadline: float) -> list[np.ndarray] | None:
     space = ob.RealVectorStateSpace(7)
     bounds = ob.RealVectorBounds(7)
     for i in range(7):
@@ -354,7 +361,10 @@ def _solve_ompl(world: World, q_start, q_goal, seed: int, budget: float, planner
                          f"{', '.join(PLANNERS)}") from None
     ss.setPlanner(cls(si))
     ou.RNG.setSeed(_ompl_seed(seed))
-    status = ss.solve(float(budget))
+    n_start = world.n_checks
+    ptc = ob.PlannerTerminationCondition(
+        lambda: world.n_checks - n_start >= max_checks or time.perf_counter() > deadline)
+    status = ss.solve(ptc)
     if not (bool(status) and ss.haveExactSolutionPath()):
         return None
     path = ss.getSolutionPath()
@@ -387,12 +397,15 @@ def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
                                     world.n_checks - n0)
     calls = 0
     c = None
+    max_checks = int(budget * CHECKS_PER_SECOND)
+    deadline = t0 + WALL_CAP * budget
     for step in (PLAN_STEP, MAX_STEP):
-        left = budget - (time.perf_counter() - t0)
-        if left <= 0.0:
+        left = max_checks - (world.n_checks - n0)
+        if left <= 0:
             break
         calls += 1
-        path = _solve_ompl(world, q_start, q_goal, seed, left, planner, simplify, step)
+        path = _solve_ompl(world, q_start, q_goal, seed, left, planner, simplify, step,
+                           deadline)
         if path is None:
             return MotionResult(None, "timeout", None, time.perf_counter() - t0,
                                 world.n_checks - n0, calls)

@@ -1,4 +1,4 @@
-"""The shared PDDL corpus (/work/shared/pddl) as test data: problems, their domain files, and
+"""The shared PDDL corpus (shared/pddl beside the repository) as test data: problems, their domain files, and
 the optimal costs and Fast Downward counts that INDEX.md lists (parsed from INDEX.md itself)."""
 
 from __future__ import annotations
@@ -8,7 +8,16 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-CORPUS = Path(os.environ.get("AFP_PDDL_CORPUS", "/work/shared/pddl"))
+def _corpus() -> Path:
+    """$AFP_PDDL_CORPUS, else shared/pddl beside the checkout (as CI lays it out), else the
+    workplace's /work/shared/pddl."""
+    if os.environ.get("AFP_PDDL_CORPUS"):
+        return Path(os.environ["AFP_PDDL_CORPUS"])
+    beside = Path(__file__).resolve().parents[2] / "shared" / "pddl"
+    return beside if beside.is_dir() else Path("/work/shared/pddl")
+
+
+CORPUS = _corpus()
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from afp_pddl.pddl.ast import (
     Variable,
 )
 
-CORPUS = Path("/work/shared/pddl")
+from pddl_corpus import CORPUS  # noqa: E402  (shared/pddl beside the checkout)
 
 DOMAINS = sorted(p for p in CORPUS.glob("*/*.pddl") if "domain" in p.name)
 PROBLEMS = sorted(p for p in CORPUS.glob("*/*.pddl") if "domain" not in p.name)

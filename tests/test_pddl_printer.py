@@ -122,7 +122,7 @@ def test_problem_built_by_code_prints_valid_pddl():
 
 # ----------------------------------------------------------------------------- cross-check: VAL
 
-CORPUS = Path("/work/shared/pddl")
+from pddl_corpus import CORPUS  # noqa: E402  (shared/pddl beside the checkout)
 PROBLEMS = sorted(p for p in CORPUS.glob("*/*.pddl") if "domain" not in p.name)
 
 
