@@ -21,9 +21,7 @@ import numpy as np
 from geometry.encoding import CHANNEL_NAMES
 from geometry.scene import Scene, Surface
 
-# The home configuration of the Panda's seven arm joints (rad), shown when no q is given.
-HOME_Q = (0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785)
-PANDA_URDF = "franka_panda/panda.urdf"
+from geometry.robot import HOME_Q, URDF as PANDA_URDF  # the pose shown when no q is given
 _FINGER_JOINTS = (9, 10)
 _FINGER_OPEN = 0.04
 _SHELF_COLOR = (0.78, 0.74, 0.66, 1.0)  # shelves drawn lighter than the table unless coloured
