@@ -24,7 +24,7 @@ from pathlib import Path
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl.ast import Action, Domain
 from geometry.grasp_types import ActionKind, GraspType
-from geometry.scene_file import _compose, _Node, _Reader
+from geometry.scene_file import LocatedNode, LocatedReader, compose_located
 
 
 @dataclass(frozen=True)
@@ -108,8 +108,8 @@ def load_binding(path: str | Path, domain: Domain) -> Binding:
 
 
 def binding_from_text(text: str, domain: Domain, source: str | None = None) -> Binding:
-    root = _compose(text, source)
-    r = _Reader(source)
+    root = compose_located(text, source)
+    r = LocatedReader(source)
     if root is None:
         raise InputError("empty bridge file; expected the keys actions, located, holding, grasps",
                          Location(source, 1, 1))
@@ -153,7 +153,7 @@ def binding_from_text(text: str, domain: Domain, source: str | None = None) -> B
     return Binding(actions, located, holding, grasps, source)
 
 
-def _param_index(r: _Reader, schema: Action, node: _Node, path: str) -> int:
+def _param_index(r: LocatedReader, schema: Action, node: LocatedNode, path: str) -> int:
     name = r.name(node, path).lower()
     names = [p.name for p in schema.params]
     if not name.startswith("?"):
@@ -164,7 +164,7 @@ def _param_index(r: _Reader, schema: Action, node: _Node, path: str) -> int:
     return names.index(name)
 
 
-def _predicate(r: _Reader, node: _Node, path: str, roles: tuple[str, str],
+def _predicate(r: LocatedReader, node: LocatedNode, path: str, roles: tuple[str, str],
                predicates: dict) -> PredicateBinding:
     entries = r.mapping(node, path, allowed=("predicate", *roles),
                         required=("predicate", *roles))

@@ -27,8 +27,8 @@ Graspability (a side wider than the gripper) is not checked here: that is the gr
 Public API: `load_scene(path)`, `scene_from_text(text, source=None)`, `scene_from_dict(data,
 source=None)`, `save_scene(scene, path)` (a round trip gives an equal scene), `scene_to_text(
 scene)`, `validate_placements(scene) -> list[PlacementProblem]`, `color_label(rgba)`.
-The located-YAML reader below (`_compose`, `_Node`, `_Reader`) also reads `bridge.yaml` files
-(`afp_pddl.binding`), so its behaviour is shared: keep it stable.
+The located-YAML reader below (`compose_located`, `LocatedNode`, `LocatedReader`: public) also
+reads `bridge.yaml` files (`afp_pddl.binding`), so its behaviour is shared: keep it stable.
 """
 
 from __future__ import annotations
@@ -60,11 +60,11 @@ _SECTIONS = ("table", "surfaces", "boxes", "poses", "placements")
 
 
 @dataclass(frozen=True)
-class _Node:
+class LocatedNode:
     """A YAML value and where it was written (line/col 1-based; None for data built in code).
 
-    `value` is a dict of name -> (_Node of the key, _Node of the value) for a mapping, a list of
-    _Node for a sequence, or a plain scalar.
+    `value` is a dict of name -> (LocatedNode of the key, LocatedNode of the value) for a mapping,
+    a list of LocatedNode for a sequence, or a plain scalar.
     """
 
     value: Any
@@ -77,7 +77,7 @@ def _mark(node: yaml.Node) -> tuple[int, int]:
     return node.start_mark.line + 1, node.start_mark.column + 1
 
 
-def _compose(text: str, source: str | None) -> _Node | None:
+def compose_located(text: str, source: str | None) -> LocatedNode | None:
     loader = yaml.SafeLoader(text)
     try:
         root = loader.get_single_node()
@@ -92,13 +92,13 @@ def _compose(text: str, source: str | None) -> _Node | None:
         loader.dispose()
 
 
-def _from_yaml(loader: yaml.SafeLoader, node: yaml.Node, source: str | None) -> _Node:
+def _from_yaml(loader: yaml.SafeLoader, node: yaml.Node, source: str | None) -> LocatedNode:
     line, col = _mark(node)
     if isinstance(node, yaml.MappingNode):
         own = sum(1 for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge")
         loader.flatten_mapping(node)  # YAML merge keys (<<): merged entries first, then own
         n_merged = len(node.value) - own
-        entries: dict[str, tuple[_Node, _Node]] = {}
+        entries: dict[str, tuple[LocatedNode, LocatedNode]] = {}
         merged: set[str] = set()
         for i, (k, v) in enumerate(node.value):
             kline, kcol = _mark(k)
@@ -106,7 +106,8 @@ def _from_yaml(loader: yaml.SafeLoader, node: yaml.Node, source: str | None) -> 
                 raise InputError("expected a name as a key", Location(source, kline, kcol))
             if i < n_merged:  # merged entries: PyYAML orders them so that the last one wins
                 merged.add(k.value)
-                entries[k.value] = (_Node(k.value, kline, kcol), _from_yaml(loader, v, source))
+                entries[k.value] = (LocatedNode(k.value, kline, kcol),
+                                    _from_yaml(loader, v, source))
                 continue
             if k.value in merged:  # an own key overrides a merged one
                 merged.discard(k.value)
@@ -115,38 +116,39 @@ def _from_yaml(loader: yaml.SafeLoader, node: yaml.Node, source: str | None) -> 
                 first = entries[k.value][0]
                 raise InputError(f"duplicate key {k.value!r} (first written at line {first.line})",
                                  Location(source, kline, kcol))
-            entries[k.value] = (_Node(k.value, kline, kcol), _from_yaml(loader, v, source))
-        return _Node(entries, line, col)
+            entries[k.value] = (LocatedNode(k.value, kline, kcol), _from_yaml(loader, v, source))
+        return LocatedNode(entries, line, col)
     if isinstance(node, yaml.SequenceNode):
-        return _Node([_from_yaml(loader, v, source) for v in node.value], line, col)
-    return _Node(loader.construct_object(node, deep=True), line, col, node.value)
+        return LocatedNode([_from_yaml(loader, v, source) for v in node.value], line, col)
+    return LocatedNode(loader.construct_object(node, deep=True), line, col, node.value)
 
 
-def _from_python(data: Any) -> _Node:
+def _from_python(data: Any) -> LocatedNode:
     if isinstance(data, dict):
-        return _Node({str(k): (_Node(str(k)), _from_python(v)) for k, v in data.items()})
+        return LocatedNode({str(k): (LocatedNode(str(k)), _from_python(v))
+                            for k, v in data.items()})
     if isinstance(data, (list, tuple)):
-        return _Node([_from_python(v) for v in data])
-    return _Node(data)
+        return LocatedNode([_from_python(v) for v in data])
+    return LocatedNode(data)
 
 
 # ----------------------------------------------------------------------------- typed reading
 
 
-class _Reader:
+class LocatedReader:
     """Reads typed values from located nodes; every failure names file, place and key path."""
 
     def __init__(self, source: str | None):
         self.source = source
 
-    def error(self, node: _Node, path: str, message: str) -> InputError:
+    def error(self, node: LocatedNode, path: str, message: str) -> InputError:
         return InputError(message, Location(self.source, node.line, node.col), key=path or None)
 
-    def mapping(self, node: _Node, path: str, allowed: tuple[str, ...] | None = None,
-                required: tuple[str, ...] = ()) -> dict[str, tuple[_Node, _Node]]:
+    def mapping(self, node: LocatedNode, path: str, allowed: tuple[str, ...] | None = None,
+                required: tuple[str, ...] = ()) -> dict[str, tuple[LocatedNode, LocatedNode]]:
         """A mapping (null counts as empty); keys outside `allowed` and missing keys are errors."""
         if node.value is None:
-            entries: dict[str, tuple[_Node, _Node]] = {}
+            entries: dict[str, tuple[LocatedNode, LocatedNode]] = {}
         elif isinstance(node.value, dict):
             entries = node.value
         else:
@@ -162,7 +164,7 @@ class _Reader:
                 raise self.error(node, path, f"missing key {key!r}")
         return entries
 
-    def number(self, node: _Node, path: str, *, positive: bool = False) -> float:
+    def number(self, node: LocatedNode, path: str, *, positive: bool = False) -> float:
         v = node.value
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
             raise self.error(node, path, f"expected a finite number, got {_describe(v)}")
@@ -170,7 +172,7 @@ class _Reader:
             raise self.error(node, path, f"expected a positive number, got {v}")
         return float(v)
 
-    def vector(self, node: _Node, path: str, n: int, *, positive: bool = False
+    def vector(self, node: LocatedNode, path: str, n: int, *, positive: bool = False
                ) -> tuple[float, ...]:
         if not isinstance(node.value, list) or len(node.value) != n:
             raise self.error(node, path, f"expected a list of {n} numbers, got "
@@ -178,13 +180,13 @@ class _Reader:
         return tuple(self.number(v, f"{path}[{i}]", positive=positive)
                      for i, v in enumerate(node.value))
 
-    def name(self, node: _Node, path: str) -> str:
+    def name(self, node: LocatedNode, path: str) -> str:
         text = _as_name(node)
         if text is None:
             raise self.error(node, path, f"expected a name, got {_describe(node.value)}")
         return text
 
-    def color(self, node: _Node, path: str) -> RGBA:
+    def color(self, node: LocatedNode, path: str) -> RGBA:
         v = node.value
         if isinstance(v, str):
             rgba = NAMED_COLORS.get(v.lower())
@@ -202,7 +204,7 @@ class _Reader:
         return (comps[0], comps[1], comps[2], comps[3] if len(comps) == 4 else 1.0)
 
 
-def _as_name(node: _Node) -> str | None:
+def _as_name(node: LocatedNode) -> str | None:
     """The node as a name: a string, or any other scalar as written (`yes`, `1`); else None."""
     if isinstance(node.value, str):
         return node.value if node.value.strip() else None
@@ -232,15 +234,15 @@ def _describe(v: Any) -> str:
 # ----------------------------------------------------------------------------- building a Scene
 
 
-def _parse(root: _Node | None, source: str | None) -> Scene:
-    r = _Reader(source)
+def _parse(root: LocatedNode | None, source: str | None) -> Scene:
+    r = LocatedReader(source)
     if root is None:
         raise InputError("empty scene file; expected a mapping with some of the keys "
                          f"{', '.join(_SECTIONS)}", Location(source, 1, 1))
     top = r.mapping(root, "", _SECTIONS)
-    seen: dict[str, tuple[str, _Node]] = {"table": ("the table", root)}
+    seen: dict[str, tuple[str, LocatedNode]] = {"table": ("the table", root)}
 
-    def claim(name: str, what: str, knode: _Node, path: str) -> None:
+    def claim(name: str, what: str, knode: LocatedNode, path: str) -> None:
         if name in seen:
             prev_what, prev = seen[name]
             where = f" (line {prev.line})" if prev.line is not None and prev is not root else ""
@@ -248,7 +250,7 @@ def _parse(root: _Node | None, source: str | None) -> Scene:
                                        "names must be unique across surfaces, boxes and poses")
         seen[name] = (what, knode)
 
-    table = _table(r, top["table"][1] if "table" in top else _Node({}))
+    table = _table(r, top["table"][1] if "table" in top else LocatedNode({}))
 
     surfaces = []
     for name, (knode, node) in _section(r, top, "surfaces").items():
@@ -285,7 +287,7 @@ def _parse(root: _Node | None, source: str | None) -> Scene:
     scene = Scene(table=table, surfaces=tuple(surfaces), boxes=tuple(boxes), poses=tuple(poses),
                   source=source)
     placements: dict[str, Pose] = {}
-    where: dict[str, _Node] = {}
+    where: dict[str, LocatedNode] = {}
     for name, (knode, node) in _section(r, top, "placements").items():
         path = f"placements.{name}"
         if name not in by_box:
@@ -303,7 +305,7 @@ def _parse(root: _Node | None, source: str | None) -> Scene:
     return scene
 
 
-def _section(r: _Reader, top: dict, key: str) -> dict[str, tuple[_Node, _Node]]:
+def _section(r: LocatedReader, top: dict, key: str) -> dict[str, tuple[LocatedNode, LocatedNode]]:
     return r.mapping(top[key][1], key) if key in top else {}
 
 
@@ -311,7 +313,7 @@ def _names(d: dict) -> str:
     return ", ".join(d) if d else "(none defined)"
 
 
-def _table(r: _Reader, node: _Node) -> Surface:
+def _table(r: LocatedReader, node: LocatedNode) -> Surface:
     f = r.mapping(node, "table", ("size", "center", "yaw", "color"))
     size = (r.vector(f["size"][1], "table.size", 3, positive=True) if "size" in f
             else DEFAULT_TABLE_SIZE)
@@ -321,7 +323,7 @@ def _table(r: _Reader, node: _Node) -> Surface:
                    yaw=r.number(f["yaw"][1], "table.yaw") if "yaw" in f else 0.0, **extra)
 
 
-def _on_surface(r: _Reader, node: _Node, path: str, by_surface: dict[str, Surface],
+def _on_surface(r: LocatedReader, node: LocatedNode, path: str, by_surface: dict[str, Surface],
                 name: str) -> NamedPose:
     """A {surface, x, y, yaw} mapping, checked to put its point on the surface's top."""
     f = r.mapping(node, path, ("surface", "x", "y", "yaw"), ("surface", "x", "y"))
@@ -343,7 +345,7 @@ def _on_surface(r: _Reader, node: _Node, path: str, by_surface: dict[str, Surfac
     return pose
 
 
-def _placement(r: _Reader, node: _Node, path: str, scene: Scene, by_surface: dict,
+def _placement(r: LocatedReader, node: LocatedNode, path: str, scene: Scene, by_surface: dict,
                by_pose: dict, box: str) -> Pose:
     name = _as_name(node)
     if name is not None:
@@ -485,12 +487,12 @@ def load_scene(path: str | Path) -> Scene:
     except OSError as exc:
         raise InputError(f"cannot read scene file: {exc.strerror or exc}", Location(source)) \
             from None
-    return _parse(_compose(text, source), source)
+    return _parse(compose_located(text, source), source)
 
 
 def scene_from_text(text: str, source: str | None = None) -> Scene:
     """Parse and validate scene YAML given as text (`source` names it in errors)."""
-    return _parse(_compose(text, source), source)
+    return _parse(compose_located(text, source), source)
 
 
 def scene_from_dict(data: dict, source: str | None = None) -> Scene:
