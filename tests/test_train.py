@@ -4,7 +4,6 @@ interrupted run resumed gives the very same weights; batching encodes each image
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -263,36 +262,7 @@ def test_threads_restored(tmp_path):
 
 # ------------------------------------------------------------------ CLI, end to end on files
 
-class RuleChecker:
-    """A cheap stand-in for the motion checks (learn.labels.ActionChecker): feasible iff the
-    box is within 0.7 m of the base, and no top grasp under a surface."""
-
-    def begin_scene(self, scene):
-        self.scene = scene
-
-    def graspable(self, box, pose, grasp):
-        from geometry.grasps import graspable
-        return graspable(box, pose, grasp)
-
-    def _rule(self, pose, grasp):
-        from geometry.grasp_types import GraspType
-        from learn.labels import CheckOutcome
-        if math.hypot(pose.x, pose.y) > 0.7:
-            return CheckOutcome(False, "no_ik")
-        covered = any(s.bottom > pose.z and abs(s.center[0] - pose.x) < s.size[0] / 2
-                      for s in self.scene.surfaces)
-        if covered and grasp in (GraspType.TOP_X, GraspType.TOP_Y):
-            return CheckOutcome(False, "approach_collision")
-        return CheckOutcome(True, "")
-
-    def pick(self, scene, box, grasp, seed):
-        return self._rule(scene.placements[box], grasp)
-
-    def place(self, scene, box, grasp, target, seed):
-        return self._rule(target, grasp)
-
-    def close(self):
-        pass
+from test_dataset import RuleChecker  # noqa: E402  (the same stand-in for the motion checks)
 
 
 def rule_chunk(seeds, n_boxes, image_size, *rest):
