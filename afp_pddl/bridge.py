@@ -22,8 +22,8 @@ from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl.ast import Atom, Domain, Problem
 from afp_pddl.pddl.checks import objects_by_type
 from afp_pddl.task import Operator, Task, bits
-from geometry.grasp_types import ActionKind, GraspType
-from geometry.scene import Pose, Scene
+from geometry.grasp_types import GraspType
+from geometry.scene import Scene
 from geometry.scene_file import load_scene, validate_placements
 from geometry.verify import Step
 
@@ -177,13 +177,3 @@ class Bridge:
             if s is not None:
                 out.append((k, s))
         return out
-
-    def pose_of(self, step: Step) -> Pose:
-        return step.pose
-
-    def is_geometric(self, op: Operator) -> bool:
-        return op.name in self.binding.actions
-
-    def kind(self, op: Operator) -> ActionKind | None:
-        ab = self.binding.action(op.name)
-        return None if ab is None else ab.kind
