@@ -121,14 +121,15 @@ class Bridge:
                 self._located[i] = (args[loc.object_arg], args[loc.other_arg])
             elif pred == hold.predicate and args[hold.object_arg] in self.boxes \
                     and args[hold.other_arg] in self.binding.grasps:
-                self._holding[i] = (args[hold.object_arg], self.binding.grasps[args[hold.other_arg]])
+                self._holding[i] = (args[hold.object_arg],
+                                    self.binding.grasps[args[hold.other_arg]])
         self._geo_mask = sum(1 << i for i in (*self._located, *self._holding))
         # Static located facts (a box that never moves) are not in the task: take them from init.
         self._static_located = [
             (a.args[loc.object_arg].name, a.args[loc.other_arg].name)
             for a in self.problem.init
             if isinstance(a, Atom) and a.predicate == loc.predicate
-            and not any(f == (a.predicate, *(t.name for t in a.args)) for f in self.task.facts)
+            and (a.predicate, *(t.name for t in a.args)) not in self.task.fact_index
             and a.args[loc.object_arg].name in self.boxes
         ]
 
