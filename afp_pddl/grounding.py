@@ -14,9 +14,9 @@ Pipeline (each step in its own function):
    no core atom are enumerated over their type last). Join plans are made when first needed,
    from the relation sizes at the start; their steps depend only on the schema's shape and the
    atom order, and are memoised across problems (`clear_caches` forgets them). STRIPS-like
-   schemas are instantiated by small compiled functions that loop over a batch of bindings
-   (`afp_pddl.strips_compiler`, also memoised): during the fixpoint they only mark the add
-   effects reached, and `_build_task` has a second one per schema build the operators' masks
+   schemas are instantiated a batch of bindings at a time, column-wise with the loops in C
+   (`afp_pddl.strips_compiler`; no code is generated or compiled): during the fixpoint only
+   their add effects are marked reached, and `_build_task` builds the operators' masks
    straight from the fact tuples. For the other schemas each ground
    candidate's full precondition (negations, `or`, `imply`, quantifiers expanded over typed
    objects, static atoms and equalities evaluated) becomes a DNF over fluent literals. A
@@ -51,7 +51,6 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 from operator import itemgetter
 
-from afp_pddl import strips_compiler
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
 from afp_pddl.normalize import (
     NormalAction,
@@ -79,7 +78,7 @@ from afp_pddl.pddl.ast import (
     Truth,
     Variable,
 )
-from afp_pddl.strips_compiler import build_source, compile_functions, emit_source
+from afp_pddl.strips_compiler import StripsSchema
 from afp_pddl.task import CondEffect, Operator, Task, bits
 
 log = logging.getLogger(__name__)
@@ -280,7 +279,7 @@ def _ready_filters(filters: list, where: dict[int, int]) -> tuple[tuple, list]:
 
 @dataclass
 class _Schema:
-    """A normalised action schema with its compiled join plans and instantiation."""
+    """A normalised action schema with its join plans and instantiation."""
 
     index: int
     normal: NormalAction
@@ -290,10 +289,8 @@ class _Schema:
     joins: dict[int | None, _Plan] = field(default_factory=dict)
     """Join plan per delta atom index (None: the full join of the first round), made when
     first needed."""
-    emit: Callable | None = None
-    """Compiled instantiation when the schema is STRIPS-like (see `strips_compiler`)."""
-    templates: tuple | None = None
-    """(pos, neg, add, delete) fact templates of a STRIPS-like schema, for its build function."""
+    strips: StripsSchema | None = None
+    """Batch instantiation when the schema is STRIPS-like (see `strips_compiler`)."""
     fixed_cost: float | None = None
     join_atoms: list[Atom] = field(default_factory=list)
     """Core atoms left for the join (static unary and ground ones are decided up front)."""
@@ -397,11 +394,10 @@ class _Grounder:
         return sch
 
     def _prepare(self) -> None:
-        """Take the relation sizes that order the joins, and compile the STRIPS
+        """Take the relation sizes that order the joins, and lay out the STRIPS
         instantiations. The join plans (full, and one per fluent atom for the delta rounds)
         are made when first needed (many delta plans never are), from these sizes: so a plan
         does not depend on when it is made."""
-        sources = []
         for sch in self.schemas:
             for a in sch.join_atoms:
                 self._rel(a.predicate)
@@ -409,10 +405,7 @@ class _Grounder:
         for sch in self.schemas:
             if sch.normal.is_simple and all(not e.params and e.condition is None
                                             for e in sch.normal.effects):
-                sources.append(self._emit_source(sch))
-        funcs = compile_functions(sources) if sources else {}
-        for sch in self.schemas:
-            sch.emit = funcs.get(f"emit_{sch.index}")
+                sch.strips = self._strips_schema(sch)
 
     def _objects(self, allowed: frozenset | None) -> list[str]:
         """The objects in ``allowed`` (all when None), in declaration order."""
@@ -429,7 +422,7 @@ class _Grounder:
                 args.append((False, t.name))
         return (atom.predicate, tuple(args))
 
-    def _emit_source(self, sch: _Schema) -> str:
+    def _strips_schema(self, sch: _Schema) -> StripsSchema:
         na = sch.normal
         fl = self.fluents
         pos = tuple(self._template(sch, a) for a in na.core_atoms if a.predicate in fl)
@@ -437,8 +430,7 @@ class _Grounder:
         sneg = tuple(self._template(sch, a) for a in na.simple_negatives if a.predicate not in fl)
         add = tuple(self._template(sch, e.atom) for e in na.effects if e.add)
         dele = tuple(self._template(sch, e.atom) for e in na.effects if not e.add)
-        sch.templates = (pos, neg, add, dele)
-        return emit_source(f"emit_{sch.index}", pos, neg, sneg, add, len(sch.var_types))
+        return StripsSchema(pos, neg, sneg, add, dele, len(sch.var_types))
 
     # -- join plans ---------------------------------------------------------------------------
     def _plan(self, sch: _Schema, delta_atom: int | None) -> _Plan:
@@ -610,16 +602,18 @@ class _Grounder:
                 parts = [(part[perm[0]],) for part in parts]
             else:
                 parts = list(map(itemgetter(*perm), parts))
+        # One join yields no binding twice: each step extends distinct partials by distinct
+        # tuples (two tuples that match the same partial differ at some extracted position,
+        # since every other position is a key or a repeat of an extracted one), and every
+        # variable ends up in the binding. Across joins a binding may be found again.
         if delta_atom is None:
             # The first round's full join (once per schema) matches initial facts only; every
             # later binding instantiates some atom to a fact new in its round, so it differs
             # from all of these: they need not be remembered.
-            found = parts if len(parts) <= 1 else list(dict.fromkeys(parts))
+            found = parts
         else:
             seen = sch.seen
             found = [b for b in parts if b not in seen]
-            if len(found) > 1:
-                found = list(dict.fromkeys(found))  # one binding may come from several partials
             seen.update(found)
         if found:
             self._emit(sch, found)
@@ -627,9 +621,9 @@ class _Grounder:
     # -- ground candidates ------------------------------------------------------------------
     def _emit(self, sch: _Schema, bindings: list[tuple[str, ...]]) -> None:
         self.stats.candidates += len(bindings)
-        if sch.emit is not None:
+        if sch.strips is not None:
             kept: list[tuple[str, ...]] = []
-            sch.emit(bindings, self.static, self.reached, self.new, kept)
+            sch.strips.emit(bindings, self.static, self.reached, self.new, kept)
             if kept:
                 self.strips.append((sch, kept))
             return
@@ -879,14 +873,10 @@ def _build_task(g: _Grounder) -> Task:
 
     ops: list[Operator] = []
     if g.strips:  # STRIPS-like: one conjunction whose positive facts were all reached
-        used = {id(sch): sch for sch, _ in g.strips}
-        funcs = compile_functions([build_source(f"build_{sch.index}", *sch.templates, eager,
-                                                len(sch.var_types))
-                                   for sch in used.values()])
         one = bit if eager else index
         for sch, bindings in g.strips:
-            funcs[f"build_{sch.index}"](bindings, one, one.get, ops, Operator, sch.normal.name,
-                                        sch.fixed_cost, lambda b, sch=sch: g._cost(sch, b))
+            sch.strips.build(bindings, one, ops, Operator, sch.normal.name, sch.fixed_cost,
+                             lambda b, sch=sch: g._cost(sch, b), eager)
     for cand in g.candidates:
         if not cand.enabled:
             continue
@@ -1065,10 +1055,9 @@ def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None
 
 
 def clear_caches() -> None:
-    """Forget the join plans and compiled instantiation code memoised across problems (they
-    depend only on a domain's schemas; a benchmark of cold starts calls this)."""
+    """Forget the join plans memoised across problems (they depend only on a domain's
+    schemas; a benchmark of cold starts calls this)."""
     _plan_steps.cache_clear()
-    strips_compiler.clear_caches()
 
 
 __all__ = ["MAX_DNF", "GroundingStats", "clear_caches", "ground"]

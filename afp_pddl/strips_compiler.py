@@ -1,170 +1,226 @@
-"""Compiles the instantiation of STRIPS-like action schemas into small Python functions.
+"""Instantiates STRIPS-like action schemas a whole batch of bindings at a time, column-wise.
 
 For a schema whose precondition is a conjunction of literals and whose effects are
-unconditional literals, grounding one binding means building a handful of fact tuples. A generic
-walk over the AST costs several calls per fact; instead we write, per schema, two functions that
-each loop over a batch of bindings (tuples of object names, one per parameter):
+unconditional literals, grounding one binding means building a handful of fact tuples and, for
+the task, OR-ing their bits. A walk over the AST per binding costs several Python calls per
+fact; generating and ``compile()``-ing a Python function per schema avoids that but costs about
+0.2 ms per schema on a cold start (more than grounding a small problem). Instead, a
+`StripsSchema` holds the schema's fact templates and works on a batch of bindings (tuples of
+object names, one per parameter) *column-wise*, with the loops inside C (``zip``, ``map`` over
+`operator` functions, ``itertools.compress``)::
 
-    def emit_3(bindings, static, reached, new, out):   # during relaxed reachability
-        app = out.append
-        for b in bindings:
-            v0, v1, = b[0], b[1],
-            if ('road', v1, v0,) in static: continue   # (not (road ?y ?x)), static
-            app(b)                                       # a ground action: keep its binding
-            f = ('at', v1,)                              # its add effects become reached
-            if f not in reached: new[f] = None
+    cols = list(zip(*bindings))                     # one tuple of objects per parameter
+    facts = list(zip(repeat('at', n), cols[1]))     # template ('at', ?1) for every binding
+    bits = list(map(one.__getitem__, facts))        # their bitmasks
+    pre = list(map(or_, bits_a, bits_b))            # OR-ed per binding
 
-    def build_3(bindings, one, get, ops, Op, name, cost, cost_of):   # into the task
-        app = ops.append
-        for b in bindings:
-            v0, v1, = b[0], b[1],
-            c = cost if cost is not None else cost_of(b)
-            pre = one[('at', v0,)]                       # bitmask of the fluent preconditions
-            neg = 0
-            add = one[('at', v1,)]
-            delete = (get(('at', v0,), 0)) & ~add
-            if not (add & ~pre) and not (delete & ~neg): continue   # no effect at all
-            app(Op(len(ops), name, b, pre, neg, add, delete, (), c))
+so nothing is compiled and the cost per binding is a few C-level steps per fact. Both methods
+give exactly what a per-binding loop would (same bindings kept, same facts marked new in the
+same order, same operators in the same order):
 
-(``build`` has a second form for huge tasks that keeps sorted fact-index tuples instead of
-masks, see `afp_pddl.task.Operator`.) All emit functions of a problem are compiled in one
-``compile()`` call, the build functions in another. The compiled functions are memoised by their
-source text (`functools.lru_cache`, a bounded cache of pure results): the source depends only
-on the domain's schemas, so grounding another problem of the same domain, or the same one again,
-reuses them. Only ``repr()`` of plain strings from the PDDL input and integer indices reach the
-source, so the text is always valid Python doing exactly this.
+* `StripsSchema.emit` (during relaxed reachability) keeps the bindings whose action can apply
+  (no static negative precondition true, no fact both required and forbidden) and marks their
+  add effects not yet reached as new;
+* `StripsSchema.build` (into the task) makes one `Operator` per binding that has an effect,
+  with bitmasks (or, for huge tasks, sorted fact-index tuples, see `afp_pddl.task.Operator`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from functools import lru_cache
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from itertools import chain, compress, count, filterfalse, repeat
+from operator import and_, eq, invert, not_, or_
 
 Template = tuple[str, tuple[tuple[bool, object], ...]]
 """A ground-fact template: predicate and, per argument, (is_var, var index | constant name)."""
 
-
-def _operand(x: object, is_var: bool) -> str:
-    return f"v{x}" if is_var else repr(x)
+Binding = tuple[str, ...]
 
 
-def _fact(t: Template) -> str:
+def _facts(t: Template, cols: Sequence[tuple], n: int) -> list[tuple[str, ...]]:
+    """The facts of template ``t`` for every binding, given the bindings' columns."""
     pred, args = t
-    return "(" + ", ".join([repr(pred)] + [_operand(a, v) for v, a in args]) + ",)"
+    if not args:
+        return [(pred,)] * n
+    return list(zip(repeat(pred, n), *[cols[a] if is_var else repeat(a, n)
+                                       for is_var, a in args]))
 
 
-def _unpack(templates: tuple[Template, ...], arity: int | None) -> list[str]:
-    used = sorted({a for t in templates for v, a in t[1] if v})
-    if not used:
-        return []
-    if arity is not None and used == list(range(arity)):  # the whole binding: plain unpacking
-        return ["        " + ", ".join(f"v{v}" for v in used) + ", = b"]
-    return ["        " + ", ".join(f"v{v}" for v in used) + ", = "
-            + ", ".join(f"b[{v}]" for v in used) + ","]
+def _fact_iter(t: Template, cols: Sequence[tuple], n: int) -> Iterable[tuple[str, ...]]:
+    """`_facts` as an iterator (when the facts are only looked up, not kept)."""
+    pred, args = t
+    if not args:
+        return repeat((pred,), n)
+    return zip(repeat(pred, n), *[cols[a] if is_var else repeat(a, n) for is_var, a in args])
 
 
-@lru_cache(maxsize=1024)
-def emit_source(name: str, pos: tuple[Template, ...], neg: tuple[Template, ...],
-                static_neg: tuple[Template, ...], add: tuple[Template, ...],
-                arity: int | None = None) -> str:
-    """Python source of ``name(bindings, static, reached, new, out)``: appends to ``out`` the
-    bindings whose action can apply (no static negative precondition true, no fluent both
-    required and forbidden) and marks their add effects not in ``reached`` as ``new``.
-    ``arity``: the length of every binding, if known (it allows plain unpacking). Memoised
-    (hence tuples, not lists)."""
-    out = [f"def {name}(bindings, static, reached, new, out):", "    app = out.append",
-           "    for b in bindings:"]
-    out += _unpack(pos + neg + static_neg + add, arity)
-    for t in static_neg:
-        out.append(f"        if {_fact(t)} in static: continue")
-    if pos and neg:
-        out.append("        if not {" + "".join(_fact(t) + ", " for t in pos) + "}.isdisjoint(("
-                   + "".join(_fact(t) + ", " for t in neg) + ")): continue")
-    out.append("        app(b)")
-    for t in add:
-        out.append(f"        f = {_fact(t)}")
-        out.append("        if f not in reached: new[f] = None")
-    return "\n".join(out) + "\n"
+def _has_effect(pre: list | None, neg: list | None, add: list | None, delete: list | None,
+                n: int) -> list:
+    """Per binding, nonzero iff the operator adds a fact its precondition does not require
+    or deletes one its precondition does not forbid (columns of masks; None: all 0)."""
+    adds_new = add if add is None or pre is None else list(map(and_, add, map(invert, pre)))
+    dels_new = (delete if delete is None or neg is None else
+                list(map(and_, delete, map(invert, neg))))
+    if adds_new is None or dels_new is None:
+        keep = adds_new if dels_new is None else dels_new
+        return keep if keep is not None else [0] * n
+    return list(map(or_, adds_new, dels_new))
 
 
-@lru_cache(maxsize=1024)
-def build_source(name: str, pos: tuple[Template, ...], neg: tuple[Template, ...],
-                 add: tuple[Template, ...], delete: tuple[Template, ...], masks: bool,
-                 arity: int | None = None) -> str:
-    """Python source of ``name(bindings, one, get, ops, Op, name, cost, cost_of)``: appends to
-    ``ops`` one operator ``Op`` per binding that has an effect, numbered by its position, with
-    cost ``cost`` (``cost_of(binding)`` when None). With ``masks``, ``one`` maps every reached
-    fact to its bit and ``get`` is ``one.get``; without, ``one`` maps facts to their indices, and
-    the operator gets sorted index tuples instead of bitmasks (``get`` is ``one.get`` then too).
-    Facts never reached (negative preconditions, deletes) are dropped. Each distinct reached
-    fact is looked up once (a delete is usually also a precondition). Memoised."""
-    out = [f"def {name}(bindings, one, get, ops, Op, name, cost, cost_of):",
-           "    app = ops.append", "    for b in bindings:"]
-    out += _unpack(pos + neg + add + delete, arity)
-    out.append("        c = cost if cost is not None else cost_of(b)")
-    known: dict[Template, str] = {}  # templates of reached facts -> local holding bit / index
-    for t in pos + add:
-        if t not in known:
-            known[t] = f"r{len(known)}"
-            out.append(f"        {known[t]} = one[{_fact(t)}]")
-
-    def reached(ts: tuple[Template, ...]) -> list[str]:
-        return list(dict.fromkeys(known[t] for t in ts))
-
-    def maybe(ts: tuple[Template, ...]) -> tuple[list[str], list[str]]:
-        """(locals of reached facts, lookups of facts that may not have been reached)"""
-        sure = list(dict.fromkeys(known[t] for t in ts if t in known))
-        unsure = list(dict.fromkeys(_fact(t) for t in ts if t not in known))
-        return sure, unsure
-
-    if masks:
-        def ored(ts: tuple[Template, ...]) -> str:
-            sure, unsure = maybe(ts)
-            terms = sure + [f"get({f}, 0)" for f in unsure]
-            return "(" + " | ".join(terms) + ")" if terms else "0"
-        out.append(f"        pre = {' | '.join(reached(pos)) or '0'}")
-        out.append(f"        neg = {ored(neg)}")
-        out.append(f"        add = {' | '.join(reached(add)) or '0'}")
-        out.append(f"        delete = {ored(delete)} & ~add")
-        out.append("        if not (add & ~pre) and not (delete & ~neg): continue")
-        out.append("        app(Op(len(ops), name, b, pre, neg, add, delete, (), c))")
-    else:
-        def index_set(ts: tuple[Template, ...]) -> str:
-            sure, unsure = maybe(ts)
-            parts = []
-            if sure:
-                parts.append("{" + "".join(x + ", " for x in sure) + "}")
-            if unsure:
-                parts.append("{i for i in (" + "".join(f"get({f}), " for f in unsure)
-                             + ") if i is not None}")
-            return " | ".join(parts) if parts else "set()"
-        out.append(f"        pre = {index_set(pos)}")
-        out.append(f"        neg = {index_set(neg)}")
-        out.append(f"        add = {index_set(add)}")
-        out.append(f"        delete = ({index_set(delete)}) - add")
-        out.append("        if add <= pre and delete <= neg: continue")
-        out.append("        app(Op(len(ops), name, b, None, None, None, None, (), c, "
-                   "tuple(sorted(pre)), tuple(sorted(neg)), tuple(sorted(add)), "
-                   "tuple(sorted(delete))))")
-    return "\n".join(out) + "\n"
+def _ored(columns: list[list[int]]) -> list[int] | None:
+    """Per binding, the OR of the given columns (None: no column, i.e. 0 everywhere)."""
+    if not columns:
+        return None
+    out = columns[0]
+    for c in columns[1:]:
+        out = list(map(or_, out, c))
+    return out
 
 
-def compile_functions(sources: list[str], filename: str = "<afp-pddl grounding>"
-                      ) -> dict[str, Callable]:
-    """Compile the sources in one go; returns the functions by name (a fresh dict; the
-    functions themselves are shared with earlier calls on the same sources)."""
-    return dict(_compiled(tuple(sources), filename))
+def _can_coincide(a: Template, b: Template) -> bool:
+    """Whether some binding may give templates ``a`` and ``b`` the same fact."""
+    if a[0] != b[0] or len(a[1]) != len(b[1]):
+        return False
+    return all(va or vb or x == y for (va, x), (vb, y) in zip(a[1], b[1]))
 
 
-@lru_cache(maxsize=256)
-def _compiled(sources: tuple[str, ...], filename: str) -> tuple[tuple[str, Callable], ...]:
-    namespace: dict[str, object] = {}
-    exec(compile("\n".join(sources), filename, "exec"), namespace)  # noqa: S102 - see docstring
-    return tuple((k, v) for k, v in namespace.items() if callable(v))
+@dataclass(frozen=True, slots=True)
+class StripsSchema:
+    """The fact templates of one STRIPS-like schema: fluent positive and negative
+    preconditions, static negative preconditions, add and delete effects, and the number of
+    parameters (the length of every binding)."""
+
+    pos: tuple[Template, ...]
+    neg: tuple[Template, ...]
+    static_neg: tuple[Template, ...]
+    add: tuple[Template, ...]
+    delete: tuple[Template, ...]
+    arity: int
+
+    _always_effect: bool = field(init=False)
+    """True if every binding's operator has an effect: some add template can never give a
+    fact that a positive precondition requires (a reached fact has its own bit)."""
+    _del_may_add: bool = field(init=False)
+    """Whether some binding may both delete and add a fact (add-after-delete applies)."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_always_effect", any(
+            not any(_can_coincide(a, p) for p in self.pos) for a in self.add))
+        object.__setattr__(self, "_del_may_add", any(
+            _can_coincide(d, a) for d in self.delete for a in self.add))
+
+    def _columns(self, bindings: list[Binding]) -> list[tuple]:
+        return list(zip(*bindings)) if self.arity else []
+
+    def emit(self, bindings: list[Binding], static: set, reached: set, new: dict,
+             out: list[Binding]) -> None:
+        """Append to ``out`` the bindings whose action can apply (no static negative
+        precondition holds, no fluent both required and forbidden) and mark their add effects
+        not in ``reached`` as keys of ``new`` (in binding order, then effect order)."""
+        n = len(bindings)
+        if not n:
+            return
+        cols = self._columns(bindings)
+        keep: list | None = None
+        for t in self.static_neg:
+            ok = map(not_, map(static.__contains__, _facts(t, cols, n)))
+            keep = list(ok) if keep is None else list(map(and_, keep, ok))
+        for p in self.pos:
+            for q in self.neg:
+                if _can_coincide(p, q):
+                    ok = map(not_, map(eq, _facts(p, cols, n), _facts(q, cols, n)))
+                    keep = list(ok) if keep is None else list(map(and_, keep, ok))
+        if keep is not None and not all(keep):
+            bindings = list(compress(bindings, keep))
+            n = len(bindings)
+            if not n:
+                return
+            cols = self._columns(bindings)
+        out.extend(bindings)
+        adds = [_facts(t, cols, n) for t in self.add]
+        if not adds:
+            return
+        facts: Iterable = adds[0] if len(adds) == 1 else chain.from_iterable(zip(*adds))
+        new.update(dict.fromkeys(filterfalse(reached.__contains__, facts)))
+
+    def build(self, bindings: list[Binding], one: dict, ops: list, op_type: Callable,
+              name: str, cost: float | None, cost_of: Callable[[Binding], float],
+              masks: bool) -> None:
+        """Append to ``ops`` one ``op_type`` (`afp_pddl.task.Operator`) per binding that has an
+        effect, numbered by its position in ``ops``, with cost ``cost`` (``cost_of(binding)``
+        when None). With ``masks``, ``one`` maps every reached fact to its bit; without, to its
+        index, and the operators get sorted index tuples instead of bitmasks. Facts never
+        reached (negative preconditions, deletes) are dropped."""
+        n = len(bindings)
+        if not n:
+            return
+        cols = self._columns(bindings)
+        costs: Iterable = repeat(cost) if cost is not None else list(map(cost_of, bindings))
+        # Reached facts (preconditions, adds) are looked up once per template; the others
+        # (negative preconditions, deletes) may be missing.
+        known: dict[Template, list[int]] = {}
+        for t in self.pos + self.add:
+            if t not in known:
+                known[t] = list(map(one.__getitem__, _fact_iter(t, cols, n)))
+
+        def maybe(ts: tuple[Template, ...]) -> list[list]:
+            out = []
+            for t in dict.fromkeys(ts):
+                if t in known:
+                    out.append(known[t])
+                elif masks:
+                    out.append(list(map(one.get, _fact_iter(t, cols, n), repeat(0))))
+                else:
+                    out.append(list(map(one.get, _fact_iter(t, cols, n))))
+            return out
+
+        pos = [known[t] for t in dict.fromkeys(self.pos)]
+        add = [known[t] for t in dict.fromkeys(self.add)]
+        if not masks:
+            self._build_sets(bindings, pos, maybe(self.neg), add, maybe(self.delete), ops,
+                             op_type, name, costs)
+            return
+        pre_m = _ored(pos)
+        neg_m = _ored(maybe(self.neg))
+        add_m = _ored(add)
+        del_m = _ored(maybe(self.delete))
+        if del_m is not None and add_m is not None and self._del_may_add:
+            del_m = list(map(and_, del_m, map(invert, add_m)))
+        pre_c = pre_m if pre_m is not None else repeat(0)
+        neg_c = neg_m if neg_m is not None else repeat(0)
+        add_c = add_m if add_m is not None else repeat(0)
+        del_c = del_m if del_m is not None else repeat(0)
+        keep = None if self._always_effect else _has_effect(pre_m, neg_m, add_m, del_m, n)
+        if keep is None or all(keep):
+            ops.extend(map(op_type, count(len(ops)), repeat(name, n), bindings, pre_c, neg_c,
+                           add_c, del_c, repeat(()), costs))
+            return
+        ops.extend(map(op_type, count(len(ops)), repeat(name), compress(bindings, keep),
+                       compress(pre_c, keep), compress(neg_c, keep), compress(add_c, keep),
+                       compress(del_c, keep), repeat(()), compress(costs, keep)))
+
+    @staticmethod
+    def _build_sets(bindings: list[Binding], pos: list, neg: list, add: list, delete: list,
+                    ops: list, op_type: Callable, name: str, costs: Iterable) -> None:
+        """`build` for huge tasks: sorted fact-index tuples instead of bitmasks (``neg`` and
+        ``delete`` columns may hold None for facts never reached)."""
+        app = ops.append
+        empty = repeat(())
+        rows = zip(bindings, costs, zip(*pos) if pos else empty, zip(*neg) if neg else empty,
+                   zip(*add) if add else empty, zip(*delete) if delete else empty)
+        for b, c, p, ng, a, d in rows:
+            pre = set(p)
+            negs = set(ng)
+            negs.discard(None)
+            adds = set(a)
+            dels = set(d)
+            dels.discard(None)
+            dels -= adds
+            if adds <= pre and dels <= negs:
+                continue  # no effect at all
+            app(op_type(len(ops), name, b, None, None, None, None, (), c, tuple(sorted(pre)),
+                        tuple(sorted(negs)), tuple(sorted(adds)), tuple(sorted(dels))))
 
 
-def clear_caches() -> None:
-    """Forget the memoised sources and compiled functions."""
-    _compiled.cache_clear()
-    emit_source.cache_clear()
-    build_source.cache_clear()
+__all__ = ["StripsSchema", "Template"]

@@ -1,6 +1,7 @@
 """Parse + ground time per problem of the PDDL corpus, ours beside pyperplan's, in one run.
 
     python bench/pddl.py [--corpus /work/shared/pddl] [--repeat 5] [--large] [--cold]
+                         [--only SUBSTRING ...]
 
 For every problem: our parse time (lexer, parser, semantic checks) and grounding time
 (relaxed reachability to the compact task, then relevance pruning), pyperplan 2.1's parse and
@@ -11,9 +12,10 @@ run after a `gc.collect()` and with the collector off, as `timeit` does.
 ``--large`` adds generated instances (bench/gen_large.py) with ~100k ground actions (ours
 only: pyperplan is timed on the smallest of them when ``--large-pyperplan`` is given).
 Pyperplan cannot read ADL, action costs or quantified preconditions: those rows show "-".
-Our grounder memoises, per domain, its join plans and compiled instantiation code (they depend
-only on the action schemas), so after the first run of a domain those are reused; ``--cold``
-clears them before each of our runs (`afp_pddl.grounding.clear_caches`), timing first runs.
+Our grounder memoises, per domain, the steps of its join plans (they depend only on the action
+schemas), so after the first run of a domain those are reused; ``--cold`` clears them before
+each of our runs (`afp_pddl.grounding.clear_caches`), timing first runs. ``--only`` times just
+the problems whose label (``domain-folder/problem-file``) contains one of the given strings.
 """
 
 from __future__ import annotations
@@ -115,12 +117,16 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--large", action="store_true", help="add generated ~100k-action instances")
     ap.add_argument("--cold", action="store_true",
-                    help="clear our memoised plans and compiled code before each of our runs")
+                    help="clear our memoised join plans before each of our runs")
     ap.add_argument("--large-pyperplan", action="store_true",
                     help="also time pyperplan on the generated instances (slow)")
+    ap.add_argument("--only", nargs="+", metavar="SUBSTRING",
+                    help="time only the problems whose label contains one of these")
     args = ap.parse_args()
     logging.disable(logging.WARNING)
     pairs = corpus_pairs(args.corpus)
+    if args.only:
+        pairs = [p for p in pairs if any(s in p[0] for s in args.only)]
     tmp = None
     if args.large:
         import importlib.util
