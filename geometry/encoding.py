@@ -108,13 +108,12 @@ class _Cuboids:
 
 
 @lru_cache(maxsize=16)
-def _axes(size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _axes(size: int, ws: Workspace = WORKSPACE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Pixel-centre coordinates along x, y, z, each from the high end to the low end."""
     def centres(lo: float, hi: float) -> np.ndarray:
         c = hi - (np.arange(size, dtype=np.float64) + 0.5) * (hi - lo) / size
         c.setflags(write=False)
         return c
-    ws = WORKSPACE
     return centres(*ws.x), centres(*ws.y), centres(*ws.z)
 
 
@@ -184,14 +183,15 @@ def _side_pair(cub: _Cuboids, rows_z: np.ndarray, along_x: bool, across: np.ndar
     return img_low, img_high
 
 
-def _top(cub: _Cuboids, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+def _top(cub: _Cuboids, xs: np.ndarray, ys: np.ndarray, zrange: tuple[float, float]
+         ) -> np.ndarray:
     """Top view: per pixel, the highest (clipped) top over the footprints holding its centre.
 
     Each image row is a line along y at one x, which meets a footprint in one interval, so a
     pixel is inside a footprint iff its y lies in that row's interval. Each solid is drawn into
     the block of rows and columns its footprint spans.
     """
-    zlo, zhi = WORKSPACE.z
+    zlo, zhi = zrange
     t_lo, t_hi = _line_intervals(cub, False, xs)            # (K, rows): y interval per row
     hit = t_lo <= t_hi
     seen = ((cub.z1 >= zlo) & (cub.z0 <= zhi)).ravel()
@@ -211,19 +211,19 @@ def _top(cub: _Cuboids, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
     return img
 
 
-def _views(cub: _Cuboids, size: int) -> np.ndarray:
+def _views(cub: _Cuboids, size: int, ws: Workspace = WORKSPACE) -> np.ndarray:
     if size < 1:
         raise ValueError(f"image size must be a positive integer, got {size}")
-    xs, ys, zs = _axes(size)  # each from the high end to the low end
+    xs, ys, zs = _axes(size, ws)  # each from the high end to the low end
     out = np.empty((N_VIEWS, size, size), dtype=np.float32)
-    out[0] = _top(cub, xs, ys)
+    out[0] = _top(cub, xs, ys, ws.z)
     # along x, columns y = +1 -> -1: the front view's order; the rear view's is reversed
-    front, rear = _side_pair(cub, zs, True, ys, WORKSPACE.x)
+    front, rear = _side_pair(cub, zs, True, ys, ws.x)
     out[1] = front
     out[2] = rear[:, ::-1]
     # along y, columns x = +1 -> -1: the left view's order; the right view's is reversed.
     # The left camera is at y = +1 (the high end), the right camera at y = -1 (the low end).
-    right, left = _side_pair(cub, zs, False, xs, WORKSPACE.y)
+    right, left = _side_pair(cub, zs, False, xs, ws.y)
     out[3] = left
     out[4] = right[:, ::-1]
     return out
@@ -236,16 +236,26 @@ def _solid_rows(scene: Scene) -> list[tuple[float, float, float, float, float, f
     return rows
 
 
-def scene_views(scene: Scene, size: int = DEFAULT_SIZE) -> np.ndarray:
+def local_workspace(pose: Pose, half: float) -> Workspace:
+    """The cube of half-extent `half` (m) centred on the box centre at `pose`, axis-aligned with
+    the world (the box's yaw is not followed), so a local view keeps the orientation of the
+    global view of the same name and only zooms in: at 64 px and half = 0.32 a pixel is 1 cm."""
+    x, y, z = pose.position
+    return Workspace((x - half, x + half), (y - half, y + half), (z - half, z + half))
+
+
+def scene_views(scene: Scene, size: int = DEFAULT_SIZE, ws: Workspace = WORKSPACE) -> np.ndarray:
     """float32 (5, size, size): depth of the table, the surfaces and every placed box.
 
     Channel order top, front, rear, left, right; orientation and values as in the module
-    docstring. Boxes absent from `scene.placements` (a held box) are not drawn.
+    docstring, of the box `ws` (the fixed workspace by default). Boxes absent from
+    `scene.placements` (a held box) are not drawn.
     """
-    return _views(_Cuboids.of(_solid_rows(scene)), size)
+    return _views(_Cuboids.of(_solid_rows(scene)), size, ws)
 
 
-def object_masks(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SIZE) -> np.ndarray:
+def object_masks(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SIZE,
+                 ws: Workspace = WORKSPACE) -> np.ndarray:
     """float32 (5, size, size): the five views of the box `box_name` alone at `pose`.
 
     Same depth values as `scene_views` would give an otherwise empty workspace, so the mask shows
@@ -253,18 +263,35 @@ def object_masks(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SI
     Raises KeyError if the scene has no such box.
     """
     box = scene.box(box_name)
-    return _views(_Cuboids.of([(*pose.position, *box.size, pose.yaw)]), size)
+    return _views(_Cuboids.of([(*pose.position, *box.size, pose.yaw)]), size, ws)
 
 
-def encode(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SIZE) -> np.ndarray:
+def channel_names(local: float = 0.0) -> tuple[str, ...]:
+    """The channel names of `encode(..., local=local)`: 10, or 20 with the local zoom."""
+    return CHANNEL_NAMES + (tuple(f"local {c}" for c in CHANNEL_NAMES) if local > 0 else ())
+
+
+def encode(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SIZE,
+           local: float = 0.0) -> np.ndarray:
     """float32 (10, size, size): `scene_views(scene)` then `object_masks(scene, box_name, pose)`.
 
     Pick: `pose` is the box's current placement (also in `scene.placements`). Place: the held box
     is absent from `scene.placements` and `pose` is the target. Nothing else is implied.
+
+    local > 0 appends the same ten channels again for the cube `local_workspace(pose, local)`
+    around the box (20 channels): the fixed workspace is 3.1 cm a pixel at 64 px, too coarse for
+    the 1-3 cm gaps that decide many side grasps; the zoom shows them at ~1 cm while the global
+    views still show the arm's whole surroundings (an extension of the paper's encoding).
     """
-    out = np.empty((N_CHANNELS, size, size), dtype=np.float32)
+    if local < 0:
+        raise ValueError(f"local zoom half-extent must be >= 0, got {local}")
+    out = np.empty((N_CHANNELS * (2 if local > 0 else 1), size, size), dtype=np.float32)
     out[:N_VIEWS] = scene_views(scene, size)
-    out[N_VIEWS:] = object_masks(scene, box_name, pose, size)
+    out[N_VIEWS:N_CHANNELS] = object_masks(scene, box_name, pose, size)
+    if local > 0:
+        ws = local_workspace(pose, local)
+        out[N_CHANNELS:N_CHANNELS + N_VIEWS] = scene_views(scene, size, ws)
+        out[N_CHANNELS + N_VIEWS:] = object_masks(scene, box_name, pose, size, ws)
     return out
 
 

@@ -17,7 +17,7 @@ class GraspType(str, Enum):
     RIGHT = "right"  # from the -y side
 
     @classmethod
-    def parse(cls, name: str) -> "GraspType":
+    def parse(cls, name: str) -> GraspType:
         try:
             return cls(name.lower())
         except ValueError:

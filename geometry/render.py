@@ -19,9 +19,10 @@ from pathlib import Path
 import numpy as np
 
 from geometry.encoding import CHANNEL_NAMES
+from geometry.robot import HOME_Q  # the pose shown when no q is given
+from geometry.robot import URDF as PANDA_URDF
 from geometry.scene import Scene, Surface
 
-from geometry.robot import HOME_Q, URDF as PANDA_URDF  # the pose shown when no q is given
 _FINGER_JOINTS = (9, 10)
 _FINGER_OPEN = 0.04
 _SHELF_COLOR = (0.78, 0.74, 0.66, 1.0)  # shelves drawn lighter than the table unless coloured

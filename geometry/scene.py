@@ -125,5 +125,5 @@ class Scene:
         top = self.surface(np_.surface).top
         return Pose(np_.x, np_.y, top + b.size[2] / 2.0, np_.yaw)
 
-    def with_placements(self, placements: dict[str, Pose]) -> "Scene":
+    def with_placements(self, placements: dict[str, Pose]) -> Scene:
         return replace(self, placements=dict(placements))

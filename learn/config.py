@@ -29,6 +29,7 @@ class AFPNetConfig:
 
     image_size: int = 64
     in_channels: int = 10
+    local_extent: float = 0.0  # half-extent (m) of the zoomed channels; 0: the paper's 10
     grasp_order: tuple[str, ...] = tuple(g.value for g in GRASP_ORDER)
     action_order: tuple[str, ...] = tuple(k.value for k in ACTION_ORDER)
     stem_width: int = 16
@@ -50,6 +51,10 @@ class AFPNetConfig:
                 f"image_size {self.image_size} must be a multiple of the total stride "
                 f"{self.downsampling()}"
             )
+        want = 20 if self.local_extent > 0 else 10
+        if self.in_channels != want:
+            raise ValueError(f"{self.in_channels} input channels, but the encoding with "
+                             f"local_extent {self.local_extent:g} has {want}")
         if len(self.grasp_order) * len(self.action_order) != N_ACTIONS:
             raise ValueError("grasp_order x action_order must give the 12 actions")
 

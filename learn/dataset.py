@@ -163,8 +163,13 @@ def shard_arrays(parts: list[ShardPart], meta: dict) -> dict[str, np.ndarray]:
         "item_placement": cat([p.item_placement for p in parts]).astype(np.int8),
         "item_pose": cat([p.item_pose for p in parts]).astype(np.float32).reshape(-1, 4),
         "scene_seeds": np.array([p.scene_seed for p in parts], np.int64),
-        "meta": np.frombuffer(json.dumps(meta, sort_keys=True).encode("utf-8"), np.uint8),
+        "meta": meta_bytes(meta),
     }
+
+
+def meta_bytes(meta: dict) -> np.ndarray:
+    """A shard's `meta` member: its JSON, sorted keys, as uint8."""
+    return np.frombuffer(json.dumps(meta, sort_keys=True).encode("utf-8"), np.uint8)
 
 
 def write_shard(directory: Path, index: int, parts: list[ShardPart], meta: dict) -> Path:

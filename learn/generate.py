@@ -47,6 +47,7 @@ class GenerateConfig:
     image_size: int = 64
     scenes_per_shard: int = 50
     place_grasps: str = "all"  # or "one" (see learn.labels.label_scene)
+    local_extent: float = 0.0  # half-extent of the zoomed channels (geometry.encoding.encode)
 
     def validate(self) -> None:
         if not 1 <= self.scenes < SEED_STRIDE:
@@ -65,6 +66,9 @@ class GenerateConfig:
         if self.place_grasps not in PLACE_GRASPS:
             raise InputError(f"expected one of {', '.join(PLACE_GRASPS)}, got "
                              f"{self.place_grasps!r}", key="place-grasps")
+        if not 0.0 <= self.local_extent <= 1.0:
+            raise InputError(f"expected a local zoom half-extent in 0..1 m, got "
+                             f"{self.local_extent}", key="local-extent")
 
     @property
     def n_shards(self) -> int:
@@ -82,16 +86,23 @@ def shard_seeds(cfg: GenerateConfig, shard: int) -> list[int]:
     return [scene_seed(cfg.seed, i) for i in range(lo, hi)]
 
 
+def _zoom(cfg: GenerateConfig) -> dict:
+    """The local zoom's record: absent for the paper's 10 channels, so that datasets made
+    before the zoom existed keep matching their configuration."""
+    return {"local_extent": cfg.local_extent} if cfg.local_extent > 0 else {}
+
+
 def shard_meta(cfg: GenerateConfig, shard: int) -> dict:
     """What a shard records about itself (checked when a rerun decides to keep it)."""
     return {"dataset_seed": cfg.seed, "n_boxes": cfg.n_boxes, "image_size": cfg.image_size,
             "first_scene": shard * cfg.scenes_per_shard, "place_grasps": cfg.place_grasps,
             "generator_version": GENERATOR_VERSION,
-            "sampler_version": SAMPLER_VERSION, "labels_version": LABELS_VERSION}
+            "sampler_version": SAMPLER_VERSION, "labels_version": LABELS_VERSION, **_zoom(cfg)}
 
 
 def _config_record(cfg: GenerateConfig) -> dict:
-    return {**asdict(cfg), "generator_version": GENERATOR_VERSION,
+    record = {k: v for k, v in asdict(cfg).items() if k != "local_extent"}
+    return {**record, **_zoom(cfg), "generator_version": GENERATOR_VERSION,
             "sampler_version": SAMPLER_VERSION, "labels_version": LABELS_VERSION,
             "format": ds.FORMAT_VERSION}
 
@@ -127,7 +138,7 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
 
     progress(n) is called with the number of scenes finished (first with those already on disk);
     on_shard(index, path) after each shard is written. `task_fn(seeds, n_boxes, image_size,
-    place_grasps)`
+    place_grasps, local_extent)`
     labels a chunk of scenes (the default is the real labeller; tests may pass another).
     KeyboardInterrupt propagates after the finished shards and the manifest are safely written.
     """
@@ -175,7 +186,7 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
         seeds = shard_seeds(cfg, k)
         for j in range(0, len(seeds), chunk_size):
             tasks.append((seeds[j:j + chunk_size], cfg.n_boxes, cfg.image_size,
-                          cfg.place_grasps))
+                          cfg.place_grasps, cfg.local_extent))
             task_shard.append(k)
     pending = {k: len(shard_seeds(cfg, k)) for k in todo}
     parts: dict[int, dict[int, ShardPart]] = {k: {} for k in todo}

@@ -150,13 +150,53 @@ def place_targets(scene: Scene, box_index: int, seed: int
 PLACE_GRASPS = ("all", "one")
 
 
+@dataclass(frozen=True)
+class SceneItem:
+    """One image of a scene: the box `box_index` shown at `pose` in `shown` (the scene itself for
+    a pick, the scene without the box for a place, whose `pose` is the target)."""
+
+    box_index: int
+    kind: int        # ITEM_PICK or ITEM_PLACE
+    placement: int   # index into PLACEMENT_ORDER; -1 for a pick
+    target: int      # the place target's index among the box's targets; -1 for a pick
+    pose: Pose
+    shown: Scene
+
+
+def scene_items(scene: Scene, seed: int) -> list[SceneItem]:
+    """The images of scene `seed` in shard order: per box, its pick item, then one place item
+    per target of `place_targets`. Labelling and re-encoding (`encode_scene`) both walk this
+    list, so a re-encoded dataset has the same items in the same order."""
+    out = []
+    for bi, box in enumerate(scene.boxes):
+        out.append(SceneItem(bi, ITEM_PICK, -1, -1, scene.placements[box.name], scene))
+        rest = without_box(scene, box.name)
+        for ti, (ptype, target) in enumerate(place_targets(scene, bi, seed)):
+            out.append(SceneItem(bi, ITEM_PLACE, PLACEMENT_ORDER.index(ptype), ti, target, rest))
+    return out
+
+
+def encode_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
+                 local: float = 0.0) -> np.ndarray:
+    """uint8 (m, C, H, W): the images of scene `seed` exactly as `label_scene` stores them, with
+    no action checked (to change the encoding of a labelled dataset without relabelling)."""
+    from geometry.encoding import encode
+
+    scene = sample_scene(seed, n_boxes)
+    return np.stack([to_uint8(encode(it.shown, scene.boxes[it.box_index].name, it.pose,
+                                     image_size, local))
+                     for it in scene_items(scene, seed)])
+
+
 def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
-                checker: ActionChecker | None = None, place_grasps: str = "all") -> ShardPart:
+                checker: ActionChecker | None = None, place_grasps: str = "all",
+                local: float = 0.0) -> ShardPart:
     """Sample scene `seed`, label all of its actions, encode their images (see module doc).
 
     place_grasps: "all" labels every graspable grasp type per place target (the default);
     "one" labels a single one, drawn per target from the seed (the paper's protocol: at most
-    12 labels per box, about half the checking time).
+    12 labels per box, about half the checking time). local: the half-extent of the zoomed
+    channels of `geometry.encoding.encode` (0: the paper's 10 channels).
     """
     if place_grasps not in PLACE_GRASPS:
         raise ValueError(f"place_grasps must be one of {PLACE_GRASPS}, got {place_grasps!r}")
@@ -179,35 +219,34 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             reason.append("" if outcome.feasible else (outcome.reason or "unknown"))
             secs.append(dt)
 
-        for bi, box in enumerate(scene.boxes):
-            pose = scene.placements[box.name]
-            images.append(to_uint8(encode(scene, box.name, pose, image_size)))
-            ibox.append(bi), ikind.append(ITEM_PICK), iplace.append(-1)
+        for it in scene_items(scene, seed):
+            bi, box, pose = it.box_index, scene.boxes[it.box_index], it.pose
+            images.append(to_uint8(encode(it.shown, box.name, pose, image_size, local)))
+            ibox.append(bi), ikind.append(it.kind), iplace.append(it.placement)
             ipose.append((pose.x, pose.y, pose.z, pose.yaw))
-            for g in GRASP_ORDER:
-                if not checker.graspable(box, pose, g):
-                    continue
-                tc = time.perf_counter()
-                out = checker.pick(scene, box.name, g, check_seed(seed, bi, ActionKind.PICK, g))
-                add_label(ActionKind.PICK, g, out, time.perf_counter() - tc)
-            rest = without_box(scene, box.name)
-            for ti, (ptype, target) in enumerate(place_targets(scene, bi, seed)):
-                images.append(to_uint8(encode(rest, box.name, target, image_size)))
-                ibox.append(bi), ikind.append(ITEM_PLACE)
-                iplace.append(PLACEMENT_ORDER.index(ptype))
-                ipose.append((target.x, target.y, target.z, target.yaw))
-                grasps = [g for g in GRASP_ORDER if checker.graspable(box, target, g)]
-                if place_grasps == "one" and grasps:
-                    pick_one = np.random.default_rng([seed, GRASP_STREAM, bi, ti])
-                    grasps = [grasps[int(pick_one.integers(len(grasps)))]]
-                for g in grasps:
+            if it.kind == ITEM_PICK:
+                for g in GRASP_ORDER:
+                    if not checker.graspable(box, pose, g):
+                        continue
                     tc = time.perf_counter()
-                    out = checker.place(scene, box.name, g, target,
-                                        check_seed(seed, bi, ActionKind.PLACE, g, ti))
-                    add_label(ActionKind.PLACE, g, out, time.perf_counter() - tc)
+                    out = checker.pick(scene, box.name, g,
+                                       check_seed(seed, bi, ActionKind.PICK, g))
+                    add_label(ActionKind.PICK, g, out, time.perf_counter() - tc)
+                continue
+            ti = it.target
+            grasps = [g for g in GRASP_ORDER if checker.graspable(box, pose, g)]
+            if place_grasps == "one" and grasps:
+                pick_one = np.random.default_rng([seed, GRASP_STREAM, bi, ti])
+                grasps = [grasps[int(pick_one.integers(len(grasps)))]]
+            for g in grasps:
+                tc = time.perf_counter()
+                out = checker.place(scene, box.name, g, pose,
+                                    check_seed(seed, bi, ActionKind.PLACE, g, ti))
+                add_label(ActionKind.PLACE, g, out, time.perf_counter() - tc)
+        n_ch = 20 if local > 0 else 10
         return ShardPart(
             scene_seed=int(seed), n_boxes=n_boxes,
-            images=np.stack(images) if images else np.zeros((0, 10, image_size, image_size),
+            images=np.stack(images) if images else np.zeros((0, n_ch, image_size, image_size),
                                                             np.uint8),
             item_box=np.asarray(ibox, np.int8), item_kind=np.asarray(ikind, np.int8),
             item_placement=np.asarray(iplace, np.int8),
@@ -222,12 +261,13 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
 
 
 def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64,
-                place_grasps: str = "all") -> list[ShardPart]:
+                place_grasps: str = "all", local: float = 0.0) -> list[ShardPart]:
     """Label several scenes with one checker: the task function that the local and Ray
     backends run."""
     checker = GeometryChecker()
     try:
-        return [label_scene(s, n_boxes, image_size, checker, place_grasps) for s in seeds]
+        return [label_scene(s, n_boxes, image_size, checker, place_grasps, local)
+                for s in seeds]
     finally:
         checker.close()
 

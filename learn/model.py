@@ -21,7 +21,6 @@ actions and for every later query; `decode_all` scores all 12 actions for a batc
 
 from __future__ import annotations
 
-
 import torch
 from torch import nn
 

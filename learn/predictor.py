@@ -136,7 +136,8 @@ class AfpPredictor:
     def images(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
         """float32 (10, H, W): the network input for one (scene, box, pose), quantised as the
         training data is."""
-        return to_uint8(encode(scene, box, pose, self.config.image_size)).astype(np.float32) / 255
+        return to_uint8(encode(scene, box, pose, self.config.image_size,
+                               self.config.local_extent)).astype(np.float32) / 255
 
     def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> torch.Tensor:
         """(N, latent_dim) latents of (box, pose) items in `scene`, from the cache where

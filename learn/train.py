@@ -42,34 +42,43 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from geometry.encoding import CHANNEL_NAMES
+from geometry.encoding import CHANNEL_NAMES, channel_names
 from geometry.errors import InputError, Location
 from geometry.grasp_types import GRASP_ORDER, GraspType
 from learn import checkpoint
-from learn.metrics import binary_metrics
 from learn.config import TrainOptions
+from learn.metrics import binary_metrics
 from learn.model import AFPNet, AFPNetConfig
 
 log = logging.getLogger(__name__)
 
 
-def _mirror_channel_order() -> list[int]:
-    """Channel permutation of the y-mirror: left <-> right, mask left <-> mask right."""
-    order = list(range(len(CHANNEL_NAMES)))
-    for a, b in (("left", "right"), ("mask left", "mask right")):
-        i, j = CHANNEL_NAMES.index(a), CHANNEL_NAMES.index(b)
+def _mirror_channel_order(local: bool) -> list[int]:
+    """Channel permutation of the y-mirror: left <-> right, mask left <-> mask right (and the
+    same among the local zoom's channels, which mirror like the global ones: the zoom is
+    centred on the box, whose mirror image is centred on the mirrored box)."""
+    names = channel_names(1.0 if local else 0.0)
+    order = list(range(len(names)))
+    pairs = [("left", "right"), ("mask left", "mask right")]
+    if local:
+        pairs += [(f"local {a}", f"local {b}") for a, b in pairs]
+    for a, b in pairs:
+        i, j = names.index(a), names.index(b)
         order[i], order[j] = j, i
     return order
 
 
-MIRROR_CHANNELS = _mirror_channel_order()
+MIRROR_CHANNELS = {len(CHANNEL_NAMES): _mirror_channel_order(False),
+                   2 * len(CHANNEL_NAMES): _mirror_channel_order(True)}
 
 
 def mirror_images(x):
-    """The encoding of the y-mirrored scene: (..., 10, H, W) numpy array or tensor."""
+    """The encoding of the y-mirrored scene: (..., C, H, W) numpy array or tensor, C = 10 or 20
+    (with the local zoom)."""
+    order = MIRROR_CHANNELS[x.shape[-3]]
     if isinstance(x, torch.Tensor):
-        return x[..., MIRROR_CHANNELS, :, :].flip(-1)
-    return np.ascontiguousarray(x[..., MIRROR_CHANNELS, :, ::-1])
+        return x[..., order, :, :].flip(-1)
+    return np.ascontiguousarray(x[..., order, :, ::-1])
 
 
 def mirror_actions(actions, grasp_order: tuple[str, ...] = tuple(g.value for g in GRASP_ORDER)):

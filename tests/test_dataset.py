@@ -54,10 +54,10 @@ class RuleChecker:
 CALLS: list[list[int]] = []
 
 
-def rule_chunk(seeds, n_boxes, image_size, place_grasps):
+def rule_chunk(seeds, n_boxes, image_size, place_grasps, local=0.0):
     CALLS.append(list(seeds))
     checker = RuleChecker()
-    return [label_scene(s, n_boxes, image_size, checker, place_grasps) for s in seeds]
+    return [label_scene(s, n_boxes, image_size, checker, place_grasps, local) for s in seeds]
 
 
 CFG = GenerateConfig(scenes=7, seed=3, n_boxes=2, image_size=16, scenes_per_shard=3)
@@ -333,3 +333,45 @@ def test_five_box_scenes_label_every_box():
     part = label_scene(4, 5, 16, RuleChecker())
     assert part.n_items == 5 * 7 and sorted(set(part.item_box.tolist())) == [0, 1, 2, 3, 4]
     assert part.n_labels > 5 * 6
+
+
+# ------------------------------------------------------------------ re-encoding
+
+def test_reencode_gives_the_dataset_that_generate_writes(tmp_path):
+    """Zoom channels added to a labelled dataset without relabelling: the same shard bytes and
+    manifest config as a generation with the zoom; the labels untouched; a rerun is a no-op."""
+    from dataclasses import replace
+
+    from learn.reencode import reencode
+
+    _gen(tmp_path / "plain")
+    zoom_cfg = replace(CFG, local_extent=0.3)
+    direct = _gen(tmp_path / "direct", zoom_cfg)
+    CALLS.clear()
+    man = reencode(tmp_path / "plain", tmp_path / "re", local_extent=0.3)
+    assert CALLS == []  # not one action checked
+    assert _bytes(tmp_path / "re") == _bytes(tmp_path / "direct")
+    assert man["config"] == direct["config"] and man["config"]["local_extent"] == 0.3
+    assert man["reencoded"]["from_config"] == _gen(tmp_path / "plain")["config"]
+    a, b = ds.load(tmp_path / "plain"), ds.load(tmp_path / "re")
+    assert b.images.shape[1:] == (20, 16, 16)
+    np.testing.assert_array_equal(b.images[:, :10], a.images)
+    np.testing.assert_array_equal(a.label, b.label)
+    before = _bytes(tmp_path / "re")
+    reencode(tmp_path / "plain", tmp_path / "re", local_extent=0.3)   # all shards kept
+    assert _bytes(tmp_path / "re") == before
+    # and back: dropping the zoom gives the plain dataset again
+    reencode(tmp_path / "re", tmp_path / "back", local_extent=0.0)
+    assert _bytes(tmp_path / "back") == _bytes(tmp_path / "plain")
+
+
+def test_reencode_bad_input(tmp_path):
+    from learn.reencode import reencode
+
+    with pytest.raises(InputError, match="manifest"):
+        reencode(tmp_path / "none", tmp_path / "out")
+    _gen(tmp_path / "d")
+    with pytest.raises(InputError, match="another directory"):
+        reencode(tmp_path / "d", tmp_path / "d", local_extent=0.3)
+    with pytest.raises(InputError, match="half-extent"):
+        reencode(tmp_path / "d", tmp_path / "o", local_extent=-1)

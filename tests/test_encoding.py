@@ -400,3 +400,44 @@ def test_random_scenes_match_pybullet_ray_casts(solids) -> None:
     boxes = {f"b{i}": ((sx, sy, sz), Pose(x, y, z, a)) for i, (x, y, z, sx, sy, sz, a)
              in enumerate(solids)}
     _assert_matches_pybullet(scene_with(boxes, (), table), 24, min_hits=1, max_off=0.05)
+
+
+# ------------------------------------------------------------------ the local zoom
+
+def test_local_zoom_adds_ten_channels_centred_on_the_box() -> None:
+    from geometry.encoding import channel_names, local_workspace
+
+    scene = scene_with({"a": BOX, "b": ((0.06, 0.06, 0.1), Pose(0.5, 0.36, 0.05))})
+    plain = encode(scene, "a", BOX[1])
+    zoomed = encode(scene, "a", BOX[1], local=0.32)
+    assert zoomed.shape == (20, 64, 64) and len(channel_names(0.32)) == 20
+    assert channel_names(0.0) == CHANNEL_NAMES
+    np.testing.assert_array_equal(zoomed[:10], plain)
+    # cube x, y in 0.5 / 0.2 +- 0.32, z in 0.1 +- 0.32: 1 cm a pixel; pixel centres at
+    # x_r = 0.82 - (r + 0.5) * 0.01, so the box (x, y in centre +- 0.05) covers rows/cols 27..36
+    ws = local_workspace(BOX[1], 0.32)
+    assert ws.x == pytest.approx((0.18, 0.82)) and ws.z == pytest.approx((-0.22, 0.42))
+    top_mask = zoomed[10 + N_LOCAL_MASK_TOP]
+    value = (0.2 + 0.22) / 0.64   # the box top (z = 0.2) in the cube's depth scale
+    block(top_mask, range(27, 37), range(27, 37), value, np.zeros((64, 64)))
+    # the other box (y in 0.33..0.39) is in the zoom's top view, left of box a (y is
+    # column-descending): columns c with 0.52 - (c + 0.5) * 0.01 in [0.33, 0.39] -> 13..18,
+    # rows (x in 0.47..0.53) 29..34
+    top = zoomed[10]
+    b_value = (0.1 + 0.22) / 0.64
+    assert np.allclose(top[29:35, 13:19], b_value) and np.allclose(top[27:37, 27:37], value)
+    # the table top (z = 0) is the floor of the zoom's top view elsewhere
+    assert np.isclose(top[0, 0], 0.22 / 0.64)
+
+
+N_LOCAL_MASK_TOP = 5  # "local mask top" is channel 10 + 5
+
+
+def test_local_zoom_leaves_out_what_is_outside_the_cube() -> None:
+    far = ((0.1, 0.1, 0.1), Pose(-0.6, -0.5, 0.05))
+    scene = scene_with({"a": BOX, "far": far})
+    alone = scene_with({"a": BOX})
+    np.testing.assert_array_equal(encode(scene, "a", BOX[1], local=0.32)[10:],
+                                  encode(alone, "a", BOX[1], local=0.32)[10:])
+    with pytest.raises(ValueError):
+        encode(scene, "a", BOX[1], local=-0.1)

@@ -262,7 +262,7 @@ def test_threads_restored(tmp_path):
 
 # ------------------------------------------------------------------ CLI, end to end on files
 
-from test_dataset import RuleChecker  # noqa: E402  (the same stand-in for the motion checks)
+from test_dataset import RuleChecker
 
 
 def rule_chunk(seeds, n_boxes, image_size, *rest):
@@ -327,6 +327,46 @@ def test_cli_train_resume_and_evaluate(rule_datasets, tmp_path, capsys):
     assert rc == 2 and "manifest" in capsys.readouterr().err
 
 
+def test_cli_reencode_train_and_evaluate_with_the_local_zoom(rule_datasets, tmp_path, capsys):
+    """A dataset re-encoded with the zoom trains a 20-channel model that records the zoom;
+    evaluate refuses data without it; the predictor encodes with it."""
+    from afp_pddl.cli.main import main
+    from learn.predictor import AfpPredictor
+    from learn.scene_sampler import sample_scene
+
+    z = tmp_path / "zoom"
+    for name in ("train", "val"):
+        rc = main(["dataset", "reencode", str(rule_datasets / name), "--out", str(z / name),
+                   "--local-extent", "0.3", "--workers", "1"])
+        out, err = capsys.readouterr()
+        assert rc == 0, err
+        assert "local zoom 0.3 m" in out
+    model = tmp_path / "m.pt"
+    small = ["--widths", "8,16", "--blocks", "1,1", "--stem-width", "8", "--latent-dim", "32",
+             "--hidden", "32", "--threads", "1", "--no-progress", "--batch-size", "32",
+             "--epochs", "1", "--augment-mirror"]
+    rc = main(["train", "--data", str(z / "train"), "--val", str(z / "val"), "--out",
+               str(model), *small])
+    assert rc == 0, capsys.readouterr().err
+    net, _ = checkpoint.load(model)
+    assert net.config.local_extent == 0.3 and net.config.in_channels == 20
+    capsys.readouterr()
+    # training data with the zoom, validation data without: refused before training
+    rc = main(["train", "--data", str(z / "train"), "--val", str(rule_datasets / "val"),
+               "--out", str(tmp_path / "m2.pt"), *small])
+    assert rc == 2 and "zoom" in capsys.readouterr().err
+    assert main(["evaluate", "--model", str(model), "--data", str(z / "val")]) == 0
+    capsys.readouterr()
+    rc = main(["evaluate", "--model", str(model), "--data", str(rule_datasets / "val")])
+    assert rc == 2 and "20x32x32" in capsys.readouterr().err
+    scene = sample_scene(5)
+    box = scene.boxes[0].name
+    pred = AfpPredictor(net)
+    x = pred.images(scene, box, scene.placements[box])
+    assert x.shape == (20, 32, 32)
+    assert pred.predict_all(scene, box, scene.placements[box]).shape == (2, 6)
+
+
 # ------------------------------------------------------------------ mirror augmentation
 
 def _mirrored(scene):
@@ -349,9 +389,9 @@ def test_mirror_images_equal_the_encoding_of_the_mirrored_scene(seed):
 
     scene = sample_scene(seed)
     mirrored = _mirrored(scene)
-    for name, pose in scene.placements.items():
-        img = encode(scene, name, pose, 32)
-        want = encode(mirrored, name, mirrored.placements[name], 32)
+    for (name, pose), local in zip(scene.placements.items(), (0.0, 0.3)):
+        img = encode(scene, name, pose, 32, local)
+        want = encode(mirrored, name, mirrored.placements[name], 32, local)
         assert img.std() > 0
         np.testing.assert_allclose(mirror_images(img), want, atol=1e-6)
         np.testing.assert_allclose(mirror_images(torch.from_numpy(img)).numpy(), want,

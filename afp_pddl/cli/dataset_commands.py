@@ -56,9 +56,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     gen.add_argument("--place-grasps", choices=("all", "one"), default="all",
                      help="label every graspable grasp type per place target (default), or one "
                           "drawn per target (the paper's 12 labels per box; faster)")
+    gen.add_argument("--local-extent", type=float, default=0.0, metavar="M",
+                     help="add 10 channels zoomed on the box: the same views of the cube of "
+                          "half-extent M metres around it (0.32: 1 cm a pixel at 64 px; "
+                          "default 0: the paper's 10 channels)")
     gen.add_argument("--chunk", type=int, default=2, metavar="C",
                      help="scenes per task (default 2)")
     gen.set_defaults(func=run_generate)
+
+    rec = sub.add_parser("reencode", help="give a labelled dataset another image encoding",
+                         description="Re-create every image of a dataset from its scene seeds "
+                                     "with another image size or local zoom, keeping its "
+                                     "labels (no action is checked again). The result is the "
+                                     "dataset that `dataset generate` with those options "
+                                     "writes.")
+    rec.add_argument("data", type=Path, metavar="DIR", help="the labelled dataset")
+    rec.add_argument("--out", type=Path, required=True, metavar="DIR")
+    rec.add_argument("--image-size", type=int, metavar="PX", help="default: the dataset's")
+    rec.add_argument("--local-extent", type=float, metavar="M",
+                     help="half-extent of the zoomed channels (0: none; default: the dataset's)")
+    rec.add_argument("--workers", type=int, default=None, metavar="K",
+                     help="parallel workers (default: all CPU cores)")
+    rec.set_defaults(func=run_reencode)
 
     show = sub.add_parser("show", help="summarise a dataset and draw a few samples",
                           description="Print a dataset's manifest summary and write contact "
@@ -71,6 +90,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     show.set_defaults(func=run_show)
 
 
+def run_reencode(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from learn.backends import make_backend
+    from learn.reencode import reencode
+
+    backend = make_backend("local", workers=args.workers, address=None)
+    bar = tqdm(unit="scene", desc="encoding", file=sys.stderr, dynamic_ncols=True)
+    try:
+        manifest = reencode(args.data, args.out, args.image_size, args.local_extent, backend,
+                            progress=bar.update)
+    finally:
+        bar.close()
+        backend.close()
+    cfg = manifest["config"]
+    print(f"{args.out}: {manifest['counts']['items']} images re-encoded at "
+          f"{cfg['image_size']} px, local zoom {cfg.get('local_extent', 0.0):g} m; labels "
+          f"of {args.data} kept")
+    return 0
+
+
 def run_generate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -79,7 +119,7 @@ def run_generate(args: argparse.Namespace) -> int:
 
     cfg = GenerateConfig(scenes=args.scenes, seed=args.seed, n_boxes=args.boxes,
                          image_size=args.image_size, scenes_per_shard=args.scenes_per_shard,
-                         place_grasps=args.place_grasps)
+                         place_grasps=args.place_grasps, local_extent=args.local_extent)
     cfg.validate()
     if args.chunk < 1:
         raise InputError(f"--chunk must be at least 1, got {args.chunk}", key="chunk")

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.errors import InputError
+from geometry.errors import InputError, Location
 
 log = logging.getLogger(__name__)
 
@@ -147,8 +147,13 @@ def run_train(args: argparse.Namespace) -> int:
         val_info = {"val_data": f"{args.val_fraction:g} of {args.data} by scene seed"}
     load_s = time.perf_counter() - t0
     _, c, h, _ = train_set.images.shape
+    local = _local_extent(data.manifest, args.data)
+    if args.val is not None and _local_extent(val_data.manifest, args.val) != local:
+        raise InputError(f"the validation data's local zoom differs from the training data's "
+                         f"({local:g} m)", key="--val")
     try:
-        config = AFPNetConfig(image_size=h, in_channels=c, stem_width=args.stem_width,
+        config = AFPNetConfig(image_size=h, in_channels=c, local_extent=local,
+                              stem_width=args.stem_width,
                               stem_pool=args.stem_pool, coord_channels=args.coord_channels,
                               widths=args.widths, blocks=args.blocks,
                               latent_dim=args.latent_dim, hidden_dims=args.hidden,
@@ -192,6 +197,15 @@ def run_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _local_extent(manifest: dict, where) -> float:
+    """The local zoom a dataset's images were encoded with (0 for the paper's encoding)."""
+    try:
+        return float((manifest.get("config") or {}).get("local_extent", 0.0))
+    except (TypeError, ValueError):
+        raise InputError("manifest config.local_extent is not a number",
+                         Location(str(where)), key="config.local_extent") from None
+
+
 def run_evaluate(args: argparse.Namespace) -> int:
     import torch
 
@@ -209,6 +223,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
         raise InputError(f"the model takes {cfg.in_channels}x{cfg.image_size}x{cfg.image_size} "
                          f"images, the data has {'x'.join(map(str, s.images.shape[1:]))}",
                          key="--data")
+    if _local_extent(data.manifest, args.data) != cfg.local_extent:
+        raise InputError(f"the model's images have a local zoom of {cfg.local_extent:g} m, the "
+                         f"data's {_local_extent(data.manifest, args.data):g} m", key="--data")
     before = torch.get_num_threads()
     torch.set_num_threads(max(1, args.threads or os.cpu_count() or 1))
     try:
