@@ -49,7 +49,8 @@ import time
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from functools import lru_cache
-from operator import itemgetter
+from itertools import product, starmap
+from operator import concat, itemgetter
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
 from afp_pddl.normalize import (
@@ -569,7 +570,7 @@ class _Grounder:
                 if n_ex == 0:
                     continue  # a ground atom that holds: every partial goes on
                 ext = [(a[p0],) for a in cands] if n_ex == 1 else list(map(getter, cands))
-                parts = [part + e for part in parts for e in ext]
+                parts = ext if parts == [()] else list(starmap(concat, product(parts, ext)))
                 continue
             for part in parts:
                 if lookup is not None:

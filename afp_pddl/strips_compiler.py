@@ -55,6 +55,34 @@ def _fact_iter(t: Template, cols: Sequence[tuple], n: int) -> Iterable[tuple[str
     return zip(repeat(pred, n), *[cols[a] if is_var else repeat(a, n) for is_var, a in args])
 
 
+_MUST = object()
+"""`_looked_up`'s default for facts that must be in the table (a KeyError otherwise)."""
+
+
+def _looked_up(t: Template, cols: Sequence[tuple], n: int, table: dict, default: object
+               ) -> list:
+    """Per binding, ``table``'s value for the fact of template ``t`` (``default`` when it is
+    missing, unless `_MUST`). A template over one variable whose values repeat (most do: a
+    binding is a product of few objects per variable) is looked up once per object, then by
+    the object's name, whose hash Python keeps (a fact tuple's hash is computed afresh at
+    every lookup)."""
+    pred, args = t
+    var = {a for is_var, a in args if is_var}
+    if len(var) == 1 and n > 8:
+        col = cols[var.pop()]
+        objs = dict.fromkeys(col)
+        if 2 * len(objs) <= n:
+            facts = zip(repeat(pred), *[objs if is_var else repeat(a) for is_var, a in args])
+            if default is _MUST:
+                values = map(table.__getitem__, facts)
+            else:
+                values = map(table.get, facts, repeat(default))
+            return list(map(dict(zip(objs, values)).__getitem__, col))
+    if default is _MUST:
+        return list(map(table.__getitem__, _fact_iter(t, cols, n)))
+    return list(map(table.get, _fact_iter(t, cols, n), repeat(default)))
+
+
 def _has_effect(pre: list | None, neg: list | None, add: list | None, delete: list | None,
                 n: int) -> list:
     """Per binding, nonzero iff the operator adds a fact its precondition does not require
@@ -138,10 +166,21 @@ class StripsSchema:
                 return
             cols = self._columns(bindings)
         out.extend(bindings)
-        adds = [_facts(t, cols, n) for t in self.add]
-        if not adds:
+        if not self.add:
             return
-        facts: Iterable = adds[0] if len(adds) == 1 else chain.from_iterable(zip(*adds))
+        if len(self.add) == 1:
+            # One add effect: its distinct facts in order of first appearance are those of
+            # the distinct values of its variables (fewer tuples to build and hash).
+            pred, args = self.add[0]
+            var = {a for is_var, a in args if is_var}
+            if len(var) == 1:
+                objs = dict.fromkeys(cols[var.pop()])
+                facts: Iterable = zip(repeat(pred), *[objs if is_var else repeat(a)
+                                                      for is_var, a in args])
+            else:
+                facts = _fact_iter(self.add[0], cols, n)
+        else:
+            facts = chain.from_iterable(zip(*[_facts(t, cols, n) for t in self.add]))
         new.update(dict.fromkeys(filterfalse(reached.__contains__, facts)))
 
     def build(self, bindings: list[Binding], one: dict, ops: list, op_type: Callable,
@@ -158,33 +197,34 @@ class StripsSchema:
         cols = self._columns(bindings)
         costs: Iterable = repeat(cost) if cost is not None else list(map(cost_of, bindings))
         # Reached facts (preconditions, adds) are looked up once per template; the others
-        # (negative preconditions, deletes) may be missing.
-        known: dict[Template, list[int]] = {}
+        # (negative preconditions, deletes) may be missing (0 bits, or no index: None).
+        known: dict[Template, list] = {}
         for t in self.pos + self.add:
             if t not in known:
-                known[t] = list(map(one.__getitem__, _fact_iter(t, cols, n)))
+                known[t] = _looked_up(t, cols, n, one, _MUST)
+        missing = 0 if masks else None
 
         def maybe(ts: tuple[Template, ...]) -> list[list]:
-            out = []
-            for t in dict.fromkeys(ts):
-                if t in known:
-                    out.append(known[t])
-                elif masks:
-                    out.append(list(map(one.get, _fact_iter(t, cols, n), repeat(0))))
-                else:
-                    out.append(list(map(one.get, _fact_iter(t, cols, n))))
-            return out
+            return [known[t] if t in known else _looked_up(t, cols, n, one, missing)
+                    for t in dict.fromkeys(ts)]
 
-        pos = [known[t] for t in dict.fromkeys(self.pos)]
-        add = [known[t] for t in dict.fromkeys(self.add)]
         if not masks:
-            self._build_sets(bindings, pos, maybe(self.neg), add, maybe(self.delete), ops,
-                             op_type, name, costs)
+            self._build_sets(bindings, [known[t] for t in dict.fromkeys(self.pos)],
+                             maybe(self.neg), [known[t] for t in dict.fromkeys(self.add)],
+                             maybe(self.delete), ops, op_type, name, costs)
             return
-        pre_m = _ored(pos)
-        neg_m = _ored(maybe(self.neg))
-        add_m = _ored(add)
-        del_m = _ored(maybe(self.delete))
+        ored: dict[frozenset, list | None] = {}  # preconditions and deletes often coincide
+
+        def mask(ts: tuple[Template, ...]) -> list | None:
+            key = frozenset(ts)
+            if key not in ored:
+                ored[key] = _ored(maybe(ts))
+            return ored[key]
+
+        pre_m = mask(self.pos)
+        neg_m = mask(self.neg)
+        add_m = mask(self.add)
+        del_m = mask(self.delete)
         if del_m is not None and add_m is not None and self._del_may_add:
             del_m = list(map(and_, del_m, map(invert, add_m)))
         pre_c = pre_m if pre_m is not None else repeat(0)

@@ -11,6 +11,7 @@ computed at once from their offsets, so there is no Python loop per character or
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,6 +72,25 @@ class Tokens:
         if i < len(self.text):
             return make_location(self.file, self.line[i], self.col[i])
         return make_location(self.file, *self.end)
+
+    def locator(self) -> Callable[[int], Location]:
+        """`loc` as a plain function, with `make_location` inlined (a parser calls it once per
+        node, so the two calls saved per location count)."""
+        if not _FAST_LOCATION:  # pragma: no cover - only if Location ever gets __slots__
+            return self.loc
+        file, lines, cols, n, end = self.file, self.line, self.col, len(self.text), self.end
+        new = _new
+
+        def loc(i: int) -> Location:
+            if i < n:
+                location = new(Location)
+                d = location.__dict__
+                d["file"] = file
+                d["line"] = lines[i]
+                d["col"] = cols[i]
+                return location
+            return make_location(file, *end)
+        return loc
 
 
 def decode(data: bytes, file: str | None = None) -> str:

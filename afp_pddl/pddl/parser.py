@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable
+from dataclasses import fields
 from pathlib import Path
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
@@ -51,7 +53,7 @@ from afp_pddl.pddl.ast import (
     Variable,
     WhenEffect,
 )
-from afp_pddl.pddl.lexer import Tokens, make_location, read_text, tokenize
+from afp_pddl.pddl.lexer import Tokens, read_text, tokenize
 
 SUPPORTED_REQUIREMENTS = (
     ":strips", ":typing", ":negative-preconditions", ":disjunctive-preconditions", ":equality",
@@ -96,6 +98,61 @@ RESERVED = frozenset({
 """Words that cannot name a predicate, type, action or object (the printer could not write them)."""
 
 _EOF = ""  # sentinel after the last token; never a real token
+
+
+def _builder(cls: type) -> Callable:
+    """A function building a ``cls`` node from all its field values, in field order.
+
+    It gives the very object ``cls(...)`` would (no node class has a ``__post_init__``), about
+    twice as fast: a frozen dataclass's ``__init__`` sets every field through
+    ``object.__setattr__``, while this sets the slots directly. Parsing builds one node per
+    name token, so this is a good part of the parse time.
+    """
+    sets = tuple(cls.__dict__[f.name].__set__ for f in fields(cls))
+    new = object.__new__
+    if len(sets) == 2:
+        s0, s1 = sets
+
+        def build2(a, b):
+            o = new(cls)
+            s0(o, a)
+            s1(o, b)
+            return o
+        return build2
+    if len(sets) == 3:
+        s0, s1, s2 = sets
+
+        def build3(a, b, c):
+            o = new(cls)
+            s0(o, a)
+            s1(o, b)
+            s2(o, c)
+            return o
+        return build3
+    if len(sets) == 4:
+        s0, s1, s2, s3 = sets
+
+        def build4(a, b, c, d):
+            o = new(cls)
+            s0(o, a)
+            s1(o, b)
+            s2(o, c)
+            s3(o, d)
+            return o
+        return build4
+    return cls
+
+
+_variable = _builder(Variable)
+_constant = _builder(Constant)
+_atom = _builder(Atom)
+_typed_name = _builder(TypedName)
+_and = _builder(And)
+_not = _builder(Not)
+_add_effect = _builder(AddEffect)
+_del_effect = _builder(DelEffect)
+_and_effect = _builder(AndEffect)
+_predicate_decl = _builder(PredicateDecl)
 
 MAX_DEPTH = 200
 """Deepest nesting of conditions and effects accepted (keeps the parser off Python's recursion
@@ -142,7 +199,8 @@ class _Parser:
         self.i = 0
         self.depth = 0  # nesting of condition()/effect() calls
         self.names: set[str] = set()  # tokens already known to be valid names
-        self.loc = tokens.loc
+        self.variables: set[str] = set()  # tokens already known to be valid ?variables
+        self.loc = tokens.locator()
 
     # ------------------------------------------------------------------ low-level helpers
 
@@ -207,7 +265,7 @@ class _Parser:
         """Consume a name (not a variable, keyword, number or reserved word)."""
         i = self.i
         tok = self.t[i]
-        if not _NAME.match(tok) or tok in RESERVED:
+        if tok not in self.names and not self.is_name(tok):
             self.fail(f"expected {what} (a name), found {self.found(i)}")
         self.i = i + 1
         return tok, i
@@ -215,12 +273,12 @@ class _Parser:
     def term(self) -> Term:
         i = self.i
         tok = self.t[i]
-        if _VARIABLE.match(tok):
+        if tok in self.variables or self.is_variable(tok):
             self.i = i + 1
-            return Variable(tok, self.loc(i))
-        if _NAME.match(tok) and tok not in RESERVED:
+            return _variable(tok, self.loc(i))
+        if tok in self.names or self.is_name(tok):
             self.i = i + 1
-            return Constant(tok, self.loc(i))
+            return _constant(tok, self.loc(i))
         if tok == "(":
             self.unsupported("function terms as arguments (object fluents) are not supported", i)
         if parse_number(tok) is not None:
@@ -260,31 +318,37 @@ class _Parser:
     def typed_list(self, variables: bool, what: str) -> list[TypedName]:
         """`a b - t c - (either u v) d` up to (not including) ')': names or ?variables."""
         result: list[TypedName] = []
-        pending: list[tuple[str, int]] = []
-        pattern = _VARIABLE if variables else _NAME
+        pending: list[int] = []  # token indices of the names waiting for their type
+        known, valid = (self.variables, self.is_variable) if variables else \
+            (self.names, self.is_name)
         t = self.t
+        loc = self.loc
+        i = self.i
         while True:
-            i = self.i
             tok = t[i]
             if tok == ")":
                 break
             if tok == "-":
                 if not pending:
+                    self.i = i
                     self.fail(f"'-' must follow the {what}s it gives a type to")
                 self.i = i + 1
                 types, ti = self.type_spec()
-                tloc = self.loc(ti)
-                result.extend(TypedName(n, types, self.loc(j), tloc) for n, j in pending)
+                tloc = loc(ti)
+                result.extend([_typed_name(t[j], types, loc(j), tloc) for j in pending])
                 pending = []
-            elif pattern.match(tok) and tok not in RESERVED:
-                pending.append((tok, i))
-                self.i = i + 1
+                i = self.i
+            elif tok in known or valid(tok):
+                pending.append(i)
+                i += 1
             else:
+                self.i = i
                 article = "an" if what[0] in "aeiou" else "a"
                 self.fail(f"expected {article} {what}, '-' or ')', found {self.found(i)}")
-        for n, j in pending:
-            loc = self.loc(j)
-            result.append(TypedName(n, ("object",), loc, loc))
+        self.i = i
+        for j in pending:
+            lj = loc(j)
+            result.append(_typed_name(t[j], ("object",), lj, lj))
         return result
 
     def parameters(self, what: str) -> tuple[TypedName, ...]:
@@ -410,7 +474,7 @@ class _Parser:
             name, ni = self.name("a predicate name")
             params = self.typed_list(True, "?variable")
             self.close(o)
-            result.append(PredicateDecl(name, tuple(params), self.loc(ni)))
+            result.append(_predicate_decl(name, tuple(params), self.loc(ni)))
         return result
 
     def functions(self, so: int) -> list[FunctionDecl]:
@@ -494,20 +558,20 @@ class _Parser:
         head = t[hi]
         if head == ")":
             self.i = hi + 1
-            return And((), self.loc(o))
+            return _and((), self.loc(o))
         if head == "and" or head == "or":
             self.i = hi + 1
             parts = []
             while t[self.i] == "(":
                 parts.append(self.condition())
             self.close(o)
-            kind = And if head == "and" else Or
+            kind = _and if head == "and" else Or
             return kind(tuple(parts), self.loc(hi))
         if head == "not":
             self.i = hi + 1
             inner = self.condition()
             self.close(o)
-            return Not(inner, self.loc(hi))
+            return _not(inner, self.loc(hi))
         if head == "imply":
             self.i = hi + 1
             a = self.condition()
@@ -549,7 +613,7 @@ class _Parser:
         while t[self.i] not in (")", "(", _EOF):
             args.append(self.term())
         self.close(o)
-        return Atom(name, tuple(args), self.loc(ni))
+        return _atom(name, tuple(args), self.loc(ni))
 
     def atom(self, what: str) -> Atom:
         o = self.open(what)
@@ -571,14 +635,14 @@ class _Parser:
         head = t[hi]
         if head == ")":
             self.i = hi + 1
-            return AndEffect((), self.loc(o))
+            return _and_effect((), self.loc(o))
         if head == "and":
             self.i = hi + 1
             parts = []
             while t[self.i] == "(":
                 parts.append(self.effect())
             self.close(o)
-            return AndEffect(tuple(parts), self.loc(hi))
+            return _and_effect(tuple(parts), self.loc(hi))
         if head == "not":
             self.i = hi + 1
             if t[self.i] == "(" and t[self.i + 1] in ("=", "not", "and", "or"):
@@ -586,7 +650,7 @@ class _Parser:
                           self.i + 1)
             atom = self.atom("an atom after '(not' in an effect")
             self.close(o)
-            return DelEffect(atom, self.loc(hi))
+            return _del_effect(atom, self.loc(hi))
         if head == "forall":
             self.i = hi + 1
             params = self.parameters("variable list of 'forall'")
@@ -625,7 +689,7 @@ class _Parser:
             self.fail(f"'{head}' is a condition, not an effect (use 'when' for a conditional "
                       f"effect)", hi)
         atom = self.atom_rest(o)
-        return AddEffect(atom, atom.loc)
+        return _add_effect(atom, atom.loc)
 
     def cost_amount(self) -> int | float | FunctionTerm:
         i = self.i
@@ -688,16 +752,24 @@ class _Parser:
                        metric, self.loc(ni), self.loc(di))
 
     def is_name(self, tok: str) -> bool:
-        """Whether tok is a valid name; valid ones are remembered (problems repeat names)."""
+        """Whether tok is a valid name; valid ones are remembered in ``names`` (files repeat
+        names: test ``tok in self.names`` first)."""
         if _NAME.match(tok) and tok not in RESERVED:
             self.names.add(tok)
+            return True
+        return False
+
+    def is_variable(self, tok: str) -> bool:
+        """Whether tok is a valid ?variable; valid ones are remembered in ``variables``."""
+        if _VARIABLE.match(tok):
+            self.variables.add(tok)
             return True
         return False
 
     def init(self) -> list[Atom | FunctionAssign]:
         result: list[Atom | FunctionAssign] = []
         t = self.t
-        lines, cols, file = self.tokens.line, self.tokens.col, self.tokens.file
+        loc = self.loc
         names, is_name = self.names, self.is_name
         while t[self.i] == "(":
             # Fast path for the common `(pred obj ...)`; anything else takes the general path.
@@ -708,12 +780,11 @@ class _Parser:
                 args: list[Constant] = []
                 tok = t[j]
                 while tok in names or is_name(tok):
-                    args.append(Constant(tok, make_location(file, lines[j], cols[j])))
+                    args.append(_constant(tok, loc(j)))
                     j += 1
                     tok = t[j]
                 if tok == ")":
-                    result.append(Atom(head, tuple(args),
-                                       make_location(file, lines[o + 1], cols[o + 1])))
+                    result.append(_atom(head, tuple(args), loc(o + 1)))
                     self.i = j + 1
                     continue
             hi = o + 1
@@ -735,7 +806,7 @@ class _Parser:
                 self.unsupported("timed initial literals '(at TIME ...)' are not supported", hi)
             self.i = hi
             name, ni = self.name("a predicate name in ':init'")
-            result.append(Atom(name, self.ground_args(o), self.loc(ni)))
+            result.append(_atom(name, self.ground_args(o), self.loc(ni)))
         if t[self.i] != ")":
             self.fail(f"expected an initial atom '(...)' or ')' to close '(:init', found "
                       f"{self.found(self.i)}")
@@ -752,7 +823,7 @@ class _Parser:
                 self.i = i + 1
                 return tuple(args)
             if _NAME.match(tok) and tok not in RESERVED:
-                args.append(Constant(tok, self.loc(i)))
+                args.append(_constant(tok, self.loc(i)))
                 self.i = i + 1
             elif _VARIABLE.match(tok):
                 self.fail(f"expected an object name, found variable '{tok}' (':init' is ground)")
