@@ -99,4 +99,5 @@ class TrainOptions:
     max_minutes: float | None = None  # stop after the epoch that passes this budget
     eval_batch: int = 512  # images per encoder call in validation
     augment_mirror: bool = False  # mirror half of each batch's images across the x-z plane
+    lr_drop: float = 1.0  # after an epoch without a better validation AUC, lr *= lr_drop
     progress: bool = True  # tqdm bar on stderr

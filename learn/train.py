@@ -428,6 +428,10 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
             best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
         else:
             bad_epochs += 1
+            if opts.lr_drop != 1.0:  # the new lr is in the optimizer's state: resumes with it
+                for group in optimizer.param_groups:
+                    group["lr"] *= opts.lr_drop
+                log.info("learning rate now %.3g", optimizer.param_groups[0]["lr"])
         elapsed = elapsed0 + time.perf_counter() - t_start
         if improved:
             _save_state(model, best_state, out, best_meta(elapsed))

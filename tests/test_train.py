@@ -205,6 +205,21 @@ def test_early_stopping(tmp_path):
     assert len(res.history) == 2 and res.best_epoch == 1 and "early stopping" in res.stop_reason
 
 
+def test_lr_drop_after_epochs_without_improvement_survives_resume(tmp_path):
+    data = synthetic(12)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    opts = {"patience": 9, "min_delta": 1.0, "progress": False, "threads": 1, "lr_drop": 0.5}
+    res = train(tr, va, tmp_path / "m.pt", SMALL, TrainOptions(epochs=3, **opts))
+
+    def lr(path):
+        return checkpoint.read(path)["train_state"]["optimizer"]["param_groups"][0]["lr"]
+    # epoch 1 improves, epochs 2 and 3 cannot (min_delta 1): two drops
+    assert lr(res.last_path) == pytest.approx(5e-4 / 4)
+    more = train(tr, va, tmp_path / "m.pt", None, TrainOptions(epochs=4, **opts),
+                 resume=res.last_path)
+    assert lr(more.last_path) == pytest.approx(5e-4 / 8)
+
+
 def _weights(path):
     return checkpoint.read(path)["state_dict"]
 

@@ -89,6 +89,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
     tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
+    tr.add_argument("--lr-drop", type=float, default=1.0, metavar="F",
+                    help="multiply the learning rate by F after each epoch without a better "
+                         "validation AUC (default 1: a constant rate, as in the paper)")
     tr.add_argument("--augment-mirror", action="store_true",
                     help="mirror half of the images across the robot's x-z plane (left/right "
                          "views and grasps swapped with them)")
@@ -128,6 +131,8 @@ def run_train(args: argparse.Namespace) -> int:
         if getattr(args, name) < 1:
             raise InputError(f"must be at least 1, got {getattr(args, name)}",
                              key="--" + name.replace("_", "-"))
+    if not 0.0 < args.lr_drop <= 1.0:
+        raise InputError(f"must lie in (0, 1], got {args.lr_drop}", key="--lr-drop")
     t0 = time.perf_counter()
     data = dataset.load(args.data)
     if args.val is not None:
@@ -164,7 +169,8 @@ def run_train(args: argparse.Namespace) -> int:
         epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
         weight_decay=args.weight_decay, patience=args.patience, seed=args.seed,
         threads=args.threads, device=args.device, max_minutes=args.max_minutes,
-        progress=not args.no_progress, augment_mirror=args.augment_mirror)
+        progress=not args.no_progress, augment_mirror=args.augment_mirror,
+        lr_drop=args.lr_drop)
     meta = {"train_data": str(args.data), "train_manifest": _small(data.manifest), **val_info,
             "load_seconds": load_s}
     print(f"training on {len(train_set)} actions ({train_set.n_items()} images, "
