@@ -49,8 +49,8 @@ import time
 from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from functools import lru_cache
-from itertools import product, starmap
-from operator import concat, itemgetter
+from itertools import compress, product, starmap
+from operator import attrgetter, concat, itemgetter
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
 from afp_pddl.normalize import (
@@ -340,15 +340,19 @@ class _Grounder:
         self._fits_memo: dict[tuple, tuple[bool, frozenset]] = {}
         self._sizes: dict[str, int] = {}
         """Relation sizes when the joins are first planned (see `_prepare`)."""
-        fluents = self.fluents
+        fluents, relations = self.fluents, self.relations
         for item in problem.init:
             if isinstance(item, Atom):
+                pred = item.predicate
                 args = tuple([t.name for t in item.args])
-                self._rel(item.predicate).add(args)
-                if item.predicate in fluents:
-                    self.reached.add((item.predicate,) + args)
-                else:
-                    self.static.add((item.predicate,) + args)
+                rel = relations.get(pred) or self._rel(pred)
+                if args in rel.members:
+                    continue  # a repeated init atom
+                rel.members.add(args)  # `rel.add` without index upkeep: none is built yet
+                rel.facts.append(args)
+                (self.reached if pred in fluents else self.static).add((pred,) + args)
+        self.init_fluents = frozenset(self.reached)
+        """The fluent facts of the initial state."""
         self.schemas = [self._schema(i, na) for i, na in enumerate(normals)]
         self.stats.schemas = len(self.schemas)
         self._prepare()
@@ -906,16 +910,8 @@ def _build_task(g: _Grounder) -> Task:
                                 tuple(cond_effects), cand.cost))
     goal_dnf = g._dnf(g.problem.goal, {}, True, g.problem.loc)
     goals = tuple(conj_masks(goal_dnf))
-    init = mask(_init_fluents(g))
+    init = mask(g.init_fluents)
     return Task(g.problem.name, facts, init, goals, tuple(ops), has_costs=g.use_costs)
-
-
-def _init_fluents(g: _Grounder) -> set[Fact]:
-    out = set()
-    for item in g.problem.init:
-        if isinstance(item, Atom) and item.predicate in g.fluents:
-            out.add((item.predicate,) + tuple(t.name for t in item.args))
-    return out
 
 
 def prune_irrelevant(task: Task) -> Task:
@@ -939,13 +935,12 @@ def prune_irrelevant(task: Task) -> Task:
         need_pos |= pos
         need_neg |= neg
     ops = task.operators
-    adds = [op.add for op in ops]
-    dels = [op.delete for op in ops]
-    for i, op in enumerate(ops):
-        if op.cond:
-            for c in op.cond:
-                adds[i] |= c.add
-                dels[i] |= c.delete
+    adds = list(map(attrgetter("add"), ops))
+    dels = list(map(attrgetter("delete"), ops))
+    for i in compress(range(len(ops)), map(attrgetter("cond"), ops)):
+        for c in ops[i].cond:
+            adds[i] |= c.add
+            dels[i] |= c.delete
     relevant = [False] * len(ops)
     # Each pass keeps only the operators not (yet) found relevant. Passes run backwards:
     # grounding emits operators roughly in forward reachability order, so backwards most
@@ -961,9 +956,10 @@ def prune_irrelevant(task: Task) -> Task:
             op = ops[i]
             need_pos |= op.pre
             need_neg |= op.neg
-            for c in op.cond:  # an effect condition matters both ways: true or false
-                need_pos |= c.pre | c.neg
-                need_neg |= c.pre | c.neg
+            if op.cond:
+                for c in op.cond:  # an effect condition matters both ways: true or false
+                    need_pos |= c.pre | c.neg
+                    need_neg |= c.pre | c.neg
         if len(rest) == len(remaining):
             break
         remaining = rest

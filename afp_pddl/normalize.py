@@ -57,13 +57,20 @@ class TypeTable:
         self.objects: list[str] = []
         self.object_types: dict[str, tuple[str, ...]] = {}
         self._by_type: dict[str, list[str]] = {t: [] for t in parents}
+        ancestors: dict[tuple[str, ...], list[list[str]]] = {}  # types -> their object lists
+        by_type = self._by_type
         for obj in tuple(domain.constants) + tuple(problem.objects):
-            if obj.name in self.object_types:
+            name = obj.name
+            if name in self.object_types:
                 continue
-            self.objects.append(obj.name)
-            self.object_types[obj.name] = obj.types
-            for t in self._ancestors(obj.types):
-                self._by_type.setdefault(t, []).append(obj.name)
+            self.objects.append(name)
+            self.object_types[name] = obj.types
+            lists = ancestors.get(obj.types)
+            if lists is None:  # objects mostly share a few types: walk each hierarchy once
+                lists = ancestors[obj.types] = [by_type.setdefault(t, [])
+                                                for t in self._ancestors(obj.types)]
+            for lst in lists:
+                lst.append(name)
         self._by_type["object"] = list(self.objects)
         self._sets = {t: frozenset(v) for t, v in self._by_type.items()}
 

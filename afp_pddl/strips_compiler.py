@@ -28,7 +28,6 @@ same order, same operators in the same order):
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
 from itertools import chain, compress, count, filterfalse, repeat
 from operator import and_, eq, invert, not_, or_
 
@@ -58,18 +57,26 @@ def _fact_iter(t: Template, cols: Sequence[tuple], n: int) -> Iterable[tuple[str
 _MUST = object()
 """`_looked_up`'s default for facts that must be in the table (a KeyError otherwise)."""
 
+_Spec = tuple[str, tuple[tuple[bool, object], ...], int | None]
+"""A template laid out for lookups: predicate, arguments, and its one variable (None when it
+has none or several)."""
 
-def _looked_up(t: Template, cols: Sequence[tuple], n: int, table: dict, default: object
+
+def _spec(t: Template) -> _Spec:
+    var = {a for is_var, a in t[1] if is_var}
+    return t[0], t[1], var.pop() if len(var) == 1 else None
+
+
+def _looked_up(spec: _Spec, cols: Sequence[tuple], n: int, table: dict, default: object
                ) -> list:
-    """Per binding, ``table``'s value for the fact of template ``t`` (``default`` when it is
-    missing, unless `_MUST`). A template over one variable whose values repeat (most do: a
+    """Per binding, ``table``'s value for the fact of template ``spec`` (``default`` when it
+    is missing, unless `_MUST`). A template over one variable whose values repeat (most do: a
     binding is a product of few objects per variable) is looked up once per object, then by
     the object's name, whose hash Python keeps (a fact tuple's hash is computed afresh at
     every lookup)."""
-    pred, args = t
-    var = {a for is_var, a in args if is_var}
-    if len(var) == 1 and n > 8:
-        col = cols[var.pop()]
+    pred, args, var = spec
+    if var is not None and n > 8:
+        col = cols[var]
         objs = dict.fromkeys(col)
         if 2 * len(objs) <= n:
             facts = zip(repeat(pred), *[objs if is_var else repeat(a) for is_var, a in args])
@@ -79,8 +86,8 @@ def _looked_up(t: Template, cols: Sequence[tuple], n: int, table: dict, default:
                 values = map(table.get, facts, repeat(default))
             return list(map(dict(zip(objs, values)).__getitem__, col))
     if default is _MUST:
-        return list(map(table.__getitem__, _fact_iter(t, cols, n)))
-    return list(map(table.get, _fact_iter(t, cols, n), repeat(default)))
+        return list(map(table.__getitem__, _fact_iter((pred, args), cols, n)))
+    return list(map(table.get, _fact_iter((pred, args), cols, n), repeat(default)))
 
 
 def _has_effect(pre: list | None, neg: list | None, add: list | None, delete: list | None,
@@ -113,33 +120,41 @@ def _can_coincide(a: Template, b: Template) -> bool:
     return all(va or vb or x == y for (va, x), (vb, y) in zip(a[1], b[1]))
 
 
-@dataclass(frozen=True, slots=True)
 class StripsSchema:
-    """The fact templates of one STRIPS-like schema: fluent positive and negative
-    preconditions, static negative preconditions, add and delete effects, and the number of
-    parameters (the length of every binding)."""
+    """The fact templates of one STRIPS-like schema (fluent positive and negative
+    preconditions, static negative preconditions, add and delete effects; ``arity``: the
+    length of every binding), laid out once for `emit` and `build`."""
 
-    pos: tuple[Template, ...]
-    neg: tuple[Template, ...]
-    static_neg: tuple[Template, ...]
-    add: tuple[Template, ...]
-    delete: tuple[Template, ...]
-    arity: int
+    __slots__ = ("_add_one", "_always_effect", "_conflicts", "_del_may_add", "_groups",
+                 "_lookups", "_must", "add", "arity", "delete", "neg", "pos", "static_neg")
 
-    _always_effect: bool = field(init=False)
-    """True if every binding's operator has an effect: some add template can never give a
-    fact that a positive precondition requires (a reached fact has its own bit)."""
-    _del_may_add: bool = field(init=False)
-    """Whether some binding may both delete and add a fact (add-after-delete applies)."""
+    def __init__(self, pos: tuple[Template, ...], neg: tuple[Template, ...],
+                 static_neg: tuple[Template, ...], add: tuple[Template, ...],
+                 delete: tuple[Template, ...], arity: int):
+        self.pos, self.neg, self.static_neg = pos, neg, static_neg
+        self.add, self.delete, self.arity = add, delete, arity
+        # True if every binding's operator has an effect: some add template can never give a
+        # fact that a positive precondition requires (a reached fact has its own bit).
+        self._always_effect = any(not any(_can_coincide(a, p) for p in pos) for a in add)
+        # Whether some binding may both delete and add a fact (add-after-delete applies).
+        self._del_may_add = any(_can_coincide(d, a) for d in delete for a in add)
+        # (positive, negative) precondition pairs that may be the same fact.
+        self._conflicts = tuple((p, q) for p in pos for q in neg if _can_coincide(p, q))
+        # `emit`'s one add effect with one variable, for deduplication by that variable.
+        self._add_one = _spec(add[0]) if len(add) == 1 and _spec(add[0])[2] is not None \
+            else None
+        # Distinct templates in lookup order: the reached ones (preconditions, adds) first,
+        # ``_must`` of them; each group (pre, neg, add, delete) as sorted indices into it.
+        order = list(dict.fromkeys(pos + add))
+        self._must = len(order)
+        order += [t for t in dict.fromkeys(neg + delete) if t not in order]
+        self._lookups = tuple(_spec(t) for t in order)
+        self._groups = tuple(tuple(sorted({order.index(t) for t in ts}))
+                             for ts in (pos, neg, add, delete))
 
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "_always_effect", any(
-            not any(_can_coincide(a, p) for p in self.pos) for a in self.add))
-        object.__setattr__(self, "_del_may_add", any(
-            _can_coincide(d, a) for d in self.delete for a in self.add))
-
-    def _columns(self, bindings: list[Binding]) -> list[tuple]:
-        return list(zip(*bindings)) if self.arity else []
+    def __repr__(self) -> str:
+        return (f"StripsSchema(pos={self.pos}, neg={self.neg}, static_neg={self.static_neg}, "
+                f"add={self.add}, delete={self.delete}, arity={self.arity})")
 
     def emit(self, bindings: list[Binding], static: set, reached: set, new: dict,
              out: list[Binding]) -> None:
@@ -149,36 +164,33 @@ class StripsSchema:
         n = len(bindings)
         if not n:
             return
-        cols = self._columns(bindings)
-        keep: list | None = None
-        for t in self.static_neg:
-            ok = map(not_, map(static.__contains__, _facts(t, cols, n)))
-            keep = list(ok) if keep is None else list(map(and_, keep, ok))
-        for p in self.pos:
-            for q in self.neg:
-                if _can_coincide(p, q):
-                    ok = map(not_, map(eq, _facts(p, cols, n), _facts(q, cols, n)))
-                    keep = list(ok) if keep is None else list(map(and_, keep, ok))
-        if keep is not None and not all(keep):
-            bindings = list(compress(bindings, keep))
-            n = len(bindings)
-            if not n:
-                return
-            cols = self._columns(bindings)
+        cols = list(zip(*bindings)) if self.arity else []
+        if self.static_neg or self._conflicts:
+            keep: list | None = None
+            for t in self.static_neg:
+                ok = map(not_, map(static.__contains__, _facts(t, cols, n)))
+                keep = list(ok) if keep is None else list(map(and_, keep, ok))
+            for p, q in self._conflicts:
+                ok = map(not_, map(eq, _facts(p, cols, n), _facts(q, cols, n)))
+                keep = list(ok) if keep is None else list(map(and_, keep, ok))
+            if not all(keep):
+                bindings = list(compress(bindings, keep))
+                n = len(bindings)
+                if not n:
+                    return
+                cols = list(zip(*bindings)) if self.arity else []
         out.extend(bindings)
         if not self.add:
             return
-        if len(self.add) == 1:
-            # One add effect: its distinct facts in order of first appearance are those of
-            # the distinct values of its variables (fewer tuples to build and hash).
-            pred, args = self.add[0]
-            var = {a for is_var, a in args if is_var}
-            if len(var) == 1:
-                objs = dict.fromkeys(cols[var.pop()])
-                facts: Iterable = zip(repeat(pred), *[objs if is_var else repeat(a)
-                                                      for is_var, a in args])
-            else:
-                facts = _fact_iter(self.add[0], cols, n)
+        if self._add_one is not None:
+            # One add effect over one variable: its distinct facts in order of first
+            # appearance are those of the variable's distinct values (fewer tuples to build).
+            pred, args, var = self._add_one
+            objs = dict.fromkeys(cols[var])
+            facts: Iterable = zip(repeat(pred), *[objs if is_var else repeat(a)
+                                                  for is_var, a in args])
+        elif len(self.add) == 1:
+            facts = _fact_iter(self.add[0], cols, n)
         else:
             facts = chain.from_iterable(zip(*[_facts(t, cols, n) for t in self.add]))
         new.update(dict.fromkeys(filterfalse(reached.__contains__, facts)))
@@ -194,37 +206,24 @@ class StripsSchema:
         n = len(bindings)
         if not n:
             return
-        cols = self._columns(bindings)
+        cols = list(zip(*bindings)) if self.arity else []
         costs: Iterable = repeat(cost) if cost is not None else list(map(cost_of, bindings))
-        # Reached facts (preconditions, adds) are looked up once per template; the others
-        # (negative preconditions, deletes) may be missing (0 bits, or no index: None).
-        known: dict[Template, list] = {}
-        for t in self.pos + self.add:
-            if t not in known:
-                known[t] = _looked_up(t, cols, n, one, _MUST)
+        # Each distinct template is looked up once; reached facts (preconditions, adds) must
+        # be there, the others (negative preconditions, deletes) may be missing (0 bits, or
+        # no index: None).
         missing = 0 if masks else None
-
-        def maybe(ts: tuple[Template, ...]) -> list[list]:
-            return [known[t] if t in known else _looked_up(t, cols, n, one, missing)
-                    for t in dict.fromkeys(ts)]
-
+        must = self._must
+        values = [_looked_up(spec, cols, n, one, _MUST if k < must else missing)
+                  for k, spec in enumerate(self._lookups)]
         if not masks:
-            self._build_sets(bindings, [known[t] for t in dict.fromkeys(self.pos)],
-                             maybe(self.neg), [known[t] for t in dict.fromkeys(self.add)],
-                             maybe(self.delete), ops, op_type, name, costs)
+            self._build_sets(bindings, *[[values[k] for k in g] for g in self._groups], ops,
+                             op_type, name, costs)
             return
-        ored: dict[frozenset, list | None] = {}  # preconditions and deletes often coincide
-
-        def mask(ts: tuple[Template, ...]) -> list | None:
-            key = frozenset(ts)
-            if key not in ored:
-                ored[key] = _ored(maybe(ts))
-            return ored[key]
-
-        pre_m = mask(self.pos)
-        neg_m = mask(self.neg)
-        add_m = mask(self.add)
-        del_m = mask(self.delete)
+        ored: dict[tuple[int, ...], list | None] = {}  # preconditions and deletes often agree
+        for g in self._groups:
+            if g not in ored:
+                ored[g] = _ored([values[k] for k in g])
+        pre_m, neg_m, add_m, del_m = [ored[g] for g in self._groups]
         if del_m is not None and add_m is not None and self._del_may_add:
             del_m = list(map(and_, del_m, map(invert, add_m)))
         pre_c = pre_m if pre_m is not None else repeat(0)

@@ -301,8 +301,10 @@ class _Checker:
             raise PDDLError(f"wrong number of arguments for '{atom.predicate}': expected "
                             f"{len(pred.params)}, got {len(atom.args)} (declared at "
                             f"{_where(pred.loc)})", atom.loc)
-        for k, (arg, param) in enumerate(zip(atom.args, pred.params, strict=True), 1):
-            types = self.term(arg, scope)
+        for k, (arg, param) in enumerate(zip(atom.args, pred.params), 1):
+            types = scope.get(arg.name) if type(arg) is Variable else None
+            if types is None:
+                types = self.term(arg, scope)
             slot = param.types
             if slot == ("object",) or types == slot:
                 continue
@@ -413,8 +415,29 @@ class _Checker:
             self.objects.setdefault(obj.name, obj)
         values: dict[FunctionTerm, FunctionAssign] = {}
         empty: dict[str, tuple[str, ...]] = {}
+        predicates, objects, fits = self.predicates, self.objects, self.types.fits
+        good: set[tuple[str, tuple[str, ...]]] = set()  # (object, slot types) that fit
         for fact in problem.init:
-            if isinstance(fact, FunctionAssign):
+            if type(fact) is Atom:
+                # Fast path for the common well-formed ground atom; anything else goes through
+                # `atom`, which says what is wrong.
+                pred = predicates.get(fact.predicate)
+                if pred is not None and len(fact.args) == len(pred.params):
+                    for arg, param in zip(fact.args, pred.params):
+                        slot = param.types
+                        if type(arg) is not Constant:
+                            break
+                        if (arg.name, slot) in good:
+                            continue
+                        obj = objects.get(arg.name)
+                        if obj is None or not (slot == ("object",) or obj.types == slot
+                                               or fits(obj.types, slot)):
+                            break
+                        good.add((arg.name, slot))
+                    else:
+                        continue
+                self.atom(fact, empty)
+            elif isinstance(fact, FunctionAssign):
                 self.function_term(fact.function, empty)
                 old = values.get(fact.function)
                 if old is not None and old.value != fact.value:
