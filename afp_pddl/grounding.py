@@ -295,6 +295,8 @@ class _Schema:
     fixed_cost: float | None = None
     join_atoms: list[Atom] = field(default_factory=list)
     """Core atoms left for the join (static unary and ground ones are decided up front)."""
+    join_relations: tuple = ()
+    """The relations of the join atoms (a join with one of them empty finds nothing)."""
     never: bool = False
     """True when a static ground precondition atom is false: no ground action at all."""
     atom_vars: dict[int, tuple[frozenset, Atom]] = field(default_factory=dict)
@@ -404,8 +406,8 @@ class _Grounder:
         are made when first needed (many delta plans never are), from these sizes: so a plan
         does not depend on when it is made."""
         for sch in self.schemas:
-            for a in sch.join_atoms:
-                self._rel(a.predicate)
+            sch.join_relations = tuple(dict.fromkeys(self._rel(a.predicate)
+                                                     for a in sch.join_atoms))
         self._sizes = {p: len(rel.facts) for p, rel in self.relations.items()}
         for sch in self.schemas:
             if sch.normal.is_simple and all(not e.params and e.condition is None
@@ -526,6 +528,9 @@ class _Grounder:
         """Run one join plan breadth-first over partial bindings; emit the new bindings."""
         if sch.never:
             return
+        for rel in sch.join_relations:
+            if not rel.facts:
+                return  # some atom matches nothing (yet): no need to plan or run the join
         plan = sch.joins.get(delta_atom)
         if plan is None:
             plan = sch.joins[delta_atom] = self._plan(sch, delta_atom)

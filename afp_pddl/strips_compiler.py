@@ -135,22 +135,34 @@ class StripsSchema:
         self.add, self.delete, self.arity = add, delete, arity
         # True if every binding's operator has an effect: some add template can never give a
         # fact that a positive precondition requires (a reached fact has its own bit).
-        self._always_effect = any(not any(_can_coincide(a, p) for p in pos) for a in add)
+        self._always_effect = False
+        for a in add:
+            for p in pos:
+                if a[0] == p[0] and _can_coincide(a, p):
+                    break
+            else:
+                self._always_effect = True
+                break
         # Whether some binding may both delete and add a fact (add-after-delete applies).
-        self._del_may_add = any(_can_coincide(d, a) for d in delete for a in add)
+        self._del_may_add = any(d[0] == a[0] and _can_coincide(d, a) for d in delete
+                                for a in add)
         # (positive, negative) precondition pairs that may be the same fact.
-        self._conflicts = tuple((p, q) for p in pos for q in neg if _can_coincide(p, q))
-        # `emit`'s one add effect with one variable, for deduplication by that variable.
-        self._add_one = _spec(add[0]) if len(add) == 1 and _spec(add[0])[2] is not None \
-            else None
+        self._conflicts = tuple((p, q) for p in pos for q in neg
+                                if p[0] == q[0] and _can_coincide(p, q))
         # Distinct templates in lookup order: the reached ones (preconditions, adds) first,
         # ``_must`` of them; each group (pre, neg, add, delete) as sorted indices into it.
-        order = list(dict.fromkeys(pos + add))
-        self._must = len(order)
-        order += [t for t in dict.fromkeys(neg + delete) if t not in order]
-        self._lookups = tuple(_spec(t) for t in order)
-        self._groups = tuple(tuple(sorted({order.index(t) for t in ts}))
+        where: dict[Template, int] = {}
+        for t in pos + add:
+            where.setdefault(t, len(where))
+        self._must = len(where)
+        for t in neg + delete:
+            where.setdefault(t, len(where))
+        self._lookups = tuple(map(_spec, where))
+        self._groups = tuple(tuple(sorted({where[t] for t in ts}))
                              for ts in (pos, neg, add, delete))
+        # `emit`'s one add effect with one variable, for deduplication by that variable.
+        one = self._lookups[where[add[0]]] if len(add) == 1 else None
+        self._add_one = one if one is not None and one[2] is not None else None
 
     def __repr__(self) -> str:
         return (f"StripsSchema(pos={self.pos}, neg={self.neg}, static_neg={self.static_neg}, "
