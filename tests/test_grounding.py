@@ -4,16 +4,20 @@ quantifiers, conditional effects, either, action costs) ground to the right oper
 
 from __future__ import annotations
 
+import itertools
 import random
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pddl_corpus import PROBLEMS
 
 from afp_pddl.errors import PDDLError
 from afp_pddl.grounding import ground
 from afp_pddl.normalize import fluent_predicates
 from afp_pddl.pddl import check_problem, load, parse_domain, parse_problem
-from afp_pddl.task import bits
+from afp_pddl.strips_compiler import StripsSchema
+from afp_pddl.task import Operator, bits
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 
@@ -328,3 +332,108 @@ def test_operators_match_a_naive_reference_grounder(pid):
     p = next(q for q in PROBLEMS if q.id == pid)
     domain, problem, task = _ground(p)
     assert {op.label for op in task.operators} == _naive_ground(domain, problem)
+
+
+def test_no_binding_is_emitted_twice(monkeypatch):
+    """A join yields each binding once (no deduplication is done within one join), and the
+    semi-naive rounds never hand the same binding of a schema on twice."""
+    from afp_pddl import grounding
+    seen: dict[tuple, set] = {}
+    emit = grounding._Grounder._emit
+
+    def checked(self, sch, bindings):
+        done = seen.setdefault((id(self), sch.index), set())
+        assert len(set(bindings)) == len(bindings), sch.normal.name
+        assert done.isdisjoint(bindings), sch.normal.name
+        done.update(bindings)
+        emit(self, sch, bindings)
+    monkeypatch.setattr(grounding._Grounder, "_emit", checked)
+    for p in PROBLEMS:
+        _ground(p)
+    assert seen
+
+
+# ----------------------------------------------------------------------------- STRIPS batches
+
+_OBJECTS = ("a", "b", "c")
+_PREDICATES = {"p": 0, "q": 1, "r": 2, "s": 2}
+
+
+@st.composite
+def _strips_case(draw):
+    """A random STRIPS schema layout (templates with repeated variables and constants), a batch
+    of bindings and random static / reached / fact-table contents."""
+    arity = draw(st.integers(0, 3))
+
+    def template():
+        pred = draw(st.sampled_from(sorted(_PREDICATES)))
+        arg = st.tuples(st.just(True), st.integers(0, arity - 1)) if arity else st.nothing()
+        const = st.tuples(st.just(False), st.sampled_from(_OBJECTS))
+        args = tuple(draw(arg | const) for _ in range(_PREDICATES[pred]))
+        return pred, args
+    lists = [tuple(template() for _ in range(draw(st.integers(0, 3)))) for _ in range(5)]
+    bindings = draw(st.lists(st.tuples(*[st.sampled_from(_OBJECTS)] * arity), max_size=30))
+    universe = [(p,) + args for p, n in _PREDICATES.items()
+                for args in itertools.product(_OBJECTS, repeat=n)]
+    static = set(draw(st.lists(st.sampled_from(universe), max_size=10)))
+    reached = set(draw(st.lists(st.sampled_from(universe), max_size=10)))
+    missing = set(draw(st.lists(st.sampled_from(universe), max_size=10)))
+    return StripsSchema(*lists, arity), bindings, static, reached, missing, universe
+
+
+def _fact(t, b):
+    return (t[0],) + tuple(b[a] if is_var else a for is_var, a in t[1])
+
+
+@settings(max_examples=300, deadline=None)
+@given(_strips_case())
+def test_strips_batches_match_a_per_binding_loop(case):
+    """`StripsSchema.emit` and `.build` (column-wise) give exactly what a plain loop over the
+    bindings gives: same bindings kept, same new facts in the same order, same operators."""
+    ss, bindings, static, reached, missing, universe = case
+    out, new = [], {}
+    ss.emit(bindings, static, reached, new, out)
+    want_out, want_new = [], {}
+    for b in bindings:
+        if any(_fact(t, b) in static for t in ss.static_neg):
+            continue
+        if {_fact(t, b) for t in ss.pos} & {_fact(t, b) for t in ss.neg}:
+            continue
+        want_out.append(b)
+        for t in ss.add:
+            if _fact(t, b) not in reached:
+                want_new.setdefault(_fact(t, b), None)
+    assert out == want_out
+    assert list(new) == list(want_new)
+    # Facts that preconditions and adds need are always in the table; others may be missing.
+    needed = {_fact(t, b) for b in bindings for t in ss.pos + ss.add}
+    table = [f for f in universe if f in needed or f not in missing]
+    index = {f: i for i, f in enumerate(table)}
+    bit = {f: 1 << i for f, i in index.items()}
+    for masks in (True, False):
+        ops: list = [Operator(0, "x", (), 0, 0, 0, 0)]  # numbering goes on from what is there
+        ss.build(bindings, bit if masks else index, ops, Operator, "act", None,
+                 lambda b: len(b) + 0.5, masks)
+        want = []
+        for b in bindings:
+            pre = {index[_fact(t, b)] for t in ss.pos}
+            neg = {index[f] for f in (_fact(t, b) for t in ss.neg) if f in index}
+            add = {index[_fact(t, b)] for t in ss.add}
+            dele = {index[f] for f in (_fact(t, b) for t in ss.delete) if f in index} - add
+            if add <= pre and dele <= neg:
+                continue
+            want.append((b, pre, neg, add, dele, len(b) + 0.5))
+        assert [op.index for op in ops] == list(range(len(want) + 1))
+        got = []
+        for op in ops[1:]:
+            assert op.name == "act" and op.cond == ()
+            if masks:
+                sets = [set(bits(m)) for m in (op.pre, op.neg, op.add, op.delete)]
+            else:
+                assert op.pre is None
+                sets = [set(x) for x in (op.pre_facts, op.neg_facts, op.add_facts,
+                                         op.del_facts)]
+                assert all(list(x) == sorted(x) for x in (op.pre_facts, op.neg_facts,
+                                                         op.add_facts, op.del_facts))
+            got.append((op.args, *sets, op.cost))
+        assert got == want
