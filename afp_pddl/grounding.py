@@ -126,29 +126,40 @@ class _Relation:
             return False
         self.members.add(args)
         self.facts.append(args)
-        if not self.indexes:
-            return True
-        for index, positions, filters in self.indexes.values():
-            if filters and not all(args[p] in allowed for p, allowed in filters):
-                continue
-            key = args[positions[0]] if len(positions) == 1 else tuple(args[p] for p in positions)
-            index.setdefault(key, []).append(args)
+        for index, key, filters in self.indexes.values():
+            for p, allowed in filters:
+                if args[p] not in allowed:
+                    break
+            else:
+                k = key(args)
+                lst = index.get(k)
+                if lst is None:
+                    index[k] = [args]
+                else:
+                    lst.append(args)
         return True
 
     def index(self, positions: tuple[int, ...], filters: tuple = ()) -> dict:
         """The index on ``positions`` of the tuples passing ``filters`` ((position, allowed
         object set) pairs); built on first use, then kept up to date by `add`."""
-        ikey = (positions, tuple((p, id(allowed)) for p, allowed in filters))
+        ikey = (positions, tuple([(p, id(allowed)) for p, allowed in filters]))
         entry = self.indexes.get(ikey)
         if entry is None:
+            facts = self.facts
+            if len(filters) == 1:
+                p, allowed = filters[0]
+                facts = [a for a in facts if a[p] in allowed]
+            elif filters:
+                facts = [a for a in facts if all(a[p] in s for p, s in filters)]
+            key = itemgetter(*positions)  # the value at one position, a tuple for several
             idx: dict = {}
-            for args in self.facts:
-                if filters and not all(args[p] in allowed for p, allowed in filters):
-                    continue
-                key = (args[positions[0]] if len(positions) == 1 else
-                       tuple(args[p] for p in positions))
-                idx.setdefault(key, []).append(args)
-            entry = self.indexes[ikey] = (idx, positions, filters)
+            for a, k in zip(facts, map(key, facts)):
+                lst = idx.get(k)
+                if lst is None:
+                    idx[k] = [a]
+                else:
+                    lst.append(a)
+            entry = self.indexes[ikey] = (idx, key, filters)
         return entry[0]
 
 
