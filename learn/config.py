@@ -39,6 +39,7 @@ class AFPNetConfig:
     widths: tuple[int, ...] = (16, 32, 64, 128)
     blocks: tuple[int, ...] = (1, 1, 1, 1)
     latent_dim: int = 256
+    pose_dim: int = 0  # > 0: the box pose (x, y, z, yaw), FC+ReLU to pose_dim, joins the latent
     action_dim: int = 32
     hidden_dims: tuple[int, ...] = (256, 64)
     dropout: float = 0.2
@@ -57,6 +58,11 @@ class AFPNetConfig:
                              f"local_extent {self.local_extent:g} has {want}")
         if len(self.grasp_order) * len(self.action_order) != N_ACTIONS:
             raise ValueError("grasp_order x action_order must give the 12 actions")
+
+    @property
+    def code_dim(self) -> int:
+        """Width of what `encode` returns: the image latent and the pose code."""
+        return self.latent_dim + self.pose_dim
 
     @property
     def n_actions(self) -> int:

@@ -91,30 +91,59 @@ def _coords(images: torch.Tensor) -> torch.Tensor:
     return grid.unsqueeze(0).expand(b, -1, -1, -1)
 
 
+N_POSE_FEATURES = 10
+
+
+def pose_features(poses: torch.Tensor) -> torch.Tensor:
+    """(B, 4) box poses (x, y, z, yaw) -> (B, 10): x, y, z, the distance r from the base axis,
+    the bearing (cos, sin), and yaw as cos/sin of 2 yaw and 4 yaw (a box turned by 180 degrees
+    is the same box; by 90 degrees, the same with its sides swapped)."""
+    x, y, z, yaw = poses.unbind(1)
+    r = torch.hypot(x, y)
+    bearing = torch.atan2(y, x)
+    return torch.stack([x, y, z, r, torch.cos(bearing), torch.sin(bearing), torch.cos(2 * yaw),
+                        torch.sin(2 * yaw), torch.cos(4 * yaw), torch.sin(4 * yaw)], dim=1)
+
+
 class AFPNet(nn.Module):
-    """The classifier; `forward(images, actions)` is `decode(encode(images), actions)`."""
+    """The classifier; `forward(images, actions)` is `decode(encode(images), actions)`.
+
+    With `pose_dim > 0` (an extension of the paper), `encode` also takes the box poses shown in
+    the masks: the views are 3.1 cm a pixel, but reachability turns on the exact position and
+    yaw, which the scene model knows anyway. The pose code joins the latent, so `decode` and
+    the latent cache of the predictor (keyed by scene, box and pose) are unchanged.
+    """
 
     def __init__(self, cfg: AFPNetConfig | None = None) -> None:
         super().__init__()
         self.config = cfg or AFPNetConfig()
         c = self.config
         self.encoder = ImageEncoder(c)
+        self.pose_encoder = (nn.Sequential(nn.Linear(N_POSE_FEATURES, c.pose_dim), nn.ReLU())
+                             if c.pose_dim > 0 else None)
         self.action_encoder = nn.Sequential(nn.Linear(c.n_actions, c.action_dim), nn.ReLU())
         layers: list[nn.Module] = []
-        width = c.latent_dim + c.action_dim
+        width = c.code_dim + c.action_dim
         for h in c.hidden_dims:
             layers += [nn.Dropout(c.dropout), nn.Linear(width, h), nn.ReLU()]
             width = h
         layers += [nn.Dropout(c.dropout), nn.Linear(width, 1)]
         self.head = nn.Sequential(*layers)
 
-    def encode(self, images: torch.Tensor) -> torch.Tensor:
-        """(B, C, H, W) float images in [0, 1] -> (B, latent_dim) latents."""
+    def encode(self, images: torch.Tensor, poses: torch.Tensor | None = None) -> torch.Tensor:
+        """(B, C, H, W) float images in [0, 1] (and, with `pose_dim`, the (B, 4) box poses
+        x, y, z, yaw of their masks) -> (B, code_dim) latents."""
         c = self.config
         expected = (c.in_channels, c.image_size, c.image_size)
         if images.dim() != 4 or tuple(images.shape[1:]) != expected:
             raise ValueError(f"images must be (B, {expected}), got {tuple(images.shape)}")
-        return self.encoder(images)
+        z = self.encoder(images)
+        if self.pose_encoder is None:
+            return z
+        if poses is None or tuple(poses.shape) != (images.shape[0], 4):
+            got = None if poses is None else tuple(poses.shape)
+            raise ValueError(f"this model needs the ({images.shape[0]}, 4) box poses, got {got}")
+        return torch.cat([z, self.pose_encoder(pose_features(poses.to(z.dtype)))], dim=1)
 
     def decode(self, latent: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """B latents and B actions -> B logits.
@@ -140,8 +169,9 @@ class AFPNet(nn.Module):
         actions = torch.arange(n, device=latent.device).repeat(b)
         return self.decode(latent.repeat_interleave(n, dim=0), actions).view(b, n)
 
-    def forward(self, images: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
-        return self.decode(self.encode(images), actions)
+    def forward(self, images: torch.Tensor, actions: torch.Tensor,
+                poses: torch.Tensor | None = None) -> torch.Tensor:
+        return self.decode(self.encode(images, poses), actions)
 
 
 def count_parameters(model: nn.Module) -> int:

@@ -134,13 +134,13 @@ class AfpPredictor:
     # -- prediction ------------------------------------------------------------------------
 
     def images(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
-        """float32 (10, H, W): the network input for one (scene, box, pose), quantised as the
+        """float32 (C, H, W): the network input for one (scene, box, pose), quantised as the
         training data is."""
         return to_uint8(encode(scene, box, pose, self.config.image_size,
                                self.config.local_extent)).astype(np.float32) / 255
 
     def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> torch.Tensor:
-        """(N, latent_dim) latents of (box, pose) items in `scene`, from the cache where
+        """(N, code_dim) latents of (box, pose) items in `scene`, from the cache where
         possible; the misses are encoded in one batch."""
         conf = configuration_key(scene, self.resolution)
         keys = [self.key(scene, box, pose, conf) for box, pose in items]
@@ -159,8 +159,11 @@ class AfpPredictor:
         self._hits += len(keys) - len(todo)
         if todo:
             x = np.stack([self.images(scene, box, pose) for box, pose in todo.values()])
+            # poses as the datasets store them (float32), so training and planning agree
+            poses = torch.tensor([(p.x, p.y, p.z, p.yaw) for _, p in todo.values()],
+                                 dtype=torch.float32, device=self.device)
             with self._torch_threads(), torch.no_grad():
-                z = self.model.encode(torch.from_numpy(x).to(self.device))
+                z = self.model.encode(torch.from_numpy(x).to(self.device), poses)
             for k, latent in zip(todo, z):
                 found[k] = latent
                 self._remember(k, latent)

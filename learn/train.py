@@ -103,15 +103,26 @@ class ActionSet:
     action: np.ndarray  # int (K,) 0..11
     label: np.ndarray   # uint8 (K,) 1 feasible, 0 infeasible
     source: str = "<data>"
+    pose: np.ndarray | None = None  # float32 (M, 4) box pose per image (x, y, z, yaw), if known
 
     @classmethod
     def of(cls, data, source: str = "<data>") -> ActionSet:
-        """From a `learn.dataset.LabelledSet` (or anything with the same four arrays); checks
-        dtypes, shapes and ranges and raises InputError naming `source` and the bad array."""
+        """From a `learn.dataset.LabelledSet` (or anything with the same four arrays, and
+        optionally `item_pose`); checks dtypes, shapes and ranges and raises InputError naming
+        `source` and the bad array."""
+        pose = getattr(data, "item_pose", None)
         s = cls(np.asarray(data.images), np.asarray(data.item), np.asarray(data.action),
-                np.asarray(data.label), source)
+                np.asarray(data.label), source,
+                None if pose is None else np.asarray(pose, np.float32))
         s.validate()
         return s
+
+    def poses(self, items: np.ndarray) -> np.ndarray:
+        """float32 (n, 4): the box poses of images `items`; InputError when the data has none."""
+        if self.pose is None:
+            raise InputError("the model needs the box pose of every image (item_pose), and "
+                             "this data has none", Location(self.source), key="item_pose")
+        return self.pose[items]
 
     def validate(self) -> None:
         where = Location(self.source)
@@ -133,6 +144,9 @@ class ActionSet:
             raise InputError("action indices must lie in [0, 11]", where, key="action")
         if not np.isin(self.label, (0, 1)).all():
             raise InputError("labels must be 0 or 1", where, key="label")
+        if self.pose is not None and self.pose.shape != (self.images.shape[0], 4):
+            raise InputError(f"item_pose must be ({self.images.shape[0]}, 4), got "
+                             f"{self.pose.shape}", where, key="item_pose")
 
     def __len__(self) -> int:
         return int(self.item.shape[0])
@@ -140,7 +154,7 @@ class ActionSet:
     def select(self, rows: np.ndarray) -> ActionSet:
         """The actions `rows` (a boolean mask or indices), over the same image array."""
         return ActionSet(self.images, self.item[rows], self.action[rows], self.label[rows],
-                         self.source)
+                         self.source, self.pose)
 
     @property
     def n_pos(self) -> int:
@@ -225,24 +239,34 @@ def epoch_order(data: ActionSet, seed: int, epoch: int) -> np.ndarray:
     return np.argsort(rank[data.item], kind="stable")
 
 
+def mirror_poses(poses: np.ndarray) -> np.ndarray:
+    """Box poses (x, y, z, yaw) of the y-mirrored scene: (x, -y, z, -yaw)."""
+    return poses * np.array([1.0, -1.0, 1.0, -1.0], np.float32)
+
+
 def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device,
                    mirror_rng: np.random.Generator | None = None,
-                   grasp_order: tuple[str, ...] = ()):
-    """Images (each distinct one once), the index of each action's image, actions, labels;
-    with `mirror_rng`, each image is mirrored with probability 1/2 (its actions with it)."""
+                   grasp_order: tuple[str, ...] = (), with_poses: bool = False):
+    """Images (each distinct one once), their box poses (None unless `with_poses`), the index
+    of each action's image, actions, labels; with `mirror_rng`, each image is mirrored with
+    probability 1/2 (its pose and actions with it)."""
     uniq, inv = np.unique(data.item[rows], return_inverse=True)
     inv = inv.reshape(-1)
     images = data.images[uniq]
+    poses = data.poses(uniq) if with_poses else None
     actions = data.action[rows].astype(np.int64)
     if mirror_rng is not None:
         flip = mirror_rng.random(uniq.size) < 0.5
         images = images.copy()
         images[flip] = mirror_images(images[flip])
+        if poses is not None:
+            poses = np.where(flip[:, None], mirror_poses(poses), poses)
         actions = np.where(flip[inv], mirror_actions(actions, grasp_order), actions)
     x = torch.from_numpy(images).to(device).float().div_(255.0)
+    p = None if poses is None else torch.from_numpy(np.ascontiguousarray(poses)).to(device)
     a = torch.from_numpy(actions).to(device)
     y = torch.from_numpy(data.label[rows].astype(np.float32)).to(device)
-    return x, torch.from_numpy(inv).to(device), a, y
+    return x, p, torch.from_numpy(inv).to(device), a, y
 
 
 @torch.no_grad()
@@ -258,7 +282,9 @@ def predict_logits(model: AFPNet, data: ActionSet, batch_images: int = 512,
         for start in range(0, items.size, batch_images):
             chunk = items[start:start + batch_images]
             x = torch.from_numpy(data.images[chunk]).to(device).float().div_(255.0)
-            table[start:start + chunk.size] = model.decode_all(model.encode(x)).cpu().numpy()
+            p = (torch.from_numpy(data.poses(chunk)).to(device)
+                 if model.config.pose_dim > 0 else None)
+            table[start:start + chunk.size] = model.decode_all(model.encode(x, p)).cpu().numpy()
         return table[inv.reshape(-1), data.action.astype(np.int64)]
     finally:
         model.train(was_training)
@@ -400,8 +426,9 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
             rows = order[b * opts.batch_size:(b + 1) * opts.batch_size]
             mirror_rng = (np.random.default_rng([seed, epoch, b, 0x313])
                           if opts.augment_mirror else None)
-            x, inv, a, y = _batch_tensors(train_set, rows, device, mirror_rng, cfg.grasp_order)
-            logits = model.decode(model.encode(x)[inv], a)
+            x, p, inv, a, y = _batch_tensors(train_set, rows, device, mirror_rng,
+                                             cfg.grasp_order, cfg.pose_dim > 0)
+            logits = model.decode(model.encode(x, p)[inv], a)
             loss = torch.nn.functional.binary_cross_entropy_with_logits(logits, y, pos_weight=pw)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()

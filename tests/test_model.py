@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import torch
 
@@ -111,3 +113,30 @@ def test_coord_channels_variant():
     d = SMALL.to_dict()
     d.pop("coord_channels")
     assert AFPNetConfig.from_dict(d).coord_channels is False
+
+
+def test_pose_code_joins_the_latent_and_changes_the_answer():
+    from dataclasses import replace
+
+    cfg = replace(SMALL, pose_dim=8)
+    torch.manual_seed(5)
+    model = AFPNet(cfg).eval()
+    x = torch.rand(2, 10, 32, 32)
+    near = torch.tensor([[0.4, 0.0, 0.05, 0.0], [0.4, 0.0, 0.05, 0.0]])
+    far = torch.tensor([[0.4, 0.0, 0.05, 0.0], [0.2, -0.7, 0.45, 1.0]])
+    with torch.no_grad():
+        a, b = model.encode(x, near), model.encode(x, far)
+    assert a.shape == (2, cfg.code_dim) == (2, SMALL.latent_dim + 8)
+    assert torch.equal(a[0], b[0]) and not torch.equal(a[1], b[1])
+    # turning a box by 180 degrees is no change; by 90 degrees it is
+    turned = far.clone()
+    turned[:, 3] += math.pi
+    with torch.no_grad():
+        torch.testing.assert_close(model.encode(x, turned), b)
+    with pytest.raises(ValueError, match="box poses"):
+        model.encode(x)
+    loss = model.train()(x, torch.tensor([0, 7]), far).sum()
+    loss.backward()
+    assert all(p.grad is not None for p in model.parameters())
+    assert AFPNetConfig.from_dict({k: v for k, v in SMALL.to_dict().items()
+                                   if k != "pose_dim"}).pose_dim == 0  # older checkpoints

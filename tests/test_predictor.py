@@ -164,3 +164,25 @@ def test_errors_and_default_path(model, tmp_path, monkeypatch):
     q = [("a", scene.placements["a"], ActionKind.PICK, GraspType.TOP_Y)]
     np.testing.assert_array_equal(p.predict(scene, q), pred.predict(scene, q))
     assert torch.get_num_threads() == before
+
+
+def test_pose_model_predictions_cached_uncached_and_reference():
+    """A model that also takes the box pose: the predictor passes the query pose (as float32,
+    like the datasets) and caching changes nothing."""
+    torch.manual_seed(1)
+    m = AFPNet(dataclasses.replace(CFG, pose_dim=6)).eval()
+    _, _, place_scene, places = queries(make_scene())
+    cached, uncached = AfpPredictor(m, cache_size=64), AfpPredictor(m, cache_size=0)
+    got = cached.predict(place_scene, places)
+    assert np.array_equal(got, cached.predict(place_scene, places))
+    assert np.array_equal(got, uncached.predict(place_scene, places))
+    want = []
+    for box, pose, kind, grasp in places:
+        x = to_uint8(encode(place_scene, box, pose, 32)).astype(np.float32) / 255
+        p = torch.tensor([[pose.x, pose.y, pose.z, pose.yaw]], dtype=torch.float32)
+        a = ACTION_ORDER.index(kind) * 6 + GRASP_ORDER.index(grasp)
+        with torch.no_grad():
+            want.append(float(torch.sigmoid(m(torch.from_numpy(x)[None], torch.tensor([a]), p))))
+    np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6)
+    other = [(b, Pose(0.2, 0.5, 0.12, 1.0), k, g) for b, _, k, g in places]
+    assert not np.allclose(got, cached.predict(place_scene, other))

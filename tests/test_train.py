@@ -157,9 +157,9 @@ def test_each_image_encoded_once_per_batch(tmp_path, monkeypatch):
     seen = []
     original = AFPNet.encode
 
-    def spy(self, images):
+    def spy(self, images, poses=None):
         seen.append(images.shape[0])
-        return original(self, images)
+        return original(self, images, poses)
 
     monkeypatch.setattr(AFPNet, "encode", spy)
     opts = TrainOptions(epochs=1, batch_size=16, progress=False, threads=1)
@@ -382,6 +382,26 @@ def test_cli_reencode_train_and_evaluate_with_the_local_zoom(rule_datasets, tmp_
     assert pred.predict_all(scene, box, scene.placements[box]).shape == (2, 6)
 
 
+def test_cli_train_with_the_box_pose_and_evaluate(rule_datasets, tmp_path, capsys):
+    from afp_pddl.cli.main import main
+
+    model = tmp_path / "pose.pt"
+    rc = main(["train", "--data", str(rule_datasets / "train"), "--val",
+               str(rule_datasets / "val"), "--out", str(model), "--epochs", "1",
+               "--pose-dim", "8", "--augment-mirror", "--lr-drop", "0.5", "--widths", "8,16",
+               "--blocks", "1,1", "--stem-width", "8", "--latent-dim", "32", "--hidden", "32",
+               "--threads", "1", "--no-progress", "--batch-size", "32"])
+    assert rc == 0, capsys.readouterr().err
+    net, meta = checkpoint.load(model)
+    assert net.config.pose_dim == 8 and meta["options"]["lr_drop"] == 0.5
+    capsys.readouterr()
+    assert main(["evaluate", "--model", str(model), "--data", str(rule_datasets / "val")]) == 0
+    assert "all" in capsys.readouterr().out
+    rc = main(["train", "--data", str(rule_datasets / "train"), "--out", str(model),
+               "--lr-drop", "0"])
+    assert rc == 2 and "--lr-drop" in capsys.readouterr().err
+
+
 # ------------------------------------------------------------------ mirror augmentation
 
 def _mirrored(scene):
@@ -400,7 +420,7 @@ def _mirrored(scene):
 def test_mirror_images_equal_the_encoding_of_the_mirrored_scene(seed):
     from geometry.encoding import encode
     from learn.scene_sampler import sample_scene
-    from learn.train import mirror_images
+    from learn.train import mirror_images, mirror_poses
 
     scene = sample_scene(seed)
     mirrored = _mirrored(scene)
@@ -412,6 +432,10 @@ def test_mirror_images_equal_the_encoding_of_the_mirrored_scene(seed):
         np.testing.assert_allclose(mirror_images(torch.from_numpy(img)).numpy(), want,
                                    atol=1e-6)
         np.testing.assert_array_equal(mirror_images(mirror_images(img)), img)
+        m = mirrored.placements[name]
+        np.testing.assert_allclose(mirror_poses(np.array([[pose.x, pose.y, pose.z, pose.yaw]],
+                                                         np.float32)),
+                                   [[m.x, m.y, m.z, m.yaw]], atol=1e-6)
 
 
 def test_mirror_actions_swap_left_and_right_only():

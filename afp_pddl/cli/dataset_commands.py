@@ -97,12 +97,20 @@ def run_reencode(args: argparse.Namespace) -> int:
     from learn.reencode import reencode
 
     backend = make_backend("local", workers=args.workers, address=None)
-    bar = tqdm(unit="scene", desc="encoding", file=sys.stderr, dynamic_ncols=True)
+    bar = None
+
+    def progress(n: int) -> None:
+        nonlocal bar
+        if bar is None:  # only once the source has been read and checked
+            bar = tqdm(unit="scene", desc="encoding", file=sys.stderr, dynamic_ncols=True)
+        bar.update(n)
+
     try:
         manifest = reencode(args.data, args.out, args.image_size, args.local_extent, backend,
-                            progress=bar.update)
+                            progress=progress)
     finally:
-        bar.close()
+        if bar is not None:
+            bar.close()
         backend.close()
     cfg = manifest["config"]
     print(f"{args.out}: {manifest['counts']['items']} images re-encoded at "

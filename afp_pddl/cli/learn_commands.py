@@ -86,6 +86,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     default=d_cfg.coord_channels,
                     help="CoordConv: give the stem the pixel coordinates as 2 extra inputs")
     tr.add_argument("--latent-dim", type=int, default=d_cfg.latent_dim)
+    tr.add_argument("--pose-dim", type=int, default=d_cfg.pose_dim, metavar="D",
+                    help="also give the network the box pose (x, y, z, yaw) through an FC "
+                         "layer of D units joined to the image latent (default 0: images "
+                         "only, as in the paper)")
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
     tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
@@ -161,7 +165,8 @@ def run_train(args: argparse.Namespace) -> int:
                               stem_width=args.stem_width,
                               stem_pool=args.stem_pool, coord_channels=args.coord_channels,
                               widths=args.widths, blocks=args.blocks,
-                              latent_dim=args.latent_dim, hidden_dims=args.hidden,
+                              latent_dim=args.latent_dim, pose_dim=args.pose_dim,
+                              hidden_dims=args.hidden,
                               dropout=args.dropout)
     except ValueError as exc:
         raise InputError(f"invalid network shape: {exc}", key="--widths") from None
