@@ -94,13 +94,16 @@ def main() -> None:
 
     def views_only():
         s, box, pose = cases[next(it) % len(cases)]
-        encode(s, box, pose, size)
+        encode(s, box, pose, size, cfg.local_extent)
 
     x1 = torch.from_numpy(pred.images(*cases[0]))[None]
+    p0 = cases[0][2]
+    p1 = (torch.tensor([[p0.x, p0.y, p0.z, p0.yaw]], dtype=torch.float32)
+          if cfg.pose_dim > 0 else None)
 
     def encoder_only():
         with torch.no_grad():
-            model.encode(x1)
+            model.encode(x1, p1)
 
     def fill_cache():
         for s, box, pose in cases:
@@ -118,7 +121,7 @@ def main() -> None:
 
     rows = [
         ("uncached: views + encoder + decoder, 12 actions", uncached, None, "50", "10"),
-        ("  views only (encode, 10 channels)", views_only, None, "", ""),
+        (f"  views only (encode, {cfg.in_channels} channels)", views_only, None, "", ""),
         ("  encoder only (1 image)", encoder_only, None, "", ""),
         ("cached: predict 12 actions (key + decoder)", cached, fill_cache, "10", "1"),
         ("  decoder only (decode_all, 12 actions)", decoder_only, None, "", ""),
@@ -152,10 +155,11 @@ def main() -> None:
         inv = torch.randint(0, n_img, (128,))
         a = torch.randint(0, cfg.n_actions, (128,))
         y = torch.randint(0, 2, (128,)).float()
+        poses = torch.rand(n_img, 4) if cfg.pose_dim > 0 else None
 
-        def step(m=train_model, o=opt, x=x, inv=inv, a=a, y=y):
+        def step(m=train_model, o=opt, x=x, inv=inv, a=a, y=y, poses=poses):
             loss = torch.nn.functional.binary_cross_entropy_with_logits(
-                m.decode(m.encode(x)[inv], a), y)
+                m.decode(m.encode(x, poses)[inv], a), y)
             o.zero_grad()
             loss.backward()
             o.step()
