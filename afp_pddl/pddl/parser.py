@@ -538,15 +538,15 @@ class _Parser:
 
     # ------------------------------------------------------------------ conditions
 
-    def nested(self) -> None:
-        """Count one more level of condition/effect nesting; fail past MAX_DEPTH."""
-        self.depth += 1
-        if self.depth > MAX_DEPTH:
-            self.fail(f"conditions or effects nested more than {MAX_DEPTH} deep")
+    def too_deep(self) -> None:
+        """Fail: conditions or effects nest deeper than MAX_DEPTH."""
+        self.fail(f"conditions or effects nested more than {MAX_DEPTH} deep")
 
     def condition(self) -> Condition:
         """A goal description: literal, and/or/not/imply, exists/forall, `=`."""
-        self.nested()
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            self.too_deep()
         result = self._condition()
         self.depth -= 1
         return result
@@ -556,6 +556,8 @@ class _Parser:
         t = self.t
         hi = self.i
         head = t[hi]
+        if head in self.names and head != "at" and head != "over":
+            return self.atom_rest(o)  # a predicate seen before (not a connective: reserved)
         if head == ")":
             self.i = hi + 1
             return _and((), self.loc(o))
@@ -623,7 +625,9 @@ class _Parser:
 
     def effect(self) -> Effect:
         """An effect: literal, and, forall, when, `(increase (total-cost) X)`."""
-        self.nested()
+        self.depth += 1
+        if self.depth > MAX_DEPTH:
+            self.too_deep()
         result = self._effect()
         self.depth -= 1
         return result
@@ -633,6 +637,9 @@ class _Parser:
         t = self.t
         hi = self.i
         head = t[hi]
+        if head in self.names and head != "at" and head != "over":
+            atom = self.atom_rest(o)  # a predicate seen before (not a keyword: reserved)
+            return _add_effect(atom, atom.loc)
         if head == ")":
             self.i = hi + 1
             return _and_effect((), self.loc(o))
