@@ -193,6 +193,10 @@ class _Plan:
     """Variable v of the schema is at ``partial[permutation[v]]``."""
 
 
+_DELTA, _LOOKUP, _FILTERED, _SCAN = "delta", "lookup", "filtered", "scan"
+"""How a join step finds its candidate tuples (see `_Grounder._ready_step`)."""
+
+
 def _key_function(sources: tuple[tuple[bool, object], ...]) -> Callable:
     """partial binding -> index key (a value for one position, a tuple for several)."""
     if all(from_part for from_part, _ in sources):
@@ -298,9 +302,9 @@ class _Schema:
     var_index: dict[str, int]
     var_types: list[frozenset | None]
     seen: set[tuple[str, ...]] = field(default_factory=set)
-    joins: dict[int | None, _Plan] = field(default_factory=dict)
+    joins: dict[int | None, tuple[_Plan, list[tuple]]] = field(default_factory=dict)
     """Join plan per delta atom index (None: the full join of the first round), made when
-    first needed."""
+    first needed, with its steps made ready for this problem as they are first run."""
     strips: StripsSchema | None = None
     """Batch instantiation when the schema is STRIPS-like (see `strips_compiler`)."""
     fixed_cost: float | None = None
@@ -535,6 +539,38 @@ class _Grounder:
             raise PDDLError(f"free variable '{t.name}' in the precondition of action "
                             f"'{sch.normal.name}'", t.loc) from None
 
+    def _ready_step(self, sch: _Schema, st: _Step) -> tuple:
+        """What running join step ``st`` needs in this problem, worked out once: (kind,
+        number of extracted positions, the one extracted position, a getter for several,
+        whether candidates need no per-tuple test, the type checks as (partial position,
+        object set), and per kind: for `_DELTA` the wanted constants (or None) and the type
+        checks on argument positions; for `_LOOKUP` the relation index and the partial ->
+        key function; for `_FILTERED` the type-filtered index whose lists are the
+        candidates; for `_SCAN` the relation's fact list)."""
+        vt = sch.var_types
+        ex = st.extract
+        n_ex = len(ex)
+        checks = tuple((i, vt[v]) for i, v in st.checks)
+        ifilters = tuple((p, vt[v]) for p, v in st.index_filters)
+        plain = not (st.repeats or st.checks or st.filters)
+        rel = self.relations[st.predicate]
+        if st.delta:
+            # The delta step comes first: partial position i is argument ex[i], so its type
+            # checks filter the delta tuples up front.
+            want = tuple(src for _, src in st.key_sources) if st.key_positions else None
+            kind, data = _DELTA, (want, tuple((ex[i], allowed) for i, allowed in checks))
+            checks = ()
+            plain = not (st.repeats or st.filters)
+        elif st.key_positions:
+            kind, data = _LOOKUP, (rel.index(st.key_positions, ifilters),
+                                   _key_function(st.key_sources))
+        elif ifilters:
+            kind, data = _FILTERED, rel.index((0,), ifilters)
+        else:
+            kind, data = _SCAN, rel.facts
+        return (kind, n_ex, ex[0] if n_ex == 1 else None,
+                itemgetter(*ex) if n_ex > 1 else None, plain, checks, data)
+
     def _join(self, sch: _Schema, delta_atom: int | None, delta: dict[str, list]) -> None:
         """Run one join plan breadth-first over partial bindings; emit the new bindings."""
         if sch.never:
@@ -542,47 +578,32 @@ class _Grounder:
         for rel in sch.join_relations:
             if not rel.facts:
                 return  # some atom matches nothing (yet): no need to plan or run the join
-        plan = sch.joins.get(delta_atom)
-        if plan is None:
-            plan = sch.joins[delta_atom] = self._plan(sch, delta_atom)
+        entry = sch.joins.get(delta_atom)
+        if entry is None:
+            entry = sch.joins[delta_atom] = (self._plan(sch, delta_atom), [])
+        plan, ready = entry
         parts: list[tuple] = [()]
-        relations = self.relations
-        vt = sch.var_types
-        for st in plan.steps:
+        for k, st in enumerate(plan.steps):
             if not parts:
                 return
-            nxt: list[tuple] = []
-            app = nxt.append
-            ex = st.extract
-            n_ex = len(ex)
-            if n_ex == 1:
-                p0 = ex[0]
-            elif n_ex > 1:
-                getter = itemgetter(*ex)
-            plain = not (st.repeats or st.checks or st.filters)
-            checks = tuple((i, vt[v]) for i, v in st.checks) if st.checks else ()
-            ifilters = tuple((p, vt[v]) for p, v in st.index_filters) if st.index_filters else ()
-            if st.delta:
+            if k == len(ready):  # first run of this step in this problem
+                ready.append(self._ready_step(sch, st))
+            kind, n_ex, p0, getter, plain, checks, data = ready[k]
+            if kind is _DELTA:
                 cands = delta.get(st.predicate, ())
-                if st.key_positions:
-                    want = tuple(src for _, src in st.key_sources)
+                want, delta_checks = data
+                if want is not None:
                     cands = [a for a in cands if tuple(a[q] for q in st.key_positions) == want]
-                if checks:  # the delta step comes first: partial position i is argument ex[i]
-                    for i, allowed in checks:
-                        q = ex[i]
-                        cands = [a for a in cands if a[q] in allowed]
-                    checks = ()
-                    plain = not (st.repeats or st.filters)
+                for q, allowed in delta_checks:
+                    cands = [a for a in cands if a[q] in allowed]
                 lookup = None
-            elif st.key_positions:
-                idx = relations[st.predicate].index(st.key_positions, ifilters)
-                lookup = _key_function(st.key_sources)
-            elif ifilters:
-                cands = [a for lst in relations[st.predicate].index(
-                    (0,), ifilters).values() for a in lst]
+            elif kind is _LOOKUP:
+                idx, lookup = data
+            elif kind is _FILTERED:
+                cands = [a for lst in data.values() for a in lst]
                 lookup = None
             else:
-                cands = relations[st.predicate].facts
+                cands = data
                 lookup = None
             if lookup is None and not cands:
                 return  # nothing matches this atom (e.g. a nullary fact not reached yet)
@@ -592,6 +613,8 @@ class _Grounder:
                 ext = [(a[p0],) for a in cands] if n_ex == 1 else list(map(getter, cands))
                 parts = ext if parts == [()] else list(starmap(concat, product(parts, ext)))
                 continue
+            nxt: list[tuple] = []
+            app = nxt.append
             for part in parts:
                 if lookup is not None:
                     cands = idx.get(lookup(part))
