@@ -338,11 +338,11 @@ def test_no_binding_is_emitted_twice(monkeypatch):
     """A join yields each binding once (no deduplication is done within one join), and the
     semi-naive rounds never hand the same binding of a schema on twice."""
     from afp_pddl import grounding
-    seen: dict[tuple, set] = {}
+    seen: dict[tuple, set] = {}  # (grounder, schema index) -> bindings; keeps grounders alive
     emit = grounding._Grounder._emit
 
     def checked(self, sch, bindings):
-        done = seen.setdefault((id(self), sch.index), set())
+        done = seen.setdefault((self, sch.index), set())
         assert len(set(bindings)) == len(bindings), sch.normal.name
         assert done.isdisjoint(bindings), sch.normal.name
         done.update(bindings)
