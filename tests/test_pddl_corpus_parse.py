@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from pddl_corpus import CORPUS
 
 from afp_pddl.errors import PDDLUnsupportedError
 from afp_pddl.pddl import (
@@ -26,8 +27,6 @@ from afp_pddl.pddl.ast import (
     IncreaseCost,
     Variable,
 )
-
-from pddl_corpus import CORPUS  # noqa: E402  (shared/pddl beside the checkout)
 
 DOMAINS = sorted(p for p in CORPUS.glob("*/*.pddl") if "domain" in p.name)
 PROBLEMS = sorted(p for p in CORPUS.glob("*/*.pddl") if "domain" not in p.name)

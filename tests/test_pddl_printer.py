@@ -7,6 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from pddl_corpus import CORPUS  # shared/pddl beside the checkout
 
 from afp_pddl.pddl import (
     parse_domain,
@@ -122,7 +123,6 @@ def test_problem_built_by_code_prints_valid_pddl():
 
 # ----------------------------------------------------------------------------- cross-check: VAL
 
-from pddl_corpus import CORPUS  # noqa: E402  (shared/pddl beside the checkout)
 PROBLEMS = sorted(p for p in CORPUS.glob("*/*.pddl") if "domain" not in p.name)
 
 

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import os
 import re
-from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from pddl_corpus import CORPUS
 
 from afp_pddl.errors import PDDLError
 from afp_pddl.pddl import (
@@ -51,7 +51,6 @@ from afp_pddl.pddl.ast import (
 from afp_pddl.pddl.lexer import scan_ascii, scan_regex
 from afp_pddl.pddl.parser import RESERVED, SUPPORTED_REQUIREMENTS
 
-from pddl_corpus import CORPUS  # noqa: E402  (shared/pddl beside the checkout)
 FILES = sorted(CORPUS.glob("*/*.pddl"))
 # AFP_FUZZ_EXAMPLES=5000 for a deeper run than the default suite's.
 SETTINGS = settings(max_examples=int(os.environ.get("AFP_FUZZ_EXAMPLES", "150")), deadline=None,
