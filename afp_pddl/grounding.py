@@ -266,14 +266,14 @@ def _plan_steps(shape: tuple, order: tuple[int, ...], delta_first: bool) -> _Pla
                 checks.append((where[v], v))
             else:
                 index_filters.append((pos, v))
-        filters, pending = _ready_filters(pending, where)
+        filters, pending = _ready_filters(pending, where) if pending else ((), pending)
         steps.append(_Step(pred, is_delta, tuple(key_pos), tuple(key_src), tuple(extract),
                            tuple(repeats), tuple(checks), filters, tuple(index_filters)))
     unbound = [v for v in range(n_vars) if v not in where]
     for v in unbound:
         where[v] = len(layout)
         layout.append(v)
-    final, _ = _ready_filters(pending, where)
+    final = _ready_filters(pending, where)[0] if pending else ()
     return _Plan(steps, unbound, final, tuple(where[v] for v in range(n_vars)))
 
 
@@ -314,7 +314,8 @@ class _Schema:
     """The relations of the join atoms (a join with one of them empty finds nothing)."""
     never: bool = False
     """True when a static ground precondition atom is false: no ground action at all."""
-    atom_vars: dict[int, tuple[frozenset, Atom]] = field(default_factory=dict)
+    templates: dict[int, tuple[Atom, tuple]] = field(default_factory=dict)
+    """`_Grounder._template` by ``id(atom)`` (with the atom, which keeps the id valid)."""
     shape: tuple | None = None
     """What its join plans depend on besides the atom order (see `_Grounder._shape`)."""
     atom_info: tuple = ()
@@ -436,13 +437,21 @@ class _Grounder:
         return [o for o in self.types.objects if o in allowed]
 
     def _template(self, sch: _Schema, atom: Atom):
+        """``atom`` as (predicate, per argument (True, variable) or (False, constant)),
+        memoised per atom (the join and the STRIPS layout both need it)."""
+        key = id(atom)
+        hit = sch.templates.get(key)
+        if hit is not None and hit[0] is atom:
+            return hit[1]
         args = []
         for t in atom.args:
             if isinstance(t, Variable):
                 args.append((True, self._var(sch, t)))
             else:
                 args.append((False, t.name))
-        return (atom.predicate, tuple(args))
+        template = (atom.predicate, tuple(args))
+        sch.templates[key] = (atom, template)
+        return template
 
     def _strips_schema(self, sch: _Schema) -> StripsSchema:
         na = sch.normal
@@ -467,15 +476,25 @@ class _Grounder:
             first = infos.pop(delta_atom)
             order.append(first[0])
             bound.update(first[1])
-        while infos:
-            def score(info: tuple) -> tuple:
-                n_bound = sum(1 for v in info[2] if v is None or v in bound)
-                return (not info[1] <= bound, bool(bound) and n_bound == 0,
-                        info[3] / (8.0 ** n_bound), info[0])
-            best = min(infos, key=score) if len(infos) > 1 else infos[0]
+        while len(infos) > 1:
+            # The smallest score: connected to what is bound (unless nothing is), then the
+            # relation size shrunk by 8 per argument already bound, then the atom's index.
+            best = best_score = None
+            for info in infos:
+                ai, variables, arg_vars, size = info
+                n_bound = 0
+                for v in arg_vars:
+                    if v is None or v in bound:
+                        n_bound += 1
+                score = (not variables <= bound, bool(bound) and n_bound == 0,
+                         size / (8.0 ** n_bound), ai)
+                if best_score is None or score < best_score:
+                    best, best_score = info, score
             infos.remove(best)
             order.append(best[0])
             bound.update(best[1])
+        if infos:
+            order.append(infos[0][0])
         return _plan_steps(shape, tuple(order), delta_atom is not None)
 
     def _shape(self, sch: _Schema) -> tuple:
@@ -488,17 +507,18 @@ class _Grounder:
         or None, relation size weight)."""
         if sch.shape is not None:
             return sch.shape
-        atoms = tuple(self._template(sch, a) for a in sch.join_atoms)
-        fluent = tuple(a.predicate in self.fluents for a in sch.join_atoms)
+        atoms = tuple([self._template(sch, a) for a in sch.join_atoms])
+        fluents = self.fluents
+        fluent = tuple([a.predicate in fluents for a in sch.join_atoms])
         vt = sch.var_types
         fits = []
         info = []
         for ai, (a, (pred, args)) in enumerate(zip(sch.join_atoms, atoms)):
             size = self._sizes[pred]
+            arg_vars = tuple([x if v else None for v, x in args])
             if fluent[ai]:
                 size = max(size, 1) * 4  # fluent relations grow; statics do not
-            info.append((ai, frozenset(x for v, x in args if v),
-                         tuple(x if v else None for v, x in args), size))
+            info.append((ai, frozenset(arg_vars) - {None}, arg_vars, size))
             if fluent[ai]:
                 continue
             for pos, (is_var, v) in enumerate(args):
@@ -522,14 +542,6 @@ class _Grounder:
         if hit is None:
             values = {f[pos] for f in self._rel(atom.predicate).facts if len(f) > pos}
             hit = self._fits_memo[key] = (values <= allowed, allowed)
-        return hit[0]
-
-    def _vars_of(self, sch: _Schema, atom: Atom) -> set[int]:
-        key = id(atom)
-        hit = sch.atom_vars.get(key)
-        if hit is None:
-            hit = sch.atom_vars[key] = (frozenset(self._var(sch, t) for t in atom.args
-                                                  if isinstance(t, Variable)), atom)
         return hit[0]
 
     def _var(self, sch: _Schema, t: Variable) -> int:
