@@ -986,36 +986,44 @@ def prune_irrelevant(task: Task) -> Task:
         need_pos |= pos
         need_neg |= neg
     ops = task.operators
-    adds = list(map(attrgetter("add"), ops))
-    dels = list(map(attrgetter("delete"), ops))
-    for i in compress(range(len(ops)), map(attrgetter("cond"), ops)):
-        for c in ops[i].cond:
-            adds[i] |= c.add
-            dels[i] |= c.delete
+    # Operators with conditional effects also add and delete what those may add and delete.
+    effects = {op.index: (op.add | _ored_masks(c.add for c in op.cond),
+                          op.delete | _ored_masks(c.delete for c in op.cond))
+               for op in compress(ops, map(attrgetter("cond"), ops))}
     relevant = [False] * len(ops)
     # Each pass keeps only the operators not (yet) found relevant. Passes run backwards:
     # grounding emits operators roughly in forward reachability order, so backwards most
     # chains of relevance are found in one pass. (The fixpoint is the same in any order.)
-    remaining = range(len(ops) - 1, -1, -1)
+    remaining: Collection[Operator] = ops[::-1]
     while remaining:
         rest = []
-        for i in remaining:
-            if not (adds[i] & need_pos or dels[i] & need_neg):
-                rest.append(i)
-                continue
-            relevant[i] = True
-            op = ops[i]
-            need_pos |= op.pre
-            need_neg |= op.neg
+        for op in remaining:
             if op.cond:
+                add, delete = effects[op.index]
+                if not (add & need_pos or delete & need_neg):
+                    rest.append(op)
+                    continue
                 for c in op.cond:  # an effect condition matters both ways: true or false
                     need_pos |= c.pre | c.neg
                     need_neg |= c.pre | c.neg
+            elif not (op.add & need_pos or op.delete & need_neg):
+                rest.append(op)
+                continue
+            relevant[op.index] = True
+            need_pos |= op.pre
+            need_neg |= op.neg
         if len(rest) == len(remaining):
             break
         remaining = rest
     return Task(task.name, task.facts, task.init, task.goals, _renumbered(ops, relevant),
                 has_costs=task.has_costs)
+
+
+def _ored_masks(masks) -> int:
+    out = 0
+    for m in masks:
+        out |= m
+    return out
 
 
 def _renumbered(ops: tuple[Operator, ...], keep: list[bool]) -> tuple[Operator, ...]:
