@@ -351,8 +351,9 @@ class _Grounder:
         self.reached: set[Fact] = set()
         self.new: dict[Fact, None] = {}
         self.candidates: list[_Candidate] = []
-        self.strips: list[tuple[_Schema, list[tuple[str, ...]]]] = []
-        """STRIPS-like ground actions, enabled: batches (schema, bindings) in emission order."""
+        self.strips: list[tuple[_Schema, list[tuple[str, ...]], list[tuple]]] = []
+        """STRIPS-like ground actions, enabled: batches (schema, bindings, their columns) in
+        emission order."""
         self.pending: list[_Candidate] = []
         self.stats = GroundingStats()
         self._fits_memo: dict[tuple, tuple[bool, frozenset]] = {}
@@ -678,10 +679,9 @@ class _Grounder:
     def _emit(self, sch: _Schema, bindings: list[tuple[str, ...]]) -> None:
         self.stats.candidates += len(bindings)
         if sch.strips is not None:
-            kept: list[tuple[str, ...]] = []
-            sch.strips.emit(bindings, self.static, self.reached, self.new, kept)
+            kept, cols = sch.strips.emit(bindings, self.static, self.reached, self.new)
             if kept:
-                self.strips.append((sch, kept))
+                self.strips.append((sch, kept, cols))
             return
         for b in bindings:
             cand = self._instantiate(sch, b)
@@ -930,9 +930,9 @@ def _build_task(g: _Grounder) -> Task:
     ops: list[Operator] = []
     if g.strips:  # STRIPS-like: one conjunction whose positive facts were all reached
         one = bit if eager else index
-        for sch, bindings in g.strips:
-            sch.strips.build(bindings, one, ops, Operator, sch.normal.name, sch.fixed_cost,
-                             lambda b, sch=sch: g._cost(sch, b), eager)
+        for sch, bindings, cols in g.strips:
+            sch.strips.build(bindings, cols, one, ops, Operator, sch.normal.name,
+                             sch.fixed_cost, lambda b, sch=sch: g._cost(sch, b), eager)
     for cand in g.candidates:
         if not cand.enabled:
             continue

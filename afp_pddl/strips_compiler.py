@@ -168,14 +168,15 @@ class StripsSchema:
         return (f"StripsSchema(pos={self.pos}, neg={self.neg}, static_neg={self.static_neg}, "
                 f"add={self.add}, delete={self.delete}, arity={self.arity})")
 
-    def emit(self, bindings: list[Binding], static: set, reached: set, new: dict,
-             out: list[Binding]) -> None:
-        """Append to ``out`` the bindings whose action can apply (no static negative
-        precondition holds, no fluent both required and forbidden) and mark their add effects
-        not in ``reached`` as keys of ``new`` (in binding order, then effect order)."""
+    def emit(self, bindings: list[Binding], static: set, reached: set, new: dict
+             ) -> tuple[list[Binding], list[tuple]]:
+        """The bindings whose action can apply (no static negative precondition holds, no
+        fluent both required and forbidden), with their columns (one tuple of objects per
+        parameter, for `build`); their add effects not in ``reached`` become keys of ``new``
+        (in binding order, then effect order)."""
         n = len(bindings)
         if not n:
-            return
+            return bindings, []
         cols = list(zip(*bindings)) if self.arity else []
         if self.static_neg or self._conflicts:
             keep: list | None = None
@@ -189,11 +190,14 @@ class StripsSchema:
                 bindings = list(compress(bindings, keep))
                 n = len(bindings)
                 if not n:
-                    return
+                    return bindings, []
                 cols = list(zip(*bindings)) if self.arity else []
-        out.extend(bindings)
-        if not self.add:
-            return
+        if self.add:
+            self._mark_new(cols, n, reached, new)
+        return bindings, cols
+
+    def _mark_new(self, cols: list[tuple], n: int, reached: set, new: dict) -> None:
+        """`emit`'s marking of the add effects not yet reached."""
         if self._add_one is not None:
             # One add effect over one variable: its distinct facts in order of first
             # appearance are those of the variable's distinct values (fewer tuples to build).
@@ -207,18 +211,18 @@ class StripsSchema:
             facts = chain.from_iterable(zip(*[_facts(t, cols, n) for t in self.add]))
         new.update(dict.fromkeys(filterfalse(reached.__contains__, facts)))
 
-    def build(self, bindings: list[Binding], one: dict, ops: list, op_type: Callable,
-              name: str, cost: float | None, cost_of: Callable[[Binding], float],
-              masks: bool) -> None:
+    def build(self, bindings: list[Binding], cols: list[tuple], one: dict, ops: list,
+              op_type: Callable, name: str, cost: float | None,
+              cost_of: Callable[[Binding], float], masks: bool) -> None:
         """Append to ``ops`` one ``op_type`` (`afp_pddl.task.Operator`) per binding that has an
         effect, numbered by its position in ``ops``, with cost ``cost`` (``cost_of(binding)``
-        when None). With ``masks``, ``one`` maps every reached fact to its bit; without, to its
-        index, and the operators get sorted index tuples instead of bitmasks. Facts never
-        reached (negative preconditions, deletes) are dropped."""
+        when None); ``cols`` are the bindings' columns as `emit` gave them. With ``masks``,
+        ``one`` maps every reached fact to its bit; without, to its index, and the operators
+        get sorted index tuples instead of bitmasks. Facts never reached (negative
+        preconditions, deletes) are dropped."""
         n = len(bindings)
         if not n:
             return
-        cols = list(zip(*bindings)) if self.arity else []
         costs: Iterable = repeat(cost) if cost is not None else list(map(cost_of, bindings))
         # Each distinct template is looked up once; reached facts (preconditions, adds) must
         # be there, the others (negative preconditions, deletes) may be missing (0 bits, or

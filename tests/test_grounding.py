@@ -391,8 +391,9 @@ def test_strips_batches_match_a_per_binding_loop(case):
     """`StripsSchema.emit` and `.build` (column-wise) give exactly what a plain loop over the
     bindings gives: same bindings kept, same new facts in the same order, same operators."""
     ss, bindings, static, reached, missing, universe = case
-    out, new = [], {}
-    ss.emit(bindings, static, reached, new, out)
+    new: dict = {}
+    out, cols = ss.emit(bindings, static, reached, new)
+    assert cols == (list(zip(*out)) if ss.arity and out else [])
     want_out, want_new = [], {}
     for b in bindings:
         if any(_fact(t, b) in static for t in ss.static_neg):
@@ -412,8 +413,8 @@ def test_strips_batches_match_a_per_binding_loop(case):
     bit = {f: 1 << i for f, i in index.items()}
     for masks in (True, False):
         ops: list = [Operator(0, "x", (), 0, 0, 0, 0)]  # numbering goes on from what is there
-        ss.build(bindings, bit if masks else index, ops, Operator, "act", None,
-                 lambda b: len(b) + 0.5, masks)
+        ss.build(bindings, list(zip(*bindings)) if ss.arity else [], bit if masks else index,
+                 ops, Operator, "act", None, lambda b: len(b) + 0.5, masks)
         want = []
         for b in bindings:
             pre = {index[_fact(t, b)] for t in ss.pos}
