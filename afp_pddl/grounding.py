@@ -11,8 +11,9 @@ Pipeline (each step in its own function):
    time, most selective first and connected to what is already bound, breadth-first over
    partial bindings, through hash indexes on the bound argument positions that keep only tuples
    of the right types; so no product over all objects is ever built (parameters that occur in
-   no core atom are enumerated over their type last). Join plans are made when first needed,
-   from the relation sizes at the start; their steps depend only on the schema's shape and the
+   no core atom are enumerated over their type last). A join with an atom whose relation is
+   still empty is skipped before it is planned. Join plans are made when first needed, from
+   the relation sizes at the start; their steps depend only on the schema's shape and the
    atom order, and are memoised across problems (`clear_caches` forgets them). STRIPS-like
    schemas are instantiated a batch of bindings at a time, column-wise with the loops in C
    (`afp_pddl.strips_compiler`; no code is generated or compiled): during the fixpoint only

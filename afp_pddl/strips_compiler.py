@@ -14,9 +14,12 @@ object names, one per parameter) *column-wise*, with the loops inside C (``zip``
     bits = list(map(one.__getitem__, facts))        # their bitmasks
     pre = list(map(or_, bits_a, bits_b))            # OR-ed per binding
 
-so nothing is compiled and the cost per binding is a few C-level steps per fact. Both methods
-give exactly what a per-binding loop would (same bindings kept, same facts marked new in the
-same order, same operators in the same order):
+so nothing is compiled and the cost per binding is a few C-level steps per fact. A template
+over one variable is looked up once per distinct object, then by the object's name (bindings
+repeat each object many times, and a str caches its hash where a fact tuple does not). Both
+methods give exactly what a per-binding loop would (same bindings kept, same facts marked new
+in the same order, same operators in the same order; ``tests/test_grounding.py`` checks this
+against such a loop on random schemas):
 
 * `StripsSchema.emit` (during relaxed reachability) keeps the bindings whose action can apply
   (no static negative precondition true, no fact both required and forbidden) and marks their
