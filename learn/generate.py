@@ -10,7 +10,8 @@ in chunks of `chunk_size` scenes (one task each; one World per task) on a backen
 in. The manifest is rewritten (atomically) after every shard, so an interrupted run keeps every
 finished shard and its timing; a rerun of the same command skips the shards that are already
 there and valid, and finishes the rest. Same seed -> same shard bytes, whatever the backend, the
-number of workers or the interruptions.
+number of workers or the interruptions. Rerunning with more `--scenes` (and all else the same)
+grows a dataset: it ends as the bigger dataset would have been generated from scratch.
 """
 
 from __future__ import annotations
@@ -153,7 +154,13 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
     manifest: dict = {}
     if manifest_path.exists():
         old = ds.read_manifest(out)
-        if old.get("config") != record:
+        grown = {**(old.get("config") or {}), "scenes": cfg.scenes} == record
+        if grown and old["config"]["scenes"] < cfg.scenes:
+            # more scenes of the same dataset: scene i's seed does not depend on the count, so
+            # every full shard already there is kept (the checks below) and only new scenes
+            # are labelled
+            log.info("growing %s from %d to %d scenes", out, old["config"]["scenes"], cfg.scenes)
+        elif old.get("config") != record:
             was = old.get("config") or {}
             diff = ", ".join(f"{k} {was.get(k)!r} (now {v!r})" for k, v in record.items()
                              if was.get(k) != v)

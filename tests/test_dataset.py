@@ -375,3 +375,19 @@ def test_reencode_bad_input(tmp_path):
         reencode(tmp_path / "d", tmp_path / "d", local_extent=0.3)
     with pytest.raises(InputError, match="half-extent"):
         reencode(tmp_path / "d", tmp_path / "o", local_extent=-1)
+
+
+def test_more_scenes_grow_a_dataset_as_if_generated_at_once(tmp_path):
+    from dataclasses import replace
+
+    _gen(tmp_path / "d")                                    # 7 scenes: shards of 3, 3, 1
+    CALLS.clear()
+    man = _gen(tmp_path / "d", replace(CFG, scenes=10))     # 10 scenes: shards 3, 3, 3, 1
+    labelled = sorted(s for call in CALLS for s in call)
+    # the two full shards are kept; the partial one is redone with its new scenes
+    assert labelled == [scene_seed(3, i) for i in range(6, 10)]
+    assert man["complete"] and man["config"]["scenes"] == 10
+    _gen(tmp_path / "direct", replace(CFG, scenes=10))
+    assert _bytes(tmp_path / "d") == _bytes(tmp_path / "direct")
+    with pytest.raises(InputError, match="another dataset"):
+        _gen(tmp_path / "d", replace(CFG, scenes=4))        # shrinking is not growing
