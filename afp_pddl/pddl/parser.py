@@ -108,6 +108,8 @@ def _builder(cls: type) -> Callable:
     ``object.__setattr__``, while this sets the slots directly. Parsing builds one node per
     name token, so this is a good part of the parse time.
     """
+    if hasattr(cls, "__post_init__") or "__slots__" not in vars(cls):
+        raise TypeError(f"{cls.__name__}: only slotted node classes without __post_init__")
     sets = tuple(cls.__dict__[f.name].__set__ for f in fields(cls))
     new = object.__new__
     if len(sets) == 2:
