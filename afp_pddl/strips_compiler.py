@@ -57,6 +57,9 @@ def _fact_iter(t: Template, cols: Sequence[tuple], n: int) -> Iterable[tuple[str
     return zip(repeat(pred, n), *[cols[a] if is_var else repeat(a, n) for is_var, a in args])
 
 
+_SMALL = 4
+"""Batches of at most this many bindings are built one binding at a time."""
+
 _MUST = object()
 """`_looked_up`'s default for facts that must be in the table (a KeyError otherwise)."""
 
@@ -232,6 +235,9 @@ class StripsSchema:
         # no index: None).
         missing = 0 if masks else None
         must = self._must
+        if masks and n <= _SMALL:
+            self._build_few(bindings, one, ops, op_type, name, costs)
+            return
         values = [_looked_up(spec, cols, n, one, _MUST if k < must else missing)
                   for k, spec in enumerate(self._lookups)]
         if not masks:
@@ -257,6 +263,32 @@ class StripsSchema:
         ops.extend(map(op_type, count(len(ops)), repeat(name), compress(bindings, keep),
                        compress(pre_c, keep), compress(neg_c, keep), compress(add_c, keep),
                        compress(del_c, keep), repeat(()), compress(costs, keep)))
+
+    def _build_few(self, bindings: list[Binding], one: dict, ops: list, op_type: Callable,
+                   name: str, costs: Iterable) -> None:
+        """`build` with masks for a batch of a few bindings, one binding at a time (the
+        column set-up costs more than it saves there; many delta joins find one or two)."""
+        must = self._must
+        pre_g, neg_g, add_g, del_g = self._groups
+        may_add, always = self._del_may_add, self._always_effect
+        for b, c in zip(bindings, costs):
+            bits = [one[(pred,) + tuple([b[a] if is_var else a for is_var, a in args])]
+                    if k < must else
+                    one.get((pred,) + tuple([b[a] if is_var else a for is_var, a in args]), 0)
+                    for k, (pred, args, _) in enumerate(self._lookups)]
+            pre = neg = add = delete = 0
+            for k in pre_g:
+                pre |= bits[k]
+            for k in neg_g:
+                neg |= bits[k]
+            for k in add_g:
+                add |= bits[k]
+            for k in del_g:
+                delete |= bits[k]
+            if may_add:
+                delete &= ~add
+            if always or add & ~pre or delete & ~neg:
+                ops.append(op_type(len(ops), name, b, pre, neg, add, delete, (), c))
 
     @staticmethod
     def _build_sets(bindings: list[Binding], pos: list, neg: list, add: list, delete: list,
