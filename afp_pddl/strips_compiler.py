@@ -49,6 +49,11 @@ def _facts(t: Template, cols: Sequence[tuple], n: int) -> list[tuple[str, ...]]:
                                        for is_var, a in args]))
 
 
+def _fact(t: Template, b: Binding) -> tuple[str, ...]:
+    """The fact of template ``t`` for binding ``b``."""
+    return (t[0],) + tuple([b[a] if is_var else a for is_var, a in t[1]])
+
+
 def _fact_iter(t: Template, cols: Sequence[tuple], n: int) -> Iterable[tuple[str, ...]]:
     """`_facts` as an iterator (when the facts are only looked up, not kept)."""
     pred, args = t
@@ -58,7 +63,7 @@ def _fact_iter(t: Template, cols: Sequence[tuple], n: int) -> Iterable[tuple[str
 
 
 _SMALL = 4
-"""Batches of at most this many bindings are built one binding at a time."""
+"""Batches of at most this many bindings are emitted and built one binding at a time."""
 
 _MUST = object()
 """`_looked_up`'s default for facts that must be in the table (a KeyError otherwise)."""
@@ -183,6 +188,8 @@ class StripsSchema:
         n = len(bindings)
         if not n:
             return bindings, []
+        if n <= _SMALL:
+            return self._emit_few(bindings, static, reached, new)
         cols = list(zip(*bindings)) if self.arity else []
         if self.static_neg or self._conflicts:
             keep: list | None = None
@@ -201,6 +208,23 @@ class StripsSchema:
         if self.add:
             self._mark_new(cols, n, reached, new)
         return bindings, cols
+
+    def _emit_few(self, bindings: list[Binding], static: set, reached: set, new: dict
+                  ) -> tuple[list[Binding], list[tuple]]:
+        """`emit` for a few bindings, one binding at a time."""
+        kept = []
+        static_neg, conflicts = self.static_neg, self._conflicts
+        for b in bindings:
+            if static_neg and any(_fact(t, b) in static for t in static_neg):
+                continue
+            if conflicts and any(_fact(p, b) == _fact(q, b) for p, q in conflicts):
+                continue
+            kept.append(b)
+            for pred, args in self.add:
+                f = (pred,) + tuple([b[a] if is_var else a for is_var, a in args])
+                if f not in reached:
+                    new[f] = None
+        return kept, (list(zip(*kept)) if self.arity else [])
 
     def _mark_new(self, cols: list[tuple], n: int, reached: set, new: dict) -> None:
         """`emit`'s marking of the add effects not yet reached."""
