@@ -4,7 +4,7 @@
 planner call), then straight lines through the home configuration or through "lifted" copies
 of the two ends (shoulder back, elbow bent: the hand rises), then OMPL (PyPI `ompl` 2.x) over a 7-D RealVectorStateSpace bounded by the Panda's
 joint limits, with the World's collision query as validity checker. The planner is chosen by name
-(`PLANNERS`: RRTConnect by default, RRT, PRM, KPIECE1, BKPIECE1, RRTstar), runs for at most
+(`PLANNERS`: RRTConnect by default, RRT, KPIECE1, BKPIECE1, RRTstar), runs for at most
 `budget` seconds' worth of validity checks (`CHECKS_PER_SECOND`, so not the clock), and is seeded before every solve (`ompl.util.RNG.setSeed`) so the same seed
 gives the same path, in one process and across processes. The result is shortcut-simplified
 (`shortcut`: greedy, deterministic and much cheaper than OMPL's) and re-checked.
@@ -91,10 +91,12 @@ def _rrtconnect(si):
     return planner
 
 
+# No PRM: OMPL's PRM (and PRMstar) grows its roadmap in a second thread, which calls the Python
+# validity checker while solve() holds the GIL in the first; seen to deadlock about one run in
+# six. Every planner here runs in the calling thread only.
 PLANNERS = {
     "rrtconnect": _rrtconnect,
     "rrt": og.RRT,
-    "prm": og.PRM,
     "kpiece": og.KPIECE1,
     "bkpiece": og.BKPIECE1,
     "rrtstar": og.RRTstar,

@@ -53,7 +53,7 @@ def test_direct_path_when_free(world):
     assert m.ok and m.status == "direct" and len(m.path) == 2
 
 
-@pytest.mark.parametrize("planner", ["rrtconnect", "prm", "kpiece"])
+@pytest.mark.parametrize("planner", ["rrtconnect", "kpiece", "bkpiece"])
 def test_planners_find_a_path_around_the_wall(world, planner):
     m = plan_motion(world, Q_LEFT, Q_RIGHT, seed=1, budget=2.0, planner=planner)
     assert m.ok and m.status == "planned", m.status
@@ -68,7 +68,7 @@ def test_invalid_goal_and_unknown_planner(world):
     assert not m.ok and m.status == "invalid_goal" and "table" in m.collision.names
     with pytest.raises(ValueError, match="unknown planner"):
         plan_motion(world, Q_LEFT, Q_RIGHT, planner="nope")
-    assert set(PLANNERS) >= {"rrtconnect", "prm", "kpiece"}
+    assert set(PLANNERS) >= {"rrtconnect", "kpiece"} and "prm" not in PLANNERS
 
 
 def test_same_seed_same_path_in_process(world):
