@@ -101,7 +101,8 @@ def shard_meta(cfg: GenerateConfig, shard: int) -> dict:
             "sampler_version": SAMPLER_VERSION, "labels_version": LABELS_VERSION, **_zoom(cfg)}
 
 
-def _config_record(cfg: GenerateConfig) -> dict:
+def config_record(cfg: GenerateConfig) -> dict:
+    """The manifest's `config`: what a rerun must match (`dataset reencode` writes it too)."""
     record = {k: v for k, v in asdict(cfg).items() if k != "local_extent"}
     return {**record, **_zoom(cfg), "generator_version": GENERATOR_VERSION,
             "sampler_version": SAMPLER_VERSION, "labels_version": LABELS_VERSION,
@@ -149,7 +150,7 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
         raise InputError("expected a directory", Location(str(out)))
     out.mkdir(parents=True, exist_ok=True)
     backend = backend or LocalBackend(1)
-    record = _config_record(cfg)
+    record = config_record(cfg)
     manifest_path = out / ds.MANIFEST
     manifest: dict = {}
     if manifest_path.exists():

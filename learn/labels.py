@@ -200,7 +200,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
     """
     if place_grasps not in PLACE_GRASPS:
         raise ValueError(f"place_grasps must be one of {PLACE_GRASPS}, got {place_grasps!r}")
-    from geometry.encoding import encode  # B1's one encoding module
+    from geometry.encoding import channel_names, encode  # the one encoding module
 
     own = checker is None
     if own:
@@ -243,7 +243,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
                 out = checker.place(scene, box.name, g, pose,
                                     check_seed(seed, bi, ActionKind.PLACE, g, ti))
                 add_label(ActionKind.PLACE, g, out, time.perf_counter() - tc)
-        n_ch = 20 if local > 0 else 10
+        n_ch = len(channel_names(local))
         return ShardPart(
             scene_seed=int(seed), n_boxes=n_boxes,
             images=np.stack(images) if images else np.zeros((0, n_ch, image_size, image_size),

@@ -20,7 +20,7 @@ import numpy as np
 from geometry.errors import InputError, Location
 from learn import dataset as ds
 from learn.backends import Backend, LocalBackend
-from learn.generate import GenerateConfig, _config_record, shard_meta
+from learn.generate import GenerateConfig, config_record, shard_meta
 from learn.labels import encode_scene
 
 log = logging.getLogger(__name__)
@@ -117,7 +117,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         ds.write_npz(out / ds.shard_name(k), arrays)
         del got[k], todo[k]
     result = {key: value for key, value in manifest.items()}
-    result["config"] = _config_record(new)
+    result["config"] = config_record(new)
     result["reencoded"] = {"from": str(src), "from_config": manifest.get("config"),
                            "seconds": time.perf_counter() - t0}
     ds.write_json(out / ds.MANIFEST, result)
