@@ -20,7 +20,7 @@ import numpy as np
 from geometry.errors import InputError, Location
 from learn import dataset as ds
 from learn.backends import Backend, LocalBackend
-from learn.generate import GenerateConfig, config_record, shard_meta
+from learn.generate import GenerateConfig, config_record, recorded_local_extent, shard_meta
 from learn.labels import encode_scene
 
 log = logging.getLogger(__name__)
@@ -42,7 +42,7 @@ def source_config(manifest: dict, where: Path) -> GenerateConfig:
                               n_boxes=int(rec["n_boxes"]), image_size=int(rec["image_size"]),
                               scenes_per_shard=int(rec["scenes_per_shard"]),
                               place_grasps=str(rec["place_grasps"]),
-                              local_extent=float(rec.get("local_extent", 0.0)))
+                              local_extent=recorded_local_extent(manifest, str(where)))
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"manifest config lacks or garbles {exc}", Location(str(where)),
                          key="config") from None
@@ -116,7 +116,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
                   else data[name] for name in ds.MEMBERS}
         ds.write_npz(out / ds.shard_name(k), arrays)
         del got[k], todo[k]
-    result = {key: value for key, value in manifest.items()}
+    result = dict(manifest)
     result["config"] = config_record(new)
     result["reencoded"] = {"from": str(src), "from_config": manifest.get("config"),
                            "seconds": time.perf_counter() - t0}

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.errors import InputError, Location
+from geometry.errors import InputError
 
 log = logging.getLogger(__name__)
 
@@ -128,6 +128,7 @@ def _small(manifest: dict) -> dict:
 
 def run_train(args: argparse.Namespace) -> int:
     from learn import dataset
+    from learn.generate import recorded_local_extent
     from learn.model import AFPNetConfig
     from learn.train import ActionSet, TrainOptions, split_by_scene, train
 
@@ -156,8 +157,8 @@ def run_train(args: argparse.Namespace) -> int:
         val_info = {"val_data": f"{args.val_fraction:g} of {args.data} by scene seed"}
     load_s = time.perf_counter() - t0
     _, c, h, _ = train_set.images.shape
-    local = _local_extent(data.manifest, args.data)
-    if args.val is not None and _local_extent(val_data.manifest, args.val) != local:
+    local = recorded_local_extent(data.manifest, args.data)
+    if args.val is not None and recorded_local_extent(val_data.manifest, args.val) != local:
         raise InputError(f"the validation data's local zoom differs from the training data's "
                          f"({local:g} m)", key="--val")
     try:
@@ -208,19 +209,11 @@ def run_train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _local_extent(manifest: dict, where) -> float:
-    """The local zoom a dataset's images were encoded with (0 for the paper's encoding)."""
-    try:
-        return float((manifest.get("config") or {}).get("local_extent", 0.0))
-    except (TypeError, ValueError):
-        raise InputError("manifest config.local_extent is not a number",
-                         Location(str(where)), key="config.local_extent") from None
-
-
 def run_evaluate(args: argparse.Namespace) -> int:
     import torch
 
     from learn import checkpoint, dataset
+    from learn.generate import recorded_local_extent
     from learn.metrics import breakdown, format_table, plot_roc, roc_curve
     from learn.predictor import default_model_path
     from learn.train import ActionSet, predict_logits, sigmoid
@@ -234,9 +227,10 @@ def run_evaluate(args: argparse.Namespace) -> int:
         raise InputError(f"the model takes {cfg.in_channels}x{cfg.image_size}x{cfg.image_size} "
                          f"images, the data has {'x'.join(map(str, s.images.shape[1:]))}",
                          key="--data")
-    if _local_extent(data.manifest, args.data) != cfg.local_extent:
+    data_local = recorded_local_extent(data.manifest, args.data)
+    if data_local != cfg.local_extent:
         raise InputError(f"the model's images have a local zoom of {cfg.local_extent:g} m, the "
-                         f"data's {_local_extent(data.manifest, args.data):g} m", key="--data")
+                         f"data's {data_local:g} m", key="--data")
     before = torch.get_num_threads()
     torch.set_num_threads(max(1, args.threads or os.cpu_count() or 1))
     try:
