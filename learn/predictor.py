@@ -7,6 +7,11 @@ of queries, encodes only the distinct cache misses (in one encoder call) and dec
 in one decoder call. A planner asks about the same configuration again and again (all grasps of
 one pick, the same pick in many search nodes), so most queries cost only the decoder.
 
+Mirror averaging (`mirror`, on by default for a model trained with mirror augmentation): each
+logit is the mean of the logits of the scene and of its y-mirror image (`learn.mirror`), which
+is worth about +0.005 validation AUC for the default weights. A cache entry then holds both
+latents, and a miss costs two encodings (in the same batch).
+
 Inputs are quantised exactly as the stored training data (`learn.labels.to_uint8`, then / 255),
 so a prediction for a scene equals the prediction for the same scene read from a data set.
 
@@ -33,6 +38,7 @@ from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
 from learn import checkpoint
 from learn.labels import to_uint8
+from learn.mirror import mirror_actions, mirror_images, recommended
 from learn.model import AFPNet
 
 Query = tuple[str, Pose, ActionKind, GraspType]
@@ -80,9 +86,12 @@ class AfpPredictor:
     """AFP-Net inference with a bounded cache of latents (not thread-safe: one per thread)."""
 
     def __init__(self, model_or_path: AFPNet | str | Path | None = None, cache_size: int = 4096,
-                 threads: int | None = None, device: str = "cpu", resolution: float = 1e-6):
+                 threads: int | None = None, device: str = "cpu", resolution: float = 1e-6,
+                 mirror: bool | None = None):
         """`model_or_path`: a model, a checkpoint path, or None for `default_model_path()`.
-        `threads`: torch intra-op threads while predicting (None: leave torch's setting)."""
+        `threads`: torch intra-op threads while predicting (None: leave torch's setting).
+        `mirror`: average each logit with the mirrored scene's (None: yes when the checkpoint
+        was trained with mirror augmentation)."""
         if cache_size < 0:
             raise ValueError("cache_size must be >= 0")
         if model_or_path is None:
@@ -94,6 +103,10 @@ class AfpPredictor:
         self.device = torch.device(device)
         self.model.to(self.device).eval()
         self.config = self.model.config
+        self.mirror = recommended(self.meta) if mirror is None else bool(mirror)
+        self._swap = torch.as_tensor(
+            mirror_actions(np.arange(self.config.n_actions), self.config.grasp_order),
+            device=self.device)
         self.threads = threads
         self.resolution = resolution
         self.cache_size = cache_size
@@ -140,8 +153,9 @@ class AfpPredictor:
                                self.config.local_extent)).astype(np.float32) / 255
 
     def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> torch.Tensor:
-        """(N, code_dim) latents of (box, pose) items in `scene`, from the cache where
-        possible; the misses are encoded in one batch."""
+        """Latents of (box, pose) items in `scene`, from the cache where possible; the misses
+        are encoded in one batch. (N, code_dim), or (N, 2, code_dim) with `mirror` (the
+        scene's, then its mirror image's)."""
         conf = configuration_key(scene, self.resolution)
         keys = [self.key(scene, box, pose, conf) for box, pose in items]
         found: dict[tuple, torch.Tensor] = {}
@@ -162,8 +176,14 @@ class AfpPredictor:
             # poses as the datasets store them (float32), so training and planning agree
             poses = torch.tensor([(p.x, p.y, p.z, p.yaw) for _, p in todo.values()],
                                  dtype=torch.float32, device=self.device)
+            if self.mirror:
+                x = np.concatenate([x, mirror_images(x)])
+                flip = torch.tensor([1.0, -1.0, 1.0, -1.0], device=self.device)
+                poses = torch.cat([poses, poses * flip])
             with self._torch_threads(), torch.no_grad():
                 z = self.model.encode(torch.from_numpy(x).to(self.device), poses)
+            if self.mirror:
+                z = torch.stack([z[:len(todo)], z[len(todo):]], dim=1)
             for k, latent in zip(todo, z):
                 found[k] = latent
                 self._remember(k, latent)
@@ -190,7 +210,12 @@ class AfpPredictor:
         z = self.latents(scene, items)
         a = torch.tensor(actions, dtype=torch.long, device=self.device)
         with self._torch_threads(), torch.no_grad():
-            logits = self.model.decode(z, a)
+            if self.mirror:
+                both = self.model.decode(torch.cat([z[:, 0], z[:, 1]]),
+                                         torch.cat([a, self._swap[a]]))
+                logits = 0.5 * (both[:len(a)] + both[len(a):])
+            else:
+                logits = self.model.decode(z, a)
         return torch.sigmoid(logits.double()).cpu().numpy()
 
     def predict_all(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
@@ -198,7 +223,11 @@ class AfpPredictor:
         order, columns in its grasp order."""
         z = self.latents(scene, [(box, pose)])
         with self._torch_threads(), torch.no_grad():
-            logits = self.model.decode_all(z)[0]
+            if self.mirror:
+                both = self.model.decode_all(z[0])
+                logits = 0.5 * (both[0] + both[1][self._swap])
+            else:
+                logits = self.model.decode_all(z)[0]
         n_g = len(self.config.grasp_order)
         return torch.sigmoid(logits.double()).cpu().numpy().reshape(-1, n_g)
 

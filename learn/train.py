@@ -8,17 +8,11 @@ latent is decoded for each of its actions, so the encoder (the expensive part) r
 per batch for k actions per image, not 128 times. An item whose actions straddle two batches is
 encoded in both, which is harmless.
 
-Augmentation (opt-in, `augment_mirror`): the mirror image of a scene across the robot's x-z
-plane (y -> -y). It is geometrically valid only with the matching changes, which
-`mirror_images` / `mirror_actions` make: every view is flipped left-right, the left and right
-views (and their masks) swap places, and the `left` and `right` grasps swap (top_x, top_y,
-front, rear are defined by world axes that the mirror keeps). The Panda's joint limits are
-symmetric for the joints that the mirror negates and each grasp type may use the hand flipped
-by 180 degrees, so a mirrored action is feasible as often as the original; the labels' own
-sampling noise is the only asymmetry. `tests/test_train.py` checks the image part exactly
-against `geometry.encoding.encode` of a mirrored scene. Other flips (x -> -x) and rotations
-about z are not used: the Panda's first joint does not turn all the way round and its base is
-not front-back symmetric, so they do not preserve labels.
+Augmentation (opt-in, `augment_mirror`): half of each batch's images are replaced by the
+mirror image of their scene across the robot's x-z plane, with their poses and actions
+(`learn.mirror` says why that keeps the labels). Other flips (x -> -x) and rotations about z are
+not used: the Panda's first joint does not turn all the way round and its base is not
+front-back symmetric, so they do not preserve labels.
 
 Determinism: the model is initialised from `torch.manual_seed(seed)`, the item order of epoch e
 comes from `numpy.random.default_rng([seed, e])` (so it needs no saved state), and the torch RNG
@@ -42,55 +36,14 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from geometry.encoding import CHANNEL_NAMES, channel_names
 from geometry.errors import InputError, Location
-from geometry.grasp_types import GRASP_ORDER, GraspType
 from learn import checkpoint
 from learn.config import TrainOptions
 from learn.metrics import binary_metrics
+from learn.mirror import mirror_actions, mirror_images, mirror_poses
 from learn.model import AFPNet, AFPNetConfig
 
 log = logging.getLogger(__name__)
-
-
-def _mirror_channel_order(local: bool) -> list[int]:
-    """Channel permutation of the y-mirror: left <-> right, mask left <-> mask right (and the
-    same among the local zoom's channels, which mirror like the global ones: the zoom is
-    centred on the box, whose mirror image is centred on the mirrored box)."""
-    names = channel_names(1.0 if local else 0.0)
-    order = list(range(len(names)))
-    pairs = [("left", "right"), ("mask left", "mask right")]
-    if local:
-        pairs += [(f"local {a}", f"local {b}") for a, b in pairs]
-    for a, b in pairs:
-        i, j = names.index(a), names.index(b)
-        order[i], order[j] = j, i
-    return order
-
-
-MIRROR_CHANNELS = {len(CHANNEL_NAMES): _mirror_channel_order(False),
-                   2 * len(CHANNEL_NAMES): _mirror_channel_order(True)}
-
-
-def mirror_images(x):
-    """The encoding of the y-mirrored scene: (..., C, H, W) numpy array or tensor, C = 10 or 20
-    (with the local zoom)."""
-    order = MIRROR_CHANNELS[x.shape[-3]]
-    if isinstance(x, torch.Tensor):
-        return x[..., order, :, :].flip(-1)
-    return np.ascontiguousarray(x[..., order, :, ::-1])
-
-
-def mirror_actions(actions, grasp_order: tuple[str, ...] = tuple(g.value for g in GRASP_ORDER)):
-    """Action indices of the y-mirrored scene: the left and right grasps swap, the kind stays."""
-    n = len(grasp_order)
-    swap = list(range(n))
-    i, j = grasp_order.index(GraspType.LEFT.value), grasp_order.index(GraspType.RIGHT.value)
-    swap[i], swap[j] = j, i
-    swap_all = [k - k % n + swap[k % n] for k in range(2 * n)]
-    if isinstance(actions, torch.Tensor):
-        return torch.tensor(swap_all, device=actions.device)[actions.long()]
-    return np.asarray(swap_all)[np.asarray(actions, dtype=np.int64)]
 
 
 @dataclass(frozen=True)
@@ -239,11 +192,6 @@ def epoch_order(data: ActionSet, seed: int, epoch: int) -> np.ndarray:
     return np.argsort(rank[data.item], kind="stable")
 
 
-def mirror_poses(poses: np.ndarray) -> np.ndarray:
-    """Box poses (x, y, z, yaw) of the y-mirrored scene: (x, -y, z, -yaw)."""
-    return poses * np.array([1.0, -1.0, 1.0, -1.0], np.float32)
-
-
 def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device,
                    mirror_rng: np.random.Generator | None = None,
                    grasp_order: tuple[str, ...] = (), with_poses: bool = False):
@@ -271,23 +219,39 @@ def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device,
 
 @torch.no_grad()
 def predict_logits(model: AFPNet, data: ActionSet, batch_images: int = 512,
-                   device: str | torch.device = "cpu") -> np.ndarray:
+                   device: str | torch.device = "cpu", mirror: bool = False) -> np.ndarray:
     """One logit per labelled action; every distinct image is encoded exactly once and
-    decoded for all 12 actions (eval mode, no grad). The model's train/eval mode is restored."""
+    decoded for all 12 actions (eval mode, no grad). The model's train/eval mode is restored.
+
+    `mirror`: the mean of the logits of each image and of its mirror image (`learn.mirror`),
+    with the mirrored image's left and right grasps swapped back; twice the encoder work."""
     was_training = model.training
     model.eval()
     try:
         items, inv = np.unique(data.item, return_inverse=True)
         table = np.empty((items.size, model.config.n_actions), dtype=np.float32)
+        swap = mirror_actions(np.arange(model.config.n_actions), model.config.grasp_order)
         for start in range(0, items.size, batch_images):
             chunk = items[start:start + batch_images]
-            x = torch.from_numpy(data.images[chunk]).to(device).float().div_(255.0)
-            p = (torch.from_numpy(data.poses(chunk)).to(device)
-                 if model.config.pose_dim > 0 else None)
-            table[start:start + chunk.size] = model.decode_all(model.encode(x, p)).cpu().numpy()
+            images = data.images[chunk]
+            poses = data.poses(chunk) if model.config.pose_dim > 0 else None
+            table[start:start + chunk.size] = _logit_table(model, images, poses, device)
+            if mirror:
+                m = _logit_table(model, mirror_images(images),
+                                 None if poses is None else mirror_poses(poses), device)
+                table[start:start + chunk.size] += m[:, swap]
+                table[start:start + chunk.size] *= 0.5
         return table[inv.reshape(-1), data.action.astype(np.int64)]
     finally:
         model.train(was_training)
+
+
+def _logit_table(model: AFPNet, images: np.ndarray, poses: np.ndarray | None,
+                 device: str | torch.device) -> np.ndarray:
+    """(n, n_actions) logits of uint8 images (n, C, H, W) and their float32 poses."""
+    x = torch.from_numpy(images).to(device).float().div_(255.0)
+    p = None if poses is None else torch.from_numpy(np.ascontiguousarray(poses)).to(device)
+    return model.decode_all(model.encode(x, p)).cpu().numpy()
 
 
 def sigmoid(x: np.ndarray) -> np.ndarray:

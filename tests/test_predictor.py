@@ -16,6 +16,7 @@ from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, ActionKind, GraspTyp
 from geometry.scene import Box, Pose, Scene, Surface
 from learn import checkpoint, predictor
 from learn.labels import to_uint8
+from learn.mirror import mirror_scene
 from learn.model import AFPNet, AFPNetConfig
 from learn.predictor import AfpPredictor, configuration_key, default_model_path
 
@@ -186,3 +187,48 @@ def test_pose_model_predictions_cached_uncached_and_reference():
     np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6)
     other = [(b, Pose(0.2, 0.5, 0.12, 1.0), k, g) for b, _, k, g in places]
     assert not np.allclose(got, cached.predict(place_scene, other))
+
+
+def _logit(p: np.ndarray) -> np.ndarray:
+    return np.log(p) - np.log1p(-p)
+
+
+SWAP = {GraspType.LEFT: GraspType.RIGHT, GraspType.RIGHT: GraspType.LEFT}
+
+
+def test_mirror_average_is_the_mean_logit_of_the_scene_and_its_mirror_image():
+    """With `mirror`, a prediction is the mean of the network's logits for the scene and for
+    the geometrically mirrored scene (built from the geometry, not from the images), with the
+    left and right grasps swapped; caching changes nothing; the query order does not matter."""
+    torch.manual_seed(2)
+    m = AFPNet(dataclasses.replace(CFG, pose_dim=6)).eval()
+    scene, picks, place_scene, places = queries(make_scene())
+    cached, uncached = AfpPredictor(m, mirror=True), AfpPredictor(m, mirror=True, cache_size=0)
+    plain = AfpPredictor(m)
+    assert cached.mirror and not plain.mirror  # a bare model: no training options, no mirror
+    for sc, q in ((scene, picks), (place_scene, places)):
+        got = cached.predict(sc, q)
+        assert np.array_equal(got, cached.predict(sc, q))
+        assert np.array_equal(got, uncached.predict(sc, q))
+        ms = mirror_scene(sc)
+        mq = [(b, Pose(p.x, -p.y, p.z, -p.yaw), k, SWAP.get(g, g)) for b, p, k, g in q]
+        mean_logit = 0.5 * (_logit(plain.predict(sc, q)) + _logit(plain.predict(ms, mq)))
+        want = 1 / (1 + np.exp(-mean_logit))
+        np.testing.assert_allclose(got, want, rtol=1e-4, atol=1e-5)
+        assert not np.allclose(got, plain.predict(sc, q), rtol=1e-4, atol=1e-5)
+        # the mirror image of the query gets the same averaged answer
+        np.testing.assert_allclose(cached.predict(ms, mq), got, rtol=1e-4, atol=1e-5)
+    pose = scene.placements["a"]
+    np.testing.assert_allclose(cached.predict_all(scene, "a", pose).ravel(),
+                               cached.predict(scene, [("a", pose, k, g) for k, g in ALL]),
+                               rtol=1e-6, atol=1e-7)
+
+
+def test_mirror_average_follows_the_checkpoints_training_options(tmp_path):
+    torch.manual_seed(3)
+    m = AFPNet(CFG).eval()
+    for augment in (True, False):
+        path = tmp_path / f"m{augment}.pt"
+        checkpoint.save(m, path, extra={"options": {"augment_mirror": augment}})
+        assert AfpPredictor(path).mirror is augment
+        assert AfpPredictor(path, mirror=not augment).mirror is (not augment)

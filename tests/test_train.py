@@ -4,7 +4,7 @@ interrupted run resumed gives the very same weights; batching encodes each image
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
@@ -331,6 +331,14 @@ def test_cli_train_resume_and_evaluate(rule_datasets, tmp_path, capsys):
         assert row in table, out
     report = json.loads((tmp_path / "ev" / "metrics.json").read_text())
     assert report["rows"]["all"]["n"] == int(table["all"][1])
+    assert "mirror off" in out and report["mirror"] is False  # trained without augmentation
+    rc = main(["evaluate", "--model", str(model), "--data", str(rule_datasets / "val"),
+               "--mirror"])
+    out_m, err = capsys.readouterr()
+    assert rc == 0, err
+    assert "mirror on" in out_m
+    assert {ln.split()[0]: ln.split() for ln in out_m.splitlines() if ln.strip()}["all"] != \
+        table["all"]
     assert (tmp_path / "ev" / "roc.png").read_bytes()[:4] == b"\x89PNG"
 
     # bad input: exit code 2 and a located message, no traceback
@@ -404,26 +412,14 @@ def test_cli_train_with_the_box_pose_and_evaluate(rule_datasets, tmp_path, capsy
 
 # ------------------------------------------------------------------ mirror augmentation
 
-def _mirrored(scene):
-    from dataclasses import replace
-
-    from geometry.scene import Pose
-
-    def surf(s):
-        return replace(s, center=(s.center[0], -s.center[1], s.center[2]), yaw=-s.yaw)
-
-    return replace(scene, table=surf(scene.table), surfaces=tuple(surf(s) for s in scene.surfaces),
-                   placements={n: Pose(p.x, -p.y, p.z, -p.yaw) for n, p in scene.placements.items()})
-
-
 @pytest.mark.parametrize("seed", [3, 11, 12])
 def test_mirror_images_equal_the_encoding_of_the_mirrored_scene(seed):
     from geometry.encoding import encode
+    from learn.mirror import mirror_images, mirror_poses, mirror_scene
     from learn.scene_sampler import sample_scene
-    from learn.train import mirror_images, mirror_poses
 
     scene = sample_scene(seed)
-    mirrored = _mirrored(scene)
+    mirrored = mirror_scene(scene)
     for (name, pose), local in zip(scene.placements.items(), (0.0, 0.3)):
         img = encode(scene, name, pose, 32, local)
         want = encode(mirrored, name, mirrored.placements[name], 32, local)
@@ -441,7 +437,7 @@ def test_mirror_images_equal_the_encoding_of_the_mirrored_scene(seed):
 def test_mirror_actions_swap_left_and_right_only():
     from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, ActionKind, GraspType
     from geometry.grasp_types import action_index as ai
-    from learn.train import mirror_actions
+    from learn.mirror import mirror_actions
 
     got = mirror_actions(np.arange(12))
     for kind in ACTION_ORDER:
@@ -462,3 +458,25 @@ def test_training_with_mirror_augmentation_is_seeded(tmp_path):
     wa, wb, wc = _weights(a.last_path), _weights(b.last_path), _weights(c.last_path)
     assert all(torch.equal(wa[k], wb[k]) for k in wa)
     assert not all(torch.equal(wa[k], wc[k]) for k in wa)
+
+
+def test_mirror_averaged_logits_are_symmetric_and_the_mean_of_both_images():
+    from learn.mirror import mirror_actions, mirror_images, mirror_poses
+
+    data = synthetic(6)
+    rng = np.random.default_rng(0)
+    s = ActionSet(data.images, data.item, data.action, data.label,
+                  pose=rng.normal(size=(data.images.shape[0], 4)).astype(np.float32))
+    torch.manual_seed(0)
+    model = AFPNet(replace(SMALL, pose_dim=6)).eval()
+    mirrored = ActionSet(mirror_images(s.images), s.item, mirror_actions(s.action), s.label,
+                         pose=mirror_poses(s.pose))
+    plain, plain_m = predict_logits(model, s), predict_logits(model, mirrored)
+    avg = predict_logits(model, s, mirror=True)
+    np.testing.assert_allclose(avg, 0.5 * (plain + plain_m), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(predict_logits(model, mirrored, mirror=True), avg,
+                               rtol=1e-5, atol=1e-5)
+    assert not np.allclose(avg, plain, atol=1e-3)
+    # chunking does not change the result
+    np.testing.assert_allclose(predict_logits(model, s, batch_images=5, mirror=True), avg,
+                               rtol=1e-5, atol=1e-5)

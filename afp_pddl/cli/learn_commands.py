@@ -113,6 +113,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--out", type=Path, metavar="DIR", help="write metrics.json and roc.png here")
     ev.add_argument("--threshold", type=float, default=0.5)
     ev.add_argument("--threads", type=int, metavar="N", help="torch threads (default: all)")
+    ev.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
+                    help="average each logit with the mirrored scene's, as the planner's "
+                         "predictor does (default: yes for a model trained with "
+                         "--augment-mirror)")
     ev.set_defaults(func=run_evaluate)
 
 
@@ -215,6 +219,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from learn import checkpoint, dataset
     from learn.generate import recorded_local_extent
     from learn.metrics import breakdown, format_table, plot_roc, roc_curve
+    from learn.mirror import recommended
     from learn.predictor import default_model_path
     from learn.train import ActionSet, predict_logits, sigmoid
 
@@ -235,7 +240,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
     torch.set_num_threads(max(1, args.threads or os.cpu_count() or 1))
     try:
         t0 = time.perf_counter()
-        probs = sigmoid(predict_logits(model, s))
+        mirror = recommended(meta) if args.mirror is None else args.mirror
+        probs = sigmoid(predict_logits(model, s, mirror=mirror))
         seconds = time.perf_counter() - t0
     finally:
         torch.set_num_threads(before)
@@ -243,7 +249,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
                      args.threshold)
     rows.update(_placement_rows(data, s, probs, args.threshold))
     print(f"model {model_path}  data {args.data}  threshold {args.threshold:g}  "
-          f"{len(s)} actions, {s.n_items()} images, {seconds:.1f} s")
+          f"mirror {'on' if mirror else 'off'}  {len(s)} actions, {s.n_items()} images, {seconds:.1f} s")
     print(format_table(rows))
     caught = _reason_recall(data, probs, args.threshold)
     if caught:
@@ -255,7 +261,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         report = {
             "model": str(model_path), "data": str(args.data), "threshold": args.threshold,
-            "seconds": seconds, "rows": {k: m.to_dict() for k, m in rows.items()},
+            "mirror": mirror, "seconds": seconds, "rows": {k: m.to_dict() for k, m in rows.items()},
             "reason_recall": {r: {"n": n, "tnr": v} for r, (n, v) in caught.items()},
             "model_meta": {k: v for k, v in meta.items() if k != "history"},
         }
