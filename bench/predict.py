@@ -36,6 +36,7 @@ import torch
 from geometry.encoding import encode
 from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER
 from learn import checkpoint
+from learn.mirror import recommended
 from learn.model import AFPNet, AFPNetConfig, count_parameters
 from learn.predictor import AfpPredictor
 from learn.scene_sampler import sample_scene
@@ -71,20 +72,24 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--train-steps", type=int, default=30)
     ap.add_argument("--actions-per-image", type=float, default=4.5)
+    ap.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
+                    help="mirror averaging (default: as the checkpoint recommends, i.e. on for "
+                         "a model trained with --augment-mirror; off without --model)")
     args = ap.parse_args()
 
     torch.manual_seed(args.seed)
     if args.model:
-        model, _ = checkpoint.load(args.model)
+        model, meta = checkpoint.load(args.model)
     else:
-        model = AFPNet(AFPNetConfig()).eval()
+        model, meta = AFPNet(AFPNetConfig()).eval(), {}
+    mirror = recommended(meta) if args.mirror is None else args.mirror
     cfg = model.config
     size = cfg.image_size
     scenes = [sample_scene(args.seed * 1000 + i) for i in range(args.scenes)]
     cases = [(s, name, s.placements[name]) for s in scenes for name in sorted(s.placements)]
     torch.set_num_threads(args.threads)
 
-    pred = AfpPredictor(model, cache_size=4 * len(cases) + 16)
+    pred = AfpPredictor(model, cache_size=4 * len(cases) + 16, mirror=mirror)
     it = iter(range(10 ** 9))
 
     def uncached():
@@ -114,6 +119,7 @@ def main() -> None:
         pred.predict(s, [(box, pose, k, g) for k, g in ALL_ACTIONS])
 
     z1 = pred.latents(*cases[0][:1], [cases[0][1:]])
+    z1 = z1.reshape(-1, z1.shape[-1])  # both latents with mirror averaging
 
     def decoder_only():
         with torch.no_grad():
@@ -129,7 +135,8 @@ def main() -> None:
     print(f"AFP-Net CPU latency: {count_parameters(model) / 1e6:.2f} M parameters, widths "
           f"{','.join(map(str, cfg.widths))}, blocks {','.join(map(str, cfg.blocks))}, "
           f"{size}x{size}, torch {torch.__version__}, {args.threads} thread(s), "
-          f"{len(cases)} (scene, box) cases, {args.trials} trials")
+          f"{len(cases)} (scene, box) cases, {args.trials} trials, mirror averaging "
+          f"{'on' if mirror else 'off'}")
     print(f"{'what':<50} {'median ms':>10} {'p90 ms':>8} {'paper ms':>9} {'goal ms':>8}")
     print("-" * 89)
     for name, fn, setup, paper, goal in rows:
