@@ -1,0 +1,128 @@
+"""Classifier quality on the benchmark problems' own actions, for one or more checkpoints.
+
+    python bench/tamp_classifier.py --models old.pt,new.pt [--per-problem 600] [--seed 0]
+
+The random test scenes of `afp-pddl evaluate` are not the scenes that the planner meets: the
+Reorder, Unpack and Swap problems have cupboards and tightly packed trays. This script collects
+the (state, action) pairs that an uninformed search (`--predictor none`, which visits the most
+states) asks about, draws up to `--per-problem` distinct ones per problem (seeded), labels each
+with the real geometric check (the `oracle` predictor: `check_pick` / `check_place` from the
+home configuration), and prints AUC, F1, TPR and TNR at 0.5 of every model on them, per problem
+and over all. Mirror averaging follows each checkpoint's recommendation, as in the planner.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+# `python bench/tamp_classifier.py` puts bench/ first on sys.path, where bench/geometry.py would
+# shadow the geometry package: drop it (the package is installed).
+if sys.path and os.path.abspath(sys.path[0]) == os.path.dirname(os.path.abspath(__file__)):
+    sys.path.pop(0)
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DOMAINS = ROOT / "domains" / "pick-place"
+PROBLEMS = ("reorder-2", "unpack-2", "swap-2", "reorder-5", "unpack-5", "swap-5")
+
+
+class Recorder:
+    """The `none` predictor (p = 1 for all), remembering every (state, operator) it is asked."""
+
+    name = "none"
+
+    def __init__(self, bridge) -> None:
+        from afp_pddl.feasibility import PredictorStats
+
+        self.bridge = bridge
+        self.stats = PredictorStats()
+        self.asked: dict[tuple, tuple[int, object]] = {}
+
+    def predict(self, state: int, ops) -> np.ndarray:
+        self.stats.calls += 1
+        self.stats.queries += len(ops)
+        config = self.bridge.config(state)
+        for op in ops:
+            if self.bridge.step(op) is not None:
+                self.asked.setdefault((config, op.index), (state, op))
+        return np.ones(len(ops))
+
+
+def collect(problem: str, seed: int, node_limit: int) -> tuple[object, list[tuple[int, object]]]:
+    """The problem and the distinct (state, operator) pairs a `none` search asks about."""
+    from afp_pddl.plan_verifier import GeometricVerifier
+    from afp_pddl.tamp import TampConfig, plan_tamp
+    from afp_pddl.tamp_planner import load_problem
+
+    tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / f"{problem}.pddl")
+    rec = Recorder(tp.bridge)
+    verifier = GeometricVerifier(tp.bridge, seed=seed)
+    try:
+        plan_tamp(tp.task, rec, verifier, TampConfig(seed=seed, node_limit=node_limit),
+                  failure_key=lambda state, op: (tp.bridge.config(state), op.index))
+    finally:
+        verifier.close()
+    return tp, list(rec.asked.values())
+
+
+def main() -> int:
+    from afp_pddl.feasibility import AfpNetPredictor, OraclePredictor
+    from learn.metrics import binary_metrics
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--models", required=True, help="comma-separated checkpoints")
+    ap.add_argument("--problems", default=",".join(PROBLEMS))
+    ap.add_argument("--per-problem", type=int, default=600)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--node-limit", type=int, default=3000)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args()
+    models = args.models.split(",")
+    labels: dict[str, np.ndarray] = {}
+    probs: dict[tuple[str, str], np.ndarray] = {}
+    t0 = time.perf_counter()
+    for problem in args.problems.split(","):
+        tp, asked = collect(problem, args.seed, args.node_limit)
+        rng = np.random.default_rng([args.seed, len(asked)])
+        pick = rng.permutation(len(asked))[:args.per_problem]
+        sample = [asked[i] for i in sorted(pick)]
+        oracle = OraclePredictor(tp.bridge, seed=args.seed)
+        try:
+            labels[problem] = np.array([oracle.predict(s, [op])[0] for s, op in sample])
+        finally:
+            oracle.close()
+        for m in models:
+            pred = AfpNetPredictor(tp.bridge, m, threads=args.threads)
+            probs[(problem, m)] = np.array([pred.predict(s, [op])[0] for s, op in sample])
+        print(f"# {problem}: {len(asked)} distinct actions asked, {len(sample)} labelled, "
+              f"{labels[problem].mean():.1%} feasible ({time.perf_counter() - t0:.0f} s)",
+              file=sys.stderr)
+
+    head = ("problem", "model", "n", "feas%", "AUC", "F1", "TPR", "TNR")
+    short = {m: Path(m).name for m in models}
+    label = short if len(set(short.values())) == len(models) else {m: m for m in models}
+    rows = []
+    for problem in [*labels, "all"]:
+        y = (np.concatenate(list(labels.values())) if problem == "all" else labels[problem])
+        for m in models:
+            p = (np.concatenate([probs[(q, m)] for q in labels]) if problem == "all"
+                 else probs[(problem, m)])
+            if 0 < y.sum() < y.size:
+                b = binary_metrics(p, y.astype(np.uint8))
+                vals = (f"{b.auc:.3f}", f"{b.f1:.3f}", f"{b.tpr:.3f}", f"{b.tnr:.3f}")
+            else:
+                vals = ("-",) * 4
+            rows.append((problem, label[m], str(y.size), f"{100 * y.mean():.1f}", *vals))
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+    for r in (head, *rows):
+        print("  ".join(str(x).rjust(w) for x, w in zip(r, widths)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
