@@ -131,9 +131,34 @@ def build(payload: dict, path: str | Path) -> AFPNet:
 
 
 def load(path: str | Path) -> tuple[AFPNet, dict]:
-    """(model in eval mode, meta) from a checkpoint file; InputError if anything is wrong."""
+    """(model in eval mode, meta) from a checkpoint file, for inference (subnormal weights are
+    flushed to zero: `flush_subnormal`); InputError if anything is wrong."""
     payload = read(path)
-    return build(payload, path), payload["meta"]
+    model = build(payload, path)
+    flush_subnormal(model)
+    return model, payload["meta"]
+
+
+@torch.no_grad()
+def flush_subnormal(model: torch.nn.Module) -> int:
+    """Set every subnormal float (|x| < 1.2e-38) in the model's parameters and buffers to 0;
+    returns how many there were.
+
+    Weight decay drives unused weights into the subnormal range (a fifth of the default
+    weights' values are there), and x86 CPUs compute with subnormal operands many times more
+    slowly, which made the decoder about 4x slower. Zeroing them changes no output by more than
+    about 1e-30. Done per model, not with `torch.set_flush_denormal`, which is process-wide
+    state that a library cannot restore. Training does not do it, so that a resumed run
+    continues exactly."""
+    n = 0
+    for t in (*model.parameters(), *model.buffers()):
+        if t.is_floating_point():
+            small = (t != 0) & (t.abs() < torch.finfo(t.dtype).tiny)
+            k = int(small.sum())
+            if k:
+                t[small] = 0
+                n += k
+    return n
 
 
 def _names(keys: list[str], limit: int = 4) -> str:

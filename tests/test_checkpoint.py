@@ -41,6 +41,30 @@ def test_round_trip_identical_outputs(saved, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["m.pt"]
 
 
+def test_load_flushes_subnormal_weights_without_changing_outputs(tmp_path):
+    """Weight decay leaves weights in the subnormal range, which slow CPU arithmetic down;
+    `load` zeroes them, and the outputs stay bit-identical. `build` (used to resume training)
+    keeps them, so a resumed run continues exactly."""
+    torch.manual_seed(1)
+    model = AFPNet(SMALL).eval()
+    tiny = torch.finfo(torch.float32).tiny
+    with torch.no_grad():
+        for p in model.parameters():
+            mask = torch.rand(p.shape) < 0.3
+            p[mask] = (torch.rand(int(mask.sum())) - 0.5) * tiny  # subnormal or zero
+    n_sub = sum(int(((p != 0) & (p.abs() < tiny)).sum()) for p in model.parameters())
+    assert n_sub > 1000
+    path = checkpoint.save(model, tmp_path / "m.pt")
+    loaded, _ = checkpoint.load(path)
+    assert all(not ((p != 0) & (p.abs() < tiny)).any() for p in loaded.parameters())
+    kept = checkpoint.build(checkpoint.read(path), path)
+    assert sum(int(((p != 0) & (p.abs() < tiny)).sum()) for p in kept.parameters()) == n_sub
+    assert checkpoint.flush_subnormal(kept) == n_sub
+    x = torch.rand(6, 10, 32, 32)
+    with torch.no_grad():
+        assert torch.equal(model.decode_all(model.encode(x)), loaded.decode_all(loaded.encode(x)))
+
+
 def test_loads_with_weights_only(saved):
     _, path = saved
     payload = torch.load(path, weights_only=True)

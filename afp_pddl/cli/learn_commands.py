@@ -182,7 +182,8 @@ def run_train(args: argparse.Namespace) -> int:
         progress=not args.no_progress, augment_mirror=args.augment_mirror,
         lr_drop=args.lr_drop)
     meta = {"train_data": str(args.data), "train_manifest": _small(data.manifest), **val_info,
-            "load_seconds": load_s}
+            "load_seconds": load_s, "flush_denormal": True}
+
     print(f"training on {len(train_set)} actions ({train_set.n_items()} images, "
           f"{100.0 * train_set.n_pos / len(train_set):.1f}% feasible), validating on "
           f"{len(val_set)} ({val_set.n_items()} images); threads "
@@ -194,6 +195,13 @@ def run_train(args: argparse.Namespace) -> int:
               f"TNR {e.val_tnr:.3f}  {e.seconds:6.1f} s  {e.images_per_s:6.0f} img/s"
               f"{'  *' if improved else ''}", file=sys.stderr, flush=True)
 
+    # Compute with subnormal floats flushed to zero while training: weight decay drives many
+    # weights into the subnormal range, where x86 arithmetic is many times slower (training
+    # steps from the default weights' last state ran 2.3x faster; see
+    # learn.checkpoint.flush_subnormal). It is process-wide state with no getter: it is put
+    # back to torch's default (off) afterwards.
+    import torch
+    torch.set_flush_denormal(True)
     try:
         res = train(train_set, val_set, args.out, config, opts, resume=args.resume, meta=meta,
                     on_epoch=on_epoch)
@@ -201,6 +209,8 @@ def run_train(args: argparse.Namespace) -> int:
         from learn.train import last_path_for
         print(f"interrupted; resume with --resume {last_path_for(args.out)}", file=sys.stderr)
         raise
+    finally:
+        torch.set_flush_denormal(False)
     print(f"{'epoch':>5} {'loss':>7} {'val_loss':>8} {'val_AUC':>7} {'val_F1':>6} "
           f"{'TPR':>5} {'TNR':>5} {'sec':>6} {'img/s':>6}")
     for e in res.history:
@@ -249,7 +259,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
                      args.threshold)
     rows.update(_placement_rows(data, s, probs, args.threshold))
     print(f"model {model_path}  data {args.data}  threshold {args.threshold:g}  "
-          f"mirror {'on' if mirror else 'off'}  {len(s)} actions, {s.n_items()} images, {seconds:.1f} s")
+          f"mirror {'on' if mirror else 'off'}  {len(s)} actions, {s.n_items()} images, "
+          f"{seconds:.1f} s")
     print(format_table(rows))
     caught = _reason_recall(data, probs, args.threshold)
     if caught:
