@@ -106,4 +106,7 @@ class TrainOptions:
     eval_batch: int = 512  # images per encoder call in validation
     augment_mirror: bool = False  # mirror half of each batch's images across the x-z plane
     lr_drop: float = 1.0  # after an epoch without a better validation AUC, lr *= lr_drop
+    # with `resume`: continue at this learning rate with a fresh patience count (a warm
+    # restart, e.g. after growing the data); None keeps the optimizer's rate and count
+    restart_lr: float | None = None
     progress: bool = True  # tqdm bar on stderr

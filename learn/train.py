@@ -343,6 +343,10 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
         elapsed0 = float(state["elapsed"])
         history = [EpochLog.from_dict(d) for d in state["history"]]
         best_state = state["best_state_dict"]
+        if opts.restart_lr is not None:
+            for group in optimizer.param_groups:
+                group["lr"] = opts.restart_lr
+            bad_epochs = 0
         log.info("resuming %s at epoch %d (best AUC %.4f at epoch %d)", resume,
                  start_epoch + 1, best_auc, best_epoch)
 

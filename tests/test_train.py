@@ -220,6 +220,26 @@ def test_lr_drop_after_epochs_without_improvement_survives_resume(tmp_path):
     assert lr(more.last_path) == pytest.approx(5e-4 / 8)
 
 
+def test_restart_lr_continues_a_run_that_early_stopping_ended(tmp_path):
+    """After growing the data, `restart_lr` resumes at a fresh learning rate with a fresh
+    patience count; without it the resumed run stops at once."""
+    data = synthetic(12)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    opts = {"patience": 2, "min_delta": 1.0, "progress": False, "threads": 1, "lr_drop": 0.5}
+    res = train(tr, va, tmp_path / "m.pt", SMALL, TrainOptions(epochs=9, **opts))
+    assert len(res.history) == 3 and "early stopping" in res.stop_reason
+
+    def lr(path):
+        return checkpoint.read(path)["train_state"]["optimizer"]["param_groups"][0]["lr"]
+    same = train(tr, va, tmp_path / "a.pt", None, TrainOptions(epochs=9, **opts),
+                 resume=res.last_path)
+    assert len(same.history) == 3 and "already reached" in same.stop_reason
+    more = train(tr, va, tmp_path / "b.pt", None,
+                 TrainOptions(epochs=9, restart_lr=1e-3, **opts), resume=res.last_path)
+    assert [e.epoch for e in more.history] == [1, 2, 3, 4, 5]
+    assert lr(more.last_path) == pytest.approx(1e-3 / 4)  # two more epochs, two drops
+
+
 def _weights(path):
     return checkpoint.read(path)["state_dict"]
 
@@ -408,6 +428,9 @@ def test_cli_train_with_the_box_pose_and_evaluate(rule_datasets, tmp_path, capsy
     rc = main(["train", "--data", str(rule_datasets / "train"), "--out", str(model),
                "--lr-drop", "0"])
     assert rc == 2 and "--lr-drop" in capsys.readouterr().err
+    rc = main(["train", "--data", str(rule_datasets / "train"), "--out", str(model),
+               "--restart-lr", "1e-4"])
+    assert rc == 2 and "--restart-lr" in capsys.readouterr().err
 
 
 # ------------------------------------------------------------------ mirror augmentation

@@ -93,6 +93,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
     tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
+    tr.add_argument("--restart-lr", type=float, metavar="LR",
+                    help="with --resume: continue at this learning rate with a fresh patience "
+                         "count (e.g. after growing the data with more --scenes)")
     tr.add_argument("--lr-drop", type=float, default=1.0, metavar="F",
                     help="multiply the learning rate by F after each epoch without a better "
                          "validation AUC (default 1: a constant rate, as in the paper)")
@@ -142,6 +145,9 @@ def run_train(args: argparse.Namespace) -> int:
                              key="--" + name.replace("_", "-"))
     if not 0.0 < args.lr_drop <= 1.0:
         raise InputError(f"must lie in (0, 1], got {args.lr_drop}", key="--lr-drop")
+    if args.restart_lr is not None and (args.resume is None or not args.restart_lr > 0):
+        raise InputError("needs --resume and a positive learning rate, got "
+                         f"{args.restart_lr}", key="--restart-lr")
     t0 = time.perf_counter()
     data = dataset.load(args.data)
     if args.val is not None:
@@ -180,7 +186,7 @@ def run_train(args: argparse.Namespace) -> int:
         weight_decay=args.weight_decay, patience=args.patience, seed=args.seed,
         threads=args.threads, device=args.device, max_minutes=args.max_minutes,
         progress=not args.no_progress, augment_mirror=args.augment_mirror,
-        lr_drop=args.lr_drop)
+        lr_drop=args.lr_drop, restart_lr=args.restart_lr)
     meta = {"train_data": str(args.data), "train_manifest": _small(data.manifest), **val_info,
             "load_seconds": load_s, "flush_denormal": True}
 
