@@ -38,7 +38,7 @@ from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
 from learn import checkpoint
 from learn.labels import to_uint8
-from learn.mirror import mirror_actions, mirror_images, recommended
+from learn.mirror import mirror_actions, mirror_images, mirror_poses, recommended
 from learn.model import AFPNet
 
 Query = tuple[str, Pose, ActionKind, GraspType]
@@ -174,14 +174,13 @@ class AfpPredictor:
         if todo:
             x = np.stack([self.images(scene, box, pose) for box, pose in todo.values()])
             # poses as the datasets store them (float32), so training and planning agree
-            poses = torch.tensor([(p.x, p.y, p.z, p.yaw) for _, p in todo.values()],
-                                 dtype=torch.float32, device=self.device)
+            poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in todo.values()], np.float32)
             if self.mirror:
                 x = np.concatenate([x, mirror_images(x)])
-                flip = torch.tensor([1.0, -1.0, 1.0, -1.0], device=self.device)
-                poses = torch.cat([poses, poses * flip])
+                poses = np.concatenate([poses, mirror_poses(poses)])
             with self._torch_threads(), torch.no_grad():
-                z = self.model.encode(torch.from_numpy(x).to(self.device), poses)
+                z = self.model.encode(torch.from_numpy(x).to(self.device),
+                                      torch.from_numpy(poses).to(self.device))
             if self.mirror:
                 z = torch.stack([z[:len(todo)], z[len(todo):]], dim=1)
             for k, latent in zip(todo, z):
