@@ -268,7 +268,8 @@ def _weighted_bce(logits: np.ndarray, labels: np.ndarray, pos_weight: float) -> 
 def train(train_set: ActionSet, val_set: ActionSet, out: str | Path,
           config: AFPNetConfig | None = None, options: TrainOptions | None = None,
           resume: str | Path | None = None, meta: dict | None = None,
-          on_epoch: Callable[[EpochLog, bool], None] | None = None) -> TrainResult:
+          on_epoch: Callable[[EpochLog, bool], None] | None = None,
+          initial: AFPNet | None = None) -> TrainResult:
     """Train on `train_set`, validate on `val_set` each epoch, write the best model (by
     validation AUC) to `out` and the resumable state to `last_path_for(out)` after every epoch.
 
@@ -277,7 +278,13 @@ def train(train_set: ActionSet, val_set: ActionSet, out: str | Path,
     so far and RNG state come from that file and `config` is ignored. `on_epoch(log, improved)`
     is called after each epoch (the CLI prints a line). Returns where things went and the
     per-epoch history.
+
+    `initial`: start from this network's weights (for example a trained model, or one grown
+    deeper by `learn.grow`) with a fresh optimizer and epoch count; `config` is then ignored.
     """
+    if initial is not None and resume is not None:
+        raise InputError("start either from a network or from a run's state, not both",
+                         Location(str(resume)), key="resume")
     opts = options or TrainOptions()
     out = Path(out)
     last = last_path_for(out)
@@ -286,13 +293,13 @@ def train(train_set: ActionSet, val_set: ActionSet, out: str | Path,
     torch.set_num_threads(max(1, opts.threads or os.cpu_count() or 1))
     try:
         return _train(train_set, val_set, out, last, config, opts, resume, meta or {},
-                      on_epoch, device)
+                      on_epoch, device, initial)
     finally:
         torch.set_num_threads(old_threads)
 
 
-def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, device
-           ) -> TrainResult:
+def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, device,
+           initial) -> TrainResult:
     t_start = time.perf_counter()
     _, c, h, w = train_set.images.shape
     if h != w:
@@ -316,8 +323,12 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
     else:
         seed = opts.seed
         torch.manual_seed(seed)
-        config = config or AFPNetConfig(image_size=h, in_channels=c)
-        model = AFPNet(config)
+        if initial is not None:
+            model = AFPNet(initial.config)
+            model.load_state_dict(initial.state_dict())
+        else:
+            config = config or AFPNetConfig(image_size=h, in_channels=c)
+            model = AFPNet(config)
         state = None
     cfg = model.config
     if (cfg.in_channels, cfg.image_size) != (c, h):

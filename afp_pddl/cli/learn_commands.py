@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.errors import InputError
+from geometry.errors import InputError, Location
 
 log = logging.getLogger(__name__)
 
@@ -58,6 +58,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="where the best model goes (the resumable state goes to MODEL.last.pt)")
     tr.add_argument("--resume", type=Path, metavar="CKPT",
                     help="continue an interrupted run from its .last.pt file")
+    tr.add_argument("--init-from", type=Path, metavar="CKPT",
+                    help="start from a trained model's weights with a fresh optimizer and "
+                         "epoch count; the network's shape is the checkpoint's, except that "
+                         "--blocks may add blocks to a stage (they start as the identity, so "
+                         "the grown net computes what the checkpoint did)")
     tr.add_argument("--epochs", type=int, default=d_opt.epochs)
     tr.add_argument("--patience", type=int, default=d_opt.patience,
                     help=f"epochs without a better validation AUC before stopping "
@@ -75,8 +80,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--widths", type=_int_list, default=d_cfg.widths, metavar="W1,W2,...",
                     help=f"channels per ResNet stage (default "
                          f"{','.join(map(str, d_cfg.widths))})")
-    tr.add_argument("--blocks", type=_int_list, default=d_cfg.blocks, metavar="B1,B2,...",
-                    help="BasicBlocks per stage (default 1 each)")
+    tr.add_argument("--blocks", type=_int_list, default=None, metavar="B1,B2,...",
+                    help="BasicBlocks per stage (default 1 each; with --init-from, the "
+                         "checkpoint's)")
     tr.add_argument("--stem-width", type=int, default=d_cfg.stem_width)
     tr.add_argument("--stem-pool", action=argparse.BooleanOptionalAction,
                     default=d_cfg.stem_pool,
@@ -133,6 +139,27 @@ def _small(manifest: dict) -> dict:
     return out
 
 
+def d_blocks() -> tuple[int, ...]:
+    from learn.config import AFPNetConfig
+    return AFPNetConfig().blocks
+
+
+def _initial_network(path: Path, blocks: tuple[int, ...] | None):
+    """The network `--init-from` starts from (the checkpoint's, grown to `blocks` if given)
+    and the checkpoint's own blocks per stage."""
+    from learn import checkpoint
+    from learn.grow import grow
+
+    model, _ = checkpoint.load(path)
+    old = model.config.blocks
+    if blocks is not None and tuple(blocks) != tuple(old):
+        try:
+            model = grow(model, tuple(blocks))
+        except ValueError as exc:
+            raise InputError(str(exc), Location(str(path)), key="--blocks") from None
+    return model, old
+
+
 def run_train(args: argparse.Namespace) -> int:
     from learn import dataset
     from learn.generate import recorded_local_extent
@@ -148,6 +175,9 @@ def run_train(args: argparse.Namespace) -> int:
     if args.restart_lr is not None and (args.resume is None or not args.restart_lr > 0):
         raise InputError("needs --resume and a positive learning rate, got "
                          f"{args.restart_lr}", key="--restart-lr")
+    if args.init_from is not None and args.resume is not None:
+        raise InputError("--init-from starts a new run and --resume continues one: give one "
+                         "of them", key="--init-from")
     t0 = time.perf_counter()
     data = dataset.load(args.data)
     if args.val is not None:
@@ -171,16 +201,30 @@ def run_train(args: argparse.Namespace) -> int:
     if args.val is not None and recorded_local_extent(val_data.manifest, args.val) != local:
         raise InputError(f"the validation data's local zoom differs from the training data's "
                          f"({local:g} m)", key="--val")
-    try:
-        config = AFPNetConfig(image_size=h, in_channels=c, local_extent=local,
-                              stem_width=args.stem_width,
-                              stem_pool=args.stem_pool, coord_channels=args.coord_channels,
-                              widths=args.widths, blocks=args.blocks,
-                              latent_dim=args.latent_dim, pose_dim=args.pose_dim,
-                              hidden_dims=args.hidden,
-                              dropout=args.dropout)
-    except ValueError as exc:
-        raise InputError(f"invalid network shape: {exc}", key="--widths") from None
+    initial = None
+    if args.init_from is not None:
+        initial, init_blocks = _initial_network(args.init_from, args.blocks)
+        if (initial.config.in_channels, initial.config.image_size) != (c, h):
+            raise InputError(f"the model takes {initial.config.in_channels}x"
+                             f"{initial.config.image_size}x{initial.config.image_size} images, "
+                             f"{args.data} has {c}x{h}x{h}", Location(str(args.init_from)),
+                             key="--init-from")
+        if initial.config.local_extent != local:
+            raise InputError(f"the model's local zoom is {initial.config.local_extent:g} m, "
+                             f"{args.data}'s {local:g} m", Location(str(args.init_from)),
+                             key="--init-from")
+    config = None  # with --init-from the network's shape is the checkpoint's
+    if initial is None:
+        try:
+            config = AFPNetConfig(image_size=h, in_channels=c, local_extent=local,
+                                  stem_width=args.stem_width,
+                                  stem_pool=args.stem_pool, coord_channels=args.coord_channels,
+                                  widths=args.widths, blocks=args.blocks or d_blocks(),
+                                  latent_dim=args.latent_dim, pose_dim=args.pose_dim,
+                                  hidden_dims=args.hidden,
+                                  dropout=args.dropout)
+        except ValueError as exc:
+            raise InputError(f"invalid network shape: {exc}", key="--widths") from None
     opts = TrainOptions(
         epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
         weight_decay=args.weight_decay, patience=args.patience, seed=args.seed,
@@ -189,6 +233,9 @@ def run_train(args: argparse.Namespace) -> int:
         lr_drop=args.lr_drop, restart_lr=args.restart_lr)
     meta = {"train_data": str(args.data), "train_manifest": _small(data.manifest), **val_info,
             "load_seconds": load_s, "flush_denormal": True}
+    if initial is not None:
+        meta["init_from"] = {"path": str(args.init_from),
+                             "blocks": list(init_blocks)}
 
     print(f"training on {len(train_set)} actions ({train_set.n_items()} images, "
           f"{100.0 * train_set.n_pos / len(train_set):.1f}% feasible), validating on "
@@ -210,7 +257,7 @@ def run_train(args: argparse.Namespace) -> int:
     torch.set_flush_denormal(True)
     try:
         res = train(train_set, val_set, args.out, config, opts, resume=args.resume, meta=meta,
-                    on_epoch=on_epoch)
+                    on_epoch=on_epoch, initial=initial)
     except KeyboardInterrupt:
         from learn.train import last_path_for
         print(f"interrupted; resume with --resume {last_path_for(args.out)}", file=sys.stderr)

@@ -1,0 +1,140 @@
+"""learn.grow: a trained AFP-Net grown deeper computes exactly what it did, then trains on;
+`afp-pddl train --init-from` starts a new run from a model, grown or not."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from test_train import LEARN, rule_datasets, synthetic  # noqa: F401  (a fixture)
+
+from learn import checkpoint
+from learn.grow import grow, grown_config
+from learn.model import AFPNet, AFPNetConfig
+from learn.train import TrainOptions, predict_logits, split_by_scene, train
+
+
+@pytest.fixture(autouse=True)
+def one_thread():
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+def _trained_looking(cfg: AFPNetConfig, seed: int = 0) -> AFPNet:
+    """A network with non-trivial BatchNorm statistics and affine parameters, as after training
+    (fresh BatchNorms are the identity, which would hide a wrong copy)."""
+    torch.manual_seed(seed)
+    net = AFPNet(cfg)
+    with torch.no_grad():
+        for m in net.modules():
+            if isinstance(m, torch.nn.BatchNorm2d):
+                m.weight.uniform_(0.5, 1.5)
+                m.bias.uniform_(-0.2, 0.2)
+                m.running_mean.uniform_(-0.1, 0.1)
+                m.running_var.uniform_(0.5, 2.0)
+    return net
+
+
+def _inputs(cfg: AFPNetConfig, n: int = 12):
+    g = torch.Generator().manual_seed(1)
+    x = torch.rand(n, cfg.in_channels, cfg.image_size, cfg.image_size, generator=g)
+    p = torch.rand(n, 4, generator=g)
+    a = torch.randint(0, cfg.n_actions, (n,), generator=g)
+    return x, a, p
+
+
+@pytest.mark.parametrize("blocks", [(2, 2, 2, 2), (1, 3, 1, 2)])
+def test_grown_network_computes_the_same_function(blocks):
+    cfg = AFPNetConfig(image_size=32, pose_dim=8)
+    net = _trained_looking(cfg)
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    big = grow(net, blocks)
+    for k, v in net.state_dict().items():  # the source network is untouched
+        assert torch.equal(v, before[k]), k
+    assert big.config.blocks == blocks and len(big.encoder.stages) == sum(blocks)
+    assert sum(p.numel() for p in big.parameters()) > sum(p.numel() for p in net.parameters())
+    x, a, p = _inputs(cfg)
+    for mode in ("eval", "train"):
+        net.train(mode == "train")
+        big.train(mode == "train")
+        torch.manual_seed(5)
+        want = net(x, a, p)
+        torch.manual_seed(5)  # the same dropout masks
+        got = big(x, a, p)
+        torch.testing.assert_close(got, want, rtol=0, atol=1e-6)
+
+
+def test_added_blocks_learn():
+    """The identity start is not a dead end: one optimiser step makes the new blocks matter."""
+    cfg = AFPNetConfig(image_size=32)
+    big = grow(_trained_looking(cfg), (1, 2, 1, 1))
+    new_block = big.encoder.stages[2]
+    opt = torch.optim.Adam(big.parameters(), lr=1e-2)
+    x, a, _ = _inputs(cfg, 32)
+    y = (torch.arange(32) % 2).float()
+    for _ in range(3):
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(big(x, a), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    assert new_block.bn2.weight.abs().max() > 0
+    assert new_block.conv1.weight.grad.abs().max() > 0
+
+
+@pytest.mark.parametrize("blocks, message", [((2, 2, 2), "4 stages"),
+                                             ((0, 1, 1, 1), "only gain")])
+def test_grown_config_refuses_what_is_not_a_deepening(blocks, message):
+    with pytest.raises(ValueError, match=message):
+        grown_config(AFPNetConfig(), blocks)
+
+
+def test_training_a_grown_network_starts_where_the_small_one_ended(tmp_path):
+    data = synthetic(40)
+    tr, va = split_by_scene(data, 0.25, seed=0)
+    opts = TrainOptions(epochs=2, patience=5, seed=0, progress=False, threads=1,
+                        batch_size=32, lr=2e-3)
+    small = train(tr, va, tmp_path / "small.pt", LEARN, opts)
+    net, _ = checkpoint.load(small.best_path)
+    big = grow(net, (2, 2))
+    np.testing.assert_allclose(predict_logits(big, va), predict_logits(net, va), atol=1e-5)
+    res = train(tr, va, tmp_path / "big.pt", None, TrainOptions(
+        epochs=1, seed=0, progress=False, threads=1, batch_size=32, lr=1e-4), initial=big)
+    grown, _ = checkpoint.load(res.best_path)
+    assert grown.config.blocks == (2, 2)
+    # a small learning rate from the grown start stays near the small net's validation AUC
+    assert res.history[0].val_auc > small.best_auc - 0.05
+    with pytest.raises(Exception, match="not both"):
+        train(tr, va, tmp_path / "x.pt", None, opts, resume=small.last_path, initial=big)
+
+
+def test_cli_init_from_grows_and_records_it(rule_datasets, tmp_path, capsys):  # noqa: F811
+    from afp_pddl.cli.main import main
+
+    small = ["--widths", "8,16", "--stem-width", "8", "--latent-dim", "32", "--hidden", "32",
+             "--threads", "1", "--no-progress", "--batch-size", "32", "--epochs", "1"]
+    data = ["--data", str(rule_datasets / "train"), "--val", str(rule_datasets / "val")]
+    first = tmp_path / "first.pt"
+    assert main(["train", *data, "--out", str(first), "--blocks", "1,1", *small]) == 0
+    capsys.readouterr()
+    grown = tmp_path / "grown.pt"
+    rc = main(["train", *data, "--out", str(grown), "--init-from", str(first),
+               "--blocks", "2,3", "--lr", "1e-4", *small])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    net, meta = checkpoint.load(grown)
+    assert net.config.blocks == (2, 3) and net.config.widths == (8, 16)
+    assert meta["init_from"] == {"path": str(first), "blocks": [1, 1]}
+    # without --blocks the checkpoint's shape is kept (here: fine-tuning the grown model)
+    again = tmp_path / "again.pt"
+    assert main(["train", *data, "--out", str(again), "--init-from", str(grown), *small]) == 0
+    assert checkpoint.load(again)[0].config.blocks == (2, 3)
+    capsys.readouterr()
+    for extra, words in ((["--blocks", "1,1"], "only gain"), (["--blocks", "2"], "2 stages"),
+                         (["--resume", str(tmp_path / "first.last.pt")], "--init-from")):
+        rc = main(["train", *data, "--out", str(tmp_path / "bad.pt"), "--init-from",
+                   str(grown), *extra, *small])
+        err = capsys.readouterr().err
+        assert rc == 2 and words in err, err
+    assert not (tmp_path / "bad.pt").exists()
