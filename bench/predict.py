@@ -148,6 +148,8 @@ def main() -> None:
     print(f"cache after the cached run: {info.size} latents, {info.hits} hits, "
           f"{info.misses} misses")
 
+    if args.train_steps < 1:  # latency only
+        return
     # training throughput
     n_img = max(1, round(128 / args.actions_per_image))
     print()
