@@ -148,10 +148,16 @@ def flush_subnormal(model: torch.nn.Module) -> int:
     weights' values are there), and x86 CPUs compute with subnormal operands many times more
     slowly, which made the decoder about 4x slower. Zeroing them changes no output by more than
     about 1e-30. Done per model, not with `torch.set_flush_denormal`, which is process-wide
-    state that a library cannot restore. Training does not do it, so that a resumed run
-    continues exactly."""
+    state that a library cannot restore (and that reaches only threads started after it is
+    set). `build` does not do it, so that a resumed run continues exactly."""
+    return flush_subnormal_tensors((*model.parameters(), *model.buffers()))
+
+
+@torch.no_grad()
+def flush_subnormal_tensors(tensors) -> int:
+    """`flush_subnormal` for any tensors (training also applies it to Adam's moments)."""
     n = 0
-    for t in (*model.parameters(), *model.buffers()):
+    for t in tensors:
         if t.is_floating_point():
             small = (t != 0) & (t.abs() < torch.finfo(t.dtype).tiny)
             k = int(small.sum())

@@ -412,6 +412,8 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             optimizer.step()
+            if b % FLUSH_EVERY == 0:
+                _flush_subnormal(model, optimizer)
             batch_loss = float(loss.detach())
             total += batch_loss * rows.size
             n_images += x.shape[0]
@@ -460,6 +462,23 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
     return TrainResult(best_path=out, last_path=last, best_epoch=best_epoch, best_auc=best_auc,
                        history=history, stop_reason=stop_reason, seconds=elapsed,
                        peak_rss_mb=_peak_rss_mb())
+
+
+# Batches between two zeroings of the subnormal floats in the weights and in Adam's moments.
+# Weight decay and Adam's decaying averages drive unused values there, and x86 CPUs compute
+# with subnormal operands many times more slowly: a deeper network's epochs slowed from 500 s
+# to 700 s with a quarter of Adam's first moments subnormal, although `afp-pddl train` had
+# turned on `torch.set_flush_denormal`, which reaches only threads started after it is set.
+# Zeroing them here works whatever the threads' floating-point state; it is part of the
+# seeded, deterministic step sequence, so a resumed run still continues exactly.
+FLUSH_EVERY = 20
+
+
+def _flush_subnormal(model: AFPNet, optimizer: torch.optim.Optimizer) -> int:
+    moments = (v for st in optimizer.state.values() for v in st.values()
+               if isinstance(v, torch.Tensor) and v.dim() > 0)
+    return (checkpoint.flush_subnormal_tensors(model.parameters())
+            + checkpoint.flush_subnormal_tensors(moments))
 
 
 def _save_state(model: AFPNet, state_dict: dict, path: Path, meta: dict) -> None:

@@ -503,3 +503,36 @@ def test_mirror_averaged_logits_are_symmetric_and_the_mean_of_both_images():
     # chunking does not change the result
     np.testing.assert_allclose(predict_logits(model, s, batch_images=5, mirror=True), avg,
                                rtol=1e-5, atol=1e-5)
+
+
+def test_training_zeroes_subnormal_weights_and_adam_moments(tmp_path, monkeypatch):
+    """Subnormal values (left by weight decay and by Adam's decaying averages) slow CPU
+    arithmetic many times over, whatever `torch.set_flush_denormal` says in the main thread;
+    the training loop zeroes them in the weights and in the optimizer's moments."""
+    import learn.train as lt
+
+    tiny = torch.finfo(torch.float32).tiny
+    seen = []
+    real = lt._flush_subnormal
+
+    def poisoned(model, optimizer):
+        with torch.no_grad():  # plant subnormals just before the flush runs
+            for p in model.parameters():
+                p.view(-1)[0] = tiny / 4
+            for st in optimizer.state.values():
+                st["exp_avg"].view(-1)[0] = -tiny / 8
+        n = real(model, optimizer)
+        tensors = [*model.parameters(), *(st["exp_avg"] for st in optimizer.state.values())]
+        left = sum(int(((t != 0) & (t.abs() < tiny)).sum()) for t in tensors)
+        seen.append((n, len(list(model.parameters())), left))
+        return n
+
+    monkeypatch.setattr(lt, "_flush_subnormal", poisoned)
+    data = synthetic(6)
+    tr, va = split_by_scene(data, 0.34, seed=0)
+    opts = TrainOptions(epochs=1, seed=0, progress=False, threads=1, batch_size=16)
+    train(tr, va, tmp_path / "m.pt", SMALL, opts)
+    assert seen, "the training loop never flushed"
+    for n, n_params, left in seen:
+        assert n >= 2 * n_params  # one planted value per weight tensor and per first moment
+        assert left == 0

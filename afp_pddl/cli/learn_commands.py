@@ -161,6 +161,24 @@ def _initial_network(path: Path, blocks: tuple[int, ...] | None):
 
 
 def run_train(args: argparse.Namespace) -> int:
+    """`afp-pddl train`, computing with subnormal floats flushed to zero.
+
+    Weight decay drives many values into the subnormal range, where x86 arithmetic is many
+    times slower (training steps from the default weights' last state ran 2.3x faster; see
+    learn.checkpoint.flush_subnormal). The flag is per thread and reaches only the threads
+    started after it is set, so it is set before anything else runs; it has no getter and is
+    put back to torch's default (off) afterwards. (The training loop also zeroes subnormal
+    weights and optimizer moments itself, which does not depend on the threads.)"""
+    import torch
+
+    torch.set_flush_denormal(True)
+    try:
+        return _run_train(args)
+    finally:
+        torch.set_flush_denormal(False)
+
+
+def _run_train(args: argparse.Namespace) -> int:
     from learn import dataset
     from learn.generate import recorded_local_extent
     from learn.model import AFPNetConfig
@@ -248,13 +266,6 @@ def run_train(args: argparse.Namespace) -> int:
               f"TNR {e.val_tnr:.3f}  {e.seconds:6.1f} s  {e.images_per_s:6.0f} img/s"
               f"{'  *' if improved else ''}", file=sys.stderr, flush=True)
 
-    # Compute with subnormal floats flushed to zero while training: weight decay drives many
-    # weights into the subnormal range, where x86 arithmetic is many times slower (training
-    # steps from the default weights' last state ran 2.3x faster; see
-    # learn.checkpoint.flush_subnormal). It is process-wide state with no getter: it is put
-    # back to torch's default (off) afterwards.
-    import torch
-    torch.set_flush_denormal(True)
     try:
         res = train(train_set, val_set, args.out, config, opts, resume=args.resume, meta=meta,
                     on_epoch=on_epoch, initial=initial)
@@ -262,8 +273,6 @@ def run_train(args: argparse.Namespace) -> int:
         from learn.train import last_path_for
         print(f"interrupted; resume with --resume {last_path_for(args.out)}", file=sys.stderr)
         raise
-    finally:
-        torch.set_flush_denormal(False)
     print(f"{'epoch':>5} {'loss':>7} {'val_loss':>8} {'val_AUC':>7} {'val_F1':>6} "
           f"{'TPR':>5} {'TNR':>5} {'sec':>6} {'img/s':>6}")
     for e in res.history:
