@@ -316,6 +316,9 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
                              "'.last.pt' file that training writes beside the model)",
                              Location(str(resume)), key="train_state")
         model = checkpoint.build(payload, resume)
+        # where the run's network came from stays recorded across resumes
+        earlier = payload.get("meta") or {}
+        meta = {**{k: earlier[k] for k in RUN_ORIGIN if k in earlier}, **meta}
         seed = int(state["seed"])
         if seed != opts.seed:
             log.warning("resuming with the checkpoint's seed %d, not %d", seed, opts.seed)
@@ -463,6 +466,9 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
                        history=history, stop_reason=stop_reason, seconds=elapsed,
                        peak_rss_mb=_peak_rss_mb())
 
+
+# Metadata of a run's first start that a resumed run keeps (its own options are its own).
+RUN_ORIGIN = ("init_from",)
 
 # Batches between two zeroings of the subnormal floats in the weights and in Adam's moments.
 # Weight decay and Adam's decaying averages drive unused values there, and x86 CPUs compute

@@ -126,6 +126,13 @@ def test_cli_init_from_grows_and_records_it(rule_datasets, tmp_path, capsys):  #
     net, meta = checkpoint.load(grown)
     assert net.config.blocks == (2, 3) and net.config.widths == (8, 16)
     assert meta["init_from"] == {"path": str(first), "blocks": [1, 1]}
+    # a resumed run still says where its network came from
+    rest = small[:-2]  # without "--epochs 1"
+    assert main(["train", *data, "--out", str(grown), "--resume",
+                 str(tmp_path / "grown.last.pt"), "--epochs", "2", *rest]) == 0
+    net, meta = checkpoint.load(grown)
+    assert len(meta["history"]) == 2 and net.config.blocks == (2, 3)
+    assert meta["init_from"] == {"path": str(first), "blocks": [1, 1]}
     # without --blocks the checkpoint's shape is kept (here: fine-tuning the grown model)
     again = tmp_path / "again.pt"
     assert main(["train", *data, "--out", str(again), "--init-from", str(grown), *small]) == 0

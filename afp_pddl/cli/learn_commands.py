@@ -231,8 +231,8 @@ def _run_train(args: argparse.Namespace) -> int:
             raise InputError(f"the model's local zoom is {initial.config.local_extent:g} m, "
                              f"{args.data}'s {local:g} m", Location(str(args.init_from)),
                              key="--init-from")
-    config = None  # with --init-from the network's shape is the checkpoint's
-    if initial is None:
+    config = None  # with --init-from or --resume the network's shape is the checkpoint's
+    if initial is None and args.resume is None:
         try:
             config = AFPNetConfig(image_size=h, in_channels=c, local_extent=local,
                                   stem_width=args.stem_width,
