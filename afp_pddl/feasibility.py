@@ -124,11 +124,11 @@ class AfpNetPredictor:
 
     def __init__(self, bridge: Bridge, model: str | None = None, *, threads: int | None = None):
         try:
-            from learn.predictor import AfpPredictor, default_model_path
+            from learn.predictor import AfpPredictor, resolve_model
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
-        path = model if model is not None else default_model_path()
+        path = resolve_model(model)
         kw = {} if threads is None else {"threads": threads}
         self.model = AfpPredictor(path, **kw)
         self.stats = PredictorStats()

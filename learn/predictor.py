@@ -44,6 +44,10 @@ from learn.model import AFPNet
 Query = tuple[str, Pose, ActionKind, GraspType]
 
 DEFAULT_WEIGHTS = Path(__file__).resolve().parent / "weights" / "afpnet-default.pt"
+# Weights in the package, by the name `--model` accepts: "default" is the most accurate,
+# "small" (session 3's default, one BasicBlock per stage) predicts 1.5-2x faster in the
+# planner for 0.003 less test AUC (each has a manifest beside it).
+PACKAGED = {"default": DEFAULT_WEIGHTS, "small": DEFAULT_WEIGHTS.with_name("afpnet-small.pt")}
 
 
 def default_model_path() -> Path:
@@ -54,6 +58,17 @@ def default_model_path() -> Path:
             "afpnet-default.pt in the package); train a model with `afp-pddl train` and pass "
             "it with --model", Location(str(DEFAULT_WEIGHTS)))
     return DEFAULT_WEIGHTS
+
+
+def resolve_model(model: str | Path | None) -> Path:
+    """The checkpoint that `model` names: None -> the default weights; an existing file -> that
+    file; otherwise a packaged name (`PACKAGED`: "default", "small") -> its file."""
+    if model is None:
+        return default_model_path()
+    path = Path(model)
+    if not path.exists() and str(model) in PACKAGED:
+        return default_model_path() if model == "default" else PACKAGED[str(model)]
+    return path
 
 
 @dataclass(frozen=True)
@@ -88,14 +103,15 @@ class AfpPredictor:
     def __init__(self, model_or_path: AFPNet | str | Path | None = None, cache_size: int = 4096,
                  threads: int | None = None, device: str = "cpu", resolution: float = 1e-6,
                  mirror: bool | None = None):
-        """`model_or_path`: a model, a checkpoint path, or None for `default_model_path()`.
+        """`model_or_path`: a model, a checkpoint path, a packaged name ("default", "small"),
+        or None for `default_model_path()`.
         `threads`: torch intra-op threads while predicting (None: leave torch's setting).
         `mirror`: average each logit with the mirrored scene's (None: yes when the checkpoint
         was trained with mirror augmentation)."""
         if cache_size < 0:
             raise ValueError("cache_size must be >= 0")
-        if model_or_path is None:
-            model_or_path = default_model_path()
+        if not isinstance(model_or_path, AFPNet):
+            model_or_path = resolve_model(model_or_path)
         if isinstance(model_or_path, AFPNet):
             self.model, self.meta = model_or_path, {}
         else:

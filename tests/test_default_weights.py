@@ -66,3 +66,31 @@ def test_planner_with_afpnet_solves_reorder_2():
     run = solve(tp, predictor="afpnet", seed=0, time_limit=120)
     assert run.solved
     assert run.result.stats.predictions > 0 and run.result.stats.time_prediction > 0
+
+
+def test_packaged_small_weights_by_name(tmp_path, monkeypatch):
+    """`--model small` (and `default`) name the packaged weights; a file of that name in the
+    working directory wins; anything else is a path, with the usual clear error."""
+    import pytest
+
+    from afp_pddl.cli.main import main
+    from geometry.errors import InputError
+    from learn.predictor import PACKAGED, resolve_model
+
+    monkeypatch.chdir(tmp_path)
+    assert resolve_model(None) == resolve_model("default") == default_model_path()
+    small = resolve_model("small")
+    assert small == PACKAGED["small"] and small.is_file() and small != default_model_path()
+    assert small.stat().st_size < 20 * 1024 * 1024
+    net, meta = checkpoint.load(small)
+    big, _ = checkpoint.load(default_model_path())
+    assert sum(p.numel() for p in net.parameters()) < sum(p.numel() for p in big.parameters())
+    man = json.loads((small.parent / "manifest-small.json").read_text())
+    assert man["file"] == small.name and meta["best_epoch"] == man["training"]["best_epoch"]
+    (tmp_path / "small").write_bytes(b"not a checkpoint")
+    assert resolve_model("small").resolve() == tmp_path / "small"
+    with pytest.raises(InputError):
+        AfpPredictor("small")
+    rc = main(["plan", str(DOMAINS / "domain.pddl"), str(DOMAINS / "swap-2.pddl"),
+               "--predictor", "afpnet", "--model", "nope"])
+    assert rc == 2

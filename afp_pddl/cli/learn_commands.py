@@ -116,8 +116,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="F1, ROC-AUC, TPR (true-feasible rate), TNR (true-infeasible rate) and the "
                     "confusion matrix at a threshold, per action kind, grasp type and placement "
                     "type; optionally metrics.json and roc.png.")
-    ev.add_argument("--model", type=Path, metavar="M",
-                    help="checkpoint (default: the packaged weights)")
+    ev.add_argument("--model", metavar="M",
+                    help="checkpoint, or a packaged name: default (the default) or small "
+                         "(faster, slightly less accurate)")
     ev.add_argument("--data", type=Path, required=True, metavar="DIR", help="test dataset")
     ev.add_argument("--out", type=Path, metavar="DIR", help="write metrics.json and roc.png here")
     ev.add_argument("--threshold", type=float, default=0.5)
@@ -292,10 +293,10 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from learn.generate import recorded_local_extent
     from learn.metrics import breakdown, format_table, plot_roc, roc_curve
     from learn.mirror import recommended
-    from learn.predictor import default_model_path
+    from learn.predictor import resolve_model
     from learn.train import ActionSet, predict_logits, sigmoid
 
-    model_path = args.model if args.model is not None else default_model_path()
+    model_path = resolve_model(args.model)
     model, meta = checkpoint.load(model_path)
     data = dataset.load(args.data)
     s = ActionSet.of(data, str(args.data))

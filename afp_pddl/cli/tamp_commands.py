@@ -45,7 +45,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                        help="feasibility predictor ordering the search: none (p = 1), oracle "
                             "(the geometric check itself), afpnet (AFP-Net; default weights "
                             "or --model)")
-        g.add_argument("--model", default=None, help="AFP-Net checkpoint for --predictor afpnet")
+        g.add_argument("--model", default=None,
+                       help="AFP-Net checkpoint for --predictor afpnet, or a packaged name: "
+                            "default, or small (1.5-2x faster predictions, test AUC 0.957 "
+                            "against 0.960)")
         g.add_argument("--stats", metavar="S.json", default=None,
                        help="write the statistics as JSON")
         g.add_argument("--render", metavar="DIR", default=None,
