@@ -6,20 +6,17 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from test_train import LEARN, rule_datasets, synthetic  # noqa: F401  (a fixture)
+from test_train import (  # noqa: F401  (fixtures: one thread for every test; real datasets)
+    LEARN,
+    one_thread,
+    rule_datasets,
+    synthetic,
+)
 
 from learn import checkpoint
 from learn.grow import grow, grown_config
 from learn.model import AFPNet, AFPNetConfig
 from learn.train import TrainOptions, predict_logits, split_by_scene, train
-
-
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 def _trained_looking(cfg: AFPNetConfig, seed: int = 0) -> AFPNet:

@@ -140,11 +140,6 @@ def _small(manifest: dict) -> dict:
     return out
 
 
-def d_blocks() -> tuple[int, ...]:
-    from learn.config import AFPNetConfig
-    return AFPNetConfig().blocks
-
-
 def _initial_network(path: Path, blocks: tuple[int, ...] | None):
     """The network `--init-from` starts from (the checkpoint's, grown to `blocks` if given)
     and the checkpoint's own blocks per stage."""
@@ -238,7 +233,7 @@ def _run_train(args: argparse.Namespace) -> int:
             config = AFPNetConfig(image_size=h, in_channels=c, local_extent=local,
                                   stem_width=args.stem_width,
                                   stem_pool=args.stem_pool, coord_channels=args.coord_channels,
-                                  widths=args.widths, blocks=args.blocks or d_blocks(),
+                                  widths=args.widths, blocks=args.blocks or AFPNetConfig().blocks,
                                   latent_dim=args.latent_dim, pose_dim=args.pose_dim,
                                   hidden_dims=args.hidden,
                                   dropout=args.dropout)
