@@ -124,13 +124,12 @@ class AfpNetPredictor:
 
     def __init__(self, bridge: Bridge, model: str | None = None, *, threads: int | None = None):
         try:
-            from learn.predictor import AfpPredictor, resolve_model
+            from learn.predictor import AfpPredictor
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
-        path = resolve_model(model)
         kw = {} if threads is None else {"threads": threads}
-        self.model = AfpPredictor(path, **kw)
+        self.model = AfpPredictor(model, **kw)  # None or a packaged name: resolved there
         self.stats = PredictorStats()
 
     def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:

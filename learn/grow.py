@@ -45,25 +45,15 @@ def grow(model: AFPNet, blocks: tuple[int, ...]) -> AFPNet:
     old_cfg = model.config
     new_cfg = grown_config(old_cfg, blocks)
     new = AFPNet(new_cfg)
-    old_state = model.state_dict()
-    new_state = new.state_dict()
-    mapped: dict[str, str] = {}
+    # everything outside the ResNet stages has the same names and shapes in both nets
+    outside = {k: v for k, v in model.state_dict().items() if not k.startswith("encoder.stages.")}
+    missing, unexpected = new.load_state_dict(outside, strict=False)
+    assert not unexpected and all(k.startswith("encoder.stages.") for k in missing)
     for stage, n_old in enumerate(old_cfg.blocks):
         for j in range(n_old):
-            src = f"encoder.stages.{block_index(old_cfg.blocks, stage, j)}."
-            dst = f"encoder.stages.{block_index(new_cfg.blocks, stage, j)}."
-            mapped[src] = dst
-    for key, value in old_state.items():
-        target = key
-        for src, dst in mapped.items():
-            if key.startswith(src):
-                target = dst + key[len(src):]
-                break
-        if new_state[target].shape != value.shape:  # cannot happen for a pure deepening
-            raise ValueError(f"{key} -> {target}: shape {tuple(value.shape)} against "
-                             f"{tuple(new_state[target].shape)}")
-        new_state[target] = value.clone()
-    new.load_state_dict(new_state)
+            src = model.encoder.stages[block_index(old_cfg.blocks, stage, j)]
+            new.encoder.stages[block_index(new_cfg.blocks, stage, j)].load_state_dict(
+                src.state_dict())
     with torch.no_grad():
         for stage, (n_old, n_new) in enumerate(zip(old_cfg.blocks, new_cfg.blocks)):
             for j in range(n_old, n_new):

@@ -218,11 +218,6 @@ def _run_train(args: argparse.Namespace) -> int:
     initial = None
     if args.init_from is not None:
         initial, init_blocks = _initial_network(args.init_from, args.blocks)
-        if (initial.config.in_channels, initial.config.image_size) != (c, h):
-            raise InputError(f"the model takes {initial.config.in_channels}x"
-                             f"{initial.config.image_size}x{initial.config.image_size} images, "
-                             f"{args.data} has {c}x{h}x{h}", Location(str(args.init_from)),
-                             key="--init-from")
         if initial.config.local_extent != local:
             raise InputError(f"the model's local zoom is {initial.config.local_extent:g} m, "
                              f"{args.data}'s {local:g} m", Location(str(args.init_from)),
