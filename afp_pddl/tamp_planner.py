@@ -26,7 +26,13 @@ from afp_pddl.grounding import ground
 from afp_pddl.pddl.ast import Domain, Problem
 from afp_pddl.pddl.checks import load
 from afp_pddl.plan_verifier import GeometricVerifier, VerifiedPlan
-from afp_pddl.tamp import TampConfig, TampResult, Verdict, plan_tamp
+from afp_pddl.tamp import (
+    DEFAULT_FEASIBILITY_WEIGHT,
+    TampConfig,
+    TampResult,
+    Verdict,
+    plan_tamp,
+)
 from afp_pddl.task import Operator, Task
 from geometry.motion import DEFAULT_BUDGET
 
@@ -112,11 +118,13 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           time_limit: float | None = None, node_limit: int | None = None,
           model: str | None = None, budget: float = DEFAULT_BUDGET,
           planner: str = "rrtconnect", w_depth: float = 1.0, w_goal: float = 3.0,
-          remember_failures: bool = False) -> TampRun:
+          remember_failures: bool = False,
+          feasibility_weight: float = DEFAULT_FEASIBILITY_WEIGHT) -> TampRun:
     pred = make_predictor(predictor, tp.bridge, seed=seed, model=model)
     verifier = GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
-                     node_limit=node_limit, remember_failures=remember_failures)
+                     node_limit=node_limit, remember_failures=remember_failures,
+                     feasibility_weight=feasibility_weight)
     bridge = tp.bridge
     try:
         result = plan_tamp(tp.task, pred, verifier, cfg,

@@ -3,11 +3,13 @@
     python bench/tamp.py                       # 6 problems x 10 seeds x (none, oracle)
     python bench/tamp.py --seeds 3 --predictors none,oracle,afpnet --problems reorder-5,swap-5
     python bench/tamp.py --json out.json       # also every run's statistics
+    python bench/tamp.py --predictors afpnet --feasibility-weights 0,0.15,0.3
 
 Prints one row per (problem, predictor): means over the seeds of infeasible task plans,
 motion-planning calls (actions checked by the motion planner), infeasible motion plans,
 expanded nodes, plan length, and seconds spent in total, search, prediction and motion
-planning; solved runs out of all. Beside the 5-box rows, the paper's (Table I and, for the
+planning; solved runs out of all. `--feasibility-weights` compares search priorities
+(`afp_pddl.tamp.TampConfig.feasibility_weight`; 0 is the paper's). Beside the 5-box rows, the paper's (Table I and, for the
 total time, the AGFP-Net paper's AFP-Net planner).
 """
 
@@ -47,14 +49,16 @@ COLS = ("infeasible_task_plans", "motion_planning_calls", "infeasible_motion_pla
 
 
 def run_one(job: tuple) -> dict:
-    problem, predictor, seed, time_limit, model = job
+    problem, predictor, seed, time_limit, model, weight = job
     from afp_pddl.tamp_planner import load_problem, solve
 
     tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / f"{problem}.pddl")
     t0 = time.perf_counter()
-    run = solve(tp, predictor=predictor, seed=seed, time_limit=time_limit, model=model)
+    run = solve(tp, predictor=predictor, seed=seed, time_limit=time_limit, model=model,
+                feasibility_weight=weight)
     d = run.stats_dict()
     d["wall"] = time.perf_counter() - t0
+    d["feasibility_weight"] = weight
     return d
 
 
@@ -66,11 +70,14 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=300.0)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--model", default=None, help="AFP-Net checkpoint (default: packaged)")
+    ap.add_argument("--feasibility-weights", default="0",
+                    help="comma-separated search weights of -log p (0: the paper's priority)")
     ap.add_argument("--json", default=None, help="write every run's statistics here")
     args = ap.parse_args()
-    jobs = [(pr, pd, s, args.time_limit, args.model)
+    weights = [float(w) for w in args.feasibility_weights.split(",")]
+    jobs = [(pr, pd, s, args.time_limit, args.model, w)
             for pr in args.problems.split(",") for pd in args.predictors.split(",")
-            for s in range(args.seeds)]
+            for w in weights for s in range(args.seeds)]
     t0 = time.perf_counter()
     if args.workers > 1:
         with ProcessPoolExecutor(args.workers) as ex:
@@ -82,18 +89,19 @@ def main() -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(runs, indent=1, default=float))
 
-    head = ("problem", "predictor", "solved", "inf.TP", "MP calls", "inf.MP", "expanded",
+    head = ("problem", "predictor", "weight", "solved", "inf.TP", "MP calls", "inf.MP", "expanded",
             "length", "total s", "search s", "pred. s", "motion s", "| paper: inf.TP",
             "MP calls", "inf.MP", "expanded", "total s")
     rows = []
     for pr in args.problems.split(","):
-        for pd in args.predictors.split(","):
-            rs = [r for r in runs if r["problem"] == pr and r["predictor"] == pd]
+        for pd, w in ((pd, w) for pd in args.predictors.split(",") for w in weights):
+            rs = [r for r in runs if r["problem"] == pr and r["predictor"] == pd
+                  and r["feasibility_weight"] == w]
             ok = [r for r in rs if r["status"] == "solved"]
             mean = {c: np.mean([r[c] for r in rs if r[c] is not None]) if rs else float("nan")
                     for c in COLS}
             paper = PAPER.get((pr, pd))
-            rows.append((pr, pd, f"{len(ok)}/{len(rs)}",
+            rows.append((pr, pd, f"{w:g}", f"{len(ok)}/{len(rs)}",
                          *(f"{mean[c]:.1f}" for c in COLS[:5]),
                          *(f"{mean[c]:.2f}" for c in COLS[5:]),
                          *((f"| {paper[0]}", *map(str, paper[1:])) if paper

@@ -134,3 +134,54 @@ def test_time_limit_reported():
     ver = ScriptedVerifier(lambda lab: lab.startswith("(place red") and "table-front" in lab)
     res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0, time_limit=0.0))
     assert res.status is SearchStatus.TIME_LIMIT
+
+
+def _needs_regrasp(lab: str) -> bool:
+    """Side grasps fail at the start poses and top grasps at the goal shelves: every box needs
+    a detour (put down with the top grasp, picked again from the side)."""
+    side = not ("top-" in lab)
+    return ((lab.startswith("(pick") and side and ("a-low-1" in lab or "a-up-1" in lab))
+            or (lab.startswith("(place") and not side and " b-" in lab))
+
+
+class ExactPredictor(NonePredictor):
+    """p = 0 for what the verifier will reject, 1 otherwise (or the reverse: a useless one)."""
+
+    def __init__(self, infeasible, invert: bool = False):
+        super().__init__()
+        self.infeasible, self.invert = infeasible, invert
+
+    def predict(self, state, ops):
+        return np.array([float(self.infeasible(op.label) == self.invert) for op in ops])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_feasibility_weight_puts_predicted_infeasible_plans_behind_detours(seed):
+    """With p only breaking ties (weight 0, the paper's rule) the cheaper direct plans through
+    actions predicted infeasible come before the detours; with a weight fewer of them do."""
+    task = _task("reorder-2")
+    counts = {}
+    for weight in (0.0, 0.3):
+        ver = ScriptedVerifier(_needs_regrasp)
+        res = plan_tamp(task, ExactPredictor(_needs_regrasp), ver,
+                        TampConfig(seed=seed, feasibility_weight=weight))
+        assert res.solved and len(res.plan) >= 8  # a detour for each box
+        assert not any(_needs_regrasp(op.label) for op in res.plan)
+        counts[weight] = res.stats.infeasible_task_plans
+    assert counts[0.3] < counts[0.0]
+
+
+def test_feasibility_weight_never_drops_an_action():
+    """A predictor that is always wrong only delays the feasible plan: it is still found."""
+    task = _task("reorder-2")
+    ver = ScriptedVerifier(_needs_regrasp)
+    res = plan_tamp(task, ExactPredictor(_needs_regrasp, invert=True), ver,
+                    TampConfig(seed=0, feasibility_weight=2.0, time_limit=120))
+    assert res.solved
+    assert not any(_needs_regrasp(op.label) for op in res.plan)
+    assert res.stats.infeasible_task_plans >= 1
+
+
+def test_negative_feasibility_weight_rejected():
+    with pytest.raises(ValueError, match="feasibility_weight"):
+        TampConfig(feasibility_weight=-1.0)

@@ -14,11 +14,13 @@ geometrically; it reports the first infeasible step and why. Exit 0 feasible, 1 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from afp_pddl.binding import default_scene_path
 from afp_pddl.errors import InputError, Location
 from afp_pddl.feasibility import PREDICTORS
+from afp_pddl.tamp import DEFAULT_FEASIBILITY_WEIGHT
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_TIME_LIMIT = 0, 1, 2, 3
 
@@ -56,6 +58,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         g.add_argument("--remember-failures", action="store_true",
                        help="treat an action that failed once as infeasible in the same "
                             "configuration everywhere (off: the paper's pruning only)")
+        g.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
+                       help="add W * -log p of each action to the search cost, so that plans "
+                            "through actions predicted infeasible come after detours "
+                            f"(default {DEFAULT_FEASIBILITY_WEIGHT:g}; 0: the paper's search, where p "
+                            "only breaks ties)")
         g.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")
         symbolic = plan.get_default("func")
@@ -88,6 +95,16 @@ def _budget_kw(args) -> dict:
     return {"budget": args.budget}
 
 
+def _feasibility_weight(args) -> float:
+    w = args.feasibility_weight
+    if w is None:
+        return DEFAULT_FEASIBILITY_WEIGHT
+    if not (w >= 0 and math.isfinite(w)):
+        raise InputError(f"must be a finite number >= 0, got {w:g}",
+                         Location("--feasibility-weight"))
+    return w
+
+
 def tamp_plan_command(args: argparse.Namespace) -> int:
     from afp_pddl.plan_io import write_plan
     from afp_pddl.search.engine import SearchStatus
@@ -98,7 +115,8 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     run = solve(tp, predictor=args.predictor, seed=args.seed, time_limit=args.time_limit,
                 node_limit=args.node_limit, model=args.model,
-                remember_failures=args.remember_failures, **_budget_kw(args))
+                remember_failures=args.remember_failures,
+                feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
     print(run.stats_table(), file=sys.stderr)
     if args.stats:
         write_json(args.stats, run.stats_dict())
