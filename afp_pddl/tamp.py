@@ -22,19 +22,24 @@ At a goal node the whole plan goes to the verifier. If it fails at step k, the n
 step k and all its descendants leave the queue (Algorithm 1, line 12), and the search goes on.
 Nothing is dropped because of a low p.
 
-`feasibility_weight` w (DEFAULT_FEASIBILITY_WEIGHT = 0.15; 0 is the paper's rule) also puts p
-into the cost: each action adds w * -log(max(p, P_FLOOR)) to the cost of every node below it, so
-the cost is the plan's length and goal distance plus w times -log of the plan's predicted
-probability of being feasible (the actions taken as independent). Why: with p only breaking
-ties, a plan through an action predicted infeasible is still tried before any feasible plan
-that needs a detour, because the detour costs more (on Unpack-5 with AFP-Net, 151 of 197
-rejected task plans failed at a step with p < 0.5). P_FLOOR bounds the penalty of one action
-(6.9 w), so nothing is dropped and the search stays complete. w was chosen with
-`bench/tamp.py --feasibility-weights 0,0.15,0.3,0.5` (AFP-Net, 2 seeds): on the 5-box problems
-0.15 cut the rejected task plans from 11 / 147 / 39.5 to 10 / 116.5 / 17 (Reorder / Unpack /
-Swap) and the expanded nodes from 85 / 1038 / 1380 to 78 / 818 / 546; 0.5 makes the search
-wide (every cheaper partial plan first: Unpack-5 unsolved in 200 s), and counting only the
-actions with p < 0.5 was worse still. With the `none` predictor (p = 1) w changes nothing.
+`feasibility_weight` w (0 by default: the paper's rule) also puts p into the cost: each action
+adds w * -log(max(p, P_FLOOR)) to the cost of every node below it, so the cost is the plan's
+length and goal distance plus w times -log of the plan's predicted probability of being
+feasible (the actions taken as independent). Why: with p only breaking ties, a plan through an
+action predicted infeasible is still tried before any feasible plan that needs a detour,
+because the detour costs more (on Unpack-5 with AFP-Net, 151 of 197 rejected task plans failed
+at a step with p < 0.5). P_FLOOR bounds the penalty of one action (6.9 w), so nothing is
+dropped and the search stays complete.
+
+CLASSIFIER_FEASIBILITY_WEIGHT = 0.15 is what the planner uses with AFP-Net
+(`afp_pddl.tamp_planner.solve`), chosen with `bench/tamp.py --feasibility-weights
+0,0.15,0.3,0.5` (2 seeds): on the 5-box problems 0.15 cut the rejected task plans from
+11 / 147 / 39.5 to 10 / 116.5 / 17 (Reorder / Unpack / Swap) and the expanded nodes from
+85 / 1038 / 1380 to 78 / 818 / 546; 0.5 made the search wide (every cheaper partial plan first:
+Unpack-5 unsolved in 200 s), and charging only the actions with p < 0.5 was worse still. It is
+not used with the oracle: its p in {0, 1} is a verdict, not a probability, and 0.15 made its
+search wide (Swap-2: 811 s instead of a few seconds). With the `none` predictor (p = 1) w
+changes nothing.
 
 Why not a pure tree search: the tree of all action sequences is infinite (pick and place the
 same box forever) and, even without cycles, exponential, so a problem whose plans are all
@@ -102,7 +107,7 @@ class TampConfig:
     time_limit: float | None = None
     node_limit: int | None = None
     remember_failures: bool = False
-    feasibility_weight: float = 0.15  # cost per unit of -log p of the plan (0: p breaks ties)
+    feasibility_weight: float = 0.0  # cost per unit of -log p of the plan (0: p breaks ties)
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -110,7 +115,8 @@ class TampConfig:
                              f"{self.feasibility_weight!r}")
 
 
-DEFAULT_FEASIBILITY_WEIGHT = TampConfig.feasibility_weight
+CLASSIFIER_FEASIBILITY_WEIGHT = 0.15
+"""The feasibility weight for a classifier's probabilities (AFP-Net); see the module doc."""
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
 

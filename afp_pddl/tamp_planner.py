@@ -27,7 +27,7 @@ from afp_pddl.pddl.ast import Domain, Problem
 from afp_pddl.pddl.checks import load
 from afp_pddl.plan_verifier import GeometricVerifier, VerifiedPlan
 from afp_pddl.tamp import (
-    DEFAULT_FEASIBILITY_WEIGHT,
+    CLASSIFIER_FEASIBILITY_WEIGHT,
     TampConfig,
     TampResult,
     Verdict,
@@ -119,7 +119,11 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           model: str | None = None, budget: float = DEFAULT_BUDGET,
           planner: str = "rrtconnect", w_depth: float = 1.0, w_goal: float = 3.0,
           remember_failures: bool = False,
-          feasibility_weight: float = DEFAULT_FEASIBILITY_WEIGHT) -> TampRun:
+          feasibility_weight: float | None = None) -> TampRun:
+    """Plan `tp` with the named predictor. feasibility_weight None: the weight that suits the
+    predictor (`default_feasibility_weight`)."""
+    if feasibility_weight is None:
+        feasibility_weight = default_feasibility_weight(predictor)
     pred = make_predictor(predictor, tp.bridge, seed=seed, model=model)
     verifier = GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
@@ -134,11 +138,17 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         close = getattr(pred, "close", None)
         if close is not None:
             close()
-    extra = {}
+    extra: dict = {"feasibility_weight": feasibility_weight}
     pstats = getattr(pred, "stats", None)
     if pstats is not None and getattr(pstats, "geometric_checks", 0):
         extra["oracle_checks"] = pstats.geometric_checks
     return TampRun(tp, predictor, seed, result, verifier.last if result.solved else None, extra)
+
+
+def default_feasibility_weight(predictor: str) -> float:
+    """`afp_pddl.tamp.CLASSIFIER_FEASIBILITY_WEIGHT` for AFP-Net's probabilities; 0 (the paper's
+    search) for the oracle's 0/1 verdicts and for `none`."""
+    return CLASSIFIER_FEASIBILITY_WEIGHT if predictor == "afpnet" else 0.0
 
 
 @dataclass

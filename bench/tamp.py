@@ -9,8 +9,9 @@ Prints one row per (problem, predictor): means over the seeds of infeasible task
 motion-planning calls (actions checked by the motion planner), infeasible motion plans,
 expanded nodes, plan length, and seconds spent in total, search, prediction and motion
 planning; solved runs out of all. `--feasibility-weights` compares search priorities
-(`afp_pddl.tamp.TampConfig.feasibility_weight`; 0 is the paper's). Beside the 5-box rows, the paper's (Table I and, for the
-total time, the AGFP-Net paper's AFP-Net planner).
+(`afp_pddl.tamp.TampConfig.feasibility_weight`; 0 is the paper's, `default` the planner's).
+Beside the 5-box rows, the paper's (Table I and, for the total time, the AGFP-Net paper's
+AFP-Net planner).
 """
 
 from __future__ import annotations
@@ -70,11 +71,12 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=300.0)
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--model", default=None, help="AFP-Net checkpoint (default: packaged)")
-    ap.add_argument("--feasibility-weights", default="0",
-                    help="comma-separated search weights of -log p (0: the paper's priority)")
+    ap.add_argument("--feasibility-weights", default="default",
+                    help="comma-separated search weights of -log p (0: the paper's priority; "
+                         "default: the predictor's own, afp_pddl.tamp_planner)")
     ap.add_argument("--json", default=None, help="write every run's statistics here")
     args = ap.parse_args()
-    weights = [float(w) for w in args.feasibility_weights.split(",")]
+    weights = [None if w == "default" else float(w) for w in args.feasibility_weights.split(",")]
     jobs = [(pr, pd, s, args.time_limit, args.model, w)
             for pr in args.problems.split(",") for pd in args.predictors.split(",")
             for w in weights for s in range(args.seeds)]
@@ -101,7 +103,7 @@ def main() -> int:
             mean = {c: np.mean([r[c] for r in rs if r[c] is not None]) if rs else float("nan")
                     for c in COLS}
             paper = PAPER.get((pr, pd))
-            rows.append((pr, pd, f"{w:g}", f"{len(ok)}/{len(rs)}",
+            rows.append((pr, pd, "default" if w is None else f"{w:g}", f"{len(ok)}/{len(rs)}",
                          *(f"{mean[c]:.1f}" for c in COLS[:5]),
                          *(f"{mean[c]:.2f}" for c in COLS[5:]),
                          *((f"| {paper[0]}", *map(str, paper[1:])) if paper

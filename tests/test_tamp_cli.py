@@ -29,8 +29,28 @@ def test_plan_writes_plan_stats_and_trajectory(tmp_path, capsys):
     assert out.read_text() == cap.out
     s = json.loads(stats.read_text())
     assert s["status"] == "solved" and s["plan_length"] == 4
+    assert s["feasibility_weight"] == 0.0  # the predictor `none`: the paper's search
     t = json.loads(traj.read_text())
     assert t["ok"] and len(t["steps"]) == 4 and len(t["joint_names"]) == 7
+
+
+@pytest.mark.parametrize("given, used", [(None, 0.15), ("0", 0.0), ("0.3", 0.3)])
+def test_feasibility_weight_default_for_afpnet_and_explicit(tmp_path, capsys, given, used):
+    stats = tmp_path / "s.json"
+    extra = [] if given is None else ["--feasibility-weight", given]
+    rc = main(["plan", DOMAIN, str(DOMAINS / "reorder-2.pddl"), "--predictor", "afpnet",
+               "--stats", str(stats), *extra])
+    capsys.readouterr()
+    assert rc == 0
+    s = json.loads(stats.read_text())
+    assert s["status"] == "solved" and s["feasibility_weight"] == used
+
+
+@pytest.mark.parametrize("bad", ["-1", "nan", "inf"])
+def test_bad_feasibility_weight_is_a_clear_input_error(capsys, bad):
+    rc = main(["plan", DOMAIN, str(DOMAINS / "reorder-2.pddl"), "--feasibility-weight", bad])
+    assert rc == 2
+    assert "--feasibility-weight" in capsys.readouterr().err
 
 
 def test_stdout_is_only_the_plan():

@@ -20,7 +20,7 @@ import sys
 from afp_pddl.binding import default_scene_path
 from afp_pddl.errors import InputError, Location
 from afp_pddl.feasibility import PREDICTORS
-from afp_pddl.tamp import DEFAULT_FEASIBILITY_WEIGHT
+from afp_pddl.tamp import CLASSIFIER_FEASIBILITY_WEIGHT
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_TIME_LIMIT = 0, 1, 2, 3
 
@@ -61,8 +61,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         g.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
                        help="add W * -log p of each action to the search cost, so that plans "
                             "through actions predicted infeasible come after detours "
-                            f"(default {DEFAULT_FEASIBILITY_WEIGHT:g}; 0: the paper's search, where p "
-                            "only breaks ties)")
+                            f"(default {CLASSIFIER_FEASIBILITY_WEIGHT:g} with afpnet, 0 with the "
+                            "oracle; 0 is the paper's search, where p only breaks ties)")
         g.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")
         symbolic = plan.get_default("func")
@@ -95,10 +95,10 @@ def _budget_kw(args) -> dict:
     return {"budget": args.budget}
 
 
-def _feasibility_weight(args) -> float:
+def _feasibility_weight(args) -> float | None:
     w = args.feasibility_weight
     if w is None:
-        return DEFAULT_FEASIBILITY_WEIGHT
+        return None  # the predictor's own default
     if not (w >= 0 and math.isfinite(w)):
         raise InputError(f"must be a finite number >= 0, got {w:g}",
                          Location("--feasibility-weight"))
