@@ -49,6 +49,15 @@ COLS = ("infeasible_task_plans", "motion_planning_calls", "infeasible_motion_pla
         "time_motion")
 
 
+def _one_torch_thread() -> None:
+    """One torch thread per worker process: with 2 workers of 2 threads each on 2 cores,
+    AFP-Net's prediction time in the planner was measured 25x longer (Swap-5: 86 s against
+    3.4 s alone), which made the time columns meaningless."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
 def run_one(job: tuple) -> dict:
     problem, predictor, seed, time_limit, model, weight = job
     from afp_pddl.tamp_planner import load_problem, solve
@@ -82,7 +91,7 @@ def main() -> int:
             for w in weights for s in range(args.seeds)]
     t0 = time.perf_counter()
     if args.workers > 1:
-        with ProcessPoolExecutor(args.workers) as ex:
+        with ProcessPoolExecutor(args.workers, initializer=_one_torch_thread) as ex:
             runs = list(ex.map(run_one, jobs))
     else:
         runs = [run_one(j) for j in jobs]
