@@ -204,15 +204,14 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
     waiting: dict[int, list[tuple[tuple, TampNode, Operator, float]]] = {}
 
     def risk_of(parent: TampNode | None, p: float) -> float:
-        base = 0.0 if parent is None else parent.risk
         if not cfg.feasibility_weight:
             return 0.0
+        base = 0.0 if parent is None else parent.risk
         return base - math.log(min(1.0, max(p, P_FLOOR)))
 
     def key(depth: int, state: int, p: float, risk: float = 0.0) -> tuple:
-        cost = cfg.w_depth * depth + cfg.w_goal * task.unsatisfied_goals(state)
-        if cfg.feasibility_weight:
-            cost += cfg.feasibility_weight * risk
+        cost = (cfg.w_depth * depth + cfg.w_goal * task.unsatisfied_goals(state)
+                + cfg.feasibility_weight * risk)
         return (cost, -p, -depth, rng.random())
 
     def add(parent: TampNode | None, op: Operator | None, state: int, p: float,
