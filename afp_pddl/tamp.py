@@ -209,15 +209,14 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
         base = 0.0 if parent is None else parent.risk
         return base - math.log(min(1.0, max(p, P_FLOOR)))
 
-    def key(depth: int, state: int, p: float, risk: float = 0.0) -> tuple:
+    def key(depth: int, state: int, p: float, risk: float) -> tuple:
         cost = (cfg.w_depth * depth + cfg.w_goal * task.unsatisfied_goals(state)
                 + cfg.feasibility_weight * risk)
         return (cost, -p, -depth, rng.random())
 
     def add(parent: TampNode | None, op: Operator | None, state: int, p: float,
-            k: tuple) -> None:
-        node = TampNode(state, parent, op, 0 if parent is None else parent.depth + 1, p,
-                        risk_of(parent, p))
+            k: tuple, risk: float) -> None:
+        node = TampNode(state, parent, op, 0 if parent is None else parent.depth + 1, p, risk)
         if parent is not None:
             parent.children.append(node)
         live[state] = node
@@ -244,7 +243,7 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
             queue.sort(key=lambda w: w[0])
             k, parent, op, p = queue.pop(0)
             waiting[state] = queue
-            add(parent, op, state, p, k)
+            add(parent, op, state, p, k, risk_of(parent, p))
 
     def expand(node: TampNode) -> None:
         node.expanded = True
@@ -260,14 +259,15 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
             if cfg.remember_failures and key_of(node.state, op) in failed_edges:
                 continue
             succ = task.apply(node.state, op)
-            k = key(node.depth + 1, succ, float(p), risk_of(node, float(p)))
+            risk = risk_of(node, float(p))
+            k = key(node.depth + 1, succ, float(p), risk)
             holder = live.get(succ)
             if holder is not None:
                 waiting.setdefault(succ, []).append((k, node, op, float(p)))
                 continue
-            add(node, op, succ, float(p), k)
+            add(node, op, succ, float(p), k, risk)
 
-    add(None, None, task.init, 1.0, key(0, task.init, 1.0))
+    add(None, None, task.init, 1.0, key(0, task.init, 1.0, 0.0), 0.0)
     status = SearchStatus.UNSOLVABLE
     found: TampNode | None = None
     verdict_ok: Verdict | None = None
