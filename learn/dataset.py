@@ -257,11 +257,8 @@ def read_manifest(directory: Path) -> dict:
         raise InputError(f"manifest is not valid JSON ({exc})", Location(str(path))) from None
 
 
-def load(directory, allow_partial: bool = False) -> LabelledSet:
-    """All shards of a dataset directory, concatenated (item indices and reason codes remapped
-    to the whole set). An unfinished dataset (a generation that was interrupted) raises
-    InputError unless `allow_partial`."""
-    directory = Path(directory)
+def _checked_shards(directory: Path, allow_partial: bool) -> tuple[dict, list[Path]]:
+    """The manifest and shard paths of one dataset directory, after the completeness checks."""
     manifest = read_manifest(directory)
     paths = shard_paths(directory)
     if not allow_partial and not manifest.get("complete", False):
@@ -273,11 +270,62 @@ def load(directory, allow_partial: bool = False) -> LabelledSet:
                          Location(str(directory)))
     if not paths:
         raise InputError("dataset has no shards", Location(str(directory)))
+    return manifest, paths
+
+
+def load(directory, allow_partial: bool = False) -> LabelledSet:
+    """All shards of a dataset directory, concatenated (item indices and reason codes remapped
+    to the whole set). An unfinished dataset (a generation that was interrupted) raises
+    InputError unless `allow_partial`."""
+    return load_many([directory], allow_partial)
+
+
+def load_many(directories, allow_partial: bool = False) -> LabelledSet:
+    """Several dataset directories as one set, in the order given (e.g. 2-box and 5-box
+    scenes trained together). Their images must have one shape; a directory given twice, or
+    scene seeds that two of them share, raise InputError (the same scenes would be counted
+    twice). With one directory the manifest is that directory's; with several it is
+    `{"directories": [...], "parts": [manifest, ...]}` and keeps `config` only where all parts
+    agree on it."""
+    dirs = [Path(d) for d in directories]
+    if not dirs:
+        raise InputError("no dataset directory given")
+    seen: dict[Path, Path] = {}
+    for d in dirs:
+        key = d.resolve()
+        if key in seen:
+            raise InputError(f"the same dataset is given twice (also as {seen[key]})",
+                             Location(str(d)))
+        seen[key] = d
+    checked = [_checked_shards(d, allow_partial) for d in dirs]
+    owner = [d for d, (_, ps) in zip(dirs, checked) for _ in ps]
+    paths = [p for _, ps in checked for p in ps]
     shards = [read_shard(p, with_images=False) for p in paths]
     sizes = {s["images_shape"][1:] for s in shards if s["images_shape"][0]}
     if len(sizes) > 1:
-        raise InputError(f"shards disagree on the image shape: {sorted(sizes)}",
-                         Location(str(directory)))
+        by_dir = {}
+        for d, s in zip(owner, shards):
+            if s["images_shape"][0]:
+                by_dir.setdefault(tuple(s["images_shape"][1:]), d)
+        where = dirs[0] if len(dirs) == 1 else list(by_dir.values())[-1]
+        what = "shards" if len(dirs) == 1 else "datasets"
+        raise InputError(f"{what} disagree on the image shape: {sorted(sizes)}",
+                         Location(str(where)))
+    if len(dirs) > 1:
+        from learn.generate import recorded_local_extent
+
+        zooms = [recorded_local_extent(m, d) for d, (m, _) in zip(dirs, checked)]
+        for d, z in zip(dirs, zooms):
+            if z != zooms[0]:
+                raise InputError(f"encoded with local zoom {z:g} m, {dirs[0]} with "
+                                 f"{zooms[0]:g} m", Location(str(d)))
+        first: dict[int, Path] = {}
+        for d, s in zip(owner, shards):
+            for seed in np.unique(s["item_scene"]).tolist():
+                other = first.setdefault(seed, d)
+                if other != d:
+                    raise InputError(f"scene seed {seed} is also in {other}: the same scene "
+                                     "would be counted twice", Location(str(d)))
     reasons = sorted({str(r) for s in shards for r in s["reasons"]})
     code = {r: i for i, r in enumerate(reasons)}
     items, labels_reason, offset = [], [], 0
@@ -287,7 +335,7 @@ def load(directory, allow_partial: bool = False) -> LabelledSet:
         labels_reason.append(remap[s["reason"]])  # -1 indexes the appended -1
         offset += s["images_shape"][0]
     if offset >= 2 ** 31:
-        raise InputError("dataset too large for int32 item indices", Location(str(directory)))
+        raise InputError("dataset too large for int32 item indices", Location(str(dirs[0])))
     # images: one preallocated array, filled shard by shard (no second copy at the end)
     shape = next(iter(sizes)) if sizes else tuple(shards[0]["images_shape"][1:])
     images = np.empty((offset, *shape), np.uint8)
@@ -306,6 +354,18 @@ def load(directory, allow_partial: bool = False) -> LabelledSet:
     def cat(name):
         return np.concatenate([s[name] for s in shards])
 
+    manifests = [m for m, _ in checked]
+    if len(dirs) == 1:
+        manifest = manifests[0]
+    else:
+        manifest = {"directories": [str(d) for d in dirs], "parts": manifests}
+        configs = [m.get("config") for m in manifests]
+        if all(c == configs[0] for c in configs):
+            manifest["config"] = configs[0]
+        else:
+            shared = {k: v for k, v in (configs[0] or {}).items()
+                      if all(isinstance(c, dict) and c.get(k) == v for c in configs)}
+            manifest["config"] = shared
     return LabelledSet(
         images=images, item=np.concatenate(items).astype(np.int32),
         action=cat("action"), label=cat("label"), reason=np.concatenate(labels_reason),

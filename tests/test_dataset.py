@@ -391,3 +391,42 @@ def test_more_scenes_grow_a_dataset_as_if_generated_at_once(tmp_path):
     assert _bytes(tmp_path / "d") == _bytes(tmp_path / "direct")
     with pytest.raises(InputError, match="another dataset"):
         _gen(tmp_path / "d", replace(CFG, scenes=4))        # shrinking is not growing
+
+
+def test_several_directories_load_as_one_set(tmp_path):
+    """2-box and 5-box scenes trained together: items, labels and reasons of both, in order,
+    with item indices remapped; the manifest keeps both parts and only the shared config."""
+    two = _gen(tmp_path / "two")
+    five_cfg = GenerateConfig(scenes=2, seed=4, n_boxes=5, image_size=16, scenes_per_shard=3)
+    five = _gen(tmp_path / "five", five_cfg)
+    a, b = ds.load(tmp_path / "two"), ds.load(tmp_path / "five")
+    both = ds.load_many([tmp_path / "two", tmp_path / "five"])
+    assert len(both) == len(a) + len(b) and len(both.images) == len(a.images) + len(b.images)
+    assert np.array_equal(both.images, np.concatenate([a.images, b.images]))
+    assert np.array_equal(both.item, np.concatenate([a.item, b.item + len(a.images)]))
+    assert np.array_equal(both.label, np.concatenate([a.label, b.label]))
+    assert np.array_equal(both.item_scene, np.concatenate([a.item_scene, b.item_scene]))
+    names = [both.reasons[i] if i >= 0 else "" for i in both.reason]
+    assert names == ([a.reasons[i] if i >= 0 else "" for i in a.reason]
+                     + [b.reasons[i] if i >= 0 else "" for i in b.reason])
+    assert both.manifest["parts"] == [two, five]
+    assert both.manifest["config"]["image_size"] == 16 and "n_boxes" not in both.manifest["config"]
+    assert ds.load_many([tmp_path / "two"]).manifest == two
+
+
+def test_several_directories_refuse_what_would_be_wrong(tmp_path):
+    _gen(tmp_path / "a")
+    with pytest.raises(InputError, match="given twice"):
+        ds.load_many([tmp_path / "a", tmp_path / "." / "a"])
+    _gen(tmp_path / "same-seeds", GenerateConfig(scenes=2, seed=3, n_boxes=2, image_size=16,
+                                                 scenes_per_shard=3))
+    with pytest.raises(InputError, match="scene seed 3000000 is also in") as e:
+        ds.load_many([tmp_path / "a", tmp_path / "same-seeds"])
+    assert "same-seeds" in str(e.value)
+    _gen(tmp_path / "big", GenerateConfig(scenes=2, seed=5, n_boxes=2, image_size=32,
+                                          scenes_per_shard=3))
+    with pytest.raises(InputError, match="disagree on the image shape") as e:
+        ds.load_many([tmp_path / "a", tmp_path / "big"])
+    assert "big" in str(e.value)
+    with pytest.raises(InputError, match="no dataset"):
+        ds.load_many([])

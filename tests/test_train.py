@@ -536,3 +536,30 @@ def test_training_zeroes_subnormal_weights_and_adam_moments(tmp_path, monkeypatc
     for n, n_params, left in seen:
         assert n >= 2 * n_params  # one planted value per weight tensor and per first moment
         assert left == 0
+
+
+def test_cli_trains_on_several_datasets_together(rule_datasets, tmp_path, capsys):
+    from learn import dataset
+    from learn.generate import GenerateConfig, generate
+
+    from afp_pddl.cli.main import main
+    generate(GenerateConfig(scenes=3, seed=7, n_boxes=5, image_size=32, scenes_per_shard=6),
+             tmp_path / "five", task_fn=rule_chunk)
+    n = len(dataset.load(rule_datasets / "train")) + len(dataset.load(tmp_path / "five"))
+    small = ["--widths", "8,16", "--blocks", "1,1", "--stem-width", "8", "--latent-dim", "32",
+             "--hidden", "32", "--threads", "1", "--no-progress", "--batch-size", "32"]
+    model = tmp_path / "m.pt"
+    rc = main(["train", "--data", str(rule_datasets / "train"), str(tmp_path / "five"),
+               "--val", str(rule_datasets / "val"), "--out", str(model), "--epochs", "1", *small])
+    _, err = capsys.readouterr()
+    assert rc == 0, err
+    assert f"training on {n} actions" in err
+    _, meta = checkpoint.load(model)
+    assert meta["train_data"] == f"{rule_datasets / 'train'},{tmp_path / 'five'}"
+    parts = meta["train_manifest"]["parts"]
+    assert [p["config"]["n_boxes"] for p in parts] == [2, 5]
+    assert [p["counts"]["scenes"] for p in parts] == [12, 3]
+    # the same directory twice is refused with a located message, exit 2
+    rc = main(["train", "--data", str(tmp_path / "five"), str(tmp_path / "five"),
+               "--out", str(model), *small])
+    assert rc == 2 and "given twice" in capsys.readouterr().err

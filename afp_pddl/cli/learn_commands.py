@@ -48,7 +48,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "train", help="train AFP-Net on a labelled dataset",
         description="Train AFP-Net (weighted BCE, Adam) on a dataset directory; keep the model "
                     "with the best validation ROC-AUC; stop early when it stops improving.")
-    tr.add_argument("--data", type=Path, required=True, metavar="DIR", help="training dataset")
+    tr.add_argument("--data", type=Path, required=True, nargs="+", metavar="DIR",
+                    help="training dataset; several are trained on together (e.g. 2-box and "
+                         "5-box scenes), with one image shape and no shared scene seeds")
     tr.add_argument("--val", type=Path, metavar="DIR",
                     help="validation dataset (default: a split of --data by scene seed)")
     tr.add_argument("--val-fraction", type=float, default=0.1, metavar="F",
@@ -193,10 +195,11 @@ def _run_train(args: argparse.Namespace) -> int:
         raise InputError("--init-from starts a new run and --resume continues one: give one "
                          "of them", key="--init-from")
     t0 = time.perf_counter()
-    data = dataset.load(args.data)
+    data = dataset.load_many(args.data)
+    data_name = ",".join(map(str, args.data))
     if args.val is not None:
         val_data = dataset.load(args.val)
-        train_set = ActionSet.of(data, str(args.data))
+        train_set = ActionSet.of(data, data_name)
         val_set = ActionSet.of(val_data, str(args.val))
         overlap = np.intersect1d(np.unique(data.item_scene), np.unique(val_data.item_scene))
         if overlap.size:
@@ -207,11 +210,11 @@ def _run_train(args: argparse.Namespace) -> int:
         if not 0.0 < args.val_fraction < 1.0:
             raise InputError(f"must lie strictly between 0 and 1, got {args.val_fraction}",
                              key="--val-fraction")
-        train_set, val_set = split_by_scene(data, args.val_fraction, args.seed, str(args.data))
-        val_info = {"val_data": f"{args.val_fraction:g} of {args.data} by scene seed"}
+        train_set, val_set = split_by_scene(data, args.val_fraction, args.seed, data_name)
+        val_info = {"val_data": f"{args.val_fraction:g} of {data_name} by scene seed"}
     load_s = time.perf_counter() - t0
     _, c, h, _ = train_set.images.shape
-    local = recorded_local_extent(data.manifest, args.data)
+    local = recorded_local_extent(data.manifest, data_name)
     if args.val is not None and recorded_local_extent(val_data.manifest, args.val) != local:
         raise InputError(f"the validation data's local zoom differs from the training data's "
                          f"({local:g} m)", key="--val")
@@ -220,7 +223,7 @@ def _run_train(args: argparse.Namespace) -> int:
         initial, init_blocks = _initial_network(args.init_from, args.blocks)
         if initial.config.local_extent != local:
             raise InputError(f"the model's local zoom is {initial.config.local_extent:g} m, "
-                             f"{args.data}'s {local:g} m", Location(str(args.init_from)),
+                             f"{data_name}'s {local:g} m", Location(str(args.init_from)),
                              key="--init-from")
     config = None  # with --init-from or --resume the network's shape is the checkpoint's
     if initial is None and args.resume is None:
@@ -240,7 +243,10 @@ def _run_train(args: argparse.Namespace) -> int:
         threads=args.threads, device=args.device, max_minutes=args.max_minutes,
         progress=not args.no_progress, augment_mirror=args.augment_mirror,
         lr_drop=args.lr_drop, restart_lr=args.restart_lr)
-    meta = {"train_data": str(args.data), "train_manifest": _small(data.manifest), **val_info,
+    parts = data.manifest.get("parts")
+    train_manifest = ({"parts": [_small(m) for m in parts]} if parts is not None
+                      else _small(data.manifest))
+    meta = {"train_data": data_name, "train_manifest": train_manifest, **val_info,
             "load_seconds": load_s, "flush_denormal": True}
     if initial is not None:
         meta["init_from"] = {"path": str(args.init_from),
