@@ -29,7 +29,7 @@ from geometry.errors import InputError, Location
 from learn import dataset as ds
 from learn.backends import Backend, LocalBackend
 from learn.labels import LABELS_VERSION, PLACE_GRASPS, ShardPart, label_chunk
-from learn.scene_sampler import SAMPLER_VERSION
+from learn.scene_sampler import DEFAULT_LAYOUT, LAYOUTS, SAMPLER_VERSION
 
 log = logging.getLogger(__name__)
 
@@ -49,6 +49,7 @@ class GenerateConfig:
     scenes_per_shard: int = 50
     place_grasps: str = "all"  # or "one" (see learn.labels.label_scene)
     local_extent: float = 0.0  # half-extent of the zoomed channels (geometry.encoding.encode)
+    layout: str = DEFAULT_LAYOUT  # scene distribution (learn.scene_sampler.LAYOUTS)
 
     def validate(self) -> None:
         if not 1 <= self.scenes < SEED_STRIDE:
@@ -70,6 +71,9 @@ class GenerateConfig:
         if not 0.0 <= self.local_extent <= 1.0:
             raise InputError(f"expected a local zoom half-extent in 0..1 m, got "
                              f"{self.local_extent}", key="local-extent")
+        if self.layout not in LAYOUTS:
+            raise InputError(f"expected one of {', '.join(LAYOUTS)}, got {self.layout!r}",
+                             key="layout")
 
     @property
     def n_shards(self) -> int:
@@ -88,9 +92,15 @@ def shard_seeds(cfg: GenerateConfig, shard: int) -> list[int]:
 
 
 def _zoom(cfg: GenerateConfig) -> dict:
-    """The local zoom's record: absent for the paper's 10 channels, so that datasets made
-    before the zoom existed keep matching their configuration."""
-    return {"local_extent": cfg.local_extent} if cfg.local_extent > 0 else {}
+    """The local zoom's and the layout's record: absent for the paper's 10 channels and
+    scenes, so that datasets made before either existed keep matching their configuration."""
+    return ({"local_extent": cfg.local_extent} if cfg.local_extent > 0 else {}) | (
+        {"layout": cfg.layout} if cfg.layout != DEFAULT_LAYOUT else {})
+
+
+def recorded_layout(manifest: dict) -> str:
+    """The scene layout a dataset was generated with ("paper" when not recorded)."""
+    return str((manifest.get("config") or {}).get("layout", DEFAULT_LAYOUT))
 
 
 def recorded_local_extent(manifest: dict, where: str = "<manifest>") -> float:
@@ -112,7 +122,7 @@ def shard_meta(cfg: GenerateConfig, shard: int) -> dict:
 
 def config_record(cfg: GenerateConfig) -> dict:
     """The manifest's `config`: what a rerun must match (`dataset reencode` writes it too)."""
-    record = {k: v for k, v in asdict(cfg).items() if k != "local_extent"}
+    record = {k: v for k, v in asdict(cfg).items() if k not in ("local_extent", "layout")}
     return {**record, **_zoom(cfg), "generator_version": GENERATOR_VERSION,
             "sampler_version": SAMPLER_VERSION, "labels_version": LABELS_VERSION,
             "format": ds.FORMAT_VERSION}
@@ -149,7 +159,7 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
 
     progress(n) is called with the number of scenes finished (first with those already on disk);
     on_shard(index, path) after each shard is written. `task_fn(seeds, n_boxes, image_size,
-    place_grasps, local_extent)`
+    place_grasps, local_extent, layout)`
     labels a chunk of scenes (the default is the real labeller; tests may pass another).
     KeyboardInterrupt propagates after the finished shards and the manifest are safely written.
     """
@@ -203,7 +213,7 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
         seeds = shard_seeds(cfg, k)
         for j in range(0, len(seeds), chunk_size):
             tasks.append((seeds[j:j + chunk_size], cfg.n_boxes, cfg.image_size,
-                          cfg.place_grasps, cfg.local_extent))
+                          cfg.place_grasps, cfg.local_extent, cfg.layout))
             task_shard.append(k)
     pending = {k: len(shard_seeds(cfg, k)) for k in todo}
     parts: dict[int, dict[int, ShardPart]] = {k: {} for k in todo}

@@ -35,8 +35,12 @@ import numpy as np
 from geometry.grasp_types import GRASP_ORDER, ActionKind, GraspType, action_index
 from geometry.scene import Box, Pose, Scene
 from learn.scene_sampler import (
+    DEFAULT_CONFIG,
+    DEFAULT_LAYOUT,
     PLACEMENT_ORDER,
     PlacementType,
+    SamplerConfig,
+    layout_config,
     sample_placement,
     sample_scene,
     without_box,
@@ -124,10 +128,11 @@ def to_uint8(channels: np.ndarray) -> np.ndarray:
     return np.rint(np.clip(channels, 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
-def place_targets(scene: Scene, box_index: int, seed: int
-                  ) -> list[tuple[PlacementType, Pose]]:
+def place_targets(scene: Scene, box_index: int, seed: int,
+                  cfg: SamplerConfig = DEFAULT_CONFIG) -> list[tuple[PlacementType, Pose]]:
     """TARGETS_PER_PLACEMENT targets of each placement type for box `box_index` of `scene`, in the
-    scene without it (collision-free with everything else)."""
+    scene without it (collision-free with everything else), drawn as the sampler `cfg` that
+    made the scene places boxes."""
     rng = np.random.default_rng([seed, TARGET_STREAM, box_index])
     box = scene.boxes[box_index]
     box_name = box.name
@@ -135,11 +140,11 @@ def place_targets(scene: Scene, box_index: int, seed: int
     out = []
     for kind in PLACEMENT_ORDER:
         for _ in range(TARGETS_PER_PLACEMENT):
-            pose = sample_placement(rng, rest, box, kind)
+            pose = sample_placement(rng, rest, box, kind, cfg)
             used = kind
             if pose is None:
                 used = PlacementType.RANDOM
-                pose = sample_placement(rng, rest, box, used)
+                pose = sample_placement(rng, rest, box, used, cfg)
             if pose is None:
                 log.warning("scene %d: no place target for %s", seed, box_name)
                 continue
@@ -163,7 +168,8 @@ class SceneItem:
     shown: Scene
 
 
-def scene_items(scene: Scene, seed: int) -> list[SceneItem]:
+def scene_items(scene: Scene, seed: int, cfg: SamplerConfig = DEFAULT_CONFIG
+                ) -> list[SceneItem]:
     """The images of scene `seed` in shard order: per box, its pick item, then one place item
     per target of `place_targets`. Labelling and re-encoding (`encode_scene`) both walk this
     list, so a re-encoded dataset has the same items in the same order."""
@@ -171,32 +177,34 @@ def scene_items(scene: Scene, seed: int) -> list[SceneItem]:
     for bi, box in enumerate(scene.boxes):
         out.append(SceneItem(bi, ITEM_PICK, -1, -1, scene.placements[box.name], scene))
         rest = without_box(scene, box.name)
-        for ti, (ptype, target) in enumerate(place_targets(scene, bi, seed)):
+        for ti, (ptype, target) in enumerate(place_targets(scene, bi, seed, cfg)):
             out.append(SceneItem(bi, ITEM_PLACE, PLACEMENT_ORDER.index(ptype), ti, target, rest))
     return out
 
 
 def encode_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
-                 local: float = 0.0) -> np.ndarray:
+                 local: float = 0.0, layout: str = DEFAULT_LAYOUT) -> np.ndarray:
     """uint8 (m, C, H, W): the images of scene `seed` exactly as `label_scene` stores them, with
     no action checked (to change the encoding of a labelled dataset without relabelling)."""
     from geometry.encoding import encode
 
-    scene = sample_scene(seed, n_boxes)
+    cfg = layout_config(layout)
+    scene = sample_scene(seed, n_boxes, cfg)
     return np.stack([to_uint8(encode(it.shown, scene.boxes[it.box_index].name, it.pose,
                                      image_size, local))
-                     for it in scene_items(scene, seed)])
+                     for it in scene_items(scene, seed, cfg)])
 
 
 def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
                 checker: ActionChecker | None = None, place_grasps: str = "all",
-                local: float = 0.0) -> ShardPart:
+                local: float = 0.0, layout: str = DEFAULT_LAYOUT) -> ShardPart:
     """Sample scene `seed`, label all of its actions, encode their images (see module doc).
 
     place_grasps: "all" labels every graspable grasp type per place target (the default);
     "one" labels a single one, drawn per target from the seed (the paper's protocol: at most
     12 labels per box, about half the checking time). local: the half-extent of the zoomed
-    channels of `geometry.encoding.encode` (0: the paper's 10 channels).
+    channels of `geometry.encoding.encode` (0: the paper's 10 channels). layout: the scene
+    distribution (`learn.scene_sampler.LAYOUTS`; "paper" is the paper's).
     """
     if place_grasps not in PLACE_GRASPS:
         raise ValueError(f"place_grasps must be one of {PLACE_GRASPS}, got {place_grasps!r}")
@@ -207,7 +215,8 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
         checker = GeometryChecker()
     t0, c0 = time.perf_counter(), time.process_time()
     try:
-        scene = sample_scene(seed, n_boxes)
+        cfg = layout_config(layout)
+        scene = sample_scene(seed, n_boxes, cfg)
         checker.begin_scene(scene)
         images, ibox, ikind, iplace, ipose = [], [], [], [], []
         item, action, label, reason, secs = [], [], [], [], []
@@ -219,7 +228,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             reason.append("" if outcome.feasible else (outcome.reason or "unknown"))
             secs.append(dt)
 
-        for it in scene_items(scene, seed):
+        for it in scene_items(scene, seed, cfg):
             bi, box, pose = it.box_index, scene.boxes[it.box_index], it.pose
             images.append(to_uint8(encode(it.shown, box.name, pose, image_size, local)))
             ibox.append(bi), ikind.append(it.kind), iplace.append(it.placement)
@@ -261,12 +270,13 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
 
 
 def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64,
-                place_grasps: str = "all", local: float = 0.0) -> list[ShardPart]:
+                place_grasps: str = "all", local: float = 0.0,
+                layout: str = DEFAULT_LAYOUT) -> list[ShardPart]:
     """Label several scenes with one checker: the task function that the local and Ray
     backends run."""
     checker = GeometryChecker()
     try:
-        return [label_scene(s, n_boxes, image_size, checker, place_grasps, local)
+        return [label_scene(s, n_boxes, image_size, checker, place_grasps, local, layout)
                 for s in seeds]
     finally:
         checker.close()

@@ -20,16 +20,23 @@ import numpy as np
 from geometry.errors import InputError, Location
 from learn import dataset as ds
 from learn.backends import Backend, LocalBackend
-from learn.generate import GenerateConfig, config_record, recorded_local_extent, shard_meta
+from learn.generate import (
+    GenerateConfig,
+    config_record,
+    recorded_layout,
+    recorded_local_extent,
+    shard_meta,
+)
 from learn.labels import encode_scene
+from learn.scene_sampler import DEFAULT_LAYOUT
 
 log = logging.getLogger(__name__)
 
 
-def encode_chunk(seeds: list[int], n_boxes: int, image_size: int, local: float
-                 ) -> list[tuple[int, np.ndarray]]:
+def encode_chunk(seeds: list[int], n_boxes: int, image_size: int, local: float,
+                 layout: str = DEFAULT_LAYOUT) -> list[tuple[int, np.ndarray]]:
     """(seed, images) per scene: the backend task of a re-encoding."""
-    return [(s, encode_scene(s, n_boxes, image_size, local)) for s in seeds]
+    return [(s, encode_scene(s, n_boxes, image_size, local, layout)) for s in seeds]
 
 
 def source_config(manifest: dict, where: Path) -> GenerateConfig:
@@ -42,7 +49,8 @@ def source_config(manifest: dict, where: Path) -> GenerateConfig:
                               n_boxes=int(rec["n_boxes"]), image_size=int(rec["image_size"]),
                               scenes_per_shard=int(rec["scenes_per_shard"]),
                               place_grasps=str(rec["place_grasps"]),
-                              local_extent=recorded_local_extent(manifest, str(where)))
+                              local_extent=recorded_local_extent(manifest, str(where)),
+                              layout=recorded_layout(manifest))
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"manifest config lacks or garbles {exc}", Location(str(where)),
                          key="config") from None
@@ -64,7 +72,8 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
     new = GenerateConfig(old.scenes, old.seed, old.n_boxes,
                          old.image_size if image_size is None else image_size,
                          old.scenes_per_shard, old.place_grasps,
-                         old.local_extent if local_extent is None else local_extent)
+                         old.local_extent if local_extent is None else local_extent,
+                         old.layout)
     new.validate()
     if out.resolve() == src.resolve():
         raise InputError("re-encode into another directory, not the source",
@@ -94,7 +103,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         seeds = [int(s) for s in data["scene_seeds"]]
         for j in range(0, len(seeds), chunk_size):
             tasks.append((seeds[j:j + chunk_size], new.n_boxes, new.image_size,
-                          new.local_extent))
+                          new.local_extent, new.layout))
             task_shard.append(k)
     got: dict[int, dict[int, np.ndarray]] = {k: {} for k in todo}
     for ti, result in backend.map_unordered(encode_chunk, tasks):

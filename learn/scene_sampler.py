@@ -92,9 +92,35 @@ class SamplerConfig:
     under_clearance: float = 0.02                       # min space above a box under a surface
     placement_weights: tuple[float, float, float] = (0.5, 0.25, 0.25)  # random, near, under
     attempts: int = 200                                 # per box placement before giving up
+    # Cupboards (an extension of the paper, 0 = the paper's scenes, byte for byte): each surface
+    # after the first is, with this probability, stacked over an earlier one with the same
+    # footprint, `cupboard_gap` top to top, so boxes stand on a shelf under another shelf.
+    cupboard_share: float = 0.0
+    cupboard_gap: tuple[float, float] = (0.17, 0.36)
+    cupboard_top: float = 0.80                          # highest top of a stacked shelf
+    # UNDER placements also on a lower surface (a cupboard's lower shelf), not only the table
+    under_on_surfaces: bool = False
 
 
 DEFAULT_CONFIG = SamplerConfig()
+
+# Named scene distributions that `dataset generate --layout` offers. "paper" is the paper's
+# (and every dataset made before layouts existed); "cupboards" adds stacked shelves and boxes
+# under them on lower shelves, as in the Reorder and Unpack benchmark scenes.
+LAYOUTS: dict[str, SamplerConfig] = {
+    "paper": DEFAULT_CONFIG,
+    "cupboards": SamplerConfig(cupboard_share=0.6, under_on_surfaces=True),
+}
+DEFAULT_LAYOUT = "paper"
+
+
+def layout_config(layout: str) -> SamplerConfig:
+    """The sampler configuration of a named layout; ValueError naming the known ones."""
+    try:
+        return LAYOUTS[layout]
+    except KeyError:
+        raise ValueError(f"unknown scene layout {layout!r}; expected one of "
+                         f"{', '.join(LAYOUTS)}") from None
 
 
 class SamplingError(RuntimeError):
@@ -266,6 +292,8 @@ def _half_extent(box: Box, rel_yaw: float, axis: int) -> float:
 
 
 def _try_under(rng, scene: Scene, box: Box, cfg: SamplerConfig):
+    if cfg.under_on_surfaces:
+        return _try_under_any(rng, scene, box, cfg)
     covers = [s for s in scene.surfaces
               if s.bottom - scene.table.top >= box.size[2] + cfg.under_clearance]
     if not covers:
@@ -277,6 +305,37 @@ def _try_under(rng, scene: Scene, box: Box, cfg: SamplerConfig):
     yaw = cover.yaw + float(rng.normal(0.0, 0.3))
     x, y = cover.to_world(u, v)
     return Pose(x, y, scene.table.top + box.size[2] / 2.0, _wrap(yaw)), scene.table
+
+
+def _try_under_any(rng, scene: Scene, box: Box, cfg: SamplerConfig):
+    """UNDER on whatever stands below a point under a cover: the highest surface (the table
+    included) under that point with room for the box, e.g. a cupboard's lower shelf."""
+    need = box.size[2] + cfg.under_clearance
+    covers = [s for s in scene.surfaces if s.bottom - scene.table.top >= need]
+    if not covers:
+        return None
+    cover = covers[int(rng.integers(len(covers)))]
+    u = float(rng.uniform(-0.4, 0.4)) * cover.size[0]
+    v = float(rng.uniform(-0.4, 0.4)) * cover.size[1]
+    yaw = cover.yaw + float(rng.normal(0.0, 0.3))
+    x, y = cover.to_world(u, v)
+    point = np.array([[x, y]])
+    below = [s for s in scene.all_surfaces()
+             if s.name != cover.name and s.top <= cover.bottom - need
+             and (s.name == scene.table.name or footprint_inside(point, s))]
+    support = max(below, key=lambda s: s.top)
+    return Pose(x, y, support.top + box.size[2] / 2.0, _wrap(yaw)), support
+
+
+def _stacked_surface(rng: np.random.Generator, name: str, below: Surface,
+                     cfg: SamplerConfig) -> Surface:
+    """A shelf over `below` with its footprint and yaw, `cfg.cupboard_gap` higher (top to top)."""
+    thick = _uniform(rng, cfg.surface_thickness)
+    top = below.top + _uniform(rng, cfg.cupboard_gap)
+    grey = float(rng.uniform(0.45, 0.7))
+    x, y, _ = below.center
+    return Surface(name, (x, y, top - thick / 2.0), (below.size[0], below.size[1], thick),
+                   below.yaw, (grey, grey * 0.85, grey * 0.7, 1.0))
 
 
 def sample_placement(rng: np.random.Generator, scene: Scene, box: Box, kind: PlacementType,
@@ -340,7 +399,13 @@ def sample_scene_typed(seed: int, n_boxes: int = 2, cfg: SamplerConfig = DEFAULT
     n_surfaces = int(rng.integers(0, cfg.max_surfaces + 1))
     for i in range(n_surfaces):
         for _ in range(cfg.attempts):
-            cand = _sample_surface(rng, f"s{i}", cfg)
+            if cfg.cupboard_share > 0 and surfaces and rng.random() < cfg.cupboard_share:
+                cand = _stacked_surface(rng, f"s{i}", surfaces[int(rng.integers(len(surfaces)))],
+                                        cfg)
+                if cand.top > cfg.cupboard_top:
+                    continue
+            else:
+                cand = _sample_surface(rng, f"s{i}", cfg)
             if _surfaces_ok(cand, surfaces):
                 surfaces.append(cand)
                 break

@@ -54,10 +54,11 @@ class RuleChecker:
 CALLS: list[list[int]] = []
 
 
-def rule_chunk(seeds, n_boxes, image_size, place_grasps, local=0.0):
+def rule_chunk(seeds, n_boxes, image_size, place_grasps, local=0.0, layout="paper"):
     CALLS.append(list(seeds))
     checker = RuleChecker()
-    return [label_scene(s, n_boxes, image_size, checker, place_grasps, local) for s in seeds]
+    return [label_scene(s, n_boxes, image_size, checker, place_grasps, local, layout)
+            for s in seeds]
 
 
 CFG = GenerateConfig(scenes=7, seed=3, n_boxes=2, image_size=16, scenes_per_shard=3)
@@ -430,3 +431,31 @@ def test_several_directories_refuse_what_would_be_wrong(tmp_path):
     assert "big" in str(e.value)
     with pytest.raises(InputError, match="no dataset"):
         ds.load_many([])
+
+
+def test_the_cupboards_layout_is_recorded_and_kept(tmp_path):
+    """A `--layout cupboards` dataset: other scenes than the paper's from the same seeds, the
+    layout in its manifest and shards (a rerun with another layout is refused), and kept by a
+    re-encoding, whose images equal a generation at the new size."""
+    from dataclasses import replace
+
+    from learn.reencode import reencode
+
+    cup = replace(CFG, layout="cupboards")
+    man = _gen(tmp_path / "cup", cup)
+    plain = _gen(tmp_path / "plain")
+    assert man["config"]["layout"] == "cupboards" and "layout" not in plain["config"]
+    a, b = ds.load(tmp_path / "cup"), ds.load(tmp_path / "plain")
+    assert np.array_equal(a.item_scene[:1], b.item_scene[:1])  # the same seeds...
+    assert not np.array_equal(a.images[:len(b.images)], b.images[:len(a.images)])  # ...other scenes
+    assert ds.read_shard(ds.shard_paths(tmp_path / "cup")[0])["meta_dict"]["layout"] == "cupboards"
+    with pytest.raises(InputError, match="another dataset"):
+        _gen(tmp_path / "cup")
+    again = _gen(tmp_path / "cup", cup)  # the same layout: every shard kept
+    assert again["config"] == man["config"]
+    re = reencode(tmp_path / "cup", tmp_path / "re", image_size=8)
+    assert re["config"]["layout"] == "cupboards"
+    _gen(tmp_path / "direct8", replace(cup, image_size=8))
+    assert _bytes(tmp_path / "re") == _bytes(tmp_path / "direct8")
+    with pytest.raises(InputError, match="expected one of paper, cupboards"):
+        GenerateConfig(scenes=1, seed=1, layout="attic").validate()

@@ -174,3 +174,78 @@ def test_scenes_pass_the_scene_file_validator(scenes):
         assert validate_placements(scene) == [], scene.source
     for seed in range(40):
         assert validate_placements(sample_scene(seed, n_boxes=5)) == []
+
+
+# ------------------------------------------------------------------ the "cupboards" layout
+
+@pytest.fixture(scope="module")
+def cupboard_scenes():
+    from learn.scene_sampler import layout_config
+    return [sample_scene_typed(s, 2, layout_config("cupboards")) for s in SEEDS]
+
+
+def test_the_paper_layout_is_the_default_byte_for_byte():
+    from learn.scene_sampler import DEFAULT_CONFIG, LAYOUTS, layout_config
+    assert layout_config("paper") is DEFAULT_CONFIG is LAYOUTS["paper"]
+    for seed in range(20):
+        assert repr(sample_scene(seed, 2, layout_config("paper"))) == repr(sample_scene(seed))
+    with pytest.raises(ValueError, match="unknown scene layout 'attic'.*paper, cupboards"):
+        layout_config("attic")
+
+
+def test_cupboard_scenes_are_valid_and_stack_shelves(cupboard_scenes):
+    from geometry.scene_file import validate_placements
+
+    stacked = 0
+    for (scene, _), seed in zip(cupboard_scenes, SEEDS):
+        assert scene_collisions(scene) == [], seed
+        assert validate_placements(scene) == [], seed
+        for s in scene.surfaces:
+            assert 0.0 < s.bottom < s.top <= 0.80 + 1e-9
+            over = [o for o in scene.surfaces if o.name != s.name and o.bottom > s.top
+                    and math.hypot(o.center[0] - s.center[0], o.center[1] - s.center[1]) < 1e-9]
+            for o in over:  # a shelf over another: same footprint, room for a box between
+                assert o.size[:2] == s.size[:2] and o.yaw == s.yaw
+                assert o.bottom - s.top >= 0.12 - 1e-9
+            stacked += bool(over)
+    assert stacked > 60  # lower shelves of a cupboard, in 300 scenes
+
+
+def test_cupboard_under_boxes_stand_on_a_lower_shelf_or_the_table(cupboard_scenes):
+    on_shelf = on_table = 0
+    for scene, types in cupboard_scenes:
+        for name, kind in types.items():
+            if kind is not PlacementType.UNDER:
+                continue
+            pose, box = scene.placements[name], scene.box(name)
+            bottom, top = pose.z - box.size[2] / 2, pose.z + box.size[2] / 2
+            support = [s for s in scene.all_surfaces() if abs(s.top - bottom) < 1e-9]
+            assert support, (name, scene.source)
+            corners = Solid("b", pose.position, box.size, pose.yaw).corners_xy()
+            above = [s for s in scene.surfaces if s.bottom >= top and footprints_overlap(
+                corners, Solid(s.name, s.center, s.size, s.yaw).corners_xy())]
+            assert above, (name, scene.source)  # covered, as in the paper's layout
+            if bottom > 1e-9:
+                on_shelf += 1
+            else:
+                on_table += 1
+    assert on_shelf > 20 and on_table > 20
+
+
+def test_cupboard_place_targets_follow_the_layout():
+    """Place targets are drawn by the layout's sampler too: some UNDER targets stand on a
+    shelf, none do in the paper's layout."""
+    from learn.labels import place_targets
+    from learn.scene_sampler import layout_config
+
+    def shelf_unders(cfg):
+        n = 0
+        for seed in range(80):
+            scene = sample_scene(seed, 2, cfg)
+            for bi in range(2):
+                for kind, pose in place_targets(scene, bi, seed, cfg):
+                    box = scene.boxes[bi]
+                    n += kind is PlacementType.UNDER and pose.z - box.size[2] / 2 > 1e-9
+        return n
+    assert shelf_unders(layout_config("paper")) == 0
+    assert shelf_unders(layout_config("cupboards")) > 10

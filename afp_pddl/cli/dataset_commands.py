@@ -60,6 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="add 10 channels zoomed on the box: the same views of the cube of "
                           "half-extent M metres around it (0.32: 1 cm a pixel at 64 px; "
                           "default 0: the paper's 10 channels)")
+    gen.add_argument("--layout", choices=("paper", "cupboards"), default="paper",
+                     help="scene distribution: the paper's random scenes (default), or with "
+                          "stacked shelves (cupboards) and boxes under them on lower shelves")
     gen.add_argument("--chunk", type=int, default=2, metavar="C",
                      help="scenes per task (default 2)")
     gen.set_defaults(func=run_generate)
@@ -127,7 +130,8 @@ def run_generate(args: argparse.Namespace) -> int:
 
     cfg = GenerateConfig(scenes=args.scenes, seed=args.seed, n_boxes=args.boxes,
                          image_size=args.image_size, scenes_per_shard=args.scenes_per_shard,
-                         place_grasps=args.place_grasps, local_extent=args.local_extent)
+                         place_grasps=args.place_grasps, local_extent=args.local_extent,
+                         layout=args.layout)
     cfg.validate()
     if args.chunk < 1:
         raise InputError(f"--chunk must be at least 1, got {args.chunk}", key="chunk")
