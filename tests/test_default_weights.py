@@ -34,7 +34,7 @@ def test_default_weights_agree_with_the_motion_checks_where_they_were_trained():
 
     Only poses inside the training scenes' range are asked: boxes on the table 0.3-0.8 m from
     the base (`learn.scene_sampler`). Beyond it the network extrapolates (a top pick 0.95 m
-    away gets p = 0.97 from the default weights F and 0.95 from E, though it is out of reach):
+    away gets p = 0.98 from the default weights H, 0.97 from F, though it is out of reach):
     see issue 5's note.
     """
     from geometry.actions import check_pick
