@@ -539,10 +539,9 @@ def test_training_zeroes_subnormal_weights_and_adam_moments(tmp_path, monkeypatc
 
 
 def test_cli_trains_on_several_datasets_together(rule_datasets, tmp_path, capsys):
+    from afp_pddl.cli.main import main
     from learn import dataset
     from learn.generate import GenerateConfig, generate
-
-    from afp_pddl.cli.main import main
     generate(GenerateConfig(scenes=3, seed=7, n_boxes=5, image_size=32, scenes_per_shard=6),
              tmp_path / "five", task_fn=rule_chunk)
     n = len(dataset.load(rule_datasets / "train")) + len(dataset.load(tmp_path / "five"))
