@@ -292,38 +292,26 @@ def _half_extent(box: Box, rel_yaw: float, axis: int) -> float:
 
 
 def _try_under(rng, scene: Scene, box: Box, cfg: SamplerConfig):
-    if cfg.under_on_surfaces:
-        return _try_under_any(rng, scene, box, cfg)
-    covers = [s for s in scene.surfaces
-              if s.bottom - scene.table.top >= box.size[2] + cfg.under_clearance]
-    if not covers:
-        return None
-    cover = covers[int(rng.integers(len(covers)))]
-    # a point under the cover's footprint, on the table
-    u = float(rng.uniform(-0.4, 0.4)) * cover.size[0]
-    v = float(rng.uniform(-0.4, 0.4)) * cover.size[1]
-    yaw = cover.yaw + float(rng.normal(0.0, 0.3))
-    x, y = cover.to_world(u, v)
-    return Pose(x, y, scene.table.top + box.size[2] / 2.0, _wrap(yaw)), scene.table
-
-
-def _try_under_any(rng, scene: Scene, box: Box, cfg: SamplerConfig):
-    """UNDER on whatever stands below a point under a cover: the highest surface (the table
-    included) under that point with room for the box, e.g. a cupboard's lower shelf."""
+    """A pose under a random cover high enough for the box: on the table, or with
+    `cfg.under_on_surfaces` on the highest surface under that point with room for the box
+    (e.g. a cupboard's lower shelf)."""
     need = box.size[2] + cfg.under_clearance
     covers = [s for s in scene.surfaces if s.bottom - scene.table.top >= need]
     if not covers:
         return None
     cover = covers[int(rng.integers(len(covers)))]
+    # a point under the cover's footprint
     u = float(rng.uniform(-0.4, 0.4)) * cover.size[0]
     v = float(rng.uniform(-0.4, 0.4)) * cover.size[1]
     yaw = cover.yaw + float(rng.normal(0.0, 0.3))
     x, y = cover.to_world(u, v)
-    point = np.array([[x, y]])
-    below = [s for s in scene.all_surfaces()
-             if s.name != cover.name and s.top <= cover.bottom - need
-             and (s.name == scene.table.name or footprint_inside(point, s))]
-    support = max(below, key=lambda s: s.top)
+    support = scene.table
+    if cfg.under_on_surfaces:
+        point = np.array([[x, y]])
+        below = [s for s in scene.surfaces
+                 if s.name != cover.name and s.top <= cover.bottom - need
+                 and footprint_inside(point, s)]
+        support = max(below, key=lambda s: s.top, default=scene.table)
     return Pose(x, y, support.top + box.size[2] / 2.0, _wrap(yaw)), support
 
 
