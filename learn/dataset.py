@@ -303,11 +303,9 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
     shards = [read_shard(p, with_images=False) for p in paths]
     sizes = {s["images_shape"][1:] for s in shards if s["images_shape"][0]}
     if len(sizes) > 1:
-        by_dir = {}
-        for d, s in zip(owner, shards):
-            if s["images_shape"][0]:
-                by_dir.setdefault(tuple(s["images_shape"][1:]), d)
-        where = dirs[0] if len(dirs) == 1 else list(by_dir.values())[-1]
+        shapes = [(d, tuple(s["images_shape"][1:])) for d, s in zip(owner, shards)
+                  if s["images_shape"][0]]
+        where = next(d for d, shape in shapes if shape != shapes[0][1])  # the first odd one
         what = "shards" if len(dirs) == 1 else "datasets"
         raise InputError(f"{what} disagree on the image shape: {sorted(sizes)}",
                          Location(str(where)))

@@ -207,9 +207,13 @@ def _sample_surface(rng: np.random.Generator, name: str, cfg: SamplerConfig) -> 
     thick = _uniform(rng, cfg.surface_thickness)
     top = _uniform(rng, cfg.surface_top)
     yaw = _wrap(theta + float(rng.uniform(-cfg.surface_yaw_noise, cfg.surface_yaw_noise)))
-    grey = float(rng.uniform(0.45, 0.7))
     return Surface(name, (r * math.cos(theta), r * math.sin(theta), top - thick / 2.0),
-                   (depth, width, thick), yaw, (grey, grey * 0.85, grey * 0.7, 1.0))
+                   (depth, width, thick), yaw, _surface_color(rng))
+
+
+def _surface_color(rng: np.random.Generator) -> tuple[float, float, float, float]:
+    grey = float(rng.uniform(0.45, 0.7))
+    return (grey, grey * 0.85, grey * 0.7, 1.0)
 
 
 def _sample_box(rng: np.random.Generator, name: str, cfg: SamplerConfig) -> Box:
@@ -320,10 +324,10 @@ def _stacked_surface(rng: np.random.Generator, name: str, below: Surface,
     """A shelf over `below` with its footprint and yaw, `cfg.cupboard_gap` higher (top to top)."""
     thick = _uniform(rng, cfg.surface_thickness)
     top = below.top + _uniform(rng, cfg.cupboard_gap)
-    grey = float(rng.uniform(0.45, 0.7))
+    color = _surface_color(rng)
     x, y, _ = below.center
     return Surface(name, (x, y, top - thick / 2.0), (below.size[0], below.size[1], thick),
-                   below.yaw, (grey, grey * 0.85, grey * 0.7, 1.0))
+                   below.yaw, color)
 
 
 def sample_placement(rng: np.random.Generator, scene: Scene, box: Box, kind: PlacementType,

@@ -60,9 +60,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="add 10 channels zoomed on the box: the same views of the cube of "
                           "half-extent M metres around it (0.32: 1 cm a pixel at 64 px; "
                           "default 0: the paper's 10 channels)")
-    gen.add_argument("--layout", choices=("paper", "cupboards"), default="paper",
-                     help="scene distribution: the paper's random scenes (default), or with "
-                          "stacked shelves (cupboards) and boxes under them on lower shelves")
+    gen.add_argument("--layout", default="paper", metavar="NAME",
+                     help="scene distribution (learn.scene_sampler.LAYOUTS): paper, the paper's "
+                          "random scenes (default), or cupboards, with stacked shelves and "
+                          "boxes under them on lower shelves")
     gen.add_argument("--chunk", type=int, default=2, metavar="C",
                      help="scenes per task (default 2)")
     gen.set_defaults(func=run_generate)
