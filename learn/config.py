@@ -10,6 +10,11 @@ from dataclasses import asdict, dataclass, fields
 
 from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, N_ACTIONS
 
+CLEARANCE_PER_GRASP = 4
+N_CLEARANCE = len(GRASP_ORDER) * CLEARANCE_PER_GRASP
+"""`geometry.clearance.N_CLEARANCE` (4 distances per grasp type, type-major), written out so
+that learn's config, model and mirror import no PyBullet (a test checks that they agree)."""
+
 
 @dataclass(frozen=True)
 class AFPNetConfig:
@@ -40,6 +45,7 @@ class AFPNetConfig:
     blocks: tuple[int, ...] = (1, 1, 1, 1)
     latent_dim: int = 256
     pose_dim: int = 0  # > 0: the box pose (x, y, z, yaw), FC+ReLU to pose_dim, joins the latent
+    clearance_dim: int = 0  # > 0: the hand clearances (geometry.clearance), FC+ReLU, join too
     action_dim: int = 32
     hidden_dims: tuple[int, ...] = (256, 64)
     dropout: float = 0.2
@@ -58,11 +64,18 @@ class AFPNetConfig:
                              f"local_extent {self.local_extent:g} has {want}")
         if len(self.grasp_order) * len(self.action_order) != N_ACTIONS:
             raise ValueError("grasp_order x action_order must give the 12 actions")
+        if self.clearance_dim < 0 or self.pose_dim < 0:
+            raise ValueError("pose_dim and clearance_dim must be >= 0")
+        if self.clearance_dim > 0 and self.grasp_order != tuple(g.value for g in GRASP_ORDER):
+            raise ValueError("hand clearances come in the order of GRASP_ORDER; this config's "
+                             f"grasp_order is {', '.join(self.grasp_order)}")
 
     @property
     def code_dim(self) -> int:
-        """Width of what `encode` returns: the image latent and the pose code."""
-        return self.latent_dim + self.pose_dim
+        """Width of what `encode` returns: the image latent, the pose code and, with
+        clearances, their code followed by the scaled clearances themselves."""
+        extra = self.clearance_dim + N_CLEARANCE if self.clearance_dim > 0 else 0
+        return self.latent_dim + self.pose_dim + extra
 
     @property
     def n_actions(self) -> int:

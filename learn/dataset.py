@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.errors import InputError, Location
+from learn.config import N_CLEARANCE
 from learn.labels import ShardPart
 
 FORMAT_VERSION = 1
@@ -60,6 +61,10 @@ MEMBERS: dict[str, tuple[str, int]] = {
     "scene_seeds": ("int64", 1),
     "meta": ("uint8", 1),
 }
+OPTIONAL: dict[str, tuple[str, int]] = {
+    "item_clearance": ("float32", 2),
+}
+"""Members that datasets made before them lack (`dataset reencode` adds them)."""
 
 
 @dataclass
@@ -69,8 +74,9 @@ class LabelledSet:
     images: uint8 (M, 10, H, W), one per (scene, box, pose) item, float = x / 255; item: int32
     (K,) index into images per labelled action; action: int8 (K,) 0..11; label: uint8 (K,);
     reason: int8 (K,) index into `reasons` (-1 for feasible); item_scene: int64 (M,) scene seed
-    of each item. The extra per-item arrays (box index, pick/place, placement type, box pose)
-    are kept too.
+    of each item. The extra per-item arrays (box index, pick/place, placement type, box pose,
+    and the hand clearances of `geometry.clearance` unless the data predates them) are kept
+    too.
     """
 
     images: np.ndarray
@@ -85,6 +91,7 @@ class LabelledSet:
     item_kind: np.ndarray | None = None
     item_placement: np.ndarray | None = None
     item_pose: np.ndarray | None = None
+    item_clearance: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.item.shape[0])
@@ -149,6 +156,9 @@ def shard_arrays(parts: list[ShardPart], meta: dict) -> dict[str, np.ndarray]:
     offsets = np.cumsum([0] + [p.n_items for p in parts])
     cat = np.concatenate
     images = [p.images for p in parts if p.n_items]
+    extra = {}
+    if all(p.item_clearance is not None for p in parts):
+        extra["item_clearance"] = cat([p.item_clearance for p in parts]).astype(np.float32)
     return {
         "images": cat(images) if images else np.zeros((0, 10, size, size), np.uint8),
         "item": cat([p.item.astype(np.int64) + off for p, off in zip(parts, offsets)]
@@ -164,6 +174,7 @@ def shard_arrays(parts: list[ShardPart], meta: dict) -> dict[str, np.ndarray]:
         "item_pose": cat([p.item_pose for p in parts]).astype(np.float32).reshape(-1, 4),
         "scene_seeds": np.array([p.scene_seed for p in parts], np.int64),
         "meta": meta_bytes(meta),
+        **extra,
     }
 
 
@@ -203,6 +214,7 @@ def read_shard(path: Path, with_images: bool = True) -> dict[str, np.ndarray]:
                 raise InputError(f"shard has no member {missing[0]!r}", loc, key=missing[0])
             shape, dtype = _header(z, "images")
             data = {name: z[name] for name in MEMBERS if with_images or name != "images"}
+            data.update({name: z[name] for name in OPTIONAL if name in z.files})
     except FileNotFoundError:
         raise InputError("no such shard", loc) from None
     except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
@@ -211,8 +223,8 @@ def read_shard(path: Path, with_images: bool = True) -> dict[str, np.ndarray]:
     if dtype != np.uint8 or len(shape) != 4:
         raise InputError(f"expected uint8 with 4 dimension(s), got {dtype} {shape}", loc,
                          key="images")
-    for name, (dtype, ndim) in MEMBERS.items():
-        if name == "images":
+    for name, (dtype, ndim) in (*MEMBERS.items(), *OPTIONAL.items()):
+        if name == "images" or name not in data:
             continue
         arr = data[name]
         ok = arr.dtype.kind == "U" if dtype == "U" else arr.dtype == np.dtype(dtype)
@@ -230,6 +242,10 @@ def read_shard(path: Path, with_images: bool = True) -> dict[str, np.ndarray]:
                              loc, key=name)
     if data["item_pose"].shape[1:] != (4,):
         raise InputError("expected (M, 4) poses", loc, key="item_pose")
+    clearance = data.get("item_clearance")
+    if clearance is not None and clearance.shape != (m, N_CLEARANCE):
+        raise InputError(f"expected ({m}, {N_CLEARANCE}) hand clearances, got "
+                         f"{clearance.shape}", loc, key="item_clearance")
     if k and (data["item"].min() < 0 or data["item"].max() >= m):
         raise InputError("label refers to an image that is not in the shard", loc, key="item")
     if k and (data["action"].min() < 0 or data["action"].max() > 11):
@@ -364,12 +380,16 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
             shared = {k: v for k, v in (configs[0] or {}).items()
                       if all(isinstance(c, dict) and c.get(k) == v for c in configs)}
             manifest["config"] = shared
+    clearance = None
+    if all("item_clearance" in s for s in shards):
+        clearance = cat("item_clearance")
     return LabelledSet(
         images=images, item=np.concatenate(items).astype(np.int32),
         action=cat("action"), label=cat("label"), reason=np.concatenate(labels_reason),
         reasons=reasons, item_scene=cat("item_scene"), manifest=manifest,
         item_box=cat("item_box"), item_kind=cat("item_kind"),
-        item_placement=cat("item_placement"), item_pose=cat("item_pose"))
+        item_placement=cat("item_placement"), item_pose=cat("item_pose"),
+        item_clearance=clearance)
 
 
 # ---------------------------------------------------------------- summaries

@@ -1,4 +1,5 @@
-"""Grow a trained AFP-Net into a deeper one that computes exactly the same function.
+"""Grow a trained AFP-Net into a deeper one, or one that also takes the hand clearances, that
+computes exactly the same function.
 
 Why: on the 10000-scene set the default network's training loss sat at its validation loss
 (0.32 against 0.34), so it was short of capacity rather than of data. Training a deeper net from
@@ -10,6 +11,10 @@ How the identity comes about: every added block is a `BasicBlock` with an identi
 the end of its stage, and its last BatchNorm has weight and bias zero, so it computes
 relu(0 + x) = x for x >= 0, which holds for the block's input (it is the output of a ReLU). All
 other parameters and BatchNorm statistics are copied.
+
+`add_clearance` gives a net the clearance inputs of `geometry.clearance` the same way: the
+head's first layer gets new input columns for them, all zero, so until training moves them
+the net ignores the clearances and gives the old logits exactly.
 """
 
 from __future__ import annotations
@@ -62,3 +67,37 @@ def grow(model: AFPNet, blocks: tuple[int, ...]) -> AFPNet:
                 block.bn2.bias.zero_()
     new.train(model.training)
     return new
+
+
+def add_clearance(model: AFPNet, clearance_dim: int) -> AFPNet:
+    """A new AFPNet that takes the hand clearances (`clearance_dim` > 0) and computes what
+    `model` (which takes none) does; `model` is left unchanged."""
+    old_cfg = model.config
+    if old_cfg.clearance_dim > 0:
+        raise ValueError(f"the model already takes hand clearances (clearance_dim "
+                         f"{old_cfg.clearance_dim})")
+    if clearance_dim <= 0:
+        raise ValueError(f"clearance_dim must be positive, got {clearance_dim}")
+    new = AFPNet(replace(old_cfg, clearance_dim=clearance_dim))
+    old_state = model.state_dict()
+    first = _first_linear(new)
+    key = f"head.{first}.weight"
+    missing, unexpected = new.load_state_dict(
+        {k: v for k, v in old_state.items() if k != key}, strict=False)
+    assert not unexpected and all(k == key or k.startswith("clearance_encoder.")
+                                  for k in missing)
+    old_w = old_state[key]
+    code = old_cfg.code_dim
+    added = new.config.code_dim - code   # the clearance code and the scaled clearances
+    with torch.no_grad():
+        w = new.head[first].weight
+        w.zero_()
+        w[:, :code] = old_w[:, :code]                                  # latent and pose code
+        w[:, code + added:code + added + old_cfg.action_dim] = old_w[:, code:]  # action code
+        # the columns of the clearances and of the action's own grasp's four stay zero
+    new.train(model.training)
+    return new
+
+
+def _first_linear(model: AFPNet) -> int:
+    return next(i for i, m in enumerate(model.head) if isinstance(m, torch.nn.Linear))

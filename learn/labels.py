@@ -86,8 +86,10 @@ class ShardPart:
     images: uint8 (m, 10, H, W), float value = x / 255; item_box / item_kind / item_placement:
     per image, the box's index in `scene.boxes`, ITEM_PICK or ITEM_PLACE, and the placement type
     (index into PLACEMENT_ORDER; -1 for a pick item); item_pose: float32 (m, 4) the box pose
-    shown in the masks (x, y, z, yaw). Per label: item (index into images), action
-    (`action_index`), label (1 feasible), reason ("" when feasible), check_seconds.
+    shown in the masks (x, y, z, yaw); item_clearance: float32 (m, 24) the hand clearances of
+    `geometry.clearance.hand_clearance` for that box and pose. Per label: item (index into
+    images), action (`action_index`), label (1 feasible), reason ("" when feasible),
+    check_seconds.
     """
 
     scene_seed: int
@@ -104,6 +106,7 @@ class ShardPart:
     check_seconds: np.ndarray
     seconds: float = 0.0  # wall time of the whole scene (not stored in shards: not deterministic)
     cpu_seconds: float = 0.0  # CPU time of the labelling process for the scene (same)
+    item_clearance: np.ndarray | None = None
 
     @property
     def n_items(self) -> int:
@@ -183,16 +186,22 @@ def scene_items(scene: Scene, seed: int, cfg: SamplerConfig = DEFAULT_CONFIG
 
 
 def encode_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
-                 local: float = 0.0, layout: str = DEFAULT_LAYOUT) -> np.ndarray:
-    """uint8 (m, C, H, W): the images of scene `seed` exactly as `label_scene` stores them, with
-    no action checked (to change the encoding of a labelled dataset without relabelling)."""
+                 local: float = 0.0, layout: str = DEFAULT_LAYOUT
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """uint8 (m, C, H, W) images and float32 (m, 24) hand clearances of scene `seed`, exactly
+    as `label_scene` stores them, with no action checked (to change the encoding of a labelled
+    dataset, or to add the clearances to one made before them, without relabelling)."""
+    from geometry.clearance import hand_clearance
     from geometry.encoding import encode
 
     cfg = layout_config(layout)
     scene = sample_scene(seed, n_boxes, cfg)
-    return np.stack([to_uint8(encode(it.shown, scene.boxes[it.box_index].name, it.pose,
-                                     image_size, local))
-                     for it in scene_items(scene, seed, cfg)])
+    images, clearance = [], []
+    for it in scene_items(scene, seed, cfg):
+        name = scene.boxes[it.box_index].name
+        images.append(to_uint8(encode(it.shown, name, it.pose, image_size, local)))
+        clearance.append(hand_clearance(it.shown, name, it.pose))
+    return np.stack(images), np.stack(clearance)
 
 
 def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
@@ -208,6 +217,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
     """
     if place_grasps not in PLACE_GRASPS:
         raise ValueError(f"place_grasps must be one of {PLACE_GRASPS}, got {place_grasps!r}")
+    from geometry.clearance import N_CLEARANCE, hand_clearance
     from geometry.encoding import channel_names, encode  # the one encoding module
 
     own = checker is None
@@ -218,7 +228,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
         cfg = layout_config(layout)
         scene = sample_scene(seed, n_boxes, cfg)
         checker.begin_scene(scene)
-        images, ibox, ikind, iplace, ipose = [], [], [], [], []
+        images, ibox, ikind, iplace, ipose, iclear = [], [], [], [], [], []
         item, action, label, reason, secs = [], [], [], [], []
 
         def add_label(kind: ActionKind, g: GraspType, outcome: CheckOutcome, dt: float) -> None:
@@ -233,6 +243,7 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             images.append(to_uint8(encode(it.shown, box.name, pose, image_size, local)))
             ibox.append(bi), ikind.append(it.kind), iplace.append(it.placement)
             ipose.append((pose.x, pose.y, pose.z, pose.yaw))
+            iclear.append(hand_clearance(it.shown, box.name, pose))
             if it.kind == ITEM_PICK:
                 for g in GRASP_ORDER:
                     if not checker.graspable(box, pose, g):
@@ -263,7 +274,8 @@ def label_scene(seed: int, n_boxes: int = 2, image_size: int = 64,
             item=np.asarray(item, np.int32),
             action=np.asarray(action, np.int8), label=np.asarray(label, np.uint8),
             reason=reason, check_seconds=np.asarray(secs, np.float32),
-            seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0)
+            seconds=time.perf_counter() - t0, cpu_seconds=time.process_time() - c0,
+            item_clearance=np.asarray(iclear, np.float32).reshape(-1, N_CLEARANCE))
     finally:
         if own:
             checker.close()

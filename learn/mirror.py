@@ -24,6 +24,7 @@ import torch
 from geometry.encoding import CHANNEL_NAMES, channel_names
 from geometry.grasp_types import GRASP_ORDER, GraspType
 from geometry.scene import Pose, Scene, Surface
+from learn.config import CLEARANCE_PER_GRASP
 
 
 def _mirror_channel_order(local: bool) -> list[int]:
@@ -64,6 +65,15 @@ def mirror_actions(actions, grasp_order: tuple[str, ...] = tuple(g.value for g i
     if isinstance(actions, torch.Tensor):
         return torch.tensor(swap_all, device=actions.device)[actions.long()]
     return np.asarray(swap_all)[np.asarray(actions, dtype=np.int64)]
+
+
+def mirror_clearance(clearance: np.ndarray) -> np.ndarray:
+    """Hand clearances (..., 24) of the y-mirrored scene: the `left` and `right` grasp types'
+    rows swap (`geometry.clearance`'s hand model is symmetric, so nothing else changes)."""
+    swap = mirror_actions(np.arange(len(GRASP_ORDER)))
+    order = [int(swap[g]) * CLEARANCE_PER_GRASP + k for g in range(len(GRASP_ORDER))
+             for k in range(CLEARANCE_PER_GRASP)]
+    return np.ascontiguousarray(np.asarray(clearance)[..., order])
 
 
 def mirror_poses(poses: np.ndarray) -> np.ndarray:

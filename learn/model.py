@@ -24,7 +24,10 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from learn.config import AFPNetConfig
+from learn.config import CLEARANCE_PER_GRASP, N_CLEARANCE, AFPNetConfig
+
+CLEARANCE_SCALE = 10.0
+"""Clearances enter the network in decimetres (-0.5 .. 1), near the scale of the other inputs."""
 
 
 class BasicBlock(nn.Module):
@@ -112,6 +115,12 @@ class AFPNet(nn.Module):
     the masks: the views are 3.1 cm a pixel, but reachability turns on the exact position and
     yaw, which the scene model knows anyway. The pose code joins the latent, so `decode` and
     the latent cache of the predictor (keyed by scene, box and pose) are unchanged.
+
+    With `clearance_dim > 0` (a further extension), `encode` also takes the 24 hand clearances
+    of `geometry.clearance` (how far the fingers, palm and wrist of each grasp type's nominal
+    grasp are from anything): an FC code of them and the scaled clearances themselves join the
+    latent, and `decode` hands the head the four of the action's grasp type. They depend on
+    (scene, box, pose) only, like the images, so the cache key stays the same.
     """
 
     def __init__(self, cfg: AFPNetConfig | None = None) -> None:
@@ -121,29 +130,41 @@ class AFPNet(nn.Module):
         self.encoder = ImageEncoder(c)
         self.pose_encoder = (nn.Sequential(nn.Linear(N_POSE_FEATURES, c.pose_dim), nn.ReLU())
                              if c.pose_dim > 0 else None)
+        self.clearance_encoder = (nn.Sequential(nn.Linear(N_CLEARANCE, c.clearance_dim),
+                                                nn.ReLU()) if c.clearance_dim > 0 else None)
         self.action_encoder = nn.Sequential(nn.Linear(c.n_actions, c.action_dim), nn.ReLU())
         layers: list[nn.Module] = []
-        width = c.code_dim + c.action_dim
+        width = c.code_dim + c.action_dim + (2 * CLEARANCE_PER_GRASP if c.clearance_dim > 0 else 0)
         for h in c.hidden_dims:
             layers += [nn.Dropout(c.dropout), nn.Linear(width, h), nn.ReLU()]
             width = h
         layers += [nn.Dropout(c.dropout), nn.Linear(width, 1)]
         self.head = nn.Sequential(*layers)
 
-    def encode(self, images: torch.Tensor, poses: torch.Tensor | None = None) -> torch.Tensor:
+    def encode(self, images: torch.Tensor, poses: torch.Tensor | None = None,
+               clearance: torch.Tensor | None = None) -> torch.Tensor:
         """(B, C, H, W) float images in [0, 1] (and, with `pose_dim`, the (B, 4) box poses
-        x, y, z, yaw of their masks) -> (B, code_dim) latents."""
+        x, y, z, yaw of their masks; with `clearance_dim`, their (B, 24) hand clearances of
+        `geometry.clearance.hand_clearance` in metres) -> (B, code_dim) latents."""
         c = self.config
         expected = (c.in_channels, c.image_size, c.image_size)
         if images.dim() != 4 or tuple(images.shape[1:]) != expected:
             raise ValueError(f"images must be (B, {expected}), got {tuple(images.shape)}")
-        z = self.encoder(images)
-        if self.pose_encoder is None:
-            return z
-        if poses is None or tuple(poses.shape) != (images.shape[0], 4):
-            got = None if poses is None else tuple(poses.shape)
-            raise ValueError(f"this model needs the ({images.shape[0]}, 4) box poses, got {got}")
-        return torch.cat([z, self.pose_encoder(pose_features(poses.to(z.dtype)))], dim=1)
+        parts = [self.encoder(images)]
+        b, dtype = images.shape[0], parts[0].dtype
+        if self.pose_encoder is not None:
+            if poses is None or tuple(poses.shape) != (b, 4):
+                got = None if poses is None else tuple(poses.shape)
+                raise ValueError(f"this model needs the ({b}, 4) box poses, got {got}")
+            parts.append(self.pose_encoder(pose_features(poses.to(dtype))))
+        if self.clearance_encoder is not None:
+            if clearance is None or tuple(clearance.shape) != (b, N_CLEARANCE):
+                got = None if clearance is None else tuple(clearance.shape)
+                raise ValueError(f"this model needs the ({b}, {N_CLEARANCE}) hand clearances, "
+                                 f"got {got}")
+            scaled = clearance.to(dtype) * CLEARANCE_SCALE
+            parts += [self.clearance_encoder(scaled), scaled]
+        return parts[0] if len(parts) == 1 else torch.cat(parts, dim=1)
 
     def decode(self, latent: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """B latents and B actions -> B logits.
@@ -160,8 +181,15 @@ class AFPNet(nn.Module):
                 f"{latent.shape[0]} latents need {latent.shape[0]} actions, got "
                 f"{tuple(actions.shape)}"
             )
-        z = torch.cat([latent, self.action_encoder(onehot)], dim=1)
-        return self.head(z).squeeze(1)
+        parts = [latent, self.action_encoder(onehot)]
+        if self.clearance_encoder is not None:
+            # the four clearances of the action's own grasp type, and whether each is free:
+            # the head need not learn to pick them out of all 24
+            grasp = onehot.argmax(1) % len(self.config.grasp_order)
+            raw = latent[:, -N_CLEARANCE:].view(latent.shape[0], -1, CLEARANCE_PER_GRASP)
+            own = raw[torch.arange(latent.shape[0], device=latent.device), grasp]
+            parts += [own, (own > 0).to(latent.dtype)]
+        return self.head(torch.cat(parts, dim=1)).squeeze(1)
 
     def decode_all(self, latent: torch.Tensor) -> torch.Tensor:
         """(B, latent_dim) -> (B, 12) logits, all actions for every latent in one decoder pass."""
@@ -170,8 +198,9 @@ class AFPNet(nn.Module):
         return self.decode(latent.repeat_interleave(n, dim=0), actions).view(b, n)
 
     def forward(self, images: torch.Tensor, actions: torch.Tensor,
-                poses: torch.Tensor | None = None) -> torch.Tensor:
-        return self.decode(self.encode(images, poses), actions)
+                poses: torch.Tensor | None = None,
+                clearance: torch.Tensor | None = None) -> torch.Tensor:
+        return self.decode(self.encode(images, poses, clearance), actions)
 
 
 def count_parameters(model: nn.Module) -> int:

@@ -38,7 +38,13 @@ from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
 from learn import checkpoint
 from learn.labels import to_uint8
-from learn.mirror import mirror_actions, mirror_images, mirror_poses, recommended
+from learn.mirror import (
+    mirror_actions,
+    mirror_clearance,
+    mirror_images,
+    mirror_poses,
+    recommended,
+)
 from learn.model import AFPNet
 
 Query = tuple[str, Pose, ActionKind, GraspType]
@@ -191,12 +197,22 @@ class AfpPredictor:
             x = np.stack([self.images(scene, box, pose) for box, pose in todo.values()])
             # poses as the datasets store them (float32), so training and planning agree
             poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in todo.values()], np.float32)
+            clear = None
+            if self.config.clearance_dim > 0:
+                from geometry.clearance import hand_clearance  # PyBullet only when needed
+
+                clear = np.stack([hand_clearance(scene, box, pose)
+                                  for box, pose in todo.values()])
             if self.mirror:
                 x = np.concatenate([x, mirror_images(x)])
                 poses = np.concatenate([poses, mirror_poses(poses)])
+                if clear is not None:
+                    clear = np.concatenate([clear, mirror_clearance(clear)])
             with self._torch_threads(), torch.no_grad():
                 z = self.model.encode(torch.from_numpy(x).to(self.device),
-                                      torch.from_numpy(poses).to(self.device))
+                                      torch.from_numpy(poses).to(self.device),
+                                      None if clear is None else
+                                      torch.from_numpy(clear).to(self.device))
             if self.mirror:
                 z = torch.stack([z[:len(todo)], z[len(todo):]], dim=1)
             for k, latent in zip(todo, z):

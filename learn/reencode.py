@@ -1,4 +1,5 @@
-"""Re-encode a labelled dataset: the same scenes, items and labels, with new images.
+"""Re-encode a labelled dataset: the same scenes, items and labels, with new images (and the
+hand clearances of `geometry.clearance`, which datasets made before them lack).
 
 Labels cost nearly all of a dataset's time (motion checks); images are cheap (about 1 ms
 each). A scene and all of its items are re-created from the scene seed alone
@@ -34,8 +35,9 @@ log = logging.getLogger(__name__)
 
 
 def encode_chunk(seeds: list[int], n_boxes: int, image_size: int, local: float,
-                 layout: str = DEFAULT_LAYOUT) -> list[tuple[int, np.ndarray]]:
-    """(seed, images) per scene: the backend task of a re-encoding."""
+                 layout: str = DEFAULT_LAYOUT
+                 ) -> list[tuple[int, tuple[np.ndarray, np.ndarray]]]:
+    """(seed, (images, clearances)) per scene: the backend task of a re-encoding."""
     return [(s, encode_scene(s, n_boxes, image_size, local, layout)) for s in seeds]
 
 
@@ -90,8 +92,8 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         if target.is_file():
             try:
                 have = ds.read_shard(target, with_images=False)
-                if have["meta_dict"] == {**shard_meta(new, k), "format": ds.FORMAT_VERSION,
-                                         "shard": k}:
+                if "item_clearance" in have and have["meta_dict"] == {
+                        **shard_meta(new, k), "format": ds.FORMAT_VERSION, "shard": k}:
                     if progress:
                         progress(int(have["scene_seeds"].shape[0]))
                     continue
@@ -115,7 +117,8 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         data = todo[k]
         if len(got[k]) < data["scene_seeds"].shape[0]:
             continue
-        images = np.concatenate([got[k][int(s)] for s in data["scene_seeds"]])
+        images = np.concatenate([got[k][int(s)][0] for s in data["scene_seeds"]])
+        clearance = np.concatenate([got[k][int(s)][1] for s in data["scene_seeds"]])
         if images.shape[0] != data["images_shape"][0]:
             raise InputError(f"re-created {images.shape[0]} items, the shard has "
                              f"{data['images_shape'][0]} (made by another generator version?)",
@@ -123,6 +126,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         meta = {**shard_meta(new, k), "format": ds.FORMAT_VERSION, "shard": k}
         arrays = {name: images if name == "images" else ds.meta_bytes(meta) if name == "meta"
                   else data[name] for name in ds.MEMBERS}
+        arrays["item_clearance"] = clearance
         ds.write_npz(out / ds.shard_name(k), arrays)
         del got[k], todo[k]
     result = dict(manifest)

@@ -38,9 +38,9 @@ from tqdm import tqdm
 
 from geometry.errors import InputError, Location
 from learn import checkpoint
-from learn.config import TrainOptions
+from learn.config import N_CLEARANCE, TrainOptions
 from learn.metrics import binary_metrics
-from learn.mirror import mirror_actions, mirror_images, mirror_poses
+from learn.mirror import mirror_actions, mirror_clearance, mirror_images, mirror_poses
 from learn.model import AFPNet, AFPNetConfig
 
 log = logging.getLogger(__name__)
@@ -57,18 +57,31 @@ class ActionSet:
     label: np.ndarray   # uint8 (K,) 1 feasible, 0 infeasible
     source: str = "<data>"
     pose: np.ndarray | None = None  # float32 (M, 4) box pose per image (x, y, z, yaw), if known
+    clearance: np.ndarray | None = None  # float32 (M, 24) hand clearances per image, if known
 
     @classmethod
     def of(cls, data, source: str = "<data>") -> ActionSet:
         """From a `learn.dataset.LabelledSet` (or anything with the same four arrays, and
-        optionally `item_pose`); checks dtypes, shapes and ranges and raises InputError naming
-        `source` and the bad array."""
+        optionally `item_pose` and `item_clearance`); checks dtypes, shapes and ranges and
+        raises InputError naming `source` and the bad array."""
         pose = getattr(data, "item_pose", None)
+        clearance = getattr(data, "item_clearance", None)
         s = cls(np.asarray(data.images), np.asarray(data.item), np.asarray(data.action),
                 np.asarray(data.label), source,
-                None if pose is None else np.asarray(pose, np.float32))
+                None if pose is None else np.asarray(pose, np.float32),
+                None if clearance is None else np.asarray(clearance, np.float32))
         s.validate()
         return s
+
+    def clearances(self, items: np.ndarray) -> np.ndarray:
+        """float32 (n, 24): the hand clearances of images `items`; InputError when the data
+        predates them."""
+        if self.clearance is None:
+            raise InputError("the model needs the hand clearances of every image "
+                             "(item_clearance), and this data was made before them: add them "
+                             "with `afp-pddl dataset reencode SRC OUT` (no action is checked "
+                             "again)", Location(self.source), key="item_clearance")
+        return self.clearance[items]
 
     def poses(self, items: np.ndarray) -> np.ndarray:
         """float32 (n, 4): the box poses of images `items`; InputError when the data has none."""
@@ -100,6 +113,10 @@ class ActionSet:
         if self.pose is not None and self.pose.shape != (self.images.shape[0], 4):
             raise InputError(f"item_pose must be ({self.images.shape[0]}, 4), got "
                              f"{self.pose.shape}", where, key="item_pose")
+        if self.clearance is not None and self.clearance.shape != (self.images.shape[0],
+                                                                   N_CLEARANCE):
+            raise InputError(f"item_clearance must be ({self.images.shape[0]}, {N_CLEARANCE}),"
+                             f" got {self.clearance.shape}", where, key="item_clearance")
 
     def __len__(self) -> int:
         return int(self.item.shape[0])
@@ -107,7 +124,7 @@ class ActionSet:
     def select(self, rows: np.ndarray) -> ActionSet:
         """The actions `rows` (a boolean mask or indices), over the same image array."""
         return ActionSet(self.images, self.item[rows], self.action[rows], self.label[rows],
-                         self.source, self.pose)
+                         self.source, self.pose, self.clearance)
 
     @property
     def n_pos(self) -> int:
@@ -192,16 +209,22 @@ def epoch_order(data: ActionSet, seed: int, epoch: int) -> np.ndarray:
     return np.argsort(rank[data.item], kind="stable")
 
 
+def _tensor(a: np.ndarray | None, device) -> torch.Tensor | None:
+    return None if a is None else torch.from_numpy(np.ascontiguousarray(a)).to(device)
+
+
 def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device,
                    mirror_rng: np.random.Generator | None = None,
-                   grasp_order: tuple[str, ...] = (), with_poses: bool = False):
-    """Images (each distinct one once), their box poses (None unless `with_poses`), the index
-    of each action's image, actions, labels; with `mirror_rng`, each image is mirrored with
-    probability 1/2 (its pose and actions with it)."""
+                   grasp_order: tuple[str, ...] = (), with_poses: bool = False,
+                   with_clearance: bool = False):
+    """Images (each distinct one once), their box poses and hand clearances (None unless
+    asked for), the index of each action's image, actions, labels; with `mirror_rng`, each
+    image is mirrored with probability 1/2 (its pose, clearances and actions with it)."""
     uniq, inv = np.unique(data.item[rows], return_inverse=True)
     inv = inv.reshape(-1)
     images = data.images[uniq]
     poses = data.poses(uniq) if with_poses else None
+    clearance = data.clearances(uniq) if with_clearance else None
     actions = data.action[rows].astype(np.int64)
     if mirror_rng is not None:
         flip = mirror_rng.random(uniq.size) < 0.5
@@ -209,12 +232,14 @@ def _batch_tensors(data: ActionSet, rows: np.ndarray, device: torch.device,
         images[flip] = mirror_images(images[flip])
         if poses is not None:
             poses = np.where(flip[:, None], mirror_poses(poses), poses)
+        if clearance is not None:
+            clearance = np.where(flip[:, None], mirror_clearance(clearance), clearance)
         actions = np.where(flip[inv], mirror_actions(actions, grasp_order), actions)
     x = torch.from_numpy(images).to(device).float().div_(255.0)
-    p = None if poses is None else torch.from_numpy(np.ascontiguousarray(poses)).to(device)
     a = torch.from_numpy(actions).to(device)
     y = torch.from_numpy(data.label[rows].astype(np.float32)).to(device)
-    return x, p, torch.from_numpy(inv).to(device), a, y
+    return (x, _tensor(poses, device), _tensor(clearance, device),
+            torch.from_numpy(inv).to(device), a, y)
 
 
 @torch.no_grad()
@@ -235,10 +260,12 @@ def predict_logits(model: AFPNet, data: ActionSet, batch_images: int = 512,
             chunk = items[start:start + batch_images]
             images = data.images[chunk]
             poses = data.poses(chunk) if model.config.pose_dim > 0 else None
-            table[start:start + chunk.size] = _logit_table(model, images, poses, device)
+            clear = data.clearances(chunk) if model.config.clearance_dim > 0 else None
+            table[start:start + chunk.size] = _logit_table(model, images, poses, clear, device)
             if mirror:
                 m = _logit_table(model, mirror_images(images),
-                                 None if poses is None else mirror_poses(poses), device)
+                                 None if poses is None else mirror_poses(poses),
+                                 None if clear is None else mirror_clearance(clear), device)
                 table[start:start + chunk.size] += m[:, swap]
                 table[start:start + chunk.size] *= 0.5
         return table[inv.reshape(-1), data.action.astype(np.int64)]
@@ -247,11 +274,12 @@ def predict_logits(model: AFPNet, data: ActionSet, batch_images: int = 512,
 
 
 def _logit_table(model: AFPNet, images: np.ndarray, poses: np.ndarray | None,
-                 device: str | torch.device) -> np.ndarray:
-    """(n, n_actions) logits of uint8 images (n, C, H, W) and their float32 poses."""
+                 clearance: np.ndarray | None, device: str | torch.device) -> np.ndarray:
+    """(n, n_actions) logits of uint8 images (n, C, H, W), their float32 poses and hand
+    clearances."""
     x = torch.from_numpy(images).to(device).float().div_(255.0)
-    p = None if poses is None else torch.from_numpy(np.ascontiguousarray(poses)).to(device)
-    return model.decode_all(model.encode(x, p)).cpu().numpy()
+    return model.decode_all(model.encode(x, _tensor(poses, device),
+                                         _tensor(clearance, device))).cpu().numpy()
 
 
 def sigmoid(x: np.ndarray) -> np.ndarray:
@@ -338,6 +366,11 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
         raise InputError(f"the model takes {cfg.in_channels}x{cfg.image_size}x{cfg.image_size} "
                          f"images, the data has {c}x{h}x{w}", Location(train_set.source),
                          key="images")
+    for part in (train_set, val_set):   # before any work: the data has what the model takes
+        if cfg.pose_dim > 0:
+            part.poses(part.item[:1])
+        if cfg.clearance_dim > 0:
+            part.clearances(part.item[:1])
     model.to(device)
     optimizer = torch.optim.Adam(model.parameters(), lr=opts.lr, weight_decay=opts.weight_decay)
     pos_weight = pos_weight_of(train_set.label)
@@ -408,9 +441,10 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
             rows = order[b * opts.batch_size:(b + 1) * opts.batch_size]
             mirror_rng = (np.random.default_rng([seed, epoch, b, 0x313])
                           if opts.augment_mirror else None)
-            x, p, inv, a, y = _batch_tensors(train_set, rows, device, mirror_rng,
-                                             cfg.grasp_order, cfg.pose_dim > 0)
-            logits = model.decode(model.encode(x, p)[inv], a)
+            x, p, cl, inv, a, y = _batch_tensors(train_set, rows, device, mirror_rng,
+                                                 cfg.grasp_order, cfg.pose_dim > 0,
+                                                 cfg.clearance_dim > 0)
+            logits = model.decode(model.encode(x, p, cl)[inv], a)
             loss = torch.nn.functional.binary_cross_entropy_with_logits(logits, y, pos_weight=pw)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()

@@ -157,9 +157,9 @@ def test_each_image_encoded_once_per_batch(tmp_path, monkeypatch):
     seen = []
     original = AFPNet.encode
 
-    def spy(self, images, poses=None):
+    def spy(self, images, poses=None, clearance=None):
         seen.append(images.shape[0])
-        return original(self, images, poses)
+        return original(self, images, poses, clearance)
 
     monkeypatch.setattr(AFPNet, "encode", spy)
     opts = TrainOptions(epochs=1, batch_size=16, progress=False, threads=1)

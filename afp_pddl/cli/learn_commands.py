@@ -98,6 +98,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     help="also give the network the box pose (x, y, z, yaw) through an FC "
                          "layer of D units joined to the image latent (default 0: images "
                          "only, as in the paper)")
+    tr.add_argument("--clearance-dim", type=int, default=d_cfg.clearance_dim, metavar="D",
+                    help="also give the network the hand clearances of each grasp type "
+                         "(geometry.clearance: how far the fingers, palm and wrist of its "
+                         "nominal grasp are from anything) through an FC layer of D units "
+                         "(default 0: none, as in the paper); with --init-from, a model "
+                         "without them gets them, starting as the identity")
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
     tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
@@ -142,11 +148,12 @@ def _small(manifest: dict) -> dict:
     return out
 
 
-def _initial_network(path: Path, blocks: tuple[int, ...] | None):
-    """The network `--init-from` starts from (the checkpoint's, grown to `blocks` if given)
-    and the checkpoint's own blocks per stage."""
+def _initial_network(path: Path, blocks: tuple[int, ...] | None, clearance_dim: int = 0):
+    """The network `--init-from` starts from (the checkpoint's, grown to `blocks` if given,
+    given the hand clearances if `clearance_dim` > 0 and it takes none) and the checkpoint's
+    own blocks per stage."""
     from learn import checkpoint
-    from learn.grow import grow
+    from learn.grow import add_clearance, grow
 
     model, _ = checkpoint.load(path)
     old = model.config.blocks
@@ -155,6 +162,12 @@ def _initial_network(path: Path, blocks: tuple[int, ...] | None):
             model = grow(model, tuple(blocks))
         except ValueError as exc:
             raise InputError(str(exc), Location(str(path)), key="--blocks") from None
+    have = model.config.clearance_dim
+    if clearance_dim > 0 and have == 0:
+        model = add_clearance(model, clearance_dim)
+    elif clearance_dim > 0 and clearance_dim != have:
+        raise InputError(f"the model already takes hand clearances through {have} units, "
+                         f"not {clearance_dim}", Location(str(path)), key="--clearance-dim")
     return model, old
 
 
@@ -182,6 +195,8 @@ def _run_train(args: argparse.Namespace) -> int:
     from learn.model import AFPNetConfig
     from learn.train import ActionSet, TrainOptions, split_by_scene, train
 
+    if args.clearance_dim < 0:
+        raise InputError(f"must be >= 0, got {args.clearance_dim}", key="--clearance-dim")
     for name in ("epochs", "patience", "batch_size"):
         if getattr(args, name) < 1:
             raise InputError(f"must be at least 1, got {getattr(args, name)}",
@@ -220,7 +235,8 @@ def _run_train(args: argparse.Namespace) -> int:
                          f"({local:g} m)", key="--val")
     initial = None
     if args.init_from is not None:
-        initial, init_blocks = _initial_network(args.init_from, args.blocks)
+        initial, init_blocks = _initial_network(args.init_from, args.blocks,
+                                                args.clearance_dim)
         if initial.config.local_extent != local:
             raise InputError(f"the model's local zoom is {initial.config.local_extent:g} m, "
                              f"{data_name}'s {local:g} m", Location(str(args.init_from)),
@@ -233,7 +249,7 @@ def _run_train(args: argparse.Namespace) -> int:
                                   stem_pool=args.stem_pool, coord_channels=args.coord_channels,
                                   widths=args.widths, blocks=args.blocks or AFPNetConfig().blocks,
                                   latent_dim=args.latent_dim, pose_dim=args.pose_dim,
-                                  hidden_dims=args.hidden,
+                                  clearance_dim=args.clearance_dim, hidden_dims=args.hidden,
                                   dropout=args.dropout)
         except ValueError as exc:
             raise InputError(f"invalid network shape: {exc}", key="--widths") from None

@@ -1,0 +1,166 @@
+"""How much room the hand has around a box, per grasp type: exact numbers beside the images.
+
+Why: on the test set three quarters of AFP-Net's false positives were `grasp_collision` and
+`approach_collision`, gaps of a few millimetres to a few centimetres between a finger or the palm
+and a neighbouring box or shelf. The views are 3.1 cm a pixel, so the network has to guess them;
+the scene model knows them exactly, at a fraction of a millisecond. These features are computed
+from the same inputs as the images (a scene, a box, a pose), with no inverse kinematics and no
+motion planning: what the arm can reach is still the classifier's to learn.
+
+`hand_clearance(scene, box_name, pose)` gives, for each grasp type in `GRASP_ORDER`, at its
+`nominal_grasp` (the deterministic middle candidate the checks try first), four signed
+distances in metres from a model of the open Panda hand to the nearest solid other than the box
+itself (the table, the support surfaces, every other placed box):
+
+    fingers, palm, wrist      the hand at the grasp; negative = penetration
+    approach                  the fingers and palm moved back along the approach axis to the
+                              pre-grasp distance (the least over a few steps)
+
+clipped to [`LOW`, `HIGH`]; a grasp type whose side does not fit between the fingers
+(`graspable` is false) gets `LOW` in all four. The hand is modelled by cuboids in the hand frame
+(two fingers, the palm, the wrist and flange; `geometry.robot`'s measured dimensions), and the
+approach by the fingers and palm stretched back along the approach axis (a cuboid translated
+along one of its axes sweeps a cuboid). Every nominal grasp has one hand axis vertical, so all
+of these are upright cuboids with a yaw, like the solids of a scene, and each distance is the
+separating-axis gap between two such cuboids (`separation`): exact for the penetration depth
+and for gaps across a face, a lower bound across corners. Nothing is sampled, so a 1.5 cm shelf
+is never missed. The model is symmetric under the hand's x -> -x and y -> -y, so mirroring a
+scene (world y -> -y) swaps the `left` and `right` rows and changes nothing else
+(`MIRROR_ORDER`), which lets mirror augmentation and mirror averaging permute the features.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from geometry.grasp_types import GRASP_ORDER, GraspType
+from geometry.grasps import PREGRASP_DISTANCE, graspable, nominal_grasp
+from geometry.robot import (
+    FINGER_HALF_THICKNESS,
+    FINGERTIP_BEYOND_TCP,
+    PALM_BEHIND_TCP,
+    PALM_HALF_THICKNESS,
+)
+from geometry.scene import Pose, Scene
+
+LOW, HIGH = -0.05, 0.10
+"""Clip range (m): below LOW the hand is deep in something, above HIGH it is free."""
+PARTS: tuple[str, ...] = ("fingers", "palm", "wrist", "approach")
+N_PER_GRASP = len(PARTS)
+N_CLEARANCE = len(GRASP_ORDER) * N_PER_GRASP
+FEATURE_NAMES: tuple[str, ...] = tuple(f"{g.value} {p}" for g in GRASP_ORDER for p in PARTS)
+
+_FINGER_INNER = 0.039      # inner face of an open finger, |y| (geometry.robot)
+_FINGER_WIDTH = 0.020      # along y
+_PALM_HALF_WIDTH = 0.095   # 0.19 m along y
+_PALM_DEPTH = 0.070        # from PALM_BEHIND_TCP back to the flange
+_WRIST_HALF = 0.045        # link7 / flange, ~0.05 m radius around the approach axis
+_WRIST_LENGTH = 0.10
+
+
+def _part(lo, hi) -> np.ndarray:
+    """A hand-frame cuboid as (centre xyz, half sizes xyz)."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    return np.concatenate([(lo + hi) / 2, (hi - lo) / 2])
+
+
+def _hand_parts() -> tuple[np.ndarray, np.ndarray]:
+    """(K, 6) hand-frame cuboids and (K,) the feature each belongs to."""
+    f, z0 = FINGER_HALF_THICKNESS, -PALM_BEHIND_TCP
+    fingers = [((-f, s * _FINGER_INNER if s > 0 else -_FINGER_INNER - _FINGER_WIDTH, z0),
+                (f, _FINGER_INNER + _FINGER_WIDTH if s > 0 else -_FINGER_INNER,
+                 FINGERTIP_BEYOND_TCP)) for s in (1, -1)]
+    palm = ((-PALM_HALF_THICKNESS, -_PALM_HALF_WIDTH, z0 - _PALM_DEPTH),
+            (PALM_HALF_THICKNESS, _PALM_HALF_WIDTH, z0))
+    wrist = ((-_WRIST_HALF, -_WRIST_HALF, z0 - _PALM_DEPTH - _WRIST_LENGTH),
+             (_WRIST_HALF, _WRIST_HALF, z0 - _PALM_DEPTH))
+    # the approach: fingers and palm swept back along z to the pre-grasp pose (still cuboids)
+    swept = [((lo[0], lo[1], lo[2] - PREGRASP_DISTANCE), hi) for lo, hi in (*fingers, palm)]
+    parts = [*fingers, palm, wrist, *swept]
+    which = [0, 0, 1, 2, 3, 3, 3]
+    return np.array([_part(lo, hi) for lo, hi in parts]), np.array(which)
+
+
+_PARTS, _WHICH = _hand_parts()
+MIRROR_ORDER: tuple[int, ...] = tuple(
+    GRASP_ORDER.index({GraspType.LEFT: GraspType.RIGHT, GraspType.RIGHT: GraspType.LEFT}
+                      .get(g, g)) * N_PER_GRASP + k
+    for g in GRASP_ORDER for k in range(N_PER_GRASP))
+"""Column order that turns the features of a scene into those of its mirror image (y -> -y)."""
+
+
+def _solids(scene: Scene, skip: str) -> np.ndarray:
+    """(O, 7): centre, half sizes and yaw of every solid but the box `skip`."""
+    rows = [(*s.center, *(0.5 * np.asarray(s.size)), s.yaw) for s in scene.all_surfaces()]
+    rows += [(*pose.position, *(0.5 * np.asarray(scene.box(n).size)), pose.yaw)
+             for n, pose in scene.placements.items() if n != skip]
+    return np.asarray(rows, dtype=float).reshape(-1, 7)
+
+
+def upright(parts: np.ndarray, T: np.ndarray) -> np.ndarray:
+    """(K, 7) world cuboids (centre, half sizes, yaw) of hand-frame cuboids `parts` (K, 6) at
+    the hand pose T, which must have one axis vertical (every nominal grasp has: the hand z
+    points down for top grasps, the hand x up or down for side grasps)."""
+    R = T[:3, :3]
+    k = int(np.argmax(np.abs(R[2])))
+    if abs(abs(R[2, k]) - 1.0) > 1e-6:
+        raise ValueError("the hand pose has no vertical axis")
+    a, b = [i for i in range(3) if i != k]
+    centre = parts[:, :3] @ R.T + T[:3, 3]
+    half = parts[:, 3:][:, [a, b, k]]
+    yaw = np.full(len(parts), np.arctan2(R[1, a], R[0, a]))
+    return np.column_stack([centre, half, yaw])
+
+
+def separation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(A, B) signed separation of upright cuboids a (A, 7) and b (B, 7): the Euclidean gap
+    when they are apart (exact when the nearest features face each other across a face
+    normal or across the vertical and one face normal, a lower bound near corners), minus the
+    least push that separates them when they overlap (separating axis theorem)."""
+    d = a[:, None, :3] - b[None, :, :3]
+    gap_z = np.abs(d[..., 2]) - (a[:, None, 5] + b[None, :, 5])
+    axes_a = np.stack([np.cos(a[:, 6]), np.sin(a[:, 6])], -1)            # (A, 2): a's x
+    axes_b = np.stack([np.cos(b[:, 6]), np.sin(b[:, 6])], -1)
+    perp = np.array([-1.0, 1.0])
+
+    def radius(axes, half, n):          # projection half-length of rectangles on normals n
+        ux = np.abs((axes[..., :] * n).sum(-1))
+        uy = np.abs((axes[..., ::-1] * perp * n).sum(-1))
+        return half[..., 0] * ux + half[..., 1] * uy
+
+    gaps = []
+    for n in (axes_a[:, None, :], (axes_a[:, ::-1] * perp)[:, None, :],
+              axes_b[None, :, :], (axes_b[:, ::-1] * perp)[None, :, :]):
+        n = np.broadcast_to(n, d[..., :2].shape)
+        r_a = radius(axes_a[:, None, :], a[:, None, 3:5], n)
+        r_b = radius(axes_b[None, :, :], b[None, :, 3:5], n)
+        gaps.append(np.abs((d[..., :2] * n).sum(-1)) - r_a - r_b)
+    gap_xy = np.max(gaps, axis=0)
+    both = (gap_z > 0) & (gap_xy > 0)
+    return np.where(both, np.hypot(np.maximum(gap_z, 0), np.maximum(gap_xy, 0)),
+                    np.maximum(gap_z, gap_xy))
+
+
+def hand_clearance(scene: Scene, box_name: str, pose: Pose) -> np.ndarray:
+    """float32 (N_CLEARANCE,): the four distances of `PARTS` per grasp type (`GRASP_ORDER`,
+    type-major), for the box `box_name` at `pose` in `scene` (see the module docstring).
+
+    Pick: `pose` is the box's placement in `scene`. Place: `scene` lacks the held box and
+    `pose` is the target. Either way the box itself is no obstacle. Raises KeyError if the
+    scene has no such box.
+    """
+    box = scene.box(box_name)
+    out = np.full((len(GRASP_ORDER), N_PER_GRASP), LOW)
+    rows, parts = [], []
+    for gi, gt in enumerate(GRASP_ORDER):
+        if graspable(box, pose, gt):
+            rows.append(gi)
+            parts.append(upright(_PARTS, nominal_grasp(box, pose, gt).hand_matrix(pose)))
+    solids = _solids(scene, box_name)
+    if rows and len(solids):
+        gap = separation(np.concatenate(parts), solids).min(1).reshape(len(rows), -1)
+        for k in range(N_PER_GRASP):
+            out[rows, k] = gap[:, _WHICH == k].min(1)
+    elif rows:
+        out[rows] = HIGH
+    return np.clip(out, LOW, HIGH).astype(np.float32).reshape(-1)
