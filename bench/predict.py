@@ -105,10 +105,19 @@ def main() -> None:
     p0 = cases[0][2]
     p1 = (torch.tensor([[p0.x, p0.y, p0.z, p0.yaw]], dtype=torch.float32)
           if cfg.pose_dim > 0 else None)
+    c1 = None
+    if cfg.clearance_dim > 0:
+        from geometry.clearance import hand_clearance
+
+        c1 = torch.from_numpy(hand_clearance(*cases[0]))[None]
+
+        def clearance_only():
+            s, box, pose = cases[next(it) % len(cases)]
+            hand_clearance(s, box, pose)
 
     def encoder_only():
         with torch.no_grad():
-            model.encode(x1, p1)
+            model.encode(x1, p1, c1)
 
     def fill_cache():
         for s, box, pose in cases:
@@ -126,8 +135,11 @@ def main() -> None:
             model.decode_all(z1)
 
     rows = [
-        ("uncached: views + encoder + decoder, 12 actions", uncached, None, "50", "10"),
+        ("uncached: views + encoder + decoder, 12 actions"
+         + (" (+ clearances)" if cfg.clearance_dim > 0 else ""), uncached, None, "50", "10"),
         (f"  views only (encode, {cfg.in_channels} channels)", views_only, None, "", ""),
+        *([("  hand clearances only (geometry.clearance)", clearance_only, None, "", "")]
+          if cfg.clearance_dim > 0 else []),
         ("  encoder only (1 image)", encoder_only, None, "", ""),
         ("cached: predict 12 actions (key + decoder)", cached, fill_cache, "10", "1"),
         ("  decoder only (decode_all, 12 actions)", decoder_only, None, "", ""),
@@ -165,10 +177,11 @@ def main() -> None:
         a = torch.randint(0, cfg.n_actions, (128,))
         y = torch.randint(0, 2, (128,)).float()
         poses = torch.rand(n_img, 4) if cfg.pose_dim > 0 else None
+        clear = torch.rand(n_img, 24) * 0.15 - 0.05 if cfg.clearance_dim > 0 else None
 
-        def step(m=train_model, o=opt, x=x, inv=inv, a=a, y=y, poses=poses):
+        def step(m=train_model, o=opt, x=x, inv=inv, a=a, y=y, poses=poses, clear=clear):
             loss = torch.nn.functional.binary_cross_entropy_with_logits(
-                m.decode(m.encode(x, poses)[inv], a), y)
+                m.decode(m.encode(x, poses, clear)[inv], a), y)
             o.zero_grad()
             loss.backward()
             o.step()

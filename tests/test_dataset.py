@@ -459,3 +459,49 @@ def test_the_cupboards_layout_is_recorded_and_kept(tmp_path):
     assert _bytes(tmp_path / "re") == _bytes(tmp_path / "direct8")
     with pytest.raises(InputError, match="expected one of paper, cupboards"):
         GenerateConfig(scenes=1, seed=1, layout="attic").validate()
+
+
+def test_shards_carry_the_hand_clearances_of_their_items(tmp_path):
+    """Every image comes with the 24 clearances of `geometry.clearance` for the same scene, box
+    and pose (the place items' scene lacks the box, as their images do)."""
+    from geometry.clearance import hand_clearance
+    from learn.labels import scene_items
+    from learn.scene_sampler import sample_scene
+
+    _gen(tmp_path / "d")
+    data = ds.load(tmp_path / "d")
+    assert data.item_clearance.shape == (data.images.shape[0], 24)
+    assert data.item_clearance.dtype == np.float32
+    at = 0
+    for seed in np.unique(data.item_scene)[:2]:
+        scene = sample_scene(int(seed), CFG.n_boxes)
+        for it in scene_items(scene, int(seed)):
+            want = hand_clearance(it.shown, scene.boxes[it.box_index].name, it.pose)
+            np.testing.assert_array_equal(data.item_clearance[at], want)
+            at += 1
+
+
+def test_a_dataset_from_before_the_clearances_loads_and_reencode_adds_them(tmp_path):
+    """Shards without `item_clearance` (datasets made before it) still load; a model that needs
+    them says how to add them; `dataset reencode` adds them without checking an action, giving
+    the bytes that a generation writes now."""
+    from learn.reencode import reencode
+    from learn.train import ActionSet
+
+    _gen(tmp_path / "now")
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / ds.MANIFEST).write_bytes((tmp_path / "now" / ds.MANIFEST).read_bytes())
+    for path in ds.shard_paths(tmp_path / "now"):
+        with np.load(path) as z:
+            ds.write_npz(old / path.name, {k: z[k] for k in z.files if k != "item_clearance"})
+    data = ds.load(old)
+    assert data.item_clearance is None
+    s = ActionSet.of(data, str(old))
+    with pytest.raises(InputError, match="dataset reencode") as err:
+        s.clearances(s.item[:3])
+    assert err.value.location.file == str(old)
+    CALLS.clear()
+    reencode(old, tmp_path / "re")
+    assert CALLS == []
+    assert _bytes(tmp_path / "re") == _bytes(tmp_path / "now")

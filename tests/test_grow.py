@@ -142,3 +142,65 @@ def test_cli_init_from_grows_and_records_it(rule_datasets, tmp_path, capsys):  #
         err = capsys.readouterr().err
         assert rc == 2 and words in err, err
     assert not (tmp_path / "bad.pt").exists()
+
+
+def _clearances(n: int = 12) -> torch.Tensor:
+    g = torch.Generator().manual_seed(2)
+    return torch.rand(n, 24, generator=g) * 0.15 - 0.05
+
+
+def test_a_model_given_the_hand_clearances_computes_what_it_did_then_learns_from_them():
+    from learn.grow import add_clearance
+
+    cfg = AFPNetConfig(image_size=32, pose_dim=8)
+    net = _trained_looking(cfg).eval()
+    wider = add_clearance(net, 16).eval()
+    assert wider.config.clearance_dim == 16 and net.config.clearance_dim == 0
+    x, a, p = _inputs(cfg)
+    c = _clearances()
+    torch.testing.assert_close(wider(x, a, p, c), net(x, a, p), rtol=0, atol=1e-6)
+    torch.testing.assert_close(wider(x, a, p, -c), net(x, a, p), rtol=0, atol=1e-6)
+    # labels that only the clearances explain: a few steps make the network use them
+    wider.train()
+    opt = torch.optim.Adam(wider.parameters(), lr=1e-2)
+    own = c.view(-1, 6, 4)[torch.arange(len(a)), a % 6]
+    y = (own[:, 0] > 0.025).float()
+    for _ in range(40):
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(wider(x, a, p, c), y)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    wider.eval()
+    assert not torch.allclose(wider(x, a, p, c), wider(x, a, p, -c))
+    with pytest.raises(ValueError, match="already"):
+        add_clearance(wider, 16)
+    with pytest.raises(ValueError, match="hand clearances"):
+        wider.encode(x, p)
+
+
+def test_cli_init_from_adds_the_clearances(rule_datasets, tmp_path, capsys):  # noqa: F811
+    from afp_pddl.cli.main import main
+    from learn.predictor import AfpPredictor
+
+    small = ["--widths", "8,16", "--stem-width", "8", "--latent-dim", "32", "--hidden", "32",
+             "--threads", "1", "--no-progress", "--batch-size", "32", "--epochs", "1",
+             "--blocks", "1,1"]
+    data = ["--data", str(rule_datasets / "train"), "--val", str(rule_datasets / "val")]
+    first, second = tmp_path / "first.pt", tmp_path / "second.pt"
+    assert main(["train", *data, "--out", str(first), *small]) == 0
+    rc = main(["train", *data, "--out", str(second), "--init-from", str(first),
+               "--clearance-dim", "8", "--lr", "1e-4", *small])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    net, _ = checkpoint.load(second)
+    assert net.config.clearance_dim == 8
+    # and the planner's predictor feeds them: cached and uncached agree
+    from learn.scene_sampler import sample_scene
+    scene = sample_scene(5, 2)
+    box = scene.boxes[0].name
+    q = [(box, scene.placements[box], "pick", g) for g in ("top_x", "front", "left")]
+    got = AfpPredictor(second, cache_size=8).predict(scene, q)
+    assert np.array_equal(got, AfpPredictor(second, cache_size=0).predict(scene, q))
+    assert main(["train", *data, "--out", str(tmp_path / "x.pt"), "--clearance-dim", "-1",
+                 *small]) == 2
+    assert "--clearance-dim" in capsys.readouterr().err

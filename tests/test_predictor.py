@@ -232,3 +232,35 @@ def test_mirror_average_follows_the_checkpoints_training_options(tmp_path):
         checkpoint.save(m, path, extra={"options": {"augment_mirror": augment}})
         assert AfpPredictor(path).mirror is augment
         assert AfpPredictor(path, mirror=not augment).mirror is (not augment)
+
+
+def test_clearance_model_predictions_cached_uncached_and_reference():
+    """A model that also takes the hand clearances: the predictor computes them from the scene
+    (`geometry.clearance`) for the query's box and pose; caching changes nothing; mirror
+    averaging mirrors them with the scene."""
+    from geometry.clearance import hand_clearance
+    from learn.mirror import mirror_clearance, mirror_images, mirror_poses
+
+    torch.manual_seed(3)
+    m = AFPNet(dataclasses.replace(CFG, pose_dim=6, clearance_dim=8)).eval()
+    scene, picks, _, _ = queries(make_scene())
+    for mirror in (False, True):
+        cached = AfpPredictor(m, cache_size=64, mirror=mirror)
+        got = cached.predict(scene, picks)
+        assert np.array_equal(got, cached.predict(scene, picks))
+        assert np.array_equal(got, AfpPredictor(m, cache_size=0, mirror=mirror)
+                              .predict(scene, picks))
+        box, pose = picks[0][0], picks[0][1]
+        x = to_uint8(encode(scene, box, pose, 32)).astype(np.float32)[None] / 255
+        p = np.array([[pose.x, pose.y, pose.z, pose.yaw]], np.float32)
+        c = hand_clearance(scene, box, pose)[None]
+        with torch.no_grad():
+            z = m.decode_all(m.encode(torch.from_numpy(x), torch.from_numpy(p),
+                                      torch.from_numpy(c)))[0]
+            if mirror:
+                zm = m.decode_all(m.encode(torch.from_numpy(mirror_images(x)),
+                                           torch.from_numpy(mirror_poses(p)),
+                                           torch.from_numpy(mirror_clearance(c))))[0]
+                z = 0.5 * (z + zm[[0, 1, 2, 3, 5, 4, 6, 7, 8, 9, 11, 10]])
+        want = torch.sigmoid(z[:6].double()).numpy()
+        np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6)
