@@ -31,15 +31,19 @@ because the detour costs more (on Unpack-5 with AFP-Net, 151 of 197 rejected tas
 at a step with p < 0.5). P_FLOOR bounds the penalty of one action (6.9 w), so nothing is
 dropped and the search stays complete.
 
-CLASSIFIER_FEASIBILITY_WEIGHT = 0.15 is what the planner uses with AFP-Net
-(`afp_pddl.tamp_planner.solve`), chosen with `bench/tamp.py --feasibility-weights
-0,0.15,0.3,0.5` (2 seeds): on the 5-box problems 0.15 cut the rejected task plans from
-11 / 147 / 39.5 to 10 / 116.5 / 17 (Reorder / Unpack / Swap) and the expanded nodes from
-85 / 1038 / 1380 to 78 / 818 / 546; 0.5 made the search wide (every cheaper partial plan first:
-Unpack-5 unsolved in 200 s), and charging only the actions with p < 0.5 was worse still. It is
-not used with the oracle: its p in {0, 1} is a verdict, not a probability, and 0.15 made its
-search wide (Swap-2: 811 s instead of a few seconds). With the `none` predictor (p = 1) w
-changes nothing.
+CLASSIFIER_FEASIBILITY_WEIGHT = 0.1 is what the planner uses with AFP-Net
+(`afp_pddl.tamp_planner.solve`). It was 0.15, chosen for the weights of the time with
+`bench/tamp.py --feasibility-weights 0,0.15,0.3,0.5` (2 seeds): on the 5-box problems 0.15 cut
+the rejected task plans from 11 / 147 / 39.5 to 10 / 116.5 / 17 (Reorder / Unpack / Swap) and
+the expanded nodes from 85 / 1038 / 1380 to 78 / 818 / 546; 0.5 made the search wide (every
+cheaper partial plan first: Unpack-5 unsolved in 200 s), and charging only the actions with
+p < 0.5 was worse still. The weights I (which also take the hand clearances) are surer of
+themselves, and at 0.15 Swap-5 went wide (1455 nodes expanded, 19.5 rejected plans, 10.8 s; 10
+seeds); at 0.1 it took 417 nodes, 8.7 plans and 3.5 s, Reorder-5 and Unpack-5 changed little,
+and 0.05 gave the same as 0.1 on 5 seeds. (The previous weights H: 0.1 and 0.15 within 1 s of
+each other in total.) The weight is not used with the oracle: its p in {0, 1} is a verdict,
+not a probability, and 0.15 made its search wide (Swap-2: 811 s instead of a few seconds).
+With the `none` predictor (p = 1) w changes nothing.
 
 Why not a pure tree search: the tree of all action sequences is infinite (pick and place the
 same box forever) and, even without cycles, exponential, so a problem whose plans are all
@@ -115,7 +119,7 @@ class TampConfig:
                              f"{self.feasibility_weight!r}")
 
 
-CLASSIFIER_FEASIBILITY_WEIGHT = 0.15
+CLASSIFIER_FEASIBILITY_WEIGHT = 0.1
 """The feasibility weight for a classifier's probabilities (AFP-Net); see the module doc."""
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""

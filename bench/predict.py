@@ -5,9 +5,10 @@
 (run it as a module from the repository root: `python bench/predict.py` puts bench/ first on
 sys.path, where bench/geometry.py hides the geometry package.)
 
-Uncached: one (scene, box) query with an empty cache = the ten exact views
-(`geometry.encoding.encode`) + the ResNet encoder + the decoder for its 12 actions; the views
-and the encoder are also timed alone. Cached: the 12 actions of a (scene, box, pose) whose latent
+Uncached: one (scene, box) query with an empty cache = the inputs (the ten exact views of
+`geometry.encoding.encode` and, for a model that takes them, the hand clearances of
+`geometry.clearance`) + the ResNet encoder + the decoder for its 12 actions; the views, the
+clearances and the encoder are also timed alone. Cached: the 12 actions of a (scene, box, pose) whose latent
 is in the cache (`AfpPredictor.predict`: key lookup + decoder), and the bare decoder call. The
 paper's figures (50 ms with projections, 10 ms with the cached latent) are the anchors, the
 goals are 10 ms and 1 ms. Training throughput: images per second through forward, backward and
@@ -135,8 +136,7 @@ def main() -> None:
             model.decode_all(z1)
 
     rows = [
-        ("uncached: views + encoder + decoder, 12 actions"
-         + (" (+ clearances)" if cfg.clearance_dim > 0 else ""), uncached, None, "50", "10"),
+        ("uncached: inputs + encoder + decoder, 12 actions", uncached, None, "50", "10"),
         (f"  views only (encode, {cfg.in_channels} channels)", views_only, None, "", ""),
         *([("  hand clearances only (geometry.clearance)", clearance_only, None, "", "")]
           if cfg.clearance_dim > 0 else []),

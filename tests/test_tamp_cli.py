@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from afp_pddl.cli.main import main
+from afp_pddl.tamp import CLASSIFIER_FEASIBILITY_WEIGHT
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 DOMAIN = str(DOMAINS / "domain.pddl")
@@ -34,7 +35,8 @@ def test_plan_writes_plan_stats_and_trajectory(tmp_path, capsys):
     assert t["ok"] and len(t["steps"]) == 4 and len(t["joint_names"]) == 7
 
 
-@pytest.mark.parametrize("given, used", [(None, 0.15), ("0", 0.0), ("0.3", 0.3)])
+@pytest.mark.parametrize("given, used", [(None, CLASSIFIER_FEASIBILITY_WEIGHT), ("0", 0.0),
+                                         ("0.3", 0.3)])
 def test_feasibility_weight_default_for_afpnet_and_explicit(tmp_path, capsys, given, used):
     stats = tmp_path / "s.json"
     extra = [] if given is None else ["--feasibility-weight", given]
