@@ -14,8 +14,8 @@ distances in metres from a model of the open Panda hand to the nearest solid oth
 itself (the table, the support surfaces, every other placed box):
 
     fingers, palm, wrist      the hand at the grasp; negative = penetration
-    approach                  the fingers and palm moved back along the approach axis to the
-                              pre-grasp distance (the least over a few steps)
+    approach                  the fingers and palm swept back along the approach axis to the
+                              pre-grasp pose (the corridor the hand comes in through)
 
 clipped to [`LOW`, `HIGH`]; a grasp type whose side does not fit between the fingers
 (`graspable` is false) gets `LOW` in all four. The hand is modelled by cuboids in the hand frame

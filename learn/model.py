@@ -134,7 +134,8 @@ class AFPNet(nn.Module):
                                                 nn.ReLU()) if c.clearance_dim > 0 else None)
         self.action_encoder = nn.Sequential(nn.Linear(c.n_actions, c.action_dim), nn.ReLU())
         layers: list[nn.Module] = []
-        width = c.code_dim + c.action_dim + (2 * CLEARANCE_PER_GRASP if c.clearance_dim > 0 else 0)
+        own = 2 * CLEARANCE_PER_GRASP if c.clearance_dim > 0 else 0  # see `decode`
+        width = c.code_dim + c.action_dim + own
         for h in c.hidden_dims:
             layers += [nn.Dropout(c.dropout), nn.Linear(width, h), nn.ReLU()]
             width = h

@@ -68,7 +68,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                      help="scenes per task (default 2)")
     gen.set_defaults(func=run_generate)
 
-    rec = sub.add_parser("reencode", help="give a labelled dataset another image encoding, or add the hand clearances",
+    rec = sub.add_parser("reencode", help="give a labelled dataset another image encoding, or "
+                                          "add the hand clearances",
                          description="Re-create every image of a dataset from its scene seeds "
                                      "with another image size or local zoom, keeping its "
                                      "labels (no action is checked again). The result is the "
