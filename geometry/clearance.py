@@ -125,7 +125,7 @@ def separation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     perp = np.array([-1.0, 1.0])
 
     def radius(axes, half, n):          # projection half-length of rectangles on normals n
-        ux = np.abs((axes[..., :] * n).sum(-1))
+        ux = np.abs((axes * n).sum(-1))
         uy = np.abs((axes[..., ::-1] * perp * n).sum(-1))
         return half[..., 0] * ux + half[..., 1] * uy
 

@@ -67,13 +67,15 @@ def mirror_actions(actions, grasp_order: tuple[str, ...] = tuple(g.value for g i
     return np.asarray(swap_all)[np.asarray(actions, dtype=np.int64)]
 
 
+_CLEARANCE_ORDER = [int(g) * CLEARANCE_PER_GRASP + k
+                    for g in mirror_actions(np.arange(len(GRASP_ORDER)))
+                    for k in range(CLEARANCE_PER_GRASP)]
+
+
 def mirror_clearance(clearance: np.ndarray) -> np.ndarray:
     """Hand clearances (..., 24) of the y-mirrored scene: the `left` and `right` grasp types'
     rows swap (`geometry.clearance`'s hand model is symmetric, so nothing else changes)."""
-    swap = mirror_actions(np.arange(len(GRASP_ORDER)))
-    order = [int(swap[g]) * CLEARANCE_PER_GRASP + k for g in range(len(GRASP_ORDER))
-             for k in range(CLEARANCE_PER_GRASP)]
-    return np.ascontiguousarray(np.asarray(clearance)[..., order])
+    return np.ascontiguousarray(np.asarray(clearance)[..., _CLEARANCE_ORDER])
 
 
 def mirror_poses(poses: np.ndarray) -> np.ndarray:
