@@ -1,7 +1,7 @@
 """Generate large instances of shared corpus domains (for the grounding benchmark).
 
-    python bench/gen_large.py logistics:250 --out /tmp/large [--seed 0]
-    python bench/gen_large.py gripper:25000 --out /tmp/large
+    python -m bench.gen_large logistics:250 --out /tmp/large [--seed 0]
+    python -m bench.gen_large gripper:25000 --out /tmp/large
 
 ``logistics:P`` writes a logistics00 problem (untyped STRIPS, the corpus domain file copied
 beside it) with P packages, 20 cities of 5 locations (one airport each, one truck per city) and

@@ -1,6 +1,6 @@
 """Label noise: the same scenes labelled again with other check seeds; how often labels differ.
 
-    python bench/label_noise.py [--first 100000] [--scenes 30]
+    python -m bench.label_noise [--first 100000] [--scenes 30]
 
 Every scene is labelled three times (every place grasp) with three independent streams of check
 seeds (IK restarts, grasp candidates, OMPL); a label "disagrees" when the three are not all
@@ -11,13 +11,8 @@ The scenes and targets are the same in all three: only the checks' randomness ch
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from collections import Counter
-from pathlib import Path
-
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]  # bench/geometry.py
 
 import numpy as np
 

@@ -1,6 +1,6 @@
 """Labelling throughput of the dataset generator, beside the paper's ~15 hours for 5000 scenes.
 
-    python bench/labelling.py [--scenes 12] [--seed 900] [--workers 1,2] [--image-size 64]
+    python -m bench.labelling [--scenes 12] [--seed 900] [--workers 1,2] [--image-size 64]
                               [--no-one]
 
 Both runs label the same scenes. 1 worker: scenes labelled in this process (`learn.labels.label_scene` with the real checks), so
@@ -25,11 +25,6 @@ import tempfile
 import time
 from collections import defaultdict
 from pathlib import Path
-
-# Run as `python bench/labelling.py`, this folder comes first on sys.path and bench/geometry.py
-# would shadow the `geometry` package: drop that entry (`python -m bench.labelling` needs none).
-if sys.path and os.path.abspath(sys.path[0]) == os.path.dirname(os.path.abspath(__file__)):
-    sys.path.pop(0)
 
 import numpy as np
 

@@ -1,6 +1,6 @@
 """Parse + ground time per problem of the PDDL corpus, ours beside pyperplan's, in one run.
 
-    python bench/pddl.py [--corpus /work/shared/pddl] [--repeat 5] [--large] [--cold]
+    python -m bench.pddl [--corpus /work/shared/pddl] [--repeat 5] [--large] [--cold]
                          [--only SUBSTRING ...]
 
 For every problem: our parse time (lexer, parser, semantic checks) and grounding time
@@ -14,7 +14,7 @@ only: pyperplan is timed on the smallest of them when ``--large-pyperplan`` is g
 Pyperplan cannot read ADL, action costs or quantified preconditions: those rows show "-".
 Our grounder memoises, per domain, the steps of its join plans (they depend only on the action
 schemas), so after the first run of a domain those are reused; ``--cold`` clears them before
-each of our runs (`afp_pddl.grounding.clear_caches`), timing first runs. ``--only`` times just
+each of our runs (`afp_pddl.planning.grounding.clear_caches`), timing first runs. ``--only`` times just
 the problems whose label (``domain-folder/problem-file``) contains one of the given strings.
 """
 
@@ -30,13 +30,8 @@ import time
 from contextlib import redirect_stdout
 from pathlib import Path
 
-# `python bench/pddl.py` puts bench/ first on sys.path, where bench/geometry.py would shadow the
-# `geometry` package: drop that entry before importing the project.
-_HERE = Path(__file__).resolve().parent
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != _HERE]
-
-from afp_pddl.grounding import clear_caches, ground, prune_irrelevant
 from afp_pddl.pddl import load
+from afp_pddl.planning.grounding import clear_caches, ground, prune_irrelevant
 
 CORPUS = Path("/work/shared/pddl")
 
@@ -129,12 +124,8 @@ def main() -> int:
         pairs = [p for p in pairs if any(s in p[0] for s in args.only)]
     tmp = None
     if args.large:
-        import importlib.util
-        spec = importlib.util.spec_from_file_location(
-            "gen_large", Path(__file__).resolve().parent / "gen_large.py")
-        gen_large = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(gen_large)
-        write_instance = gen_large.write_instance
+        from bench.gen_large import write_instance
+
         tmp = tempfile.TemporaryDirectory()
         for which in ("logistics:250", "gripper:12500"):
             dom, prob, label = write_instance(which, Path(tmp.name))

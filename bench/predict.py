@@ -2,9 +2,6 @@
 
     python -m bench.predict [--model M] [--threads N] [--trials 200] [--scenes 20]
 
-(run it as a module from the repository root: `python bench/predict.py` puts bench/ first on
-sys.path, where bench/geometry.py hides the geometry package.)
-
 Uncached: one (scene, box) query with an empty cache = the inputs (the ten exact views of
 `geometry.encoding.encode` and, for a model that takes them, the hand clearances of
 `geometry.clearance`) + the ResNet encoder + the decoder for its 12 actions; the views, the

@@ -1,15 +1,15 @@
 """TAMP benchmark: the paper's Table I columns and the time split, per problem and predictor.
 
-    python bench/tamp.py                       # 6 problems x 10 seeds x (none, oracle)
-    python bench/tamp.py --seeds 3 --predictors none,oracle,afpnet --problems reorder-5,swap-5
-    python bench/tamp.py --json out.json       # also every run's statistics
-    python bench/tamp.py --predictors afpnet --feasibility-weights 0,0.15,0.3
+    python -m bench.tamp                       # 6 problems x 10 seeds x (none, oracle)
+    python -m bench.tamp --seeds 3 --predictors none,oracle,afpnet --problems reorder-5,swap-5
+    python -m bench.tamp --json out.json       # also every run's statistics
+    python -m bench.tamp --predictors afpnet --feasibility-weights 0,0.15,0.3
 
 Prints one row per (problem, predictor): means over the seeds of infeasible task plans,
 motion-planning calls (actions checked by the motion planner), infeasible motion plans,
 expanded nodes, plan length, and seconds spent in total, search, prediction and motion
 planning; solved runs out of all. `--feasibility-weights` compares search priorities
-(`afp_pddl.tamp.TampConfig.feasibility_weight`; 0 is the paper's, `default` the planner's).
+(`afp_pddl.tamp.search.TampConfig.feasibility_weight`; 0 is the paper's, `default` the planner's).
 Beside the 5-box rows, the paper's (Table I and, for the total time, the AGFP-Net paper's
 AFP-Net planner).
 """
@@ -23,11 +23,6 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
-
-# `python bench/tamp.py` puts bench/ first on sys.path, where bench/geometry.py would shadow
-# the geometry package: drop it (the package is installed).
-if sys.path and os.path.abspath(sys.path[0]) == os.path.dirname(os.path.abspath(__file__)):
-    sys.path.pop(0)
 
 import numpy as np
 
@@ -60,7 +55,7 @@ def _one_torch_thread() -> None:
 
 def run_one(job: tuple) -> dict:
     problem, predictor, seed, time_limit, model, weight = job
-    from afp_pddl.tamp_planner import load_problem, solve
+    from afp_pddl.tamp.solve import load_problem, solve
 
     tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / f"{problem}.pddl")
     t0 = time.perf_counter()
@@ -82,7 +77,7 @@ def main() -> int:
     ap.add_argument("--model", default=None, help="AFP-Net checkpoint (default: packaged)")
     ap.add_argument("--feasibility-weights", default="default",
                     help="comma-separated search weights of -log p (0: the paper's priority; "
-                         "default: the predictor's own, afp_pddl.tamp_planner)")
+                         "default: the predictor's own, afp_pddl.tamp.solve)")
     ap.add_argument("--json", default=None, help="write every run's statistics here")
     args = ap.parse_args()
     weights = [None if w == "default" else float(w) for w in args.feasibility_weights.split(",")]

@@ -1,6 +1,6 @@
 """Classifier quality on the benchmark problems' own actions, for one or more checkpoints.
 
-    python bench/tamp_classifier.py --models old.pt,new.pt [--per-problem 600] [--seed 0]
+    python -m bench.tamp_classifier --models old.pt,new.pt [--per-problem 600] [--seed 0]
 
 The random test scenes of `afp-pddl evaluate` are not the scenes that the planner meets: the
 Reorder, Unpack and Swap problems have cupboards and tightly packed trays. This script collects
@@ -14,15 +14,9 @@ and over all. Mirror averaging follows each checkpoint's recommendation, as in t
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
-
-# `python bench/tamp_classifier.py` puts bench/ first on sys.path, where bench/geometry.py would
-# shadow the geometry package: drop it (the package is installed).
-if sys.path and os.path.abspath(sys.path[0]) == os.path.dirname(os.path.abspath(__file__)):
-    sys.path.pop(0)
 
 import numpy as np
 
@@ -37,7 +31,7 @@ class Recorder:
     name = "none"
 
     def __init__(self, bridge) -> None:
-        from afp_pddl.feasibility import PredictorStats
+        from afp_pddl.tamp.predictors import PredictorStats
 
         self.bridge = bridge
         self.stats = PredictorStats()
@@ -55,9 +49,9 @@ class Recorder:
 
 def collect(problem: str, seed: int, node_limit: int) -> tuple[object, list[tuple[int, object]]]:
     """The problem and the distinct (state, operator) pairs a `none` search asks about."""
-    from afp_pddl.plan_verifier import GeometricVerifier
-    from afp_pddl.tamp import TampConfig, plan_tamp
-    from afp_pddl.tamp_planner import load_problem
+    from afp_pddl.tamp.search import TampConfig, plan_tamp
+    from afp_pddl.tamp.solve import load_problem
+    from afp_pddl.tamp.verifier import GeometricVerifier
 
     tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / f"{problem}.pddl")
     rec = Recorder(tp.bridge)
@@ -71,7 +65,7 @@ def collect(problem: str, seed: int, node_limit: int) -> tuple[object, list[tupl
 
 
 def main() -> int:
-    from afp_pddl.feasibility import AfpNetPredictor, OraclePredictor
+    from afp_pddl.tamp.predictors import AfpNetPredictor, OraclePredictor
     from learn.metrics import binary_metrics
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

@@ -1,6 +1,6 @@
 """Time the classifier's input encoding (geometry.encoding): views, masks, encode, one-hot.
 
-Usage: python bench/views.py [--repeats 2000] [--seed 0] [--sizes 32 64 128]
+Usage: python -m bench.views [--repeats 2000] [--seed 0] [--sizes 32 64 128]
 
 The scene: the table, 4 shelves and 10 boxes, sampled with the seed and checked with
 `validate_placements` (boxes on the table and on the shelves, some under them). Prints a table

@@ -12,7 +12,7 @@ import json
 import tempfile
 from pathlib import Path
 
-from afp_pddl.tamp_planner import load_problem, solve
+from afp_pddl.tamp.solve import load_problem, solve
 
 ROOT = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 

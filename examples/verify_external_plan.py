@@ -11,8 +11,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from afp_pddl.plan_io import read_plan
-from afp_pddl.tamp_planner import load_problem, plan_operators, verify_plan
+from afp_pddl.pddl.plan_io import read_plan
+from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan
 
 ROOT = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 

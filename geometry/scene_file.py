@@ -28,7 +28,7 @@ Public API: `load_scene(path)`, `scene_from_text(text, source=None)`, `scene_fro
 source=None)`, `save_scene(scene, path)` (a round trip gives an equal scene), `scene_to_text(
 scene)`, `validate_placements(scene) -> list[PlacementProblem]`, `color_label(rgba)`.
 The located-YAML reader below (`compose_located`, `LocatedNode`, `LocatedReader`: public) also
-reads `bridge.yaml` files (`afp_pddl.binding`), so its behaviour is shared: keep it stable.
+reads `bridge.yaml` files (`afp_pddl.tamp.binding`), so its behaviour is shared: keep it stable.
 """
 
 from __future__ import annotations

@@ -8,6 +8,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+
 def _corpus() -> Path:
     """$AFP_PDDL_CORPUS, else shared/pddl beside the checkout (as CI lays it out), else the
     workplace's /work/shared/pddl."""
@@ -72,6 +73,6 @@ def gbfs_result(p: CorpusProblem):
     """The planner's default (GBFS) result on a corpus problem, computed once per test run and
     shared by the test files that check its plans."""
     if p.id not in _PLANS:
-        from afp_pddl.planner import plan
+        from afp_pddl.planning.planner import plan
         _PLANS[p.id] = plan(p.domain, p.problem, time_limit=60)
     return _PLANS[p.id]

@@ -149,8 +149,8 @@ def test_reorder5_plan_passes_the_independent_recheck():
     """The Reorder-5 plan of the TAMP planner, replayed by the independent re-check (a fresh
     World, pairwise closest points, its own sampling): no collision anywhere. Before the
     fixes the re-check found the hand 1.6 mm inside a box placed earlier in the plan."""
-    from afp_pddl.plan_verifier import GeometricVerifier
-    from afp_pddl.tamp_planner import load_problem, solve
+    from afp_pddl.tamp.solve import load_problem, solve
+    from afp_pddl.tamp.verifier import GeometricVerifier
     from geometry.trajectory import recheck
 
     tp = load_problem("domains/pick-place/domain.pddl", "domains/pick-place/reorder-5.pddl")

@@ -10,7 +10,7 @@ import pytest
 from pddl_corpus import CORPUS
 
 from afp_pddl.cli.main import main
-from afp_pddl.plan_io import parse_plan
+from afp_pddl.pddl.plan_io import parse_plan
 
 D = CORPUS / "gripper" / "domain.pddl"
 P = CORPUS / "gripper" / "prob01.pddl"

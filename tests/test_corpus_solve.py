@@ -9,8 +9,8 @@ import pytest
 from pddl_corpus import PROBLEMS, gbfs_result
 
 from afp_pddl.pddl import load
-from afp_pddl.plan_io import parse_plan
-from afp_pddl.validate import validate_plan
+from afp_pddl.pddl.plan_io import parse_plan
+from afp_pddl.planning.validate import validate_plan
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from afp_pddl.tamp_planner import load_problem, solve
+from afp_pddl.tamp.solve import load_problem, solve
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Box, Pose, Scene, Surface
 from learn import checkpoint

@@ -15,9 +15,9 @@ from importlib import resources
 import pytest
 from pddl_corpus import PROBLEMS, gbfs_result
 
-from afp_pddl.grounding import ground
 from afp_pddl.pddl import load
-from afp_pddl.planner import solve_task
+from afp_pddl.planning.grounding import ground
+from afp_pddl.planning.planner import solve_task
 
 
 def _validate_binary():

@@ -13,11 +13,11 @@ from hypothesis import strategies as st
 from pddl_corpus import PROBLEMS
 
 from afp_pddl.errors import PDDLError
-from afp_pddl.grounding import ground
-from afp_pddl.normalize import fluent_predicates
 from afp_pddl.pddl import check_problem, load, parse_domain, parse_problem
-from afp_pddl.strips_compiler import StripsSchema
-from afp_pddl.task import Operator, bits
+from afp_pddl.planning.grounding import ground
+from afp_pddl.planning.normalize import fluent_predicates
+from afp_pddl.planning.strips_compiler import StripsSchema
+from afp_pddl.planning.task import Operator, bits
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 
@@ -232,8 +232,8 @@ def test_large_generated_instance_grounds(tmp_path):
 def test_grounded_semantics_agree_with_the_lifted_validator(pid):
     """Random walks in the grounded task replay step by step under the lifted PDDL semantics
     (the validator): same applicability, same resulting states, same costs."""
-    from afp_pddl.plan_io import steps_of
-    from afp_pddl.validate import validate_plan
+    from afp_pddl.pddl.plan_io import steps_of
+    from afp_pddl.planning.validate import validate_plan
     p = next(q for q in PROBLEMS if q.id == pid)
     domain, problem, task = _ground(p)
     fluent = fluent_predicates(domain)
@@ -278,8 +278,8 @@ def _naive_ground(domain, problem):
     fixpoint, then the operators with an effect (what `ground` must produce, op for op)."""
     import itertools
 
-    from afp_pddl.normalize import TypeTable, conjuncts, flatten_effects
     from afp_pddl.pddl.ast import Atom, Equals, Not
+    from afp_pddl.planning.normalize import TypeTable, conjuncts, flatten_effects
     types = TypeTable(domain, problem)
     facts = {(a.predicate,) + tuple(t.name for t in a.args) for a in problem.init
              if isinstance(a, Atom)}
@@ -337,7 +337,7 @@ def test_operators_match_a_naive_reference_grounder(pid):
 def test_no_binding_is_emitted_twice(monkeypatch):
     """A join yields each binding once (no deduplication is done within one join), and the
     semi-naive rounds never hand the same binding of a schema on twice."""
-    from afp_pddl import grounding
+    from afp_pddl.planning import grounding
     seen: dict[tuple, set] = {}  # (grounder, schema index) -> bindings; keeps grounders alive
     emit = grounding._Grounder._emit
 

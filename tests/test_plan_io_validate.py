@@ -7,8 +7,8 @@ from pddl_corpus import CORPUS
 
 from afp_pddl.errors import InputError
 from afp_pddl.pddl import load, parse_domain, parse_problem
-from afp_pddl.plan_io import PlanStep, format_plan, parse_plan, read_plan, write_plan
-from afp_pddl.validate import validate_plan
+from afp_pddl.pddl.plan_io import PlanStep, format_plan, parse_plan, read_plan, write_plan
+from afp_pddl.planning.validate import validate_plan
 
 GRIPPER = (CORPUS / "gripper" / "domain.pddl", CORPUS / "gripper" / "prob01.pddl")
 needs_corpus = pytest.mark.skipif(not GRIPPER[0].exists(), reason="corpus not available")

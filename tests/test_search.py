@@ -8,11 +8,11 @@ import math
 import pytest
 from pddl_corpus import PROBLEMS
 
-from afp_pddl.grounding import ground
-from afp_pddl.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.pddl import load, parse_domain, parse_problem
-from afp_pddl.planner import solve_task
-from afp_pddl.search import BestFirstSearch, SearchStatus, astar, gbfs
+from afp_pddl.planning.grounding import ground
+from afp_pddl.planning.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
+from afp_pddl.planning.planner import solve_task
+from afp_pddl.planning.search import BestFirstSearch, SearchStatus, astar, gbfs
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 
@@ -177,11 +177,11 @@ def test_rejected_goal_without_prune_is_expanded_further():
                                  "briefcaseworld/pfile3.pddl", "miconic-fulladl/f1-0.pddl",
                                  "rovers/p03.pddl"])
 def test_relevance_pruning_keeps_the_optimal_cost(pid):
-    from afp_pddl.grounding import prune_irrelevant
+    from afp_pddl.planning.grounding import prune_irrelevant
     p, task = _task(pid)
     pruned = prune_irrelevant(task)
     assert len(pruned.operators) <= len(task.operators)
-    from afp_pddl.grounding import _prune_irrelevant_sets  # the huge-task variant agrees
+    from afp_pddl.planning.grounding import _prune_irrelevant_sets  # the huge-task variant agrees
     assert [op.label for op in _prune_irrelevant_sets(task).operators] == \
         [op.label for op in pruned.operators]
     assert [op.index for op in pruned.operators] == list(range(len(pruned.operators)))
@@ -202,7 +202,7 @@ def test_relevance_pruning_drops_exactly_the_useless_operators():
       (:action cond :parameters () :precondition (b) :effect (when (not (y)) (g)))
       (:action set-y :parameters () :precondition (b) :effect (y)))""")
     problem = parse_problem("(define (problem p) (:domain d) (:init (b)) (:goal (g)))")
-    from afp_pddl.grounding import prune_irrelevant
+    from afp_pddl.planning.grounding import prune_irrelevant
     kept = {op.name for op in prune_irrelevant(ground(domain, problem)).operators}
     # set-y matters: it switches off cond's conditional effect (an effect condition counts
     # both ways); noise and block add facts nothing needs

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from afp_pddl.cli.main import main
-from afp_pddl.tamp import CLASSIFIER_FEASIBILITY_WEIGHT
+from afp_pddl.tamp.search import CLASSIFIER_FEASIBILITY_WEIGHT
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 DOMAIN = str(DOMAINS / "domain.pddl")

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from afp_pddl.plan_io import steps_of
-from afp_pddl.tamp_planner import load_problem, solve
-from afp_pddl.validate import validate_plan
+from afp_pddl.pddl.plan_io import steps_of
+from afp_pddl.planning.validate import validate_plan
+from afp_pddl.tamp.solve import load_problem, solve
 from geometry.trajectory import recheck
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
@@ -70,7 +70,7 @@ def test_same_seed_same_plan_and_statistics():
 
 def test_prefix_cache_counts_only_new_checks():
     """Verifying a plan twice costs no motion-planning call the second time, same verdict."""
-    from afp_pddl.plan_verifier import GeometricVerifier
+    from afp_pddl.tamp.verifier import GeometricVerifier
 
     tp = load_problem(DOMAIN, DOMAINS / "reorder-2.pddl")
     run = solve(tp, predictor="none", seed=0, time_limit=60)

@@ -7,11 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afp_pddl.feasibility import NonePredictor
-from afp_pddl.grounding import ground
 from afp_pddl.pddl.checks import load
-from afp_pddl.search.engine import SearchStatus
-from afp_pddl.tamp import TampConfig, Verdict, plan_tamp
+from afp_pddl.planning.grounding import ground
+from afp_pddl.planning.search.engine import SearchStatus
+from afp_pddl.tamp.predictors import NonePredictor
+from afp_pddl.tamp.search import TampConfig, Verdict, plan_tamp
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 

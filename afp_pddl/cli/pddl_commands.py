@@ -1,5 +1,5 @@
 """Sub-commands ``afp-pddl plan`` and ``afp-pddl validate`` (thin wrappers around
-`afp_pddl.planner` and `afp_pddl.validate`).
+`afp_pddl.planning.planner` and `afp_pddl.planning.validate`).
 
 ``plan`` prints the plan in IPC format on stdout and statistics on stderr; exit codes: 0 plan
 found, 1 no plan exists (search space exhausted), 2 bad input, 3 time or node limit.
@@ -14,10 +14,10 @@ import sys
 
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl import load
-from afp_pddl.plan_io import read_plan, write_plan
-from afp_pddl.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES, choose_search, plan
-from afp_pddl.search import SearchStatus
-from afp_pddl.validate import validate_plan
+from afp_pddl.pddl.plan_io import read_plan, write_plan
+from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES, choose_search, plan
+from afp_pddl.planning.search import SearchStatus
+from afp_pddl.planning.validate import validate_plan
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_TIME_LIMIT = 0, 1, 2, 3
 

@@ -17,10 +17,10 @@ import argparse
 import math
 import sys
 
-from afp_pddl.binding import default_scene_path
 from afp_pddl.errors import InputError, Location
-from afp_pddl.feasibility import PREDICTORS
-from afp_pddl.tamp import CLASSIFIER_FEASIBILITY_WEIGHT
+from afp_pddl.tamp.binding import default_scene_path
+from afp_pddl.tamp.predictors import PREDICTORS
+from afp_pddl.tamp.search import CLASSIFIER_FEASIBILITY_WEIGHT
 
 EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_TIME_LIMIT = 0, 1, 2, 3
 
@@ -106,9 +106,9 @@ def _feasibility_weight(args) -> float | None:
 
 
 def tamp_plan_command(args: argparse.Namespace) -> int:
-    from afp_pddl.plan_io import write_plan
-    from afp_pddl.search.engine import SearchStatus
-    from afp_pddl.tamp_planner import load_problem, render_steps, solve, write_json
+    from afp_pddl.pddl.plan_io import write_plan
+    from afp_pddl.planning.search.engine import SearchStatus
+    from afp_pddl.tamp.solve import load_problem, render_steps, solve, write_json
 
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
@@ -140,8 +140,8 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
 
 def verify_command(args: argparse.Namespace) -> int:
-    from afp_pddl.plan_io import read_plan
-    from afp_pddl.tamp_planner import load_problem, plan_operators, verify_plan, write_json
+    from afp_pddl.pddl.plan_io import read_plan
+    from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     steps = read_plan(args.plan)

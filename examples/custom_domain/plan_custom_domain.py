@@ -8,7 +8,7 @@ No Python is needed to add a domain: this script only does what
 
 from pathlib import Path
 
-from afp_pddl.tamp_planner import load_problem, solve
+from afp_pddl.tamp.solve import load_problem, solve
 
 HERE = Path(__file__).resolve().parent
 

@@ -17,11 +17,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from afp_pddl.binding import Binding, default_bridge_path, default_scene_path, load_binding
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl.ast import Atom, Domain, Problem
 from afp_pddl.pddl.checks import objects_by_type
-from afp_pddl.task import Operator, Task, bits
+from afp_pddl.planning.task import Operator, Task, bits
+from afp_pddl.tamp.binding import Binding, default_bridge_path, default_scene_path, load_binding
 from geometry.grasp_types import GraspType
 from geometry.scene import Scene
 from geometry.scene_file import load_scene, validate_placements

@@ -14,9 +14,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from afp_pddl.bridge import Bridge
-from afp_pddl.tamp import Verdict
-from afp_pddl.task import Operator
+from afp_pddl.planning.task import Operator
+from afp_pddl.tamp.bridge import Bridge
+from afp_pddl.tamp.search import Verdict
 from geometry.grasp_types import ActionKind
 from geometry.motion import DEFAULT_BUDGET
 from geometry.robot import HOME_Q

@@ -16,7 +16,7 @@ Pipeline (each step in its own function):
    the relation sizes at the start; their steps depend only on the schema's shape and the
    atom order, and are memoised across problems (`clear_caches` forgets them). STRIPS-like
    schemas are instantiated a batch of bindings at a time, column-wise with the loops in C
-   (`afp_pddl.strips_compiler`; no code is generated or compiled): during the fixpoint only
+   (`afp_pddl.planning.strips_compiler`; no code is generated or compiled): during the fixpoint only
    their add effects are marked reached, and `_build_task` builds the operators' masks
    straight from the fact tuples. For the other schemas each ground
    candidate's full precondition (negations, `or`, `imply`, quantifiers expanded over typed
@@ -54,15 +54,6 @@ from itertools import compress, product, starmap
 from operator import attrgetter, concat, itemgetter
 
 from afp_pddl.errors import Location, PDDLError, PDDLUnsupportedError
-from afp_pddl.normalize import (
-    NormalAction,
-    TypeTable,
-    cost_value,
-    function_values,
-    normalize_action,
-    term_value,
-    uses_action_costs,
-)
 from afp_pddl.pddl.ast import (
     And,
     Atom,
@@ -80,8 +71,17 @@ from afp_pddl.pddl.ast import (
     Truth,
     Variable,
 )
-from afp_pddl.strips_compiler import StripsSchema
-from afp_pddl.task import CondEffect, Operator, Task, bits
+from afp_pddl.planning.normalize import (
+    NormalAction,
+    TypeTable,
+    cost_value,
+    function_values,
+    normalize_action,
+    term_value,
+    uses_action_costs,
+)
+from afp_pddl.planning.strips_compiler import StripsSchema
+from afp_pddl.planning.task import CondEffect, Operator, Task, bits
 
 log = logging.getLogger(__name__)
 
@@ -892,7 +892,7 @@ def _product(a: list[Conj], b: list[Conj], loc: Location | None) -> list[Conj]:
 
 EAGER_MASKS = 8192
 """Tasks with at most this many facts get their operator bitmasks at once; larger ones when
-first searched (see `afp_pddl.task.Operator`)."""
+first searched (see `afp_pddl.planning.task.Operator`)."""
 
 
 def _build_task(g: _Grounder) -> Task:

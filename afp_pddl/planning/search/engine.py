@@ -1,4 +1,4 @@
-"""A generic best-first search engine over `afp_pddl.task.Task`.
+"""A generic best-first search engine over `afp_pddl.planning.task.Task`.
 
     search = BestFirstSearch(task, priority, duplicate_detection=True,
                              node_limit=None, time_limit=None, on_goal=None)
@@ -46,7 +46,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from afp_pddl.task import Operator, Task
+from afp_pddl.planning.task import Operator, Task
 
 log = logging.getLogger(__name__)
 

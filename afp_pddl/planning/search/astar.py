@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from afp_pddl.search.engine import BestFirstSearch, Node, SearchResult
-from afp_pddl.task import Task
+from afp_pddl.planning.search.engine import BestFirstSearch, Node, SearchResult
+from afp_pddl.planning.task import Task
 
 
 def astar(task: Task, heuristic: Callable[[int], float], *, node_limit: int | None = None,

@@ -5,9 +5,15 @@ detection, node/time limits, a goal callback that may reject goal nodes and prun
 `astar` and `gbfs` are thin configurations of it.
 """
 
-from afp_pddl.search.astar import astar
-from afp_pddl.search.engine import BestFirstSearch, Node, SearchResult, SearchStats, SearchStatus
-from afp_pddl.search.gbfs import gbfs
+from afp_pddl.planning.search.astar import astar
+from afp_pddl.planning.search.engine import (
+           BestFirstSearch,
+           Node,
+           SearchResult,
+           SearchStats,
+           SearchStatus,
+)
+from afp_pddl.planning.search.gbfs import gbfs
 
 __all__ = ["BestFirstSearch", "Node", "SearchResult", "SearchStats", "SearchStatus", "astar",
            "gbfs"]

@@ -1,6 +1,6 @@
 """The planner as one call: load a PDDL problem with its scene and binding, then plan.
 
-    from afp_pddl.tamp_planner import load_problem, solve
+    from afp_pddl.tamp.solve import load_problem, solve
     problem = load_problem("domains/pick-place/domain.pddl", "domains/pick-place/swap-5.pddl")
     run = solve(problem, predictor="oracle", seed=0)
     print(run.plan_text(), run.stats_table())
@@ -20,20 +20,20 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from afp_pddl.bridge import Bridge
-from afp_pddl.feasibility import make_predictor
-from afp_pddl.grounding import ground
 from afp_pddl.pddl.ast import Domain, Problem
 from afp_pddl.pddl.checks import load
-from afp_pddl.plan_verifier import GeometricVerifier, VerifiedPlan
-from afp_pddl.tamp import (
+from afp_pddl.planning.grounding import ground
+from afp_pddl.planning.task import Operator, Task
+from afp_pddl.tamp.bridge import Bridge
+from afp_pddl.tamp.predictors import make_predictor
+from afp_pddl.tamp.search import (
     CLASSIFIER_FEASIBILITY_WEIGHT,
     TampConfig,
     TampResult,
     Verdict,
     plan_tamp,
 )
-from afp_pddl.task import Operator, Task
+from afp_pddl.tamp.verifier import GeometricVerifier, VerifiedPlan
 from geometry.motion import DEFAULT_BUDGET
 
 
@@ -74,7 +74,7 @@ class TampRun:
         return self.result.solved
 
     def plan_text(self) -> str:
-        from afp_pddl.plan_io import format_plan
+        from afp_pddl.pddl.plan_io import format_plan
         return format_plan(self.result.plan or [])
 
     def stats_dict(self) -> dict:
@@ -146,7 +146,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
 
 
 def default_feasibility_weight(predictor: str) -> float:
-    """`afp_pddl.tamp.CLASSIFIER_FEASIBILITY_WEIGHT` for AFP-Net's probabilities; 0 (the paper's
+    """`afp_pddl.tamp.search.CLASSIFIER_FEASIBILITY_WEIGHT` for AFP-Net's probabilities; 0 (the paper's
     search) for the oracle's 0/1 verdicts and for `none`."""
     return CLASSIFIER_FEASIBILITY_WEIGHT if predictor == "afpnet" else 0.0
 

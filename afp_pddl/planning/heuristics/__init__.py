@@ -1,4 +1,4 @@
-"""State heuristics over the compact task (`afp_pddl.task.Task`).
+"""State heuristics over the compact task (`afp_pddl.planning.task.Task`).
 
 Each heuristic is a callable object built once per task: ``h = HFF(task); h(state) -> float``
 (``math.inf`` for a recognised dead end). Heuristics that compute preferred (helpful) operators
@@ -15,9 +15,9 @@ Relaxation: negative preconditions and deletes are ignored; each conditional eff
 own relaxed operator whose precondition is the operator's precondition plus the effect condition.
 """
 
-from afp_pddl.heuristics.blind import BlindHeuristic
-from afp_pddl.heuristics.lmcut import LMCut
-from afp_pddl.heuristics.relaxation import HFF, HAdd, HMax, RelaxedTask
+from afp_pddl.planning.heuristics.blind import BlindHeuristic
+from afp_pddl.planning.heuristics.lmcut import LMCut
+from afp_pddl.planning.heuristics.relaxation import HFF, HAdd, HMax, RelaxedTask
 
 HEURISTICS = {"blind": BlindHeuristic, "hmax": HMax, "hadd": HAdd, "hff": HFF, "lmcut": LMCut}
 """Heuristic names (as used on the command line) -> classes taking the task."""

@@ -15,13 +15,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from afp_pddl.errors import Location
-from afp_pddl.normalize import (
-    TypeTable,
-    cost_value,
-    flatten_effects,
-    function_values,
-    uses_action_costs,
-)
 from afp_pddl.pddl.ast import (
     Action,
     And,
@@ -40,8 +33,15 @@ from afp_pddl.pddl.ast import (
     Truth,
     Variable,
 )
+from afp_pddl.pddl.plan_io import PlanStep
 from afp_pddl.pddl.printer import print_condition
-from afp_pddl.plan_io import PlanStep
+from afp_pddl.planning.normalize import (
+    TypeTable,
+    cost_value,
+    flatten_effects,
+    function_values,
+    uses_action_costs,
+)
 
 Fact = tuple[str, ...]
 

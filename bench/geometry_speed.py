@@ -1,6 +1,6 @@
 """Time the geometric core: collision checks, IK, pick/place checks, plan verification, encoding.
 
-Usage: python bench/geometry.py [--seed 0] [--repeats 1] [--budget 0.25]
+Usage: python -m bench.geometry [--seed 0] [--repeats 1] [--budget 0.25]
 
 The scene: a 2 m table, 4 shelves (two in front of the robot, one on each side) and 10 boxes of
 4-6 cm section and 6-12 cm height, on the table, on the shelves and under them. Prints one table
@@ -15,11 +15,6 @@ import argparse
 import os
 import sys
 import time
-
-# Run as `python bench/geometry.py`, this file's folder comes first on sys.path and its name
-# would shadow the `geometry` package: drop that entry (`python -m bench.geometry` needs none).
-if sys.path and os.path.abspath(sys.path[0]) == os.path.dirname(os.path.abspath(__file__)):
-    sys.path.pop(0)
 
 import numpy as np
 

@@ -1,7 +1,7 @@
 """The classical planner in one call: parse, check, ground (relaxed reachability, then
 relevance pruning), search, return a `PlanResult`.
 
-    from afp_pddl.planner import plan
+    from afp_pddl.planning.planner import plan
     result = plan("domain.pddl", "p01.pddl", search="gbfs-ff", time_limit=60)
     if result.solved:
         print(result.plan_text())
@@ -21,13 +21,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from afp_pddl.grounding import GroundingStats, ground, prune_irrelevant
-from afp_pddl.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.pddl import load
 from afp_pddl.pddl.ast import Domain, Problem
-from afp_pddl.plan_io import format_plan
-from afp_pddl.search import SearchResult, SearchStats, SearchStatus, astar, gbfs
-from afp_pddl.task import Operator, Task
+from afp_pddl.pddl.plan_io import format_plan
+from afp_pddl.planning.grounding import GroundingStats, ground, prune_irrelevant
+from afp_pddl.planning.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
+from afp_pddl.planning.search import SearchResult, SearchStats, SearchStatus, astar, gbfs
+from afp_pddl.planning.task import Operator, Task
 
 log = logging.getLogger(__name__)
 

@@ -1,6 +1,6 @@
 """The compact grounded task that search works on.
 
-Produced by `afp_pddl.grounding.ground(domain, problem)`; it knows nothing of PDDL syntax.
+Produced by `afp_pddl.planning.grounding.ground(domain, problem)`; it knows nothing of PDDL syntax.
 
 Representation
 --------------
@@ -71,7 +71,7 @@ class Operator:
 
     Identity semantics (``eq=False``): two operators are the same only if they are the same
     object; ``index`` is the operator's position in ``task.operators``. On a very large task
-    (more than `afp_pddl.grounding.EAGER_MASKS` facts) the bitmasks ``pre``, ``neg``, ``add``,
+    (more than `afp_pddl.planning.grounding.EAGER_MASKS` facts) the bitmasks ``pre``, ``neg``, ``add``,
     ``delete`` are None until `Task.prepare` (called by ``applicable``/``apply`` and the
     heuristics) builds them from the sorted fact tuples ``pre_facts``/``neg_facts``/
     ``add_facts``/``del_facts``, which are filled only in that case: a Python int costs memory

@@ -12,7 +12,7 @@ import heapq
 import math
 from dataclasses import dataclass
 
-from afp_pddl.task import Task, bit_list, bits
+from afp_pddl.planning.task import Task, bit_list, bits
 
 INF = math.inf
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 import heapq
 import math
 
-from afp_pddl.heuristics.relaxation import RelaxedTask
-from afp_pddl.task import Task, bits
+from afp_pddl.planning.heuristics.relaxation import RelaxedTask
+from afp_pddl.planning.task import Task, bits
 
 INF = math.inf
 

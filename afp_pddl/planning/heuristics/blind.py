@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from afp_pddl.task import Task
+from afp_pddl.planning.task import Task
 
 
 class BlindHeuristic:

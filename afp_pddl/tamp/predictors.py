@@ -23,11 +23,11 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 
 from afp_pddl.errors import InputError
-from afp_pddl.task import Operator
+from afp_pddl.planning.task import Operator
 from geometry.grasp_types import ActionKind
 
 if TYPE_CHECKING:
-    from afp_pddl.bridge import Bridge, Config
+    from afp_pddl.tamp.bridge import Bridge, Config
 
 
 class FeasibilityPredictor(Protocol):

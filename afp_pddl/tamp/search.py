@@ -32,7 +32,7 @@ at a step with p < 0.5). P_FLOOR bounds the penalty of one action (6.9 w), so no
 dropped and the search stays complete.
 
 CLASSIFIER_FEASIBILITY_WEIGHT = 0.1 is what the planner uses with AFP-Net
-(`afp_pddl.tamp_planner.solve`). It was 0.15, chosen for the weights of the time with
+(`afp_pddl.tamp.solve.solve`). It was 0.15, chosen for the weights of the time with
 `bench/tamp.py --feasibility-weights 0,0.15,0.3,0.5` (2 seeds): on the 5-box problems 0.15 cut
 the rejected task plans from 11 / 147 / 39.5 to 10 / 116.5 / 17 (Reorder / Unpack / Swap) and
 the expanded nodes from 85 / 1038 / 1380 to 78 / 818 / 546; 0.5 made the search wide (every
@@ -59,7 +59,7 @@ With `remember_failures` (off by default, to match the paper), a failed step als
 action's feasibility depends on where the boxes are and not on how they got there. It saves
 task plans that would fail at the same step again.
 
-This loop is separate from `afp_pddl.search.engine.BestFirstSearch` because it needs pruning
+This loop is separate from `afp_pddl.planning.search.engine.BestFirstSearch` because it needs pruning
 with re-admission of waiting paths, which a classical engine does not have; it shares the task
 interface (`applicable`, `apply`, `is_goal`, `unsatisfied_goals`).
 """
@@ -76,11 +76,11 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Any, Protocol
 
-from afp_pddl.search.engine import SearchStatus
-from afp_pddl.task import Operator, Task
+from afp_pddl.planning.search.engine import SearchStatus
+from afp_pddl.planning.task import Operator, Task
 
 if TYPE_CHECKING:
-    from afp_pddl.feasibility import FeasibilityPredictor
+    from afp_pddl.tamp.predictors import FeasibilityPredictor
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,1 @@
+"""The classical planner: normalisation, grounding, the compact task, search and heuristics."""
