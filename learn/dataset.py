@@ -326,8 +326,6 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
         raise InputError(f"{what} disagree on the image shape: {sorted(sizes)}",
                          Location(str(where)))
     if len(dirs) > 1:
-        from learn.generate import recorded_local_extent
-
         zooms = [recorded_local_extent(m, d) for d, (m, _) in zip(dirs, checked)]
         for d, z in zip(dirs, zooms):
             if z != zooms[0]:
@@ -464,3 +462,12 @@ def breakdown(directory: Path) -> dict:
         "per_placement": {t.value: (int(per_place[i, 0]), int(per_place[i, 1]))
                           for i, t in enumerate(PLACEMENT_ORDER)},
     }
+
+
+def recorded_local_extent(manifest: dict, where: str = "<manifest>") -> float:
+    """The local zoom a dataset was encoded with, from its manifest (0 when not recorded)."""
+    try:
+        return float((manifest.get("config") or {}).get("local_extent", 0.0))
+    except (TypeError, ValueError):
+        raise InputError("manifest config.local_extent is not a number", Location(str(where)),
+                         key="config.local_extent") from None

@@ -103,15 +103,6 @@ def recorded_layout(manifest: dict) -> str:
     return str((manifest.get("config") or {}).get("layout", DEFAULT_LAYOUT))
 
 
-def recorded_local_extent(manifest: dict, where: str = "<manifest>") -> float:
-    """The local zoom a dataset was encoded with, from its manifest (0 when not recorded)."""
-    try:
-        return float((manifest.get("config") or {}).get("local_extent", 0.0))
-    except (TypeError, ValueError):
-        raise InputError("manifest config.local_extent is not a number", Location(str(where)),
-                         key="config.local_extent") from None
-
-
 def shard_meta(cfg: GenerateConfig, shard: int) -> dict:
     """What a shard records about itself (checked when a rerun decides to keep it)."""
     return {"dataset_seed": cfg.seed, "n_boxes": cfg.n_boxes, "image_size": cfg.image_size,

@@ -25,7 +25,6 @@ from learn.generate import (
     GenerateConfig,
     config_record,
     recorded_layout,
-    recorded_local_extent,
     shard_meta,
 )
 from learn.labels import encode_scene
@@ -51,7 +50,7 @@ def source_config(manifest: dict, where: Path) -> GenerateConfig:
                               n_boxes=int(rec["n_boxes"]), image_size=int(rec["image_size"]),
                               scenes_per_shard=int(rec["scenes_per_shard"]),
                               place_grasps=str(rec["place_grasps"]),
-                              local_extent=recorded_local_extent(manifest, str(where)),
+                              local_extent=ds.recorded_local_extent(manifest, str(where)),
                               layout=recorded_layout(manifest))
     except (KeyError, TypeError, ValueError) as exc:
         raise InputError(f"manifest config lacks or garbles {exc}", Location(str(where)),

@@ -191,7 +191,7 @@ def run_train(args: argparse.Namespace) -> int:
 
 def _run_train(args: argparse.Namespace) -> int:
     from learn import dataset
-    from learn.generate import recorded_local_extent
+    from learn.dataset import recorded_local_extent
     from learn.model import AFPNetConfig
     from learn.train import ActionSet, TrainOptions, split_by_scene, train
 
@@ -302,7 +302,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     import torch
 
     from learn import checkpoint, dataset
-    from learn.generate import recorded_local_extent
+    from learn.dataset import recorded_local_extent
     from learn.metrics import breakdown, format_table, plot_roc, roc_curve
     from learn.mirror import recommended
     from learn.predictor import resolve_model
