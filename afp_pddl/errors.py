@@ -15,5 +15,5 @@ class TimeLimitReached(Exception):
     """A search or a planner ran out of its time budget (CLI exit code 3)."""
 
 
-__all__ = ["InputError", "Location", "UnsupportedError", "PDDLError", "PDDLUnsupportedError",
-           "TimeLimitReached"]
+__all__ = ["InputError", "Location", "PDDLError", "PDDLUnsupportedError", "TimeLimitReached",
+           "UnsupportedError"]

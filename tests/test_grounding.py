@@ -15,8 +15,8 @@ from pddl_corpus import PROBLEMS
 from afp_pddl.errors import PDDLError
 from afp_pddl.pddl import check_problem, load, parse_domain, parse_problem
 from afp_pddl.planning.grounding import ground
+from afp_pddl.planning.grounding.strips_batches import StripsSchema
 from afp_pddl.planning.normalize import fluent_predicates
-from afp_pddl.planning.strips_compiler import StripsSchema
 from afp_pddl.planning.task import Operator, bits
 
 pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
@@ -337,9 +337,9 @@ def test_operators_match_a_naive_reference_grounder(pid):
 def test_no_binding_is_emitted_twice(monkeypatch):
     """A join yields each binding once (no deduplication is done within one join), and the
     semi-naive rounds never hand the same binding of a schema on twice."""
-    from afp_pddl.planning import grounding
-    seen: dict[tuple, set] = {}  # (grounder, schema index) -> bindings; keeps grounders alive
-    emit = grounding._Grounder._emit
+    from afp_pddl.planning.grounding.reachability import Reachability
+    seen: dict[tuple, set] = {}  # (model, schema index) -> bindings; keeps the models alive
+    emit = Reachability._emit
 
     def checked(self, sch, bindings):
         done = seen.setdefault((self, sch.index), set())
@@ -347,7 +347,7 @@ def test_no_binding_is_emitted_twice(monkeypatch):
         assert done.isdisjoint(bindings), sch.normal.name
         done.update(bindings)
         emit(self, sch, bindings)
-    monkeypatch.setattr(grounding._Grounder, "_emit", checked)
+    monkeypatch.setattr(Reachability, "_emit", checked)
     for p in PROBLEMS:
         _ground(p)
     assert seen

@@ -181,7 +181,8 @@ def test_relevance_pruning_keeps_the_optimal_cost(pid):
     p, task = _task(pid)
     pruned = prune_irrelevant(task)
     assert len(pruned.operators) <= len(task.operators)
-    from afp_pddl.planning.grounding import _prune_irrelevant_sets  # the huge-task variant agrees
+    # the huge-task variant agrees
+    from afp_pddl.planning.grounding.relevance import _prune_irrelevant_sets
     assert [op.label for op in _prune_irrelevant_sets(task).operators] == \
         [op.label for op in pruned.operators]
     assert [op.index for op in pruned.operators] == list(range(len(pruned.operators)))

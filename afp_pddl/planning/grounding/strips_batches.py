@@ -25,7 +25,8 @@ against such a loop on random schemas):
   (no static negative precondition true, no fact both required and forbidden) and marks their
   add effects not yet reached as new;
 * `StripsSchema.build` (into the task) makes one `Operator` per binding that has an effect,
-  with bitmasks (or, for huge tasks, sorted fact-index tuples, see `afp_pddl.planning.task.Operator`).
+  with bitmasks (or, for huge tasks, sorted fact-index tuples, see
+  `afp_pddl.planning.task.Operator`).
 """
 
 from __future__ import annotations
@@ -244,12 +245,12 @@ class StripsSchema:
     def build(self, bindings: list[Binding], cols: list[tuple], one: dict, ops: list,
               op_type: Callable, name: str, cost: float | None,
               cost_of: Callable[[Binding], float], masks: bool) -> None:
-        """Append to ``ops`` one ``op_type`` (`afp_pddl.planning.task.Operator`) per binding that has an
-        effect, numbered by its position in ``ops``, with cost ``cost`` (``cost_of(binding)``
-        when None); ``cols`` are the bindings' columns as `emit` gave them. With ``masks``,
-        ``one`` maps every reached fact to its bit; without, to its index, and the operators
-        get sorted index tuples instead of bitmasks. Facts never reached (negative
-        preconditions, deletes) are dropped."""
+        """Append to ``ops`` one ``op_type`` (`afp_pddl.planning.task.Operator`) per binding that
+        has an effect, numbered by its position in ``ops``, with cost ``cost`` (``cost_of(binding)``
+        when None); ``cols`` are the bindings' columns as `emit` gave them. With ``masks``, ``one``
+        maps every reached fact to its bit; without, to its index, and the operators get sorted
+        index tuples instead of bitmasks. Facts never reached (negative preconditions, deletes) are
+        dropped."""
         n = len(bindings)
         if not n:
             return
