@@ -132,47 +132,6 @@ def test_node_and_time_limits():
     assert 0.05 <= r.stats.time < 2
 
 
-def test_tree_search_goal_hook_rejects_and_prunes_subtrees():
-    """The TAMP contract: on_goal may reject a goal node and prune the node reached by step k;
-    the search then never returns or expands anything below that node."""
-    _, task = _task("gripper/prob01.pddl")
-    pruned_first_steps: set[str] = set()
-    offered = []  # (plan's first step, first steps pruned before this goal was offered)
-
-    def on_goal(node, search):
-        first = node.plan()[0].label
-        offered.append((first, set(pruned_first_steps)))
-        if len(pruned_first_steps) < 3:  # reject the first three plans, pruning at step 1
-            pruned_first_steps.add(first)
-            search.prune(node.path_nodes()[1])
-            return False
-        return True
-
-    greedy = lambda node: (task.unsatisfied_goals(node.state), node.depth)
-    result = BestFirstSearch(task, greedy, duplicate_detection=False, on_goal=on_goal).run()
-    assert result.solved
-    assert len(pruned_first_steps) == 3 and result.stats.goals_rejected == 3
-    assert result.plan[0].label not in pruned_first_steps
-    for first, pruned_before in offered:
-        assert first not in pruned_before
-    _replay(task, result.plan)
-
-
-def test_rejected_goal_without_prune_is_expanded_further():
-    """Rejecting a goal node without pruning keeps its subtree: a longer plan through it can
-    still be accepted (completeness of the TAMP search)."""
-    _, task = _task("briefcaseworld/pfile1.pddl")
-    calls = []
-
-    def on_goal(node, search):
-        calls.append(node.depth)
-        return len(calls) > 1
-
-    result = BestFirstSearch(task, _depth_priority(task), duplicate_detection=False,
-                             on_goal=on_goal).run()
-    assert result.solved and len(calls) == 2 and calls[1] > calls[0]
-
-
 @pytest.mark.parametrize("pid", ["trucks/p01.pddl", "logistics00/problogistics-4-2.pddl",
                                  "briefcaseworld/pfile3.pddl", "miconic-fulladl/f1-0.pddl",
                                  "rovers/p03.pddl"])

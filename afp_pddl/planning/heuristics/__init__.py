@@ -19,7 +19,4 @@ from afp_pddl.planning.heuristics.blind import BlindHeuristic
 from afp_pddl.planning.heuristics.lmcut import LMCut
 from afp_pddl.planning.heuristics.relaxation import HFF, HAdd, HMax, RelaxedTask
 
-HEURISTICS = {"blind": BlindHeuristic, "hmax": HMax, "hadd": HAdd, "hff": HFF, "lmcut": LMCut}
-"""Heuristic names (as used on the command line) -> classes taking the task."""
-
-__all__ = ["HEURISTICS", "HFF", "BlindHeuristic", "HAdd", "HMax", "LMCut", "RelaxedTask"]
+__all__ = ["HFF", "BlindHeuristic", "HAdd", "HMax", "LMCut", "RelaxedTask"]

@@ -1,7 +1,7 @@
 """Best-first search over the compact task.
 
 `engine.BestFirstSearch` is the generic engine (pluggable priority, optional duplicate
-detection, node/time limits, a goal callback that may reject goal nodes and prune subtrees);
+detection, node/time limits, lazy evaluation, a preferred-operator queue);
 `astar` and `gbfs` are thin configurations of it.
 """
 

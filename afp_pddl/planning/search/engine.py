@@ -1,7 +1,7 @@
 """A generic best-first search engine over `afp_pddl.planning.task.Task`.
 
     search = BestFirstSearch(task, priority, duplicate_detection=True,
-                             node_limit=None, time_limit=None, on_goal=None)
+                             node_limit=None, time_limit=None)
     result = search.run()           # SearchResult(status, plan, cost, goal_node, stats)
 
 ``priority(node) -> tuple | None`` orders the open list (smallest first; ties are broken
@@ -10,17 +10,10 @@ generated node, may store values on the node (``node.h``, ``node.helpful``: oper
 the node's heuristic prefers, ``node.data``: anything the caller wants) and may read
 ``node.parent``, ``node.op``, ``node.g``, ``node.depth``.
 
-Goal hook (for TAMP, issue 4)
------------------------------
-``on_goal(node, search) -> bool`` is called for every goal node when it is popped from the open
-list (or when generated, with ``goal_on_generation=True``). Return True to accept it (the search
-ends with status SOLVED and that node's plan); return False to reject it and go on. Before
-returning False the callback may call ``search.prune(n)`` on the goal node or any of its
-ancestors (``node.path_nodes()[k]`` is the node reached by step k): that node and all its
-descendants then leave the open list (lazily: they are skipped when popped, and never expanded
-again). A rejected goal node that was not pruned is expanded like any other node, so longer
-plans through it stay reachable: nothing is discarded except what the callback prunes, and the
-search stays complete.
+Goals
+-----
+The first goal node popped from the open list (or generated, with ``goal_on_generation=True``)
+ends the search with status SOLVED and that node's plan.
 
 Duplicate detection
 -------------------
@@ -31,8 +24,8 @@ node is kept.
 
 Limits: ``node_limit`` (expansions) and ``time_limit`` (seconds) end the search with status
 NODE_LIMIT or TIME_LIMIT instead of raising, so the caller decides (the CLI maps TIME_LIMIT to
-exit code 3). An exhausted open list gives UNSOLVABLE (proved only if nothing was pruned and
-no dead end was dropped by an unsafe heuristic).
+exit code 3). An exhausted open list gives UNSOLVABLE (proved only if no dead end was dropped by
+an unsafe heuristic).
 """
 
 from __future__ import annotations
@@ -73,7 +66,6 @@ class Node:
     helpful: frozenset[int] | None = None
     preferred: bool = False
     """True if ``op`` was a helpful operator of the parent (set by the engine)."""
-    pruned: bool = False
     closed: bool = False
     """True once expanded (a node may sit in two open lists)."""
     data: Any = None
@@ -88,26 +80,6 @@ class Node:
         ops.reverse()
         return ops
 
-    def path_nodes(self) -> list[Node]:
-        """The nodes from the root to this one: ``path_nodes()[k]`` is reached by step k (the
-        root is ``[0]``)."""
-        nodes = []
-        n: Node | None = self
-        while n is not None:
-            nodes.append(n)
-            n = n.parent
-        nodes.reverse()
-        return nodes
-
-    def is_pruned(self) -> bool:
-        """True if this node or one of its ancestors was pruned."""
-        n: Node | None = self
-        while n is not None:
-            if n.pruned:
-                return True
-            n = n.parent
-        return False
-
 
 @dataclass
 class SearchStats:
@@ -118,8 +90,6 @@ class SearchStats:
     evaluated: int = 0
     dead_ends: int = 0
     reopened: int = 0
-    pruned: int = 0
-    goals_rejected: int = 0
     time: float = 0.0
 
     def summary(self) -> str:
@@ -143,7 +113,6 @@ class SearchResult:
 
 
 Priority = Callable[[Node], "tuple | None"]
-GoalCallback = Callable[[Node, "BestFirstSearch"], bool]
 
 
 class BestFirstSearch:
@@ -161,7 +130,7 @@ class BestFirstSearch:
 
     def __init__(self, task: Task, priority: Priority, *, duplicate_detection: bool = True,
                  node_limit: int | None = None, time_limit: float | None = None,
-                 on_goal: GoalCallback | None = None, goal_on_generation: bool = False,
+                 goal_on_generation: bool = False,
                  preferred_queue: bool = False, reopen: bool = True,
                  evaluate_on_pop: Callable[[Node], bool] | None = None):
         self.task = task
@@ -169,7 +138,6 @@ class BestFirstSearch:
         self.duplicate_detection = duplicate_detection
         self.node_limit = node_limit
         self.time_limit = time_limit
-        self.on_goal = on_goal
         self.goal_on_generation = goal_on_generation
         self.preferred_queue = preferred_queue
         self.reopen = reopen
@@ -179,13 +147,6 @@ class BestFirstSearch:
         self._queues: list[list] = [[]] if not preferred_queue else [[], []]
         self._best: dict[int, Node] = {}
         self._turn = 0
-
-    # -- hooks for callers ------------------------------------------------------------------
-    def prune(self, node: Node) -> None:
-        """Remove ``node`` and all its descendants from the search (lazily)."""
-        if not node.pruned:
-            node.pruned = True
-            self.stats.pruned += 1
 
     # -- internals ----------------------------------------------------------------------------
     def _push(self, node: Node) -> bool:
@@ -212,18 +173,8 @@ class BestFirstSearch:
                     continue
                 if self.duplicate_detection and self._best.get(node.state) is not node:
                     continue  # a cheaper path to this state was found later
-                if node.is_pruned():
-                    continue
                 return node
         return None
-
-    def _accept_goal(self, node: Node) -> bool:
-        if self.on_goal is None:
-            return True
-        if self.on_goal(node, self):
-            return True
-        self.stats.goals_rejected += 1
-        return False
 
     def _result(self, status: SearchStatus, node: Node | None, start: float) -> SearchResult:
         self.stats.time = time.perf_counter() - start
@@ -241,7 +192,7 @@ class BestFirstSearch:
         self.stats.generated += 1
         if self.duplicate_detection:
             self._best[root.state] = root
-        if self.goal_on_generation and task.is_goal(root.state) and self._accept_goal(root):
+        if self.goal_on_generation and task.is_goal(root.state):
             return self._result(SearchStatus.SOLVED, root, start)
         self._push(root)
         while True:
@@ -249,10 +200,7 @@ class BestFirstSearch:
             if node is None:
                 return self._result(SearchStatus.UNSOLVABLE, None, start)
             if not self.goal_on_generation and task.is_goal(node.state):
-                if self._accept_goal(node):
-                    return self._result(SearchStatus.SOLVED, node, start)
-                if node.is_pruned():
-                    continue
+                return self._result(SearchStatus.SOLVED, node, start)
             if deadline is not None and time.perf_counter() > deadline:
                 return self._result(SearchStatus.TIME_LIMIT, None, start)
             if self.node_limit is not None and self.stats.expanded >= self.node_limit:
@@ -278,7 +226,7 @@ class BestFirstSearch:
             g = node.g + op.cost
             if self.duplicate_detection:
                 old = best.get(succ)
-                if old is not None and (old.g <= g or not self.reopen) and not old.is_pruned():
+                if old is not None and (old.g <= g or not self.reopen):
                     continue
                 if old is not None:
                     self.stats.reopened += 1
@@ -289,9 +237,6 @@ class BestFirstSearch:
             if self.duplicate_detection:
                 best[succ] = child
             if self.goal_on_generation and task.is_goal(succ):
-                if self._accept_goal(child):
-                    return child
-                if child.is_pruned():
-                    continue
+                return child
             self._push(child)
         return None
