@@ -1,4 +1,4 @@
-; Unpack, 10 boxes: ten boxes packed on a tray go, in a given order, onto the lower levels of
+; Unpack, 10 boxes: ten boxes on a tray go, in a given order, onto the lower levels of
 ; two long shelves (five on the left, five on the right), where top grasps do not fit.
 (define (problem unpack-10)
   (:domain pick-place)

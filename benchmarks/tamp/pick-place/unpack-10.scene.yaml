@@ -1,5 +1,6 @@
-# Unpack, 10 boxes: boxes stand close together on a tray (top z = 0.03) in front of the robot
-# (rows of 3, 4 and 3, 0.09 m apart); they go onto the lower levels (top z = 0.10) of two long
+# Unpack, 10 boxes: boxes stand on a tray (top z = 0.03) in front of the robot, in rows of 3, 4
+# and 3, 0.12 m apart (looser than Unpack-5's tray, so that the set stays solvable without a
+# predictor within two minutes); they go onto the lower levels (top z = 0.10) of two long
 # shelves, one on the robot's left and one on its right, under the upper levels (bottom
 # z = 0.41), where top grasps do not fit.
 table:
@@ -7,7 +8,7 @@ table:
 surfaces:
   tray:
     center: [0.5, 0.0, 0.025]
-    size: [0.34, 0.36, 0.01]
+    size: [0.36, 0.48, 0.01]
   left-low:
     center: [0.25, 0.45, 0.09]
     size: [0.7, 0.18, 0.02]
@@ -52,16 +53,16 @@ boxes:
     size: [0.045, 0.045, 0.12]
     color: gray
 poses:
-  tray-1: {surface: tray, x: 0.4, y: -0.09}
-  tray-2: {surface: tray, x: 0.4, y: 0.0}
-  tray-3: {surface: tray, x: 0.4, y: 0.09}
-  tray-4: {surface: tray, x: 0.5, y: -0.135}
-  tray-5: {surface: tray, x: 0.5, y: -0.045}
-  tray-6: {surface: tray, x: 0.5, y: 0.045}
-  tray-7: {surface: tray, x: 0.5, y: 0.135}
-  tray-8: {surface: tray, x: 0.6, y: -0.09}
-  tray-9: {surface: tray, x: 0.6, y: 0.0}
-  tray-10: {surface: tray, x: 0.6, y: 0.09}
+  tray-1: {surface: tray, x: 0.39, y: -0.12}
+  tray-2: {surface: tray, x: 0.39, y: 0.0}
+  tray-3: {surface: tray, x: 0.39, y: 0.12}
+  tray-4: {surface: tray, x: 0.5, y: -0.18}
+  tray-5: {surface: tray, x: 0.5, y: -0.06}
+  tray-6: {surface: tray, x: 0.5, y: 0.06}
+  tray-7: {surface: tray, x: 0.5, y: 0.18}
+  tray-8: {surface: tray, x: 0.61, y: -0.12}
+  tray-9: {surface: tray, x: 0.61, y: 0.0}
+  tray-10: {surface: tray, x: 0.61, y: 0.12}
   left-1: {surface: left-low, x: 0.0, y: 0.45}
   left-2: {surface: left-low, x: 0.12, y: 0.45}
   left-3: {surface: left-low, x: 0.24, y: 0.45}
