@@ -94,7 +94,7 @@ problems:
     tests: "other shelf heights (tops at 0.05 and 0.45 m): grasps from above fit on the lower shelf, the upper one is high"
     outcome:
       none: {exit: 0, status: "solved", infeasible_task_plans: 5, expanded_nodes: 17, time_total: 6.2}
-      afpnet: null
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 4, expanded_nodes: 20, time_total: 18.4}
   - name: reorder-tight-4
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/reorder-tight-4.pddl
@@ -102,8 +102,8 @@ problems:
     feasible: true
     tests: "tight spacing: poses 0.095 m apart, a finger passes a neighbour with ~6 mm to spare"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 0, status: "solved", infeasible_task_plans: 3, expanded_nodes: 15, time_total: 31.7}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 0, expanded_nodes: 8, time_total: 17.7}
   - name: unpack-loose-3
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/unpack-loose-3.pddl
@@ -111,8 +111,8 @@ problems:
     feasible: true
     tests: "loose spacing (0.15 m on the tray) and another shelf height (lower level top at 0.20 m)"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 0, status: "solved", infeasible_task_plans: 8, expanded_nodes: 24, time_total: 9.0}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 18, expanded_nodes: 68, time_total: 22.4}
   - name: unpack-side-3
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/unpack-side-3.pddl
@@ -120,8 +120,8 @@ problems:
     feasible: true
     tests: "a box under a shelf must leave by a side grasp to make room"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 0, status: "solved", infeasible_task_plans: 127, expanded_nodes: 940, time_total: 95.4}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 104, expanded_nodes: 873, time_total: 92.9}
   - name: swap-high-3
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/swap-high-3.pddl
