@@ -129,8 +129,8 @@ problems:
     feasible: true
     tests: "other plate heights (tops at 0.05 and 0.45 m), a cycle of three"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 0, status: "solved", infeasible_task_plans: 3, expanded_nodes: 54, time_total: 5.7}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 0, expanded_nodes: 29, time_total: 3.7}
   - name: swap-side-4
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/swap-side-4.pddl
@@ -138,8 +138,8 @@ problems:
     feasible: true
     tests: "a box under a low plate (bottom at 0.16 m) leaves by a side grasp; two pairs swap"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 0, status: "solved", infeasible_task_plans: 16, expanded_nodes: 218, time_total: 20.2}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 10, expanded_nodes: 279, time_total: 28.6}
   - name: infeasible-reach-2
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/infeasible-reach-2.pddl
@@ -147,7 +147,7 @@ problems:
     feasible: false
     tests: "no plan: a box that must move stands 0.95 m away, out of reach"
     outcome:
-      none: null
+      none: {exit: 1, status: "unsolvable", infeasible_task_plans: 18, expanded_nodes: 79, time_total: 1.7}
       afpnet: null
   - name: infeasible-wide-2
     domain: benchmarks/tamp/pick-place/domain.pddl
@@ -165,8 +165,8 @@ problems:
     feasible: true
     tests: "another domain (STRIPS, free slots): a two-level rack, an item hemmed in by a neighbour, an item from the counter to under the upper level"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 0, status: "solved", infeasible_task_plans: 12, expanded_nodes: 38, time_total: 4.0}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 4, expanded_nodes: 22, time_total: 7.0}
   - name: rack-5
     domain: benchmarks/tamp/stockroom/domain.pddl
     problem: benchmarks/tamp/stockroom/rack-5.pddl
@@ -174,8 +174,8 @@ problems:
     feasible: true
     tests: "another domain: a wider rack, five crates, the hemmed-in pair, a crate down from the upper level"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 0, status: "solved", infeasible_task_plans: 35, expanded_nodes: 179, time_total: 33.4}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 19, expanded_nodes: 102, time_total: 17.4}
   - name: rack-far-2
     domain: benchmarks/tamp/stockroom/domain.pddl
     problem: benchmarks/tamp/stockroom/rack-far-2.pddl
