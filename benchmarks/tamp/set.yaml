@@ -75,8 +75,8 @@ problems:
     feasible: true
     tests: "scale: ten boxes from a tray (rows of 3-4-3, 0.12 m apart) to under two long shelves"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 3, status: "time limit", infeasible_task_plans: 117, expanded_nodes: 1982, time_total: 120.5}
+      afpnet: {exit: 3, status: "time limit", infeasible_task_plans: 24, expanded_nodes: 451, time_total: 122.6}
   - name: swap-10
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/swap-10.pddl
@@ -148,7 +148,7 @@ problems:
     tests: "no plan: a box that must move stands 0.95 m away, out of reach"
     outcome:
       none: {exit: 1, status: "unsolvable", infeasible_task_plans: 18, expanded_nodes: 79, time_total: 1.7}
-      afpnet: null
+      afpnet: {exit: 1, status: "unsolvable", infeasible_task_plans: 18, expanded_nodes: 87, time_total: 4.7}
   - name: infeasible-wide-2
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/infeasible-wide-2.pddl
@@ -156,8 +156,8 @@ problems:
     feasible: false
     tests: "no plan: a box that must move is 0.09 m wide on every side (gripper: 0.07 m)"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 1, status: "unsolvable", infeasible_task_plans: 18, expanded_nodes: 79, time_total: 2.4}
+      afpnet: {exit: 1, status: "unsolvable", infeasible_task_plans: 18, expanded_nodes: 78, time_total: 7.4}
   - name: rack-3
     domain: benchmarks/tamp/stockroom/domain.pddl
     problem: benchmarks/tamp/stockroom/rack-3.pddl
@@ -183,5 +183,5 @@ problems:
     feasible: false
     tests: "another domain, no plan: an item out of reach (0.95 m) must move into the rack"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 1, status: "unsolvable", infeasible_task_plans: 27, expanded_nodes: 101, time_total: 15.3}
+      afpnet: {exit: 1, status: "unsolvable", infeasible_task_plans: 26, expanded_nodes: 122, time_total: 19.4}
