@@ -84,8 +84,8 @@ problems:
     feasible: true
     tests: "scale: five pairs swap (plates at three heights, one box under a plate), two spares"
     outcome:
-      none: null
-      afpnet: null
+      none: {exit: 3, status: "time limit", infeasible_task_plans: 99, expanded_nodes: 9159, time_total: 121.5}
+      afpnet: {exit: 3, status: "time limit", infeasible_task_plans: 0, expanded_nodes: 1539, time_total: 120.0}
   - name: reorder-high-3
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/reorder-high-3.pddl
