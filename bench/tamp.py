@@ -1,34 +1,42 @@
 """TAMP benchmark: the paper's Table I columns and the time split, per problem and predictor.
 
-    python -m bench.tamp                       # 6 problems x 10 seeds x (none, oracle)
+    python -m bench.tamp                       # the whole set x 10 seeds x (none, afpnet)
+    python -m bench.tamp --problems bundled    # the six bundled problems of domains/pick-place
     python -m bench.tamp --seeds 3 --predictors none,oracle,afpnet --problems reorder-5,swap-5
     python -m bench.tamp --json out.json       # also every run's statistics
     python -m bench.tamp --predictors afpnet --feasibility-weights 0,0.15,0.3
 
-Prints one row per (problem, predictor): means over the seeds of infeasible task plans,
-motion-planning calls (actions checked by the motion planner), infeasible motion plans,
-expanded nodes, plan length, and seconds spent in total, search, prediction and motion
-planning; solved runs out of all. `--feasibility-weights` compares search priorities
-(`afp_pddl.tamp.search.TampConfig.feasibility_weight`; 0 is the paper's, `default` the planner's).
-Beside the 5-box rows, the paper's (Table I and, for the total time, the AGFP-Net paper's
-AFP-Net planner).
+The problems are those of the benchmark set, `benchmarks/tamp/set.yaml` (paths in it are
+relative to the repository root; `benchmarks/tamp/INDEX.md` describes each problem). Prints one
+markdown table, a row per (problem, predictor, weight): how the runs ended (solved, "no plan"
+i.e. the symbolic space was exhausted, or a time or node limit) out of all runs, then means over
+the seeds of infeasible task plans, motion-planning calls (actions checked by the motion
+planner), infeasible motion plans, expanded nodes, plan length, and seconds spent in total,
+search, prediction and motion planning. `--feasibility-weights` compares search priorities
+(`afp_pddl.tamp.search.TampConfig.feasibility_weight`; 0 is the paper's, `default` the
+planner's). Beside the 5-box rows, the paper's (Table I and, for the total time, the AGFP-Net
+paper's AFP-Net planner).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
+import math
 import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
-DOMAINS = ROOT / "domains" / "pick-place"
-PROBLEMS = ("reorder-2", "unpack-2", "swap-2", "reorder-5", "unpack-5", "swap-5")
+SET_FILE = ROOT / "benchmarks" / "tamp" / "set.yaml"
+BUNDLED = ("reorder-2", "unpack-2", "swap-2", "reorder-5", "unpack-5", "swap-5")
 # Table I (None -> AFP-Net): infeasible task plans, MP calls, infeasible MPs, expanded nodes;
 # then total planning time (s) from the AGFP-Net paper (same group, AFP-Net planner).
 PAPER = {
@@ -42,6 +50,57 @@ PAPER = {
 COLS = ("infeasible_task_plans", "motion_planning_calls", "infeasible_motion_plans",
         "expanded_nodes", "plan_length", "time_total", "time_search", "time_prediction",
         "time_motion")
+HEAD = ("problem", "feasible", "predictor", "weight", "runs", "inf.TP", "MP calls", "inf.MP",
+        "expanded", "length", "total s", "search s", "pred. s", "motion s", "paper: inf.TP",
+        "paper: MP calls", "paper: inf.MP", "paper: expanded", "paper: total s")
+# How a run ended, as the table names it (keys: the search's status values).
+OUTCOME_NAMES = {"solved": "solved", "unsolvable": "no plan", "time limit": "time limit",
+                 "node limit": "node limit", "error": "error"}
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One problem of the benchmark set; paths are relative to the repository root."""
+
+    name: str
+    domain: str
+    problem: str
+    feasible: bool
+    bridge: str | None = None
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run: a problem, a predictor, a seed and the search settings."""
+
+    entry: Entry
+    predictor: str
+    seed: int
+    time_limit: float
+    model: str | None
+    weight: float | None
+
+
+def load_set(path: Path = SET_FILE) -> list[Entry]:
+    """The problems that the benchmark set's manifest lists, in its order."""
+    data = yaml.safe_load(path.read_text())
+    return [Entry(name=e["name"], domain=e["domain"], problem=e["problem"],
+                  feasible=bool(e["feasible"]), bridge=e.get("bridge"))
+            for e in data["problems"]]
+
+
+def select(entries: list[Entry], spec: str) -> list[Entry]:
+    """The problems named by `spec`: `all`, `bundled` (the six of domains/pick-place) or a
+    comma list of names, in the order given."""
+    by_name = {e.name: e for e in entries}
+    if spec == "all":
+        return list(entries)
+    names = list(BUNDLED) if spec == "bundled" else [n for n in spec.split(",") if n]
+    unknown = [n for n in names if n not in by_name]
+    if unknown:
+        raise SystemExit(f"unknown problem(s) {', '.join(unknown)}; the set has: "
+                         f"{', '.join(by_name)}")
+    return [by_name[n] for n in names]
 
 
 def _one_torch_thread() -> None:
@@ -53,69 +112,135 @@ def _one_torch_thread() -> None:
     torch.set_num_threads(1)
 
 
-def run_one(job: tuple) -> dict:
-    problem, predictor, seed, time_limit, model, weight = job
+def run_one(job: Job) -> dict:
+    """Load and plan one problem; the run's statistics with what identifies it. A run that
+    raises is recorded with status `error` so that one broken problem does not lose the rest."""
     from afp_pddl.tamp.solve import load_problem, solve
 
-    tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / f"{problem}.pddl")
+    e = job.entry
+    d: dict = {"problem": e.name, "predictor": job.predictor, "seed": job.seed,
+               "feasible": e.feasible, "domain": e.domain}
     t0 = time.perf_counter()
-    run = solve(tp, predictor=predictor, seed=seed, time_limit=time_limit, model=model,
-                feasibility_weight=weight)
-    d = run.stats_dict()
-    d["wall"] = time.perf_counter() - t0
-    d["feasibility_weight"] = weight
+    try:
+        tp = load_problem(ROOT / e.domain, ROOT / e.problem,
+                          bridge=ROOT / e.bridge if e.bridge else None)
+        load_time = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        run = solve(tp, predictor=job.predictor, seed=job.seed, time_limit=job.time_limit,
+                    model=job.model, feasibility_weight=job.weight)
+        stats = run.result.stats
+        d.update(stats.as_dict() if hasattr(stats, "as_dict") else dataclasses.asdict(stats))
+        d.update(getattr(run, "extra", None) or {})
+        status = run.result.status
+        d.update(status=getattr(status, "value", status), load_time=load_time,
+                 wall=time.perf_counter() - t1)
+    except Exception as exc:  # noqa: BLE001 - recorded in the run's statistics
+        d.update(status="error", error=f"{type(exc).__name__}: {exc}",
+                 wall=time.perf_counter() - t0)
+    d["feasibility_weight"] = job.weight  # as asked for (None: the predictor's default)
     return d
 
 
-def main() -> int:
+def run_all(jobs: list[Job], workers: int) -> list[dict]:
+    """Every job's statistics, in the jobs' order; `workers` > 1 runs them in a process pool."""
+    if workers > 1:
+        with ProcessPoolExecutor(workers, initializer=_one_torch_thread) as ex:
+            return list(ex.map(run_one, jobs))
+    return [run_one(j) for j in jobs]
+
+
+def _mean(values: list) -> float:
+    xs = [v for v in values if v is not None]
+    return float(np.mean(xs)) if xs else math.nan
+
+
+def _fmt(x: float, digits: int) -> str:
+    return "-" if math.isnan(x) else f"{x:.{digits}f}"
+
+
+def outcome(runs: list[dict], feasible: bool) -> str:
+    """How the runs ended, the expected ending first: e.g. `solved 9/10, time limit 1` or, for a
+    problem without a feasible plan, `no plan 10/10`."""
+    if not runs:
+        return "0 runs"
+    counts: dict[str, int] = {}
+    for r in runs:
+        name = OUTCOME_NAMES.get(r["status"], r["status"])
+        counts[name] = counts.get(name, 0) + 1
+    first = "solved" if feasible else "no plan"
+    parts = [f"{first} {counts.pop(first, 0)}/{len(runs)}"]
+    parts += [f"{k} {v}" for k, v in sorted(counts.items())]
+    return ", ".join(parts)
+
+
+def table_rows(entries: list[Entry], predictors: list[str], weights: list[float | None],
+               runs: list[dict]) -> list[tuple]:
+    """One row per (problem, predictor, weight), in HEAD's columns."""
+    rows = []
+    for e in entries:
+        for pd in predictors:
+            for w in weights:
+                rs = [r for r in runs if r["problem"] == e.name and r["predictor"] == pd
+                      and r["feasibility_weight"] == w]
+                mean = {c: _mean([r.get(c) for r in rs]) for c in COLS}
+                paper = PAPER.get((e.name, pd))
+                rows.append((e.name, "yes" if e.feasible else "no", pd,
+                             "default" if w is None else f"{w:g}", outcome(rs, e.feasible),
+                             *(_fmt(mean[c], 1) for c in COLS[:5]),
+                             *(_fmt(mean[c], 2) for c in COLS[5:]),
+                             *(map(str, paper) if paper else ("",) * 5)))
+    return rows
+
+
+def markdown(head: tuple, rows: list[tuple]) -> str:
+    """A markdown table with the columns padded to a common width."""
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+
+    def line(cells) -> str:
+        return "| " + " | ".join(str(x).ljust(w) for x, w in zip(cells, widths)) + " |"
+
+    sep = "|" + "|".join("-" * (w + 2) for w in widths) + "|"
+    return "\n".join([line(head), sep, *(line(r) for r in rows)])
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--predictors", default="none,oracle")
-    ap.add_argument("--problems", default=",".join(PROBLEMS))
-    ap.add_argument("--time-limit", type=float, default=300.0)
-    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--predictors", default="none,afpnet",
+                    help="comma-separated: none, oracle, afpnet")
+    ap.add_argument("--problems", default="all",
+                    help="all (benchmarks/tamp/set.yaml), bundled (the six of "
+                         "domains/pick-place) or comma-separated names from the set")
+    ap.add_argument("--time-limit", type=float, default=300.0, help="seconds per run")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
+                    help="worker processes, one torch thread each")
     ap.add_argument("--model", default=None, help="AFP-Net checkpoint (default: packaged)")
     ap.add_argument("--feasibility-weights", default="default",
                     help="comma-separated search weights of -log p (0: the paper's priority; "
                          "default: the predictor's own, afp_pddl.tamp.solve)")
     ap.add_argument("--json", default=None, help="write every run's statistics here")
-    args = ap.parse_args()
+    return ap.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    entries = select(load_set(), args.problems)
+    predictors = [p for p in args.predictors.split(",") if p]
     weights = [None if w == "default" else float(w) for w in args.feasibility_weights.split(",")]
-    jobs = [(pr, pd, s, args.time_limit, args.model, w)
-            for pr in args.problems.split(",") for pd in args.predictors.split(",")
-            for w in weights for s in range(args.seeds)]
+    jobs = [Job(e, pd, s, args.time_limit, args.model, w)
+            for e in entries for pd in predictors for w in weights for s in range(args.seeds)]
     t0 = time.perf_counter()
-    if args.workers > 1:
-        with ProcessPoolExecutor(args.workers, initializer=_one_torch_thread) as ex:
-            runs = list(ex.map(run_one, jobs))
-    else:
-        runs = [run_one(j) for j in jobs]
+    runs = run_all(jobs, args.workers)
     print(f"# {len(runs)} runs in {time.perf_counter() - t0:.0f} s, {args.workers} workers, "
-          f"time limit {args.time_limit:.0f} s per run", file=sys.stderr)
+          f"time limit {args.time_limit:g} s per run", file=sys.stderr)
+    for r in runs:
+        if r["status"] == "error":
+            print(f"# error: {r['problem']} {r['predictor']} seed {r['seed']}: {r['error']}",
+                  file=sys.stderr)
     if args.json:
         Path(args.json).write_text(json.dumps(runs, indent=1, default=float))
-
-    head = ("problem", "predictor", "weight", "solved", "inf.TP", "MP calls", "inf.MP", "expanded",
-            "length", "total s", "search s", "pred. s", "motion s", "| paper: inf.TP",
-            "MP calls", "inf.MP", "expanded", "total s")
-    rows = []
-    for pr in args.problems.split(","):
-        for pd, w in ((pd, w) for pd in args.predictors.split(",") for w in weights):
-            rs = [r for r in runs if r["problem"] == pr and r["predictor"] == pd
-                  and r["feasibility_weight"] == w]
-            ok = [r for r in rs if r["status"] == "solved"]
-            mean = {c: np.mean([r[c] for r in rs if r[c] is not None]) if rs else float("nan")
-                    for c in COLS}
-            paper = PAPER.get((pr, pd))
-            rows.append((pr, pd, "default" if w is None else f"{w:g}", f"{len(ok)}/{len(rs)}",
-                         *(f"{mean[c]:.1f}" for c in COLS[:5]),
-                         *(f"{mean[c]:.2f}" for c in COLS[5:]),
-                         *((f"| {paper[0]}", *map(str, paper[1:])) if paper
-                           else ("|", "", "", "", ""))))
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
-    for r in (head, *rows):
-        print("  ".join(str(x).rjust(w) for x, w in zip(r, widths)))
-    return 0
+    print(markdown(HEAD, table_rows(entries, predictors, weights, runs)))
+    return 1 if any(r["status"] == "error" for r in runs) else 0
 
 
 if __name__ == "__main__":
