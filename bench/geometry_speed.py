@@ -1,6 +1,6 @@
 """Time the geometric core: collision checks, IK, pick/place checks, plan verification, encoding.
 
-Usage: python -m bench.geometry [--seed 0] [--repeats 1] [--budget 0.25]
+Usage: python -m bench.geometry_speed [--seed 0] [--repeats 1] [--budget 0.25]
 
 The scene: a 2 m table, 4 shelves (two in front of the robot, one on each side) and 10 boxes of
 4-6 cm section and 6-12 cm height, on the table, on the shelves and under them. Prints one table

@@ -3,11 +3,11 @@
     python -m bench.labelling [--scenes 12] [--seed 900] [--workers 1,2] [--image-size 64]
                               [--no-one]
 
-Both runs label the same scenes. 1 worker: scenes labelled in this process (`learn.labels.label_scene` with the real checks), so
-the per-check times are exact; K workers: `learn.generate.generate` on the local process pool
-into a temporary directory (what `afp-pddl dataset generate --workers K` does), wall clock;
-and 1 worker again with `--place-grasps one` (one grasp type per place target, the paper's
-protocol) unless --no-one.
+Both runs label the same scenes. 1 worker: scenes labelled in this process
+(`learn.labels.label_scene` with the real checks), so the per-check times are exact; K workers:
+`learn.generate.generate` on the local process pool into a temporary directory (what
+`afp-pddl dataset generate --workers K` does), wall clock; and 1 worker again with
+`--place-grasps one` (one grasp type per place target, the paper's protocol) unless --no-one.
 "Per core" = scenes / (wall seconds x workers). The machine may be shared: the figures are upper
 bounds on the time a quiet core needs. Prints tables on stdout.
 

@@ -6,16 +6,18 @@
 For every problem: our parse time (lexer, parser, semantic checks) and grounding time
 (relaxed reachability to the compact task, then relevance pruning), pyperplan 2.1's parse and
 ground through its Python API (`pyperplan.planner._parse`/`_ground`, which also removes
-irrelevant operators but does no reachability analysis), the ground action counts of both, and the speed-up (pyperplan total / ours). Each figure is the minimum over
-``--repeat`` runs, ours and pyperplan's interleaved so that machine load hits both alike, each
-run after a `gc.collect()` and with the collector off, as `timeit` does.
-``--large`` adds generated instances (bench/gen_large.py) with ~100k ground actions (ours
+irrelevant operators but does no reachability analysis), the ground action counts of both, and
+the speed-up (pyperplan total / ours). Each figure is the minimum over ``--repeat`` runs, ours and
+pyperplan's interleaved so that machine load hits both alike, each run after a `gc.collect()`
+and with the collector off, as `timeit` does.
+``--large`` adds generated instances (`bench.gen_large`) with ~100k ground actions (ours
 only: pyperplan is timed on the smallest of them when ``--large-pyperplan`` is given).
 Pyperplan cannot read ADL, action costs or quantified preconditions: those rows show "-".
 Our grounder memoises, per domain, the steps of its join plans (they depend only on the action
 schemas), so after the first run of a domain those are reused; ``--cold`` clears them before
-each of our runs (`afp_pddl.planning.grounding.clear_caches`), timing first runs. ``--only`` times just
-the problems whose label (``domain-folder/problem-file``) contains one of the given strings.
+each of our runs (`afp_pddl.planning.grounding.clear_caches`), timing first runs. ``--only``
+times just the problems whose label (``domain-folder/problem-file``) contains one of the given
+strings.
 """
 
 from __future__ import annotations

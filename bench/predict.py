@@ -6,11 +6,11 @@ Uncached: one (scene, box) query with an empty cache = the inputs (the ten exact
 `geometry.encoding.encode` and, for a model that takes them, the hand clearances of
 `geometry.clearance`) + the ResNet encoder + the decoder for its 12 actions; the views, the
 clearances and the encoder are also timed alone. Cached: the 12 actions of a (scene, box, pose)
-whose latent is in the cache (`AfpPredictor.predict`: key lookup + decoder), and the bare decoder call. The
-paper's figures (50 ms with projections, 10 ms with the cached latent) are the anchors, the
-goals are 10 ms and 1 ms. Training throughput: images per second through forward, backward and
-an Adam step, with batches of 128 labelled actions over the number of distinct images that real
-data gives (about 4.5 actions per image, `--actions-per-image`).
+whose latent is in the cache (`AfpPredictor.predict`: key lookup + decoder), and the bare
+decoder call. The paper's figures (50 ms with projections, 10 ms with the cached latent) are the
+anchors, the goals are 10 ms and 1 ms. Training throughput: images per second through forward,
+backward and an Adam step, with batches of 128 labelled actions over the number of distinct
+images that real data gives (about 4.5 actions per image, `--actions-per-image`).
 
 Scenes are random scenes of `learn.scene_sampler` (seeded). Without `--model` the default
 architecture with random weights is timed (the latency does not depend on the weights).

@@ -1,12 +1,12 @@
 """How much room the hand has around a box, per grasp type: exact numbers beside the images.
 
-Why: on the test set 84% of the false positives of the weights H, which saw only the images
-and the box pose, were `grasp_collision` or `approach_collision` (1309 of 1552); in a sample of
-them most were a finger or the palm a few millimetres to a few centimetres into a neighbouring
-box or shelf. The views are 3.1 cm a pixel, so the network has to guess such gaps; the scene
-model knows them exactly, in about half a millisecond. These features are computed from the
-same inputs as the images (a scene, a box, a pose), with no inverse kinematics and no motion
-planning: what the arm can reach is still the classifier's to learn.
+Why: most false positives of a classifier that sees only the images and the box pose are
+`grasp_collision` or `approach_collision`, typically a finger or the palm a few millimetres to a
+few centimetres into a neighbouring box or shelf (bench/RESULTS.md has the counts). The views
+are 3.1 cm a pixel, so the network has to guess such gaps; the scene model knows them exactly,
+in about half a millisecond. These features are computed from the same inputs as the images (a
+scene, a box, a pose), with no inverse kinematics and no motion planning: what the arm can reach
+is still the classifier's to learn.
 
 `hand_clearance(scene, box_name, pose)` gives, for each grasp type in `GRASP_ORDER`, at its
 `nominal_grasp` (the deterministic middle candidate the checks try first), four signed

@@ -144,12 +144,12 @@ def flush_subnormal(model: torch.nn.Module) -> int:
     """Set every subnormal float (|x| < 1.2e-38) in the model's parameters and buffers to 0;
     returns how many there were.
 
-    Weight decay drives unused weights into the subnormal range (a fifth of the default
-    weights' values are there), and x86 CPUs compute with subnormal operands many times more
-    slowly, which made the decoder about 4x slower. Zeroing them changes no output by more than
-    about 1e-30. Done per model, not with `torch.set_flush_denormal`, which is process-wide
-    state that a library cannot restore (and that reaches only threads started after it is
-    set). `build` does not do it, so that a resumed run continues exactly."""
+    Weight decay drives unused weights into the subnormal range, and x86 CPUs compute with
+    subnormal operands many times more slowly (bench/RESULTS.md, "Subnormal floats"). Zeroing
+    them changes no output by more than about 1e-30. Done per model, not with
+    `torch.set_flush_denormal`, which is process-wide state that a library cannot restore (and
+    that reaches only threads started after it is set). `build` does not do it, so that a
+    resumed run continues exactly."""
     return flush_subnormal_tensors((*model.parameters(), *model.buffers()))
 
 

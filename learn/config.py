@@ -1,7 +1,7 @@
 """The configurations of AFP-Net and of its training, as plain dataclasses (no torch here).
 
 Kept apart from `learn.model` / `learn.train` so that the command line can show their defaults
-without importing torch (about 2 s on this machine).
+without importing torch (which takes seconds).
 """
 
 from __future__ import annotations
@@ -23,13 +23,10 @@ class AFPNetConfig:
     `grasp_order` and `action_order` pin the meaning of the one-hot, so a checkpoint trained with
     another order is detected instead of silently giving wrong answers.
 
-    How the defaults were chosen (1 torch thread on the shared, loaded 2-core machine; labels
-    from the real checks): on 120 training / 40 validation scenes every variant tried reached
-    the same validation AUC within noise (0.70-0.715: without the stem pool, with it, 3 stages,
-    CoordConv, mirror augmentation), so the data, not the network, was the limit there. On 1550
-    scenes (21.7k images) the stem pool was better per epoch (AUC 0.751 vs 0.734 after 2
-    epochs; 0.804 after 6) and twice as fast (~450 vs ~245 images/s), so it is on by default.
-    Wider nets (32..256) train 2.5x slower for no gain on the small set.
+    The defaults are a narrow network (widths 16..128, one block per stage) with ResNet's
+    max-pool after the stem: the pool trains about twice as fast and better per epoch, and
+    wider nets train slower for no gain (the measurements are in bench/RESULTS.md,
+    "Network architecture defaults").
     """
 
     image_size: int = 64
@@ -39,7 +36,7 @@ class AFPNetConfig:
     action_order: tuple[str, ...] = tuple(k.value for k in ACTION_ORDER)
     stem_width: int = 16
     stem_kernel: int = 5
-    stem_pool: bool = True  # ResNet's 3x3/2 max-pool after the stem (measured: see below)
+    stem_pool: bool = True  # ResNet's 3x3/2 max-pool after the stem (see above)
     coord_channels: bool = False  # CoordConv: 2 extra stem inputs holding the pixel coordinates
     widths: tuple[int, ...] = (16, 32, 64, 128)
     blocks: tuple[int, ...] = (1, 1, 1, 1)

@@ -1,9 +1,9 @@
 """Grow a trained AFP-Net into a deeper one, or one that also takes the hand clearances, that
 computes exactly the same function.
 
-Why: on the 10000-scene set the default network's training loss sat at its validation loss
-(0.32 against 0.34), so it was short of capacity rather than of data. Training a deeper net from
-scratch costs hours on 2 cores; growing the trained one keeps what it learnt and lets the added
+Why: a network whose training loss sits at its validation loss is short of capacity rather
+than of data (bench/RESULTS.md, "Growing a trained network"). Training a deeper net from scratch
+costs hours on a few CPU cores; growing the trained one keeps what it learnt and lets the added
 blocks start from the identity ("zero-init residual", Goyal et al. 2017), so the first epoch
 starts at the old validation AUC instead of at chance.
 

@@ -4,7 +4,7 @@ Image encoder: a small ResNet (BasicBlocks) with a 10-channel stride-2 stem, the
 FC+ReLU to a latent vector. Action encoder: FC+ReLU on the 12-dim one-hot. The two are
 concatenated and an MLP with dropout gives one logit (sigmoid outside the network).
 
-Defaults (measured on this 2-core machine, see the docstring of `AFPNetConfig`): widths
+Defaults (`AFPNetConfig` says why): widths
 (16, 32, 64, 128), one BasicBlock per stage, a 5x5 stride-2 stem followed by ResNet's 3x3/2
 max-pool, so a 64x64 input ends as a 2x2x128 map; latent 256, action 32, MLP (256, 64).
 
