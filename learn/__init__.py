@@ -1,4 +1,4 @@
-"""learning side: scenes, labels, AFP-Net; knows no PDDL
+"""The learning side: scenes, labels, AFP-Net; knows no PDDL.
 
 OpenMP's default wait policy makes idle torch threads spin; on a machine whose cores are busy
 with other work (parallel labelling, other users) spinning threads slow training many times
