@@ -1,8 +1,8 @@
 """Where labelling tasks run: in this process, on a local process pool, or on a Ray cluster.
 
 A task is a call `fn(*args)` of a top-level (picklable) function, here
-`learn.labels.label_chunk(seeds, n_boxes, image_size)`; results come back to the caller, which
-alone writes files (remote Ray workers need no shared file system). Results are yielded as they
+`learn.labels.label_chunk(seeds, n_boxes, image_size, ...)`; results come back to the caller,
+which alone writes files (remote Ray workers need no shared file system). Results are yielded as they
 finish, tagged with the task's index, so the order of completion never matters: a scene's labels
 depend on its seed only, and every backend gives the same shards for the same seed.
 

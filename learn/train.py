@@ -506,11 +506,10 @@ RUN_ORIGIN = ("init_from",)
 
 # Batches between two zeroings of the subnormal floats in the weights and in Adam's moments.
 # Weight decay and Adam's decaying averages drive unused values there, and x86 CPUs compute
-# with subnormal operands many times more slowly: a deeper network's epochs slowed from 500 s
-# to 700 s with a quarter of Adam's first moments subnormal, although `afp-pddl train` had
-# turned on `torch.set_flush_denormal`, which reaches only threads started after it is set.
-# Zeroing them here works whatever the threads' floating-point state; it is part of the
-# seeded, deterministic step sequence, so a resumed run still continues exactly.
+# with subnormal operands many times more slowly (bench/RESULTS.md, "Subnormal floats").
+# `afp-pddl train` turns on `torch.set_flush_denormal`, but that reaches only threads started
+# after it is set; zeroing them here works whatever the threads' floating-point state. It is
+# part of the seeded, deterministic step sequence, so a resumed run still continues exactly.
 FLUSH_EVERY = 20
 
 
