@@ -2,9 +2,9 @@
 
 A task is a call `fn(*args)` of a top-level (picklable) function, here
 `learn.labels.label_chunk(seeds, n_boxes, image_size, ...)`; results come back to the caller,
-which alone writes files (remote Ray workers need no shared file system). Results are yielded as they
-finish, tagged with the task's index, so the order of completion never matters: a scene's labels
-depend on its seed only, and every backend gives the same shards for the same seed.
+which alone writes files (remote Ray workers need no shared file system). Results are yielded as
+they finish, tagged with the task's index, so the order of completion never matters: a scene's
+labels depend on its seed only, and every backend gives the same shards for the same seed.
 
 * `LocalBackend(workers=1)`: runs inline (no process; easiest to profile and debug).
 * `LocalBackend(workers=K)`: a `concurrent.futures.ProcessPoolExecutor` with the forkserver
