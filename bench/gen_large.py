@@ -1,4 +1,5 @@
-"""Generate large instances of shared corpus domains (for the grounding benchmark).
+"""Generate large instances of domains of the vendored corpus, benchmarks/pddl (for the grounding
+benchmark).
 
     python -m bench.gen_large logistics:250 --out /tmp/large [--seed 0]
     python -m bench.gen_large gripper:25000 --out /tmp/large
@@ -18,7 +19,7 @@ import shutil
 import sys
 from pathlib import Path
 
-CORPUS = Path("/work/shared/pddl")
+CORPUS = Path(__file__).resolve().parents[1] / "benchmarks" / "pddl"
 
 
 def logistics(packages: int, seed: int, cities: int = 20, per_city: int = 5,

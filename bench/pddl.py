@@ -1,6 +1,6 @@
 """Parse + ground time per problem of the PDDL corpus, ours beside pyperplan's, in one run.
 
-    python -m bench.pddl [--corpus /work/shared/pddl] [--repeat 5] [--large] [--cold]
+    python -m bench.pddl [--corpus benchmarks/pddl] [--repeat 5] [--large] [--cold]
                          [--only SUBSTRING ...]
 
 For every problem: our parse time (lexer, parser, semantic checks) and grounding time
@@ -33,7 +33,7 @@ from pathlib import Path
 from afp_pddl.pddl import load
 from afp_pddl.planning.grounding import clear_caches, ground, prune_irrelevant
 
-CORPUS = Path("/work/shared/pddl")
+CORPUS = Path(__file__).resolve().parents[1] / "benchmarks" / "pddl"
 
 
 def corpus_pairs(root: Path) -> list[tuple[str, Path, Path]]:

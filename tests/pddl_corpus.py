@@ -1,24 +1,14 @@
-"""The shared PDDL corpus (shared/pddl beside the repository) as test data: problems, their domain files, and
-the optimal costs and Fast Downward counts that INDEX.md lists (parsed from INDEX.md itself)."""
+"""The vendored IPC corpus (benchmarks/pddl/ in the checkout) as test data: problems, their domain
+files, and the optimal costs and Fast Downward counts that its INDEX.md lists (parsed from
+INDEX.md itself)."""
 
 from __future__ import annotations
 
-import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
-
-def _corpus() -> Path:
-    """$AFP_PDDL_CORPUS, else shared/pddl beside the checkout (as CI lays it out), else the
-    workplace's /work/shared/pddl."""
-    if os.environ.get("AFP_PDDL_CORPUS"):
-        return Path(os.environ["AFP_PDDL_CORPUS"])
-    beside = Path(__file__).resolve().parents[2] / "shared" / "pddl"
-    return beside if beside.is_dir() else Path("/work/shared/pddl")
-
-
-CORPUS = _corpus()
+CORPUS = Path(__file__).resolve().parents[1] / "benchmarks" / "pddl"
 
 
 @dataclass(frozen=True)

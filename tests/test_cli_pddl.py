@@ -14,7 +14,6 @@ from afp_pddl.pddl.plan_io import parse_plan
 
 D = CORPUS / "gripper" / "domain.pddl"
 P = CORPUS / "gripper" / "prob01.pddl"
-pytestmark = pytest.mark.skipif(not D.exists(), reason="shared PDDL corpus not available")
 
 DOMAIN = """(define (domain d)
   (:requirements :strips :typing)

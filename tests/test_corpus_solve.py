@@ -12,8 +12,6 @@ from afp_pddl.pddl import load
 from afp_pddl.pddl.plan_io import parse_plan
 from afp_pddl.planning.validate import validate_plan
 
-pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
-
 
 def test_gbfs_solves_the_whole_corpus_within_60_s():
     start = time.perf_counter()

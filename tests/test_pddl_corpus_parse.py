@@ -1,4 +1,4 @@
-"""Every domain and problem of the shared IPC corpus parses, checks and round-trips."""
+"""Every domain and problem of the vendored IPC corpus (benchmarks/pddl) parses, checks, round-trips."""
 
 from __future__ import annotations
 

@@ -7,7 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from pddl_corpus import CORPUS  # shared/pddl beside the checkout
+from pddl_corpus import CORPUS  # benchmarks/pddl in the checkout
 
 from afp_pddl.pddl import (
     parse_domain,

@@ -11,7 +11,6 @@ from afp_pddl.pddl.plan_io import PlanStep, format_plan, parse_plan, read_plan, 
 from afp_pddl.planning.validate import validate_plan
 
 GRIPPER = (CORPUS / "gripper" / "domain.pddl", CORPUS / "gripper" / "prob01.pddl")
-needs_corpus = pytest.mark.skipif(not GRIPPER[0].exists(), reason="corpus not available")
 
 
 def test_format_and_parse_round_trip(tmp_path):
@@ -77,7 +76,6 @@ GOOD = """(pick ball1 rooma left)
 """
 
 
-@needs_corpus
 def test_valid_plan():
     domain, problem = load(*GRIPPER)
     result = validate_plan(domain, problem, parse_plan(GOOD))
@@ -85,7 +83,6 @@ def test_valid_plan():
     assert result.message() == "plan valid: 11 steps, cost 11"
 
 
-@needs_corpus
 def test_first_inapplicable_step_and_its_precondition():
     domain, problem = load(*GRIPPER)
     bad = GOOD.replace("(move rooma roomb)\n(drop ball1", "(drop ball1", 1)
@@ -96,7 +93,6 @@ def test_first_inapplicable_step_and_its_precondition():
     assert result.message().startswith("bad.plan:3:1: step 3 (drop ball1 roomb left)")
 
 
-@needs_corpus
 def test_goal_atoms_left_unsatisfied():
     domain, problem = load(*GRIPPER)
     short = "".join(GOOD.splitlines(keepends=True)[:6])
@@ -106,7 +102,6 @@ def test_goal_atoms_left_unsatisfied():
     assert "goal is not satisfied: (at ball4 roomb), (at ball3 roomb)" in result.message()
 
 
-@needs_corpus
 @pytest.mark.parametrize("step,reason", [
     ("(fly ball1 rooma)", "unknown action 'fly'"),
     ("(pick ball1 rooma)", "takes 3 arguments, the step gives 2"),

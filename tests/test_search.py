@@ -14,7 +14,6 @@ from afp_pddl.planning.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.planning.planner import solve_task
 from afp_pddl.planning.search import BestFirstSearch, SearchStatus, astar, gbfs
 
-pytestmark = pytest.mark.skipif(not PROBLEMS, reason="shared PDDL corpus not available")
 
 FAST = {"blocks/probBLOCKS-4-1.pddl", "blocks/probBLOCKS-4-2.pddl", "blocks/probBLOCKS-5-2.pddl",
         "briefcaseworld/pfile1.pddl", "briefcaseworld/pfile2.pddl", "briefcaseworld/pfile3.pddl",
