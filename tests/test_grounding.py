@@ -19,7 +19,6 @@ from afp_pddl.planning.normalize import fluent_predicates
 from afp_pddl.planning.strips_compiler import StripsSchema
 from afp_pddl.planning.task import Operator, bits
 
-
 # Fast Downward prunes further with mutex invariants (e.g. blocks' (stack a a) needs (holding a)
 # and (clear a), which FD's invariant synthesis knows to be mutex) and with goal relevance
 # (rovers); we do neither, so there we only require a superset.

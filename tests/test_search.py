@@ -14,7 +14,6 @@ from afp_pddl.planning.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.planning.planner import solve_task
 from afp_pddl.planning.search import BestFirstSearch, SearchStatus, astar, gbfs
 
-
 FAST = {"blocks/probBLOCKS-4-1.pddl", "blocks/probBLOCKS-4-2.pddl", "blocks/probBLOCKS-5-2.pddl",
         "briefcaseworld/pfile1.pddl", "briefcaseworld/pfile2.pddl", "briefcaseworld/pfile3.pddl",
         "depot/pfile1.pddl", "gripper/prob01.pddl", "gripper/prob02.pddl", "rovers/p01.pddl",
