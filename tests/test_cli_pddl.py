@@ -9,6 +9,7 @@ import sys
 import pytest
 from pddl_corpus import CORPUS
 
+from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.cli.main import main
 from afp_pddl.pddl.plan_io import parse_plan
 
@@ -122,6 +123,21 @@ def test_help(capsys, argv):
     assert exc.value.code == 0
     out = capsys.readouterr().out
     assert "usage:" in out and ("--time-limit" in out or argv[0] != "plan")
+
+
+def test_plan_help_has_one_group_per_kind_of_planning(capsys):
+    with pytest.raises(SystemExit):
+        main(["plan", "--help"])
+    out = capsys.readouterr().out
+    classical = out.index("classical planning (problems without a scene):")
+    tamp = out.index("task and motion planning (problems with a scene):")
+    option = {name: out.index(f"\n  {name}") for name in ("--time-limit", "--optimal",
+                                                           "--predictor")}
+    assert option["--time-limit"] < classical < option["--optimal"] < tamp < option["--predictor"]
+
+
+def test_exit_codes_are_the_documented_numbers():
+    assert [int(c) for c in ExitCode] == [0, 1, 2, 3, 130]
 
 
 def test_console_script_plan():

@@ -19,6 +19,7 @@ import logging
 import sys
 from pathlib import Path
 
+from afp_pddl.cli.exit_codes import ExitCode
 from geometry.errors import InputError, Location
 
 log = logging.getLogger(__name__)
@@ -121,7 +122,7 @@ def run_reencode(args: argparse.Namespace) -> int:
     print(f"{args.out}: {manifest['counts']['items']} images re-encoded at "
           f"{cfg['image_size']} px, local zoom {cfg.get('local_extent', 0.0):g} m; labels "
           f"of {args.data} kept")
-    return 0
+    return ExitCode.OK
 
 
 def run_generate(args: argparse.Namespace) -> int:
@@ -158,7 +159,7 @@ def run_generate(args: argparse.Namespace) -> int:
         done = len(list(Path(args.out).glob("shard-*.npz")))
         print(f"interrupted: {done} of {cfg.n_shards} shards are finished and kept in "
               f"{args.out}; run the same command again to finish the rest", file=sys.stderr)
-        return 130
+        return ExitCode.INTERRUPTED
     finally:
         if bar is not None:
             bar.close()
@@ -169,7 +170,7 @@ def run_generate(args: argparse.Namespace) -> int:
           f"({manifest['balance']['feasible_fraction']:.1%} feasible); "
           f"{t['last_run_scenes']} scenes labelled in {t['last_run_wall_seconds']:.1f} s"
           + (f", {rate:.3g} scenes/s per core" if rate else ""))
-    return 0
+    return ExitCode.OK
 
 
 def _pct(n: int, d: int) -> str:
@@ -275,4 +276,4 @@ def run_show(args: argparse.Namespace) -> int:
         print(line)
     for path in write_samples(directory, args.out or directory, args.samples):
         print(f"wrote {path}")
-    return 0
+    return ExitCode.OK

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from afp_pddl.cli.exit_codes import ExitCode
 from geometry.errors import InputError, Location
 
 log = logging.getLogger(__name__)
@@ -295,7 +296,7 @@ def _run_train(args: argparse.Namespace) -> int:
     print(f"best epoch {res.best_epoch} (val AUC {res.best_auc:.4f}); {res.stop_reason}; "
           f"{res.seconds:.0f} s, peak RSS {res.peak_rss_mb:.0f} MB")
     print(f"model: {res.best_path}\nstate: {res.last_path}")
-    return 0
+    return ExitCode.OK
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
@@ -366,7 +367,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         if curves:
             plot_roc(curves, args.out / "roc.png", title=f"AFP-Net ROC: {args.data.name}")
         print(f"\nwrote {args.out / 'metrics.json'} and {args.out / 'roc.png'}", file=sys.stderr)
-    return 0
+    return ExitCode.OK
 
 
 def _placement_rows(data, s, probs, threshold: float) -> dict:

@@ -1,6 +1,6 @@
 """Entry point of `afp-pddl`: builds the argument parser from the command modules and maps
-errors to exit codes (DESIGN.md): 0 plan found / check passed, 1 no plan or infeasible,
-2 bad input, 3 time limit.
+errors to the exit codes of `ExitCode`: bad input to BAD_INPUT, a time limit to TIME_LIMIT,
+Ctrl-C to INTERRUPTED.
 
 Each command module exposes `register(subparsers)`, which adds its sub-commands with
 `set_defaults(func=handler)`; a handler takes the parsed arguments and returns the exit code.
@@ -13,11 +13,11 @@ import importlib
 import logging
 import sys
 
+from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, TimeLimitReached
 
-EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_TIME_LIMIT = 0, 1, 2, 3
-
-COMMAND_MODULES = (
+COMMAND_MODULES = (  # in the order `afp-pddl --help` lists their commands
+    "afp_pddl.cli.plan_command",
     "afp_pddl.cli.pddl_commands",
     "afp_pddl.cli.tamp_commands",
     "afp_pddl.cli.scene_commands",
@@ -27,6 +27,7 @@ COMMAND_MODULES = (
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``afp-pddl`` parser with the sub-commands of every module of `COMMAND_MODULES`."""
     parser = argparse.ArgumentParser(
         prog="afp-pddl",
         description="Task-and-motion planning for pick-and-place robots with PDDL domains.",
@@ -35,17 +36,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--verbose", "-v", action="store_true", help="log progress to stderr")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in COMMAND_MODULES:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:  # module not written yet
-                continue
-            raise
-        module.register(sub)
+        importlib.import_module(name).register(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command; return its exit code (an `ExitCode`)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(
@@ -55,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
-        return EXIT_BAD_INPUT
+        return ExitCode.BAD_INPUT
     try:
         return int(args.func(args))
     except InputError as exc:
@@ -63,15 +59,15 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"error: {exc.format()}" if exc.location.file is None else exc.format(),
               file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return ExitCode.BAD_INPUT
     except TimeLimitReached as exc:
         if args.debug:
             raise
         print(f"time limit reached: {exc}", file=sys.stderr)
-        return EXIT_TIME_LIMIT
+        return ExitCode.TIME_LIMIT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return ExitCode.INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from afp_pddl.cli.exit_codes import ExitCode
 from geometry.encoding import DEFAULT_SIZE, WORKSPACE
 from geometry.errors import InputError, Location
 from geometry.scene import Scene
@@ -117,7 +118,7 @@ def run_check(args: argparse.Namespace) -> int:
     print(describe(scene))
     for note in _outside_workspace(scene) + _too_thin(scene):
         print(f"warning: {note}", file=sys.stderr)
-    return 0
+    return ExitCode.OK
 
 
 def run_render(args: argparse.Namespace) -> int:
@@ -148,4 +149,4 @@ def run_render(args: argparse.Namespace) -> int:
         written.append(contact_sheet(channels, args.out / f"encoding-{safe}.png", title=title))
     for path in written:
         print(path)
-    return 0
+    return ExitCode.OK

@@ -1,14 +1,15 @@
-"""`afp-pddl plan` for problems with a scene (task and motion planning), and `afp-pddl verify`.
+"""Task and motion planning on the command line: `afp-pddl plan` for a problem with a scene,
+and `afp-pddl verify`.
 
-`plan DOMAIN PROBLEM` plans symbolically when the problem has no scene; when it has one (the
-sidecar `PROBLEM.scene.yaml` or `--scene`), it runs the TAMP search: the plan that the motion
-planner verified goes to stdout in IPC format, the statistics table to stderr, and `--out`,
-`--trajectory`, `--stats` and `--render` write files. Exit codes: 0 plan found, 1 no plan,
-2 bad input, 3 time or node limit.
+`tamp_plan_command` runs the TAMP search for ``plan`` (`plan_command` sends it the problems
+with a scene: the sidecar `PROBLEM.scene.yaml` or `--scene`): the plan that the motion planner
+verified goes to stdout in IPC format, the statistics table to stderr, and `--out`,
+`--trajectory`, `--stats` and `--render` write files. It exits OK, NO_PLAN, BAD_INPUT or
+TIME_LIMIT (time or node limit).
 
 `verify DOMAIN PROBLEM PLAN` checks a plan file from any planner: symbolically, then
-geometrically; it reports the first infeasible step and why. Exit 0 feasible, 1 infeasible,
-2 bad input.
+geometrically; it reports the first infeasible step and why. It exits OK if feasible, NO_PLAN
+if infeasible, BAD_INPUT for bad input.
 """
 
 from __future__ import annotations
@@ -17,15 +18,12 @@ import argparse
 import math
 import sys
 
+from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, Location
-from afp_pddl.tamp.binding import default_scene_path
-from afp_pddl.tamp.predictors import PREDICTORS
-from afp_pddl.tamp.search import CLASSIFIER_FEASIBILITY_WEIGHT
-
-EXIT_OK, EXIT_NO_PLAN, EXIT_BAD_INPUT, EXIT_TIME_LIMIT = 0, 1, 2, 3
 
 
-def _add_geometry_arguments(p: argparse.ArgumentParser) -> None:
+def add_geometry_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """--scene --bridge --seed --budget --trajectory: what ``plan`` and ``verify`` share."""
     p.add_argument("--scene", metavar="S", default=None,
                    help="scene file (default: PROBLEM.scene.yaml next to the problem)")
     p.add_argument("--bridge", metavar="B", default=None,
@@ -38,43 +36,7 @@ def _add_geometry_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    # Extend the `plan` command of pddl_commands (registered before this module).
-    plan = subparsers._name_parser_map.get("plan")  # argparse has no public getter
-    if plan is not None:
-        g = plan.add_argument_group("task and motion planning (problems with a scene)")
-        _add_geometry_arguments(g)
-        g.add_argument("--predictor", choices=PREDICTORS, default="none",
-                       help="feasibility predictor ordering the search: none (p = 1), oracle "
-                            "(the geometric check itself), afpnet (AFP-Net; default weights "
-                            "or --model)")
-        g.add_argument("--model", default=None,
-                       help="AFP-Net checkpoint for --predictor afpnet, or a packaged name: "
-                            "default, or small (1.5-2x faster predictions, test AUC 0.957 "
-                            "against 0.960)")
-        g.add_argument("--stats", metavar="S.json", default=None,
-                       help="write the statistics as JSON")
-        g.add_argument("--render", metavar="DIR", default=None,
-                       help="write a picture of the scene after each step")
-        g.add_argument("--remember-failures", action="store_true",
-                       help="treat an action that failed once as infeasible in the same "
-                            "configuration everywhere (off: the paper's pruning only)")
-        g.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
-                       help="add W * -log p of each action to the search cost, so that plans "
-                            "through actions predicted infeasible come after detours "
-                            f"(default {CLASSIFIER_FEASIBILITY_WEIGHT:g} with afpnet, 0 with the "
-                            "oracle; 0 is the paper's search, where p only breaks ties)")
-        g.add_argument("--symbolic", action="store_true",
-                       help="ignore any scene: plan symbolically")
-        symbolic = plan.get_default("func")
-
-        def dispatch(args: argparse.Namespace) -> int:
-            has_scene = args.scene is not None or default_scene_path(args.problem).exists()
-            if args.symbolic or not has_scene:
-                return symbolic(args)
-            return tamp_plan_command(args)
-
-        plan.set_defaults(func=dispatch)
-
+    """Add ``verify`` to the ``afp-pddl`` command line (``plan`` is built in `plan_command`)."""
     v = subparsers.add_parser(
         "verify", help="check a plan file geometrically (from any planner)",
         description="Replay a plan (IPC format) symbolically, then with the motion planner in "
@@ -83,7 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
     v.add_argument("plan", metavar="PLAN")
-    _add_geometry_arguments(v)
+    add_geometry_arguments(v)
     v.set_defaults(func=verify_command)
 
 
@@ -106,6 +68,7 @@ def _feasibility_weight(args) -> float | None:
 
 
 def tamp_plan_command(args: argparse.Namespace) -> int:
+    """``afp-pddl plan`` on a problem with a scene: the TAMP search."""
     from afp_pddl.pddl.plan_io import write_plan
     from afp_pddl.planning.search.engine import SearchStatus
     from afp_pddl.tamp.solve import load_problem, render_steps, solve, write_json
@@ -130,16 +93,17 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
         if args.render:
             for path in render_steps(run, args.render):
                 print(f"wrote {path}", file=sys.stderr)
-        return EXIT_OK
+        return ExitCode.OK
     if status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
         print(f"{status.value} reached: no geometrically feasible plan found yet",
               file=sys.stderr)
-        return EXIT_TIME_LIMIT
+        return ExitCode.TIME_LIMIT
     print("no plan: every task plan is geometrically infeasible", file=sys.stderr)
-    return EXIT_NO_PLAN
+    return ExitCode.NO_PLAN
 
 
 def verify_command(args: argparse.Namespace) -> int:
+    """Handler of ``afp-pddl verify``."""
     from afp_pddl.pddl.plan_io import read_plan
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
@@ -149,7 +113,7 @@ def verify_command(args: argparse.Namespace) -> int:
     check = verify_plan(tp, ops, seed=args.seed, **_budget_kw(args))
     if check.symbolic_error is not None:
         print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
-        return EXIT_NO_PLAN
+        return ExitCode.NO_PLAN
     v = check.verdict
     if v.ok:
         print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
@@ -157,8 +121,8 @@ def verify_command(args: argparse.Namespace) -> int:
         if args.trajectory:
             from geometry.trajectory import to_json
             write_json(args.trajectory, to_json(check.verified.result, check.verified.steps))
-        return EXIT_OK
+        return ExitCode.OK
     k = v.failed_index
     print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
           + (f" ({v.detail})" if v.detail else ""))
-    return EXIT_NO_PLAN
+    return ExitCode.NO_PLAN

@@ -1,0 +1,20 @@
+"""The exit codes of `afp-pddl`, one table for every command (DESIGN.md)."""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class ExitCode(IntEnum):
+    """What a command's exit status means; scripts and CI branch on these numbers."""
+
+    OK = 0
+    """A plan was found, a plan or scene check passed, or a command did its work."""
+    NO_PLAN = 1
+    """No plan exists, or the plan checked is invalid or geometrically infeasible."""
+    BAD_INPUT = 2
+    """A file or an option is wrong (the message says where)."""
+    TIME_LIMIT = 3
+    """The time or node limit was reached before an answer."""
+    INTERRUPTED = 130
+    """Stopped with Ctrl-C (128 + SIGINT, as shells report it)."""

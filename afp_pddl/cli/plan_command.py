@@ -1,0 +1,91 @@
+"""``afp-pddl plan``: one command for classical and for task-and-motion planning.
+
+Its parser is built here: the options that both kinds of planning take, then the classical
+options and the task-and-motion options in their own argument groups. A problem with a scene
+(``PROBLEM.scene.yaml`` beside it, or ``--scene``) goes to the TAMP search
+(`tamp_commands.tamp_plan_command`) unless ``--symbolic`` is given; any other problem goes to
+the classical planner (`pddl_commands.classical_plan_command`). Both print the plan in IPC
+format on stdout and statistics on stderr, and exit with an `ExitCode`: OK, NO_PLAN,
+BAD_INPUT or TIME_LIMIT.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from afp_pddl.cli.pddl_commands import classical_plan_command
+from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
+from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
+from afp_pddl.tamp.binding import default_scene_path
+from afp_pddl.tamp.predictors import PREDICTORS
+from afp_pddl.tamp.search import CLASSIFIER_FEASIBILITY_WEIGHT
+
+DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
+               "on stderr. Exit codes: 0 plan found, 1 no plan exists, 2 bad input, 3 time/node "
+               "limit reached.")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``plan`` to the ``afp-pddl`` command line."""
+    p = subparsers.add_parser("plan", help="find a plan for a PDDL problem",
+                              description=DESCRIPTION)
+    add_common_arguments(p)
+    add_classical_arguments(p.add_argument_group("classical planning (problems without a scene)"))
+    add_tamp_arguments(p.add_argument_group("task and motion planning (problems with a scene)"))
+    p.set_defaults(func=plan_command)
+
+
+def plan_command(args: argparse.Namespace) -> int:
+    """Handler of ``afp-pddl plan``: TAMP when the problem has a scene, else classical."""
+    has_scene = args.scene is not None or default_scene_path(args.problem).exists()
+    if args.symbolic or not has_scene:
+        return classical_plan_command(args)
+    return tamp_plan_command(args)
+
+
+def add_common_arguments(parser: argparse.ArgumentParser) -> None:
+    """DOMAIN PROBLEM --out --time-limit --node-limit: what both kinds of planning take."""
+    parser.add_argument("domain", metavar="DOMAIN", help="PDDL domain file")
+    parser.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
+    parser.add_argument("--out", metavar="PLAN", help="also write the plan to this file")
+    parser.add_argument("--time-limit", type=float, metavar="S", default=None,
+                        help="give up after S seconds (exit code 3)")
+    parser.add_argument("--node-limit", type=int, metavar="N", default=None,
+                        help="give up after N expansions (exit code 3)")
+
+
+def add_classical_arguments(group: argparse._ArgumentGroup) -> None:
+    """--search --optimal: the search configuration of the classical planner."""
+    lines = ", ".join(f"{k} ({v.description})" for k, v in SEARCHES.items())
+    group.add_argument("--search", choices=list(SEARCHES), default=None,
+                       help=f"search configuration (default {DEFAULT_SEARCH}; with --optimal "
+                            f"{OPTIMAL_SEARCH}): {lines}")
+    group.add_argument("--optimal", action="store_true",
+                       help="return a cost-optimal plan (A* with an admissible heuristic)")
+
+
+def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
+    """The scene, binding, predictor and output options of the TAMP search, and --symbolic."""
+    add_geometry_arguments(group)
+    group.add_argument("--predictor", choices=PREDICTORS, default="none",
+                       help="feasibility predictor ordering the search: none (p = 1), oracle "
+                            "(the geometric check itself), afpnet (AFP-Net; default weights "
+                            "or --model)")
+    group.add_argument("--model", default=None,
+                       help="AFP-Net checkpoint for --predictor afpnet, or a packaged name: "
+                            "default, or small (one residual block per stage: faster "
+                            "predictions, slightly less accurate)")
+    group.add_argument("--stats", metavar="S.json", default=None,
+                       help="write the statistics as JSON")
+    group.add_argument("--render", metavar="DIR", default=None,
+                       help="write a picture of the scene after each step")
+    group.add_argument("--remember-failures", action="store_true",
+                       help="treat an action that failed once as infeasible in the same "
+                            "configuration everywhere (off: the paper's pruning only)")
+    group.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
+                       help="add W * -log p of each action to the search cost, so that plans "
+                            "through actions predicted infeasible come after detours "
+                            f"(default {CLASSIFIER_FEASIBILITY_WEIGHT:g} with afpnet, 0 with the "
+                            "oracle; 0 is the paper's search, where p only breaks ties)")
+    group.add_argument("--symbolic", action="store_true",
+                       help="ignore any scene: plan symbolically")
