@@ -21,7 +21,9 @@ import math
 import os
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -42,9 +44,16 @@ def _int_list(text: str) -> tuple[int, ...]:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    from learn.config import AFPNetConfig, TrainOptions
+    """Add ``train`` and ``evaluate`` to the ``afp-pddl`` command line."""
+    _add_train_parser(subparsers)
+    _add_evaluate_parser(subparsers)
 
-    d_cfg, d_opt = AFPNetConfig(), TrainOptions()
+
+def _add_train_parser(subparsers: argparse._SubParsersAction) -> None:
+    """``train``: the data, the optimisation and the network shape."""
+    from learn.config import TrainOptions
+
+    d_opt = TrainOptions()
     tr = subparsers.add_parser(
         "train", help="train AFP-Net on a labelled dataset",
         description="Train AFP-Net (weighted BCE, Adam) on a dataset directory; keep the model "
@@ -80,6 +89,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--device", default="cpu", help="torch device, e.g. cpu or cuda")
     tr.add_argument("--max-minutes", type=float, metavar="M",
                     help="stop after the epoch that passes this time budget")
+    _add_network_arguments(tr)
+    tr.add_argument("--restart-lr", type=float, metavar="LR",
+                    help="with --resume: continue at this learning rate with a fresh patience "
+                         "count (e.g. after growing the data with more --scenes)")
+    tr.add_argument("--lr-drop", type=float, default=1.0, metavar="F",
+                    help="multiply the learning rate by F after each epoch without a better "
+                         "validation AUC (default 1: a constant rate, as in the paper)")
+    tr.add_argument("--augment-mirror", action="store_true",
+                    help="mirror half of the images across the robot's x-z plane (left/right "
+                         "views and grasps swapped with them)")
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    tr.set_defaults(func=run_train)
+
+
+def _add_network_arguments(tr: argparse.ArgumentParser) -> None:
+    """The shape of the network `train` builds (ignored with --init-from or --resume)."""
+    from learn.config import AFPNetConfig
+
+    d_cfg = AFPNetConfig()
     tr.add_argument("--widths", type=_int_list, default=d_cfg.widths, metavar="W1,W2,...",
                     help=f"channels per ResNet stage (default "
                          f"{','.join(map(str, d_cfg.widths))})")
@@ -89,8 +117,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--stem-width", type=int, default=d_cfg.stem_width)
     tr.add_argument("--stem-pool", action=argparse.BooleanOptionalAction,
                     default=d_cfg.stem_pool,
-                    help="ResNet's 3x3/2 max-pool after the stem (default on: 2x faster, and "
-                         "better per epoch on 1550 scenes)")
+                    help="ResNet's 3x3/2 max-pool after the stem (default on: about 2x faster "
+                         "training)")
     tr.add_argument("--coord-channels", action=argparse.BooleanOptionalAction,
                     default=d_cfg.coord_channels,
                     help="CoordConv: give the stem the pixel coordinates as 2 extra inputs")
@@ -108,18 +136,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
     tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
-    tr.add_argument("--restart-lr", type=float, metavar="LR",
-                    help="with --resume: continue at this learning rate with a fresh patience "
-                         "count (e.g. after growing the data with more --scenes)")
-    tr.add_argument("--lr-drop", type=float, default=1.0, metavar="F",
-                    help="multiply the learning rate by F after each epoch without a better "
-                         "validation AUC (default 1: a constant rate, as in the paper)")
-    tr.add_argument("--augment-mirror", action="store_true",
-                    help="mirror half of the images across the robot's x-z plane (left/right "
-                         "views and grasps swapped with them)")
-    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
-    tr.set_defaults(func=run_train)
 
+
+def _add_evaluate_parser(subparsers: argparse._SubParsersAction) -> None:
+    """``evaluate``: the model, the test data and where the metrics go."""
     ev = subparsers.add_parser(
         "evaluate", help="test-set quality of an AFP-Net model",
         description="F1, ROC-AUC, TPR (true-feasible rate), TNR (true-infeasible rate) and the "
@@ -190,12 +210,22 @@ def run_train(args: argparse.Namespace) -> int:
         torch.set_flush_denormal(False)
 
 
-def _run_train(args: argparse.Namespace) -> int:
-    from learn import dataset
-    from learn.generate import recorded_local_extent
-    from learn.model import AFPNetConfig
-    from learn.train import ActionSet, TrainOptions, split_by_scene, train
+@dataclass
+class _TrainData:
+    """The training and validation actions of `afp-pddl train`, and what the checkpoint
+    records about where they came from."""
 
+    data: Any
+    name: str
+    train_set: Any
+    val_set: Any
+    val_info: dict
+    load_seconds: float
+    local_extent: float
+
+
+def _check_train_options(args: argparse.Namespace) -> None:
+    """Reject option values that `train` cannot run with, before any data is loaded."""
     if args.clearance_dim < 0:
         raise InputError(f"must be >= 0, got {args.clearance_dim}", key="--clearance-dim")
     for name in ("epochs", "patience", "batch_size"):
@@ -210,9 +240,19 @@ def _run_train(args: argparse.Namespace) -> int:
     if args.init_from is not None and args.resume is not None:
         raise InputError("--init-from starts a new run and --resume continues one: give one "
                          "of them", key="--init-from")
+
+
+def _load_train_data(args: argparse.Namespace) -> _TrainData:
+    """--data and --val (or a split of --data by scene seed), checked to share one local
+    zoom."""
+    from learn import dataset
+    from learn.generate import recorded_local_extent
+    from learn.train import ActionSet, split_by_scene
+
     t0 = time.perf_counter()
     data = dataset.load_many(args.data)
     data_name = ",".join(map(str, args.data))
+    val_data = None
     if args.val is not None:
         val_data = dataset.load(args.val)
         train_set = ActionSet.of(data, data_name)
@@ -229,11 +269,51 @@ def _run_train(args: argparse.Namespace) -> int:
         train_set, val_set = split_by_scene(data, args.val_fraction, args.seed, data_name)
         val_info = {"val_data": f"{args.val_fraction:g} of {data_name} by scene seed"}
     load_s = time.perf_counter() - t0
-    _, c, h, _ = train_set.images.shape
     local = recorded_local_extent(data.manifest, data_name)
-    if args.val is not None and recorded_local_extent(val_data.manifest, args.val) != local:
+    if val_data is not None and recorded_local_extent(val_data.manifest, args.val) != local:
         raise InputError(f"the validation data's local zoom differs from the training data's "
                          f"({local:g} m)", key="--val")
+    return _TrainData(data, data_name, train_set, val_set, val_info, load_s, local)
+
+
+def _network_config(args: argparse.Namespace, image_size: int, in_channels: int,
+                    local: float):
+    """The shape of a network trained from scratch, from the command line."""
+    from learn.model import AFPNetConfig
+
+    try:
+        return AFPNetConfig(image_size=image_size, in_channels=in_channels, local_extent=local,
+                            stem_width=args.stem_width,
+                            stem_pool=args.stem_pool, coord_channels=args.coord_channels,
+                            widths=args.widths, blocks=args.blocks or AFPNetConfig().blocks,
+                            latent_dim=args.latent_dim, pose_dim=args.pose_dim,
+                            clearance_dim=args.clearance_dim, hidden_dims=args.hidden,
+                            dropout=args.dropout)
+    except ValueError as exc:
+        raise InputError(f"invalid network shape: {exc}", key="--widths") from None
+
+
+def _print_history(res) -> None:
+    """The epochs of a finished run as a table, its best epoch and where the files went."""
+    print(f"{'epoch':>5} {'loss':>7} {'val_loss':>8} {'val_AUC':>7} {'val_F1':>6} "
+          f"{'TPR':>5} {'TNR':>5} {'sec':>6} {'img/s':>6}")
+    for e in res.history:
+        mark = " *" if e.epoch == res.best_epoch else ""
+        print(f"{e.epoch:>5} {e.loss:7.4f} {e.val_loss:8.4f} {e.val_auc:7.4f} {e.val_f1:6.4f} "
+              f"{e.val_tpr:5.3f} {e.val_tnr:5.3f} {e.seconds:6.1f} {e.images_per_s:6.0f}{mark}")
+    print(f"best epoch {res.best_epoch} (val AUC {res.best_auc:.4f}); {res.stop_reason}; "
+          f"{res.seconds:.0f} s, peak RSS {res.peak_rss_mb:.0f} MB")
+    print(f"model: {res.best_path}\nstate: {res.last_path}")
+
+
+def _run_train(args: argparse.Namespace) -> int:
+    from learn.train import TrainOptions, train
+
+    _check_train_options(args)
+    td = _load_train_data(args)
+    data, data_name, train_set, val_set = td.data, td.name, td.train_set, td.val_set
+    _, c, h, _ = train_set.images.shape
+    local = td.local_extent
     initial = None
     if args.init_from is not None:
         initial, init_blocks = _initial_network(args.init_from, args.blocks,
@@ -244,16 +324,7 @@ def _run_train(args: argparse.Namespace) -> int:
                              key="--init-from")
     config = None  # with --init-from or --resume the network's shape is the checkpoint's
     if initial is None and args.resume is None:
-        try:
-            config = AFPNetConfig(image_size=h, in_channels=c, local_extent=local,
-                                  stem_width=args.stem_width,
-                                  stem_pool=args.stem_pool, coord_channels=args.coord_channels,
-                                  widths=args.widths, blocks=args.blocks or AFPNetConfig().blocks,
-                                  latent_dim=args.latent_dim, pose_dim=args.pose_dim,
-                                  clearance_dim=args.clearance_dim, hidden_dims=args.hidden,
-                                  dropout=args.dropout)
-        except ValueError as exc:
-            raise InputError(f"invalid network shape: {exc}", key="--widths") from None
+        config = _network_config(args, h, c, local)
     opts = TrainOptions(
         epochs=args.epochs, batch_size=args.batch_size, lr=args.lr,
         weight_decay=args.weight_decay, patience=args.patience, seed=args.seed,
@@ -263,8 +334,8 @@ def _run_train(args: argparse.Namespace) -> int:
     parts = data.manifest.get("parts")
     train_manifest = ({"parts": [_small(m) for m in parts]} if parts is not None
                       else _small(data.manifest))
-    meta = {"train_data": data_name, "train_manifest": train_manifest, **val_info,
-            "load_seconds": load_s, "flush_denormal": True}
+    meta = {"train_data": data_name, "train_manifest": train_manifest, **td.val_info,
+            "load_seconds": td.load_seconds, "flush_denormal": True}
     if initial is not None:
         meta["init_from"] = {"path": str(args.init_from),
                              "blocks": list(init_blocks)}
@@ -287,15 +358,7 @@ def _run_train(args: argparse.Namespace) -> int:
         from learn.train import last_path_for
         print(f"interrupted; resume with --resume {last_path_for(args.out)}", file=sys.stderr)
         raise
-    print(f"{'epoch':>5} {'loss':>7} {'val_loss':>8} {'val_AUC':>7} {'val_F1':>6} "
-          f"{'TPR':>5} {'TNR':>5} {'sec':>6} {'img/s':>6}")
-    for e in res.history:
-        mark = " *" if e.epoch == res.best_epoch else ""
-        print(f"{e.epoch:>5} {e.loss:7.4f} {e.val_loss:8.4f} {e.val_auc:7.4f} {e.val_f1:6.4f} "
-              f"{e.val_tpr:5.3f} {e.val_tnr:5.3f} {e.seconds:6.1f} {e.images_per_s:6.0f}{mark}")
-    print(f"best epoch {res.best_epoch} (val AUC {res.best_auc:.4f}); {res.stop_reason}; "
-          f"{res.seconds:.0f} s, peak RSS {res.peak_rss_mb:.0f} MB")
-    print(f"model: {res.best_path}\nstate: {res.last_path}")
+    _print_history(res)
     return ExitCode.OK
 
 
