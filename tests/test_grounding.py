@@ -281,12 +281,15 @@ def _naive_ground(domain, problem):
     types = TypeTable(domain, problem)
     facts = {(a.predicate,) + tuple(t.name for t in a.args) for a in problem.init
              if isinstance(a, Atom)}
-    val = lambda t, env: env.get(t.name, t.name)
+
+    def val(t, env):
+        return env.get(t.name, t.name)
+
     actions = []
     for action in domain.actions:
         names = [p.name for p in action.params]
         for combo in itertools.product(*(types.objects_of(p.types) for p in action.params)):
-            env = dict(zip(names, combo))
+            env = dict(zip(names, combo, strict=True))
             pre, ok = [], True
             for c in conjuncts(action.precondition):
                 if isinstance(c, Atom):
@@ -391,7 +394,7 @@ def test_strips_batches_match_a_per_binding_loop(case):
     ss, bindings, static, reached, missing, universe = case
     new: dict = {}
     out, cols = ss.emit(bindings, static, reached, new)
-    assert cols == (list(zip(*out)) if ss.arity and out else [])
+    assert cols == (list(zip(*out, strict=True)) if ss.arity and out else [])
     want_out, want_new = [], {}
     for b in bindings:
         if any(_fact(t, b) in static for t in ss.static_neg):
@@ -411,7 +414,8 @@ def test_strips_batches_match_a_per_binding_loop(case):
     bit = {f: 1 << i for f, i in index.items()}
     for masks in (True, False):
         ops: list = [Operator(0, "x", (), 0, 0, 0, 0)]  # numbering goes on from what is there
-        ss.build(bindings, list(zip(*bindings)) if ss.arity else [], bit if masks else index,
+        columns = list(zip(*bindings, strict=True)) if ss.arity else []
+        ss.build(bindings, columns, bit if masks else index,
                  ops, Operator, "act", None, lambda b: len(b) + 0.5, masks)
         want = []
         for b in bindings:

@@ -1,4 +1,5 @@
-"""Every domain and problem of the vendored IPC corpus (benchmarks/pddl) parses, checks, round-trips."""
+"""Every domain and problem of the vendored IPC corpus (benchmarks/pddl) parses, checks and
+round-trips."""
 
 from __future__ import annotations
 
