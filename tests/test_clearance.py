@@ -145,6 +145,7 @@ def test_planned_paths_keep_clear_of_a_thin_pole(world):
         assert all(world.clearance(q) >= CLEARANCE for q in m.path[1:-1])
 
 
+@pytest.mark.slow
 def test_reorder5_plan_passes_the_independent_recheck():
     """The Reorder-5 plan of the TAMP planner, replayed by the independent re-check (a fresh
     World, pairwise closest points, its own sampling): no collision anywhere. Before the
