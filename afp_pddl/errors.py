@@ -11,9 +11,4 @@ class PDDLUnsupportedError(PDDLError, UnsupportedError):
     """Valid PDDL using a construct afp-pddl does not implement (durative actions, fluents...)."""
 
 
-class TimeLimitReached(Exception):
-    """A search or a planner ran out of its time budget (CLI exit code 3)."""
-
-
-__all__ = ["InputError", "Location", "PDDLError", "PDDLUnsupportedError", "TimeLimitReached",
-           "UnsupportedError"]
+__all__ = ["InputError", "Location", "PDDLError", "PDDLUnsupportedError", "UnsupportedError"]
