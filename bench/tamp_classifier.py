@@ -40,7 +40,7 @@ class Recorder:
     def predict(self, state: int, ops) -> np.ndarray:
         self.stats.calls += 1
         self.stats.queries += len(ops)
-        config = self.bridge.config(state)
+        config = self.bridge.state(state)
         for op in ops:
             if self.bridge.step(op) is not None:
                 self.asked.setdefault((config, op.index), (state, op))
@@ -58,7 +58,7 @@ def collect(problem: str, seed: int, node_limit: int) -> tuple[object, list[tupl
     verifier = GeometricVerifier(tp.bridge, seed=seed)
     try:
         plan_tamp(tp.task, rec, verifier, TampConfig(seed=seed, node_limit=node_limit),
-                  failure_key=lambda state, op: (tp.bridge.config(state), op.index))
+                  failure_key=lambda state, op: (tp.bridge.state(state), op.index))
     finally:
         verifier.close()
     return tp, list(rec.asked.values())

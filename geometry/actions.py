@@ -22,6 +22,11 @@ retreats 9 cm back along the approach axis (`approach_collision`); the transfer 
 the pre-place pose with the box attached (`no_path`). Up to `n_candidates` IK solutions (arm
 configurations) are tried.
 
+`check_action` is the check of one action on its own, as the oracle predictor and the dataset
+labels ask it: a pick of a standing box, or a place with the nominal grasp of the grasp type at
+the target (the grasp type names the side of the box, seen from the robot, where it is put
+down), from a given arm configuration.
+
 Pick trajectory: transit + approach + lift, ending lifted with the box held.
 Place trajectory: transfer + descent + retreat, ending retreated with the hand empty.
 Both checks leave the world's boxes as they found them (a temporary attach is undone).
@@ -31,10 +36,11 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
-from geometry.grasp_types import GraspType
+from geometry.grasp_types import ActionKind, GraspType
 from geometry.grasps import (
     PREGRASP_DISTANCE,
     Grasp,
@@ -43,6 +49,7 @@ from geometry.grasps import (
     grasp_candidates,
     graspable,
     invert,
+    nominal_grasp,
     pose_matrix,
 )
 from geometry.motion import CHECKS_PER_SECOND, DEFAULT_BUDGET, cartesian_path, plan_motion
@@ -57,7 +64,20 @@ PLACE_CLEARANCE = 0.001
 """The box is released this high above its target pose (m): IK may leave the hand up to 1 mm
 off, which must not push the box into its support; it then stands exactly at the target."""
 
-REASONS = ("not_graspable", "no_ik", "grasp_collision", "approach_collision", "no_path")
+
+
+class FailureReason(StrEnum):
+    """Why an action is infeasible, in the order of the stages of a check (a later stage is a
+    "further" failure). The values are the strings that outputs and dataset shards store."""
+
+    NOT_GRASPABLE = "not_graspable"
+    NO_IK = "no_ik"
+    GRASP_COLLISION = "grasp_collision"
+    APPROACH_COLLISION = "approach_collision"
+    NO_PATH = "no_path"
+
+
+REASONS = tuple(FailureReason)
 _RANK = {r: i for i, r in enumerate(REASONS)}
 
 
@@ -74,7 +94,7 @@ class Segment:
 @dataclass
 class ActionResult:
     feasible: bool
-    reason: str | None
+    reason: FailureReason | None
     detail: str
     trajectory: list[np.ndarray] = field(default_factory=list)
     q_end: np.ndarray | None = None
@@ -90,11 +110,12 @@ class _Failure:
     """The furthest failure seen so far among candidates."""
 
     def __init__(self):
-        self.reason: str | None = None
+        self.reason: FailureReason | None = None
         self.detail = ""
         self.collision: Collision | None = None
 
     def note(self, reason: str, detail: str, collision: Collision | None = None) -> None:
+        reason = FailureReason(reason)
         if self.reason is None or _RANK[reason] > _RANK[self.reason]:
             self.reason, self.detail, self.collision = reason, detail, collision
 
@@ -132,6 +153,29 @@ def _free_ik(world: World, pos, quat, rng, seeds: list, tries: int):
     return None, last
 
 
+def check_action(world: World, kind: ActionKind, box: str, grasp_type: GraspType, q_start, *,
+                 target: Pose | None = None, seed: int = 0, budget: float = DEFAULT_BUDGET,
+                 planner: str = "rrtconnect") -> ActionResult:
+    """One pick or place checked on its own (see the module docstring).
+
+    A pick takes `box` where it stands in the world. A place puts it down at `target`, held
+    with the nominal grasp of `grasp_type` there: a box standing in the world is lifted into
+    the hand for the check and put back (`check_place`); a box that is not in the world (the
+    hand holds it) is attached to the hand with that grasp and stays held.
+    """
+    if kind is ActionKind.PICK:
+        return check_pick(world, box, grasp_type, q_start, seed=seed, budget=budget,
+                          planner=planner)
+    if target is None:
+        raise ValueError(f"place of {box!r} without a target pose")
+    bdef = world.box_def(box)
+    grasp = nominal_grasp(bdef, target, grasp_type)
+    if world.held is None and not world.has_box(box):
+        world.attach_new(bdef, grasp)
+    return check_place(world, box, grasp, target, q_start, seed=seed, budget=budget,
+                       planner=planner)
+
+
 def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
                rng: np.random.Generator | None = None, seed: int = 0,
                budget: float = DEFAULT_BUDGET, n_candidates: int = 6, max_plans: int = 2,
@@ -146,7 +190,7 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
     q_start = np.asarray(q_start, float)
     if not graspable(bdef, pose, grasp_type):
         w = _faces(bdef, pose, grasp_type).width
-        return ActionResult(False, "not_graspable",
+        return ActionResult(False, FailureReason.NOT_GRASPABLE,
                             f"{box}: side {w:.3f} m wide for {grasp_type.value}, the gripper "
                             f"takes at most {MAX_GRASP_WIDTH:.3f} m", time=time.perf_counter() - t0)
     rng = _rng(rng, seed)

@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from geometry.state import BoxState
 
 Vec3 = tuple[float, float, float]
 RGBA = tuple[float, float, float, float]
@@ -84,10 +88,10 @@ class NamedPose:
 
 @dataclass(frozen=True)
 class Scene:
-    """Everything fixed and movable in one configuration.
+    """The static model (table, surfaces, boxes, named poses) and where the boxes stand.
 
     `placements` maps a box name to where it stands now; a box that is absent from it is not in
-    the world (for example the one the hand holds, which the caller tracks separately).
+    the world (for example the one the hand holds, which a `geometry.state.BoxState` tracks).
     """
 
     table: Surface
@@ -127,3 +131,7 @@ class Scene:
 
     def with_placements(self, placements: dict[str, Pose]) -> Scene:
         return replace(self, placements=dict(placements))
+
+    def with_state(self, state: BoxState) -> Scene:
+        """This scene showing `state`'s standing boxes (the held box is not placed)."""
+        return replace(self, placements=state.placement_map())

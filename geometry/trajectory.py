@@ -26,6 +26,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,8 +43,11 @@ _ADJACENT = {(-1, 0), (0, 1), (1, 2), (2, 3), (3, 4), (4, 5), (5, 6), (6, 8), (8
 _HAND_PARTS = {8, 9, 10}
 POSE_MATCH = 0.002
 
+if TYPE_CHECKING:
+    from geometry.verify import VerifyResult
 
-def to_json(result, steps) -> dict:
+
+def to_json(result: VerifyResult) -> dict:
     """JSON-able dict of a VerifyResult's trajectory (feasible steps only)."""
     out_steps = []
     for i, sr in enumerate(result.step_results):
@@ -65,8 +69,8 @@ def to_json(result, steps) -> dict:
             "failed_step": result.failed_step, "reason": result.reason, "steps": out_steps}
 
 
-def save_json(path: str | Path, result, steps) -> None:
-    Path(path).write_text(json.dumps(to_json(result, steps), indent=1), encoding="utf-8")
+def save_json(path: str | Path, result: VerifyResult) -> None:
+    Path(path).write_text(json.dumps(to_json(result), indent=1), encoding="utf-8")
 
 
 def segments_from_json(data: dict) -> list[list[Segment]]:

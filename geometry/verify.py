@@ -12,23 +12,25 @@ the step indices and the reason reported are those of the place if all retries f
 
 Every `StepResult` carries the state after it (arm configuration, what the hand holds, where
 the boxes stand), so a caller that caches a verified prefix can continue with
-`verify(scene, rest, start=result.step_results[k].state)`.
+`verify(scene, rest, start=result.step_results[k].state)` and make the result of the whole plan
+with `VerifyResult.after(prefix, start)`.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from geometry.actions import ActionResult, Segment, check_pick, check_place
+from geometry.actions import ActionResult, FailureReason, Segment, check_pick, check_place
 from geometry.grasp_types import ActionKind, GraspType
-from geometry.grasps import Grasp, nominal_grasp
+from geometry.grasps import Grasp
 from geometry.motion import DEFAULT_BUDGET
 from geometry.robot import HOME_Q
 from geometry.scene import Pose, Scene
-from geometry.world import World
+from geometry.state import BoxState, Held
+from geometry.world import Collision, World
 
 POSE_TOL = 0.01
 """How far (m) a pick step's pose may be from where the box really stands."""
@@ -45,13 +47,20 @@ class Step:
     pose: Pose
 
 
-@dataclass
+@dataclass(frozen=True)
 class PlanState:
-    """Where everything is between two steps."""
+    """Where everything is between two steps: the arm configuration and the boxes."""
 
     q: np.ndarray
-    held: tuple[str, Grasp] | None
-    placements: dict[str, Pose]
+    boxes: BoxState
+
+    @property
+    def held(self) -> Held | None:
+        return self.boxes.held
+
+    @property
+    def placements(self) -> dict[str, Pose]:
+        return self.boxes.placement_map()
 
 
 @dataclass
@@ -65,7 +74,7 @@ class StepResult:
         return self.state.q if self.state else None
 
     @property
-    def held(self) -> tuple[str, Grasp] | None:
+    def held(self) -> Held | None:
         return self.state.held if self.state else None
 
     @property
@@ -75,11 +84,17 @@ class StepResult:
 
 @dataclass
 class VerifyResult:
+    """The outcome of a plan: every step's result up to the first infeasible one, and why that
+    one failed (its index, the reason, the detail and what collided, if a collision did).
+
+    The counters count the work of the call that made the result (a prefix continued from a
+    cache is not checked again)."""
+
     ok: bool
-    trajectory: list[list[np.ndarray]] = field(default_factory=list)
     failed_step: int | None = None
-    reason: str | None = None
+    reason: FailureReason | None = None
     detail: str = ""
+    collision: Collision | None = None
     step_results: list[StepResult] = field(default_factory=list)
     n_motion_calls: int = 0      # actions checked (the paper's "motion-planning calls")
     n_infeasible: int = 0        # of those, the infeasible ones
@@ -88,27 +103,35 @@ class VerifyResult:
     start: PlanState | None = None
 
     @property
-    def n_actions_checked(self) -> int:
-        """Same as n_motion_calls (the name used by earlier callers)."""
-        return self.n_motion_calls
+    def steps(self) -> list[Step]:
+        """The steps with a result (all of them when ok, up to the failing one otherwise)."""
+        return [sr.step for sr in self.step_results]
+
+    @property
+    def trajectory(self) -> list[list[np.ndarray]]:
+        """Per feasible step, its joint path."""
+        return [sr.result.trajectory for sr in self.step_results if sr.result.feasible]
 
     @property
     def segments(self) -> list[list[Segment]]:
         """Per step, its segments (with what the hand holds in each)."""
         return [sr.result.segments for sr in self.step_results if sr.result.feasible]
 
+    def after(self, prefix: list[StepResult], start: PlanState) -> VerifyResult:
+        """The result of the whole plan when this one continued it after the verified steps
+        `prefix` (which began at `start`): the step results of both, the failing step counted
+        from the plan's first step, this call's counters."""
+        return replace(self, step_results=[*prefix, *self.step_results], start=start,
+                       failed_step=None if self.failed_step is None
+                       else len(prefix) + self.failed_step)
 
-def _start_state(scene: Scene, q_start, held) -> PlanState:
-    if held is not None:
-        name, g = held
-        if isinstance(g, (GraspType, str)):
-            g = nominal_grasp(scene.box(name), Pose(0.0, 0.0, 0.0), GraspType(g))
-        held = (name, g)
-    return PlanState(np.asarray(q_start, float), held, dict(scene.placements))
+
+def _start_state(scene: Scene, q_start, held: Held | None) -> PlanState:
+    return PlanState(np.asarray(q_start, float), BoxState.of_scene(scene, held))
 
 
 def _load(world: World, scene: Scene, state: PlanState) -> None:
-    world.reset(scene.with_placements(state.placements))
+    world.reset(scene.with_state(state.boxes))
     world.set_q(state.q)
     if state.held is not None:
         name, g = state.held
@@ -118,7 +141,7 @@ def _load(world: World, scene: Scene, state: PlanState) -> None:
 
 
 def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
-           held: tuple[str, Grasp | GraspType] | None = None, seed: int = 0,
+           held: Held | None = None, seed: int = 0,
            budget: float = DEFAULT_BUDGET, start: PlanState | None = None,
            world: World | None = None, max_regrasps: int = 2,
            planner: str = "rrtconnect", first_index: int = 0) -> VerifyResult:
@@ -135,7 +158,7 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
     state = start if start is not None else _start_state(scene, q_start, held)
     own = world is None
     if own:
-        world = World(scene.with_placements(state.placements))
+        world = World(scene.with_state(state.boxes))
     try:
         _load(world, scene, state)
         return _run(world, steps, state, seed * 1000 + first_index, budget, max_regrasps,
@@ -146,8 +169,7 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
 
 
 def _snapshot(world: World, q) -> PlanState:
-    held = (world.held.name, world.held.grasp) if world.held is not None else None
-    return PlanState(np.asarray(q, float), held, world.placements())
+    return PlanState(np.asarray(q, float), world.state())
 
 
 def _apply(world: World, step: Step, res: ActionResult) -> None:
@@ -202,6 +224,7 @@ def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, plan
             out.n_infeasible += 1
             results.append(StepResult(step, res, None))
             out.failed_step, out.reason, out.detail = i, res.reason, res.detail
+            out.collision = res.collision
             break
         _apply(world, step, res)
         q = res.q_end
@@ -210,7 +233,6 @@ def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, plan
     else:
         out.ok = True
     out.step_results = results
-    out.trajectory = [sr.result.trajectory for sr in results if sr.result.feasible]
     out.time = time.perf_counter() - t0
     return out
 

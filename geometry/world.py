@@ -55,6 +55,7 @@ from geometry.robot import (
     stdout_silenced,
 )
 from geometry.scene import Box, Pose, Scene, Surface
+from geometry.state import BoxState, Held
 
 COLLISION_TOL = 5e-4
 CLEARANCE = 5e-3
@@ -126,10 +127,6 @@ class World:
         for b in scene.boxes:
             if b.name in scene.placements:
                 self.add_box(b, scene.placements[b.name])
-
-    @classmethod
-    def from_scene(cls, scene: Scene, **kw) -> World:
-        return cls(scene, **kw)
 
     # ---- building ------------------------------------------------------------------------
 
@@ -215,6 +212,11 @@ class World:
     def placements(self) -> dict[str, Pose]:
         """Where every standing box is now (the held one is not included)."""
         return dict(self._box_poses)
+
+    def state(self) -> BoxState:
+        """Where the boxes stand and what the hand holds, now."""
+        held = Held(self.held.name, self.held.grasp) if self.held is not None else None
+        return BoxState.of(self._box_poses, held)
 
     def surfaces(self) -> tuple[Surface, ...]:
         return self.scene.all_surfaces()
@@ -340,9 +342,6 @@ class World:
                 if cp[8] < dist:
                     best, dist = cp, cp[8]
         return (None if best is None else self._describe(best)), dist
-
-    def is_free(self, q) -> bool:
-        return self.collision(q) is None
 
     def _part(self, body: int, link: int) -> str:
         if body == self.robot.body:

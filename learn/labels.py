@@ -1,6 +1,7 @@
 """Labels for one random scene: the actions of the paper for every box, each decided by the very
-action checks that the planner's verifier uses (`geometry.actions.check_pick` / `check_place`
-from the home configuration), with the reason of every infeasible one kept.
+action check that the planner's oracle predictor uses (`geometry.actions.check_action` from the
+home configuration, which runs the verifier's `check_pick` / `check_place`), with the reason of
+every infeasible one kept.
 
 Per box (in this order, which fixes the bytes of a shard):
 
@@ -295,15 +296,14 @@ def label_chunk(seeds: list[int], n_boxes: int = 2, image_size: int = 64,
 
 
 class GeometryChecker:
-    """The real checks: `geometry.actions.check_pick` / `check_place` from `HOME_Q` in a
+    """The real checks: `geometry.actions.check_action` from `HOME_Q` in a
     `geometry.world.World` of the scene.
 
     `reuse_world=False` (the default) builds a fresh World per scene (~0.08 s of CPU, ~10% of a
-    scene's labelling): with `World.reset` reuse, a few checks were seen to end with another failure
-    reason (the feasibility label itself did not change) depending on which scenes the World
-    had shown before, which would make shards depend on how scenes are spread over workers.
-    Within a scene the checks always run in the same order, so a fresh World per scene gives
-    the same labels in every process.
+    scene's labelling); `reuse_world=True` resets one World from scene to scene instead. Both
+    give the same labels and the same failure reasons: a reset World answers as a fresh one
+    (`geometry.world`; tests/test_labels.py labels scenes both ways and compares them), so a
+    shard does not depend on how scenes are spread over workers either way.
     """
 
     def __init__(self, reuse_world: bool = False) -> None:
@@ -327,21 +327,19 @@ class GeometryChecker:
         return bool(graspable(box, pose, grasp))
 
     def pick(self, scene: Scene, box: str, grasp: GraspType, seed: int) -> CheckOutcome:
-        from geometry.actions import check_pick
-        from geometry.robot import HOME_Q
-
-        res = check_pick(self._world, box, grasp, HOME_Q, seed=seed)
-        return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
+        return self._check(ActionKind.PICK, box, grasp, None, seed)
 
     def place(self, scene: Scene, box: str, grasp: GraspType, target: Pose,
               seed: int) -> CheckOutcome:
-        from geometry.actions import check_place
-        from geometry.grasps import nominal_grasp
+        # the standing box is lifted into the hand for the check and put back
+        return self._check(ActionKind.PLACE, box, grasp, target, seed)
+
+    def _check(self, kind: ActionKind, box: str, grasp: GraspType, target: Pose | None,
+               seed: int) -> CheckOutcome:
+        from geometry.actions import check_action
         from geometry.robot import HOME_Q
 
-        held = nominal_grasp(scene.box(box), target, grasp)
-        # check_place lifts the standing box into the hand for the check and puts it back
-        res = check_place(self._world, box, held, target, HOME_Q, seed=seed)
+        res = check_action(self._world, kind, box, grasp, HOME_Q, target=target, seed=seed)
         return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
 
     def close(self) -> None:

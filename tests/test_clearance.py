@@ -159,5 +159,5 @@ def test_reorder5_plan_passes_the_independent_recheck():
     with GeometricVerifier(tp.bridge, seed=0, cache=False) as v:
         verdict = v.verify(run.result.plan)
         assert verdict.ok
-        segs = [sr.result.segments for sr in v.last.step_results]
-        assert recheck(scene0, v.last.steps, segs) is None
+        segs = [sr.result.segments for sr in verdict.result.step_results]
+        assert recheck(scene0, verdict.result.steps, segs) is None

@@ -112,6 +112,21 @@ def test_same_seed_same_labels_with_a_reused_world(labelled):
     assert first.reason == again.reason
 
 
+def test_a_reset_world_labels_as_fresh_worlds(labelled):
+    """One World reset from scene to scene (`reuse_world=True`) gives every label and every
+    failure reason that a fresh World per scene gives, whatever it showed before."""
+    first, other, _ = labelled
+    checker = GeometryChecker(reuse_world=True)
+    try:
+        reused = [label_scene(SEED + 1, 2, 32, checker), label_scene(SEED, 2, 32, checker)]
+    finally:
+        checker.close()
+    for fresh, part in zip((other, first), reused):
+        assert np.array_equal(fresh.action, part.action)
+        assert np.array_equal(fresh.label, part.label)
+        assert fresh.reason == part.reason
+
+
 def test_home_configuration_is_free_in_sampled_scenes():
     """Every check starts at HOME_Q: the sampler's robot keep-out must leave it collision-free
     (checked in the real PyBullet world, for 2- and 5-box scenes)."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from afp_pddl.pddl.plan_io import steps_of
@@ -80,3 +81,8 @@ def test_prefix_cache_counts_only_new_checks():
     assert first.ok and again.ok
     assert first.motion_calls >= len(run.result.plan)
     assert again.motion_calls == 0
+    # the cached verdict's geometric result still covers every step, with the same paths
+    assert again.result.steps == first.result.steps
+    assert len(again.result.step_results) == len(run.result.plan)
+    for a, b in zip(again.result.trajectory, first.result.trajectory):
+        assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))

@@ -114,9 +114,9 @@ def test_start_with_a_full_hand(verified, world):
 
 
 def test_json_export_round_trip_and_recheck(verified, tmp_path):
-    save_json(tmp_path / "traj.json", verified, PLAN)
+    save_json(tmp_path / "traj.json", verified)
     data = json.loads((tmp_path / "traj.json").read_text(encoding="utf-8"))
-    assert data == json.loads(json.dumps(to_json(verified, PLAN)))
+    assert data == json.loads(json.dumps(to_json(verified)))
     assert data["ok"] and data["joint_names"][0] == "panda_joint1"
     assert [s["kind"] for s in data["steps"]] == ["pick", "place", "pick", "place"]
     holding = [seg["holding"] for seg in data["steps"][0]["segments"]]

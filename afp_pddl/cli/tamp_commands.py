@@ -156,7 +156,7 @@ def verify_command(args: argparse.Namespace) -> int:
               f"({v.motion_calls} action checks, {v.time:.2f} s)")
         if args.trajectory:
             from geometry.trajectory import to_json
-            write_json(args.trajectory, to_json(check.verified.result, check.verified.steps))
+            write_json(args.trajectory, to_json(check.verified))
         return EXIT_OK
     k = v.failed_index
     print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"

@@ -2,8 +2,9 @@
 
 Given a parsed domain and problem, the grounded task, the domain's binding (`bridge.yaml`) and
 the problem's scene file, a `Bridge` maps any symbolic state of the search to a geometric
-`Scene` (every located box at its named pose, the held box out of the world) and any ground
-pick/place operator to a geometric `Step` (box, grasp type, pose). It checks, with located
+`BoxState` (`geometry.state`: every located box at its named pose, the held box in the hand
+with the nominal grasp of its type) and the `Scene` that shows it, and any ground pick/place
+operator to a geometric `Step` (box, grasp type, pose). It checks, with located
 errors, that every box and pose object of the problem has geometry, every grasp object a grasp
 type, and that the initial state puts each box somewhere and collision-free.
 
@@ -14,7 +15,6 @@ scene is the problem file with `.pddl` replaced by `.scene.yaml`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 from afp_pddl.errors import InputError, Location
@@ -22,19 +22,11 @@ from afp_pddl.pddl.ast import Atom, Domain, Problem
 from afp_pddl.pddl.checks import objects_by_type
 from afp_pddl.planning.task import Operator, Task, bits
 from afp_pddl.tamp.binding import Binding, default_bridge_path, default_scene_path, load_binding
-from geometry.grasp_types import GraspType
-from geometry.scene import Scene
+from geometry.grasps import nominal_grasp
+from geometry.scene import Pose, Scene
 from geometry.scene_file import load_scene, validate_placements
+from geometry.state import BoxState, Held
 from geometry.verify import Step
-
-
-@dataclass(frozen=True)
-class Config:
-    """The geometric content of a symbolic state: where each box stands (PDDL pose names) and
-    what the hand holds. Hashable: equal configs are the same geometric situation."""
-
-    placements: tuple[tuple[str, str], ...]  # (box, pose) sorted by box
-    held: tuple[str, GraspType] | None
 
 
 class Bridge:
@@ -47,11 +39,11 @@ class Bridge:
         self.problem_file = problem_file
         self._check_objects()
         self._index_facts()
-        self._scene_cache: dict[Config, Scene] = {}
-        init = self.config(task.init)
-        located = {b for b, _ in init.placements} | ({init.held[0]} if init.held else set())
+        self._scene_cache: dict[BoxState, Scene] = {}
+        init = self.state(task.init)
+        located = {b for b, _ in init.placements} | ({init.held.box} if init.held else set())
         for obj in problem.objects + domain.constants:
-            if obj.name in self.boxes and obj.name not in located:
+            if obj.name in self.boxes and self.boxes[obj.name] not in located:
                 raise InputError(f"box {obj.name!r} is nowhere in the initial state: expected a "
                                  f"({binding.located.predicate} ...) or "
                                  f"({binding.holding.predicate} ...) fact for it", obj.loc)
@@ -110,31 +102,41 @@ class Bridge:
                                  locs.get(name))
 
     def _index_facts(self) -> None:
-        """Which fact indices say where a box is, or what the hand holds."""
+        """Which fact indices say where a box stands (scene box, resolved pose), or what the
+        hand holds (scene box, the nominal grasp of the bound grasp type)."""
         loc, hold = self.binding.located, self.binding.holding
-        self._located: dict[int, tuple[str, str]] = {}
-        self._holding: dict[int, tuple[str, GraspType]] = {}
+        self._located: dict[int, tuple[str, Pose]] = {}
+        self._holding: dict[int, Held] = {}
         for i, fact in enumerate(self.task.facts):
             pred, args = fact[0], fact[1:]
             if pred == loc.predicate and args[loc.object_arg] in self.boxes \
                     and args[loc.other_arg] in self.poses:
-                self._located[i] = (args[loc.object_arg], args[loc.other_arg])
+                self._located[i] = self._placement(args[loc.object_arg], args[loc.other_arg])
             elif pred == hold.predicate and args[hold.object_arg] in self.boxes \
                     and args[hold.other_arg] in self.binding.grasps:
-                self._holding[i] = (args[hold.object_arg],
-                                    self.binding.grasps[args[hold.other_arg]])
+                box = self.boxes[args[hold.object_arg]]
+                grasp = self.binding.grasps[args[hold.other_arg]]
+                self._holding[i] = Held(box, nominal_grasp(self.scene.box(box),
+                                                           Pose(0.0, 0.0, 0.0), grasp))
         self._geo_mask = sum(1 << i for i in (*self._located, *self._holding))
         # Static located facts (a box that never moves) are not in the task: take them from init.
         self._static_located = [
-            (a.args[loc.object_arg].name, a.args[loc.other_arg].name)
+            self._placement(a.args[loc.object_arg].name, a.args[loc.other_arg].name)
             for a in self.problem.init
             if isinstance(a, Atom) and a.predicate == loc.predicate
             and (a.predicate, *(t.name for t in a.args)) not in self.task.fact_index
             and a.args[loc.object_arg].name in self.boxes
         ]
 
+    def _placement(self, box: str, pose: str) -> tuple[str, Pose]:
+        """(scene box, its pose) for the PDDL objects `box` and `pose`."""
+        name = self.boxes[box]
+        return name, self.scene.resolve(self.poses[pose], name)
+
     # -- states -----------------------------------------------------------------------------
-    def config(self, state: int) -> Config:
+    def state(self, state: int) -> BoxState:
+        """The geometric content of a symbolic state: where each box stands, what the hand
+        holds. Equal results are the same geometric situation."""
         placements = list(self._static_located)
         held = None
         for i in bits(state & self._geo_mask):
@@ -142,19 +144,17 @@ class Bridge:
                 placements.append(self._located[i])
             else:
                 held = self._holding[i]
-        return Config(tuple(sorted(placements)), held)
+        return BoxState(tuple(sorted(placements)), held)
 
-    def scene_for(self, state: int | Config) -> Scene:
+    def scene_for(self, state: int | BoxState) -> Scene:
         """The geometric scene of a symbolic state (the held box is not placed)."""
-        config = state if isinstance(state, Config) else self.config(state)
-        scene = self._scene_cache.get(config)
+        geo = state if isinstance(state, BoxState) else self.state(state)
+        scene = self._scene_cache.get(geo)
         if scene is None:
-            scene = self.scene.with_placements({
-                self.boxes[b]: self.scene.resolve(self.poses[p], self.boxes[b])
-                for b, p in config.placements})
+            scene = self.scene.with_state(geo)
             if len(self._scene_cache) > 4096:
                 self._scene_cache.clear()
-            self._scene_cache[config] = scene
+            self._scene_cache[geo] = scene
         return scene
 
     # -- operators --------------------------------------------------------------------------

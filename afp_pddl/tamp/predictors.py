@@ -4,8 +4,8 @@ The TAMP search asks `predict(state, ops)` once per expansion, for all children 
 orders its queue by (cost, -p). Three predictors share the interface:
 
 - `none`: always 1, the paper's baseline (the search then knows no geometry until it verifies).
-- `oracle`: asks the geometric action check itself (`check_pick` / `check_place` from the home
-  configuration, the held box with the nominal grasp of its type). An upper bound on what a
+- `oracle`: asks the geometric action check itself (`geometry.actions.check_action` from the
+  home configuration, the held box with the nominal grasp of its type at the target). An upper bound on what a
   classifier can give, and a test tool; its checks are counted apart from motion planning.
 - `afpnet`: AFP-Net (the packaged default weights or `--model`), through `learn.predictor`.
 
@@ -24,10 +24,10 @@ import numpy as np
 
 from afp_pddl.errors import InputError
 from afp_pddl.planning.task import Operator
-from geometry.grasp_types import ActionKind
 
 if TYPE_CHECKING:
-    from afp_pddl.tamp.bridge import Bridge, Config
+    from afp_pddl.tamp.bridge import Bridge
+    from geometry.state import BoxState
 
 
 class FeasibilityPredictor(Protocol):
@@ -72,7 +72,7 @@ class OraclePredictor:
         self.budget = budget
         self.stats = PredictorStats()
         self._world = World(bridge.scene.with_placements({}))
-        self._cache: dict[tuple[Config, int], float] = {}
+        self._cache: dict[tuple[BoxState, int], float] = {}
 
     def close(self) -> None:
         self._world.close()
@@ -81,7 +81,7 @@ class OraclePredictor:
         t0 = time.perf_counter()
         self.stats.calls += 1
         self.stats.queries += len(ops)
-        config = self.bridge.config(state)
+        config = self.bridge.state(state)
         out = np.ones(len(ops))
         for i, op in enumerate(ops):
             key = (config, op.index)
@@ -93,9 +93,8 @@ class OraclePredictor:
         self.stats.time += time.perf_counter() - t0
         return out
 
-    def _check(self, config: Config, op: Operator) -> float:
-        from geometry.actions import check_pick, check_place
-        from geometry.grasps import nominal_grasp
+    def _check(self, config: BoxState, op: Operator) -> float:
+        from geometry.actions import check_action
         from geometry.robot import HOME_Q
 
         step = self.bridge.step(op)
@@ -107,13 +106,8 @@ class OraclePredictor:
         kw = {"seed": self.seed} if self.budget is None else {"seed": self.seed,
                                                               "budget": self.budget}
         self.stats.geometric_checks += 1
-        if step.kind is ActionKind.PICK:
-            res = check_pick(world, step.box, step.grasp, HOME_Q, **kw)
-        else:
-            box = self.bridge.scene.box(step.box)
-            grasp = nominal_grasp(box, step.pose, step.grasp)
-            world.attach_new(box, grasp)
-            res = check_place(world, step.box, grasp, step.pose, HOME_Q, **kw)
+        res = check_action(world, step.kind, step.box, step.grasp, HOME_Q, target=step.pose,
+                           **kw)
         return 1.0 if res.feasible else 0.0
 
 

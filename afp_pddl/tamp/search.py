@@ -74,29 +74,35 @@ import random
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
-from typing import TYPE_CHECKING, Any, Protocol
+from typing import TYPE_CHECKING, Protocol
 
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.predictors import FeasibilityPredictor
+    from geometry.actions import FailureReason
+    from geometry.verify import VerifyResult
+    from geometry.world import Collision
 
 log = logging.getLogger(__name__)
 
 
 @dataclass
 class Verdict:
-    """What the verifier says about one complete task plan."""
+    """What the verifier says about one complete task plan: feasible or not, the first
+    infeasible step (its index in the task plan), why and what collided, the work it took, and
+    the geometric result of every step (`result`, from the plan's first step on)."""
 
     ok: bool
     failed_index: int | None = None  # index into the plan of the first infeasible step
-    reason: str | None = None
+    reason: FailureReason | None = None
     detail: str = ""
+    collision: Collision | None = None
     motion_calls: int = 0            # actions checked by the motion planner for this plan
     infeasible_motions: int = 0      # of which infeasible
     time: float = 0.0
-    trajectory: Any = None
+    result: VerifyResult | None = None
 
 
 class PlanVerifier(Protocol):

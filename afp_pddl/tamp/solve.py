@@ -33,8 +33,9 @@ from afp_pddl.tamp.search import (
     Verdict,
     plan_tamp,
 )
-from afp_pddl.tamp.verifier import GeometricVerifier, VerifiedPlan
+from afp_pddl.tamp.verifier import GeometricVerifier
 from geometry.motion import DEFAULT_BUDGET
+from geometry.verify import VerifyResult
 
 
 @dataclass
@@ -66,12 +67,17 @@ class TampRun:
     predictor: str
     seed: int
     result: TampResult
-    verified: VerifiedPlan | None
     extra: dict = field(default_factory=dict)
 
     @property
     def solved(self) -> bool:
         return self.result.solved
+
+    @property
+    def verified(self) -> VerifyResult | None:
+        """The geometric result of the verified plan (every step), None when unsolved."""
+        verdict = self.result.verdict
+        return verdict.result if self.solved and verdict is not None else None
 
     def plan_text(self) -> str:
         from afp_pddl.pddl.plan_io import format_plan
@@ -108,10 +114,7 @@ class TampRun:
         from geometry.trajectory import to_json
         if self.verified is None:
             raise ValueError("no verified plan")
-        res = self.verified.result
-        full = type(res)(ok=True, step_results=self.verified.step_results,
-                         trajectory=[sr.result.trajectory for sr in self.verified.step_results])
-        return to_json(full, self.verified.steps)
+        return to_json(self.verified)
 
 
 def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
@@ -132,7 +135,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     bridge = tp.bridge
     try:
         result = plan_tamp(tp.task, pred, verifier, cfg,
-                           failure_key=lambda state, op: (bridge.config(state), op.index))
+                           failure_key=lambda state, op: (bridge.state(state), op.index))
     finally:
         verifier.close()
         close = getattr(pred, "close", None)
@@ -142,7 +145,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     pstats = getattr(pred, "stats", None)
     if pstats is not None and getattr(pstats, "geometric_checks", 0):
         extra["oracle_checks"] = pstats.geometric_checks
-    return TampRun(tp, predictor, seed, result, verifier.last if result.solved else None, extra)
+    return TampRun(tp, predictor, seed, result, extra)
 
 
 def default_feasibility_weight(predictor: str) -> float:
@@ -158,11 +161,15 @@ class PlanCheck:
     plan: list[Operator]
     symbolic_error: str | None
     verdict: Verdict | None
-    verified: VerifiedPlan | None
 
     @property
     def ok(self) -> bool:
         return self.symbolic_error is None and self.verdict is not None and self.verdict.ok
+
+    @property
+    def verified(self) -> VerifyResult | None:
+        """The geometric result of every step when the plan is feasible, else None."""
+        return self.verdict.result if self.ok and self.verdict is not None else None
 
 
 def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
@@ -172,15 +179,13 @@ def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
     state = task.init
     for k, op in enumerate(plan):
         if not op.is_applicable(state):
-            return PlanCheck(list(plan), f"step {k + 1} {op.label} is not applicable", None,
-                             None)
+            return PlanCheck(list(plan), f"step {k + 1} {op.label} is not applicable", None)
         state = task.apply(state, op)
     if not task.is_goal(state):
-        return PlanCheck(list(plan), "the plan does not reach the goal", None, None)
+        return PlanCheck(list(plan), "the plan does not reach the goal", None)
     with GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner,
                            cache=False) as v:
-        verdict = v.verify(plan)
-        return PlanCheck(list(plan), None, verdict, v.last if verdict.ok else None)
+        return PlanCheck(list(plan), None, v.verify(plan))
 
 
 def write_json(path: str | Path, data: dict) -> None:

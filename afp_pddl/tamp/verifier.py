@@ -7,12 +7,14 @@ under the plan prefix that led to it: a later task plan that starts with the sam
 starts its check where that prefix ended, and only its new steps count as motion-planning
 calls. (A prefix that ends with a pick is not reused, so that the verifier can still re-sample
 that pick's grasp if the place after it fails.) Operators that move no box are skipped.
+
+The verdict's `result` covers every geometric step of the plan, the cached ones included.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from typing import Self
 
 from afp_pddl.planning.task import Operator
 from afp_pddl.tamp.bridge import Bridge
@@ -20,17 +22,8 @@ from afp_pddl.tamp.search import Verdict
 from geometry.grasp_types import ActionKind
 from geometry.motion import DEFAULT_BUDGET
 from geometry.robot import HOME_Q
-from geometry.verify import PlanState, Step, StepResult, VerifyResult, verify
+from geometry.verify import PlanState, StepResult, verify
 from geometry.world import World
-
-
-@dataclass
-class VerifiedPlan:
-    """The geometric outcome of an accepted plan: steps, per-step results, full result."""
-
-    steps: list[Step]
-    step_results: list[StepResult]
-    result: VerifyResult
 
 
 class GeometricVerifier:
@@ -43,20 +36,15 @@ class GeometricVerifier:
         self.budget = budget
         self.planner = planner
         self.use_cache = cache
-        init = bridge.config(bridge.task.init)
         self.scene = bridge.scene_for(bridge.task.init)
-        held = None
-        if init.held is not None:
-            held = (bridge.boxes[init.held[0]], init.held[1])
-        self._held0 = held
+        self._start = PlanState(HOME_Q.astype(float), bridge.state(bridge.task.init))
         self._world = World(self.scene)
         self._cache: dict[tuple[int, ...], tuple[PlanState, list[StepResult]]] = {}
-        self.last: VerifiedPlan | None = None
 
     def close(self) -> None:
         self._world.close()
 
-    def __enter__(self) -> GeometricVerifier:
+    def __enter__(self) -> Self:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -66,7 +54,7 @@ class GeometricVerifier:
         geo = self.bridge.steps(plan)  # (plan index, step)
         keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo]
         # longest cached prefix of geometric steps, not ending with a pick
-        start_at, state, prior = 0, None, []
+        start_at, state, prior = 0, self._start, []
         if self.use_cache:
             for j in range(len(geo) - 1, -1, -1):
                 hit = self._cache.get(keys[j])
@@ -74,13 +62,8 @@ class GeometricVerifier:
                     start_at, (state, prior) = j + 1, hit
                     break
         rest = [s for _, s in geo[start_at:]]
-        if state is None:
-            res = verify(self.scene, rest, q_start=HOME_Q, held=self._held0,
-                         seed=self.seed, budget=self.budget, world=self._world,
-                         planner=self.planner)
-        else:
-            res = verify(self.scene, rest, start=state, seed=self.seed, first_index=start_at,
-                         budget=self.budget, world=self._world, planner=self.planner)
+        res = verify(self.scene, rest, start=state, seed=self.seed, first_index=start_at,
+                     budget=self.budget, world=self._world, planner=self.planner)
         results = list(prior)
         for j, sr in enumerate(res.step_results):
             if sr.state is None:
@@ -88,12 +71,11 @@ class GeometricVerifier:
             results.append(sr)
             if self.use_cache:
                 self._cache[keys[start_at + j]] = (sr.state, list(results))
-        verdict = Verdict(res.ok, motion_calls=res.n_motion_calls,
+        full = res.after(list(prior), self._start)
+        verdict = Verdict(full.ok, motion_calls=res.n_motion_calls,
                           infeasible_motions=res.n_infeasible, time=res.time,
-                          reason=res.reason, detail=res.detail)
-        if not res.ok:
-            verdict.failed_index = geo[start_at + res.failed_step][0]
-        else:
-            self.last = VerifiedPlan([s for _, s in geo], results, res)
-            verdict.trajectory = self.last
+                          reason=full.reason, detail=full.detail, collision=full.collision,
+                          result=full)
+        if not full.ok:
+            verdict.failed_index = geo[full.failed_step][0]
         return verdict
