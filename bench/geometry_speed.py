@@ -20,6 +20,7 @@ import numpy as np
 
 from geometry.actions import check_pick, check_place
 from geometry.grasp_types import ActionKind, GraspType
+from geometry.motion import MotionSettings
 from geometry.robot import HOME_Q, LOWER, UPPER
 from geometry.scene import Box, Pose, Scene, Surface
 from geometry.verify import Step, verify
@@ -158,8 +159,8 @@ def main(argv=None) -> int:
             for tgt in free_targets(scene.with_placements(cur), b, rng, 4):
                 pair = [Step(ActionKind.PICK, b.name, g, cur[b.name]),
                         Step(ActionKind.PLACE, b.name, g, tgt)]
-                r = verify(scene.with_placements(cur), pair, start=state, seed=0, world=world,
-                           budget=args.budget, first_index=len(plan))
+                r = verify(scene.with_placements(cur), pair, start=state, world=world,
+                           motion=MotionSettings(budget=args.budget), first_index=len(plan))
                 if r.ok:
                     plan += pair
                     state = r.step_results[-1].state

@@ -52,10 +52,11 @@ def collect(problem: str, seed: int, node_limit: int) -> tuple[object, list[tupl
     from afp_pddl.tamp.search import TampConfig, plan_tamp
     from afp_pddl.tamp.solve import load_problem
     from afp_pddl.tamp.verifier import GeometricVerifier
+    from geometry.motion import MotionSettings
 
     tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / f"{problem}.pddl")
     rec = Recorder(tp.bridge)
-    verifier = GeometricVerifier(tp.bridge, seed=seed)
+    verifier = GeometricVerifier(tp.bridge, MotionSettings(seed=seed))
     try:
         plan_tamp(tp.task, rec, verifier, TampConfig(seed=seed, node_limit=node_limit),
                   failure_key=lambda state, op: (tp.bridge.state(state), op.index))
@@ -66,6 +67,7 @@ def collect(problem: str, seed: int, node_limit: int) -> tuple[object, list[tupl
 
 def main() -> int:
     from afp_pddl.tamp.predictors import AfpNetPredictor, OraclePredictor
+    from geometry.motion import MotionSettings
     from learn.metrics import binary_metrics
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -85,7 +87,7 @@ def main() -> int:
         rng = np.random.default_rng([args.seed, len(asked)])
         pick = rng.permutation(len(asked))[:args.per_problem]
         sample = [asked[i] for i in sorted(pick)]
-        oracle = OraclePredictor(tp.bridge, seed=args.seed)
+        oracle = OraclePredictor(tp.bridge, MotionSettings(seed=args.seed))
         try:
             labels[problem] = np.array([oracle.predict(s, [op])[0] for s, op in sample])
         finally:

@@ -52,7 +52,14 @@ from geometry.grasps import (
     nominal_grasp,
     pose_matrix,
 )
-from geometry.motion import CHECKS_PER_SECOND, DEFAULT_BUDGET, cartesian_path, plan_motion
+from geometry.motion import (
+    CHECKS_PER_SECOND,
+    DEFAULT_BUDGET,
+    DEFAULT_MOTION,
+    MotionSettings,
+    cartesian_path,
+    plan_motion,
+)
 from geometry.robot import MAX_GRASP_WIDTH
 from geometry.scene import Pose
 from geometry.world import Collision, World
@@ -154,15 +161,17 @@ def _free_ik(world: World, pos, quat, rng, seeds: list, tries: int):
 
 
 def check_action(world: World, kind: ActionKind, box: str, grasp_type: GraspType, q_start, *,
-                 target: Pose | None = None, seed: int = 0, budget: float = DEFAULT_BUDGET,
-                 planner: str = "rrtconnect") -> ActionResult:
+                 target: Pose | None = None, motion: MotionSettings = DEFAULT_MOTION
+                 ) -> ActionResult:
     """One pick or place checked on its own (see the module docstring).
 
     A pick takes `box` where it stands in the world. A place puts it down at `target`, held
     with the nominal grasp of `grasp_type` there: a box standing in the world is lifted into
     the hand for the check and put back (`check_place`); a box that is not in the world (the
-    hand holds it) is attached to the hand with that grasp and stays held.
+    hand holds it) is attached to the hand with that grasp and stays held. `motion.seed` is
+    the seed of this check.
     """
+    seed, budget, planner = motion.seed, motion.budget, motion.planner
     if kind is ActionKind.PICK:
         return check_pick(world, box, grasp_type, q_start, seed=seed, budget=budget,
                           planner=planner)

@@ -133,10 +133,6 @@ class Grasp:
         T = self.hand_matrix(box_pose)
         return T[:3, 3] - distance * T[:3, 2], matrix_quat(T[:3, :3])
 
-    def same_as(self, other: Grasp) -> bool:
-        return self.type == other.type and np.allclose(self.box_T_hand, other.box_T_hand,
-                                                       atol=1e-9)
-
     def to_dict(self) -> dict:
         return {"type": self.type.value, "box_T_hand": self.box_T_hand.tolist()}
 

@@ -66,6 +66,7 @@ CART_STEP = 0.01
 MAX_JOINT_JUMP = 0.25
 """Largest joint change (rad) allowed between IK solutions 1 cm apart (continuity)."""
 DEFAULT_BUDGET = 0.25
+"""OMPL time per action (s), counted as validity checks (`CHECKS_PER_SECOND`)."""
 CHECKS_PER_SECOND = 40_000
 """How a time budget is spent: as validity checks, at a nominal 25 us each (the measured median
 of a collision check in a 4-surface, 10-box scene). Counting checks instead of reading the clock
@@ -83,6 +84,30 @@ RRTCONNECT_RANGE = 0.4
 """RRTConnect's extension length (rad). OMPL's default (0.2 x the space's extent, ~2.4 rad)
 timed out in 4 of 41 hard transit/transfer problems of the bench scenes at 0.25 s; 0.4 in none,
 at about the same mean time."""
+
+
+@dataclass(frozen=True)
+class MotionSettings:
+    """How the geometric checks of one run plan: its seed, the OMPL time per action, the OMPL
+    planner, and how many other grasps a failed place may try for the pick before it.
+
+    One value travels from the caller (the CLI, `afp_pddl.tamp.solve`) to the predictor and the
+    verifier; the seed of each action check is derived from `seed` there."""
+
+    seed: int = 0
+    budget: float = DEFAULT_BUDGET
+    planner: str = "rrtconnect"
+    max_regrasps: int = 2
+
+    def __post_init__(self) -> None:
+        if not self.budget > 0:
+            raise ValueError(f"budget must be positive, got {self.budget!r}")
+        if self.max_regrasps < 0:
+            raise ValueError(f"max_regrasps must be >= 0, got {self.max_regrasps!r}")
+
+
+DEFAULT_MOTION = MotionSettings()
+"""The settings when a caller gives none: seed 0, `DEFAULT_BUDGET`, RRTConnect, 2 regrasps."""
 
 
 def _rrtconnect(si):

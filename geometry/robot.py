@@ -24,7 +24,6 @@ import ctypes
 import os
 import sys
 from collections.abc import Iterator
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -64,9 +63,6 @@ def stdout_silenced() -> Iterator[None]:
 with stdout_silenced():
     import pybullet as p
     import pybullet_data
-
-if TYPE_CHECKING:
-    from geometry.world import World
 
 URDF = "franka_panda/panda.urdf"
 DATA_PATH = pybullet_data.getDataPath()
@@ -256,14 +252,3 @@ class Panda:
                 q, err = q2, e2
             return q
         return None
-
-
-def fk(world: World, q) -> tuple[np.ndarray, np.ndarray]:
-    """Hand-frame pose (pos, quat xyzw) at joint values q (moves the world's arm to q)."""
-    return world.robot.fk(q)
-
-
-def ik(world: World, target_pos, target_quat, rng: np.random.Generator | None = None, *,
-       restarts: int = 8, seeds: list | None = None) -> np.ndarray | None:
-    """See `Panda.ik`; collision is not checked here."""
-    return world.robot.ik(target_pos, target_quat, rng, restarts=restarts, seeds=seeds)

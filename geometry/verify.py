@@ -7,7 +7,7 @@ stands at the step's target pose). It stops at the first infeasible step.
 
 Re-sampling (bounded): when a place fails and the step before it is the pick of the same box
 checked in this call, the pick is retried with other grasp candidates of the same type
-(`max_regrasps` times, default 2), each followed by the place again. Nothing else is re-sampled;
+(`MotionSettings.max_regrasps` times, default 2), each followed by the place again. Nothing else is re-sampled;
 the step indices and the reason reported are those of the place if all retries fail.
 
 Every `StepResult` carries the state after it (arm configuration, what the hand holds, where
@@ -26,7 +26,7 @@ import numpy as np
 from geometry.actions import ActionResult, FailureReason, Segment, check_pick, check_place
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.grasps import Grasp
-from geometry.motion import DEFAULT_BUDGET
+from geometry.motion import DEFAULT_MOTION, MotionSettings
 from geometry.robot import HOME_Q
 from geometry.scene import Pose, Scene
 from geometry.state import BoxState, Held
@@ -141,16 +141,15 @@ def _load(world: World, scene: Scene, state: PlanState) -> None:
 
 
 def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
-           held: Held | None = None, seed: int = 0,
-           budget: float = DEFAULT_BUDGET, start: PlanState | None = None,
-           world: World | None = None, max_regrasps: int = 2,
-           planner: str = "rrtconnect", first_index: int = 0) -> VerifyResult:
+           held: Held | None = None, motion: MotionSettings = DEFAULT_MOTION,
+           start: PlanState | None = None, world: World | None = None,
+           first_index: int = 0) -> VerifyResult:
     """Replay `steps` in order; see the module docstring.
 
     `world` may be an existing World to reuse (it is reset to the scene; building one costs
-    ~0.1-0.2 s); otherwise a World is created and closed here. `budget` is the OMPL time per
-    action. Step i uses seed `seed * 1000 + first_index + i` (+ 100 per regrasp), so results
-    are deterministic; continuing a plan from the state after its step k with
+    ~0.1-0.2 s); otherwise a World is created and closed here. `motion` gives the OMPL time
+    per action, the planner, the regrasp bound and the seed: each check's seed is derived from
+    it, the step's index and the regrasp (`step_seed`), so results are deterministic; continuing a plan from the state after its step k with
     `start=..., first_index=k + 1` draws exactly what a replay of the whole plan would draw
     (failed_step and the step indices in the result stay relative to `steps`).
     """
@@ -161,11 +160,15 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
         world = World(scene.with_state(state.boxes))
     try:
         _load(world, scene, state)
-        return _run(world, steps, state, seed * 1000 + first_index, budget, max_regrasps,
-                    planner, t0)
+        return _run(world, steps, state, motion, first_index, t0)
     finally:
         if own:
             world.close()
+
+
+def step_seed(motion: MotionSettings, index: int, regrasp: int = 0) -> int:
+    """The seed of the check of step `index` of a plan (its `regrasp`-th retry for a pick)."""
+    return motion.seed * 1000 + index + 100 * regrasp
 
 
 def _snapshot(world: World, q) -> PlanState:
@@ -182,8 +185,9 @@ def _apply(world: World, step: Step, res: ActionResult) -> None:
         world.set_q(res.q_end)
 
 
-def _check(world: World, step: Step, q, seed: int, budget: float, planner: str,
+def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
            skip: tuple[Grasp, ...] = ()) -> ActionResult:
+    budget, planner = motion.budget, motion.planner
     if step.kind == ActionKind.PICK:
         if world.held is not None:
             raise ValueError(f"pick of {step.box!r} while holding {world.held.name!r}")
@@ -204,7 +208,7 @@ def _check(world: World, step: Step, q, seed: int, budget: float, planner: str,
                        budget=budget, planner=planner)
 
 
-def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, planner,
+def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: int,
          t0) -> VerifyResult:
     out = VerifyResult(ok=False, start=state)
     q = state.q
@@ -212,14 +216,13 @@ def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, plan
     i = 0
     while i < len(steps):
         step = steps[i]
-        res = _check(world, step, q, base + i, budget, planner)
+        res = _check(world, step, q, motion, step_seed(motion, first + i))
         out.n_motion_calls += 1
         out.n_planner_calls += res.n_motion_calls
         if (not res.feasible and step.kind == ActionKind.PLACE and i > 0 and results
                 and steps[i - 1].kind == ActionKind.PICK and steps[i - 1].box == step.box
                 and len(results) == i):
-            res = _regrasp(world, steps, i, results, out, base, budget, max_regrasps, planner,
-                           res)
+            res = _regrasp(world, steps, i, results, out, motion, first, res)
         if not res.feasible:
             out.n_infeasible += 1
             results.append(StepResult(step, res, None))
@@ -237,16 +240,16 @@ def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, plan
     return out
 
 
-def _regrasp(world: World, steps, i, results, out: VerifyResult, base, budget, max_regrasps,
-             planner, failed: ActionResult) -> ActionResult:
+def _regrasp(world: World, steps, i, results, out: VerifyResult, motion: MotionSettings,
+             first: int, failed: ActionResult) -> ActionResult:
     """Retry the pick at i-1 with other candidates, then the place at i again."""
     pick_step = steps[i - 1]
     before = results[i - 2].state.q if i >= 2 else out.start.q
     used = [results[i - 1].result.grasp]
-    for k in range(1, max_regrasps + 1):
+    for k in range(1, motion.max_regrasps + 1):
         out.n_infeasible += 1                    # the failed place
         world.detach(pick_step.pose)             # undo the pick
-        pick = _check(world, pick_step, before, base + i - 1 + 100 * k, budget, planner,
+        pick = _check(world, pick_step, before, motion, step_seed(motion, first + i - 1, k),
                       skip=tuple(used))
         out.n_motion_calls += 1
         out.n_planner_calls += pick.n_motion_calls
@@ -259,7 +262,7 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, base, budget, m
         used.append(pick.grasp)
         _apply(world, pick_step, pick)
         results[i - 1] = StepResult(pick_step, pick, _snapshot(world, pick.q_end))
-        failed = _check(world, steps[i], pick.q_end, base + i + 100 * k, budget, planner)
+        failed = _check(world, steps[i], pick.q_end, motion, step_seed(motion, first + i, k))
         out.n_motion_calls += 1
         out.n_planner_calls += failed.n_motion_calls
         if failed.feasible:

@@ -337,9 +337,11 @@ class GeometryChecker:
     def _check(self, kind: ActionKind, box: str, grasp: GraspType, target: Pose | None,
                seed: int) -> CheckOutcome:
         from geometry.actions import check_action
+        from geometry.motion import MotionSettings
         from geometry.robot import HOME_Q
 
-        res = check_action(self._world, kind, box, grasp, HOME_Q, target=target, seed=seed)
+        res = check_action(self._world, kind, box, grasp, HOME_Q, target=target,
+                           motion=MotionSettings(seed=seed))
         return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
 
     def close(self) -> None:

@@ -151,12 +151,13 @@ def test_reorder5_plan_passes_the_independent_recheck():
     fixes the re-check found the hand 1.6 mm inside a box placed earlier in the plan."""
     from afp_pddl.tamp.solve import load_problem, solve
     from afp_pddl.tamp.verifier import GeometricVerifier
+    from geometry.motion import MotionSettings
     from geometry.trajectory import recheck
 
     tp = load_problem("domains/pick-place/domain.pddl", "domains/pick-place/reorder-5.pddl")
     run = solve(tp, predictor="none", seed=0, time_limit=120)
     scene0 = tp.bridge.scene_for(tp.task.init)
-    with GeometricVerifier(tp.bridge, seed=0, cache=False) as v:
+    with GeometricVerifier(tp.bridge, MotionSettings(seed=0), cache=False) as v:
         verdict = v.verify(run.result.plan)
         assert verdict.ok
         segs = [sr.result.segments for sr in verdict.result.step_results]

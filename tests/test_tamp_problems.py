@@ -72,10 +72,11 @@ def test_same_seed_same_plan_and_statistics():
 def test_prefix_cache_counts_only_new_checks():
     """Verifying a plan twice costs no motion-planning call the second time, same verdict."""
     from afp_pddl.tamp.verifier import GeometricVerifier
+    from geometry.motion import MotionSettings
 
     tp = load_problem(DOMAIN, DOMAINS / "reorder-2.pddl")
     run = solve(tp, predictor="none", seed=0, time_limit=60)
-    with GeometricVerifier(tp.bridge, seed=0) as v:
+    with GeometricVerifier(tp.bridge, MotionSettings(seed=0)) as v:
         first = v.verify(run.result.plan)
         again = v.verify(run.result.plan)
     assert first.ok and again.ok

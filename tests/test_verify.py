@@ -12,6 +12,7 @@ import pytest
 
 from geometry.grasp_types import ActionKind as K
 from geometry.grasp_types import GraspType as G
+from geometry.motion import MotionSettings
 from geometry.scene import Box, Pose, Scene, Surface
 from geometry.trajectory import recheck, save_json, segments_from_json, to_json
 from geometry.verify import Step, verify
@@ -23,6 +24,7 @@ BOXES = (Box("a", (0.05, 0.05, 0.08)), Box("b", (0.05, 0.05, 0.08)))
 START = {"a": Pose(0.5, 0.0, 0.04), "b": Pose(0.45, -0.25, 0.04)}
 SCENE = Scene(TABLE, (SHELF,), BOXES, (), START)
 A_TO = Pose(0.35, 0.12, 0.04)
+M0 = MotionSettings(seed=0)
 UNDER = Pose(0.6, 0.35, 0.04)          # under the shelf: no top grasp there
 
 PLAN = [
@@ -41,7 +43,7 @@ def world():
 
 @pytest.fixture(scope="module")
 def verified(world):
-    return verify(SCENE, PLAN, seed=0, world=world)
+    return verify(SCENE, PLAN, motion=M0, world=world)
 
 
 def test_four_step_plan_verifies(verified):
@@ -87,7 +89,7 @@ def test_recheck_catches_a_wrong_release_pose(verified):
 def test_infeasible_step_reports_index_and_reason(world):
     plan = PLAN[:2] + [Step(K.PICK, "b", G.TOP_Y, START["b"]),
                        Step(K.PLACE, "b", G.TOP_Y, UNDER)]
-    r = verify(SCENE, plan, seed=0, world=world)
+    r = verify(SCENE, plan, motion=M0, world=world)
     assert not r.ok
     assert r.failed_step == 3 and r.reason == "grasp_collision" and "shelf" in r.detail
     assert r.n_infeasible >= 1 and len(r.trajectory) == 3
@@ -98,7 +100,7 @@ def test_infeasible_step_reports_index_and_reason(world):
 
 def test_continue_from_a_verified_prefix(verified, world):
     state = verified.step_results[1].state
-    rest = verify(SCENE, PLAN[2:], start=state, seed=0, world=world, first_index=2)
+    rest = verify(SCENE, PLAN[2:], start=state, motion=M0, world=world, first_index=2)
     assert rest.ok
     assert np.array_equal(rest.trajectory[0][0], verified.step_results[1].q_end)
     # with first_index the continuation draws what the full replay drew: same trajectory
@@ -129,14 +131,14 @@ _CHILD = """
 import json
 import tests.test_verify as t
 from geometry.verify import verify
-r = verify(t.SCENE, t.PLAN, seed=0)
+r = verify(t.SCENE, t.PLAN, motion=t.M0)
 print(json.dumps([[q.tolist() for q in traj] for traj in r.trajectory]))
 """
 
 
 def test_same_seed_same_trajectory_in_process_and_subprocess(verified, world):
-    again = verify(SCENE, PLAN, seed=0, world=world)
-    fresh = verify(SCENE, PLAN, seed=0)                # a new World
+    again = verify(SCENE, PLAN, motion=M0, world=world)
+    fresh = verify(SCENE, PLAN, motion=M0)                # a new World
     for other in (again, fresh):
         assert [len(t) for t in other.trajectory] == [len(t) for t in verified.trajectory]
         for t1, t2 in zip(other.trajectory, verified.trajectory):

@@ -27,6 +27,7 @@ from afp_pddl.planning.task import Operator
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
+    from geometry.motion import MotionSettings
     from geometry.state import BoxState
 
 
@@ -64,12 +65,14 @@ class OraclePredictor:
 
     name = "oracle"
 
-    def __init__(self, bridge: Bridge, *, seed: int = 0, budget: float | None = None):
+    def __init__(self, bridge: Bridge, motion: MotionSettings | None = None):
+        """`motion`: the seed, OMPL budget and planner of every check (the seed is the same
+        for all of them: a check depends only on the configuration and the action)."""
+        from geometry.motion import MotionSettings
         from geometry.world import World  # heavy import only when used
 
         self.bridge = bridge
-        self.seed = seed
-        self.budget = budget
+        self.motion = motion if motion is not None else MotionSettings()
         self.stats = PredictorStats()
         self._world = World(bridge.scene.with_placements({}))
         self._cache: dict[tuple[BoxState, int], float] = {}
@@ -103,11 +106,9 @@ class OraclePredictor:
         world = self._world
         world.reset(self.bridge.scene_for(config))
         world.set_q(HOME_Q)
-        kw = {"seed": self.seed} if self.budget is None else {"seed": self.seed,
-                                                              "budget": self.budget}
         self.stats.geometric_checks += 1
         res = check_action(world, step.kind, step.box, step.grasp, HOME_Q, target=step.pose,
-                           **kw)
+                           motion=self.motion)
         return 1.0 if res.feasible else 0.0
 
 
@@ -148,14 +149,15 @@ class AfpNetPredictor:
 PREDICTORS = ("none", "oracle", "afpnet")
 
 
-def make_predictor(name: str, bridge: Bridge | None, *, seed: int = 0,
+def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings | None = None,
                    model: str | None = None) -> FeasibilityPredictor:
+    """The predictor `name`; the oracle checks with `motion` (seed, budget, planner)."""
     if name == "none":
         return NonePredictor()
     if bridge is None:
         raise InputError(f"--predictor {name} needs a scene: the problem has no scene file")
     if name == "oracle":
-        return OraclePredictor(bridge, seed=seed)
+        return OraclePredictor(bridge, motion)
     if name == "afpnet":
         return AfpNetPredictor(bridge, model)
     raise InputError(f"unknown predictor {name!r}; expected one of {', '.join(PREDICTORS)}")

@@ -13,10 +13,8 @@ by a seeded random draw (a reproducible exploration order for the baseline).
 Defaults w_depth = 1, w_goal = 3: moving one box to its goal takes two steps (pick, place), so
 a goal-directed pick/place pair lowers the cost by 1, a pick alone raises it by 1 and a detour
 (placing elsewhere) by 2. Each box brought home strictly lowers the cost, which keeps the search
-going down towards a goal instead of widening over every sequence with as many detours
-(measured with the `none` predictor over 3 seeds on Swap-5: 3972 expanded nodes with w_goal = 2,
-1179 with 3, the same plans found; Reorder-5 and Unpack-5 unchanged). p still decides among
-actions of equal cost, e.g. which box to pick and with which grasp.
+going down towards a goal instead of widening over every sequence with as many detours. p still
+decides among actions of equal cost, e.g. which box to pick and with which grasp.
 
 At a goal node the whole plan goes to the verifier. If it fails at step k, the node reached by
 step k and all its descendants leave the queue (Algorithm 1, line 12), and the search goes on.
@@ -27,23 +25,15 @@ adds w * -log(max(p, P_FLOOR)) to the cost of every node below it, so the cost i
 length and goal distance plus w times -log of the plan's predicted probability of being
 feasible (the actions taken as independent). Why: with p only breaking ties, a plan through an
 action predicted infeasible is still tried before any feasible plan that needs a detour,
-because the detour costs more (on Unpack-5 with AFP-Net, 151 of 197 rejected task plans failed
-at a step with p < 0.5). P_FLOOR bounds the penalty of one action (6.9 w), so nothing is
+because the detour costs more. P_FLOOR bounds the penalty of one action (6.9 w), so nothing is
 dropped and the search stays complete.
 
 CLASSIFIER_FEASIBILITY_WEIGHT = 0.1 is what the planner uses with AFP-Net
-(`afp_pddl.tamp.solve.solve`). It was 0.15, chosen for the weights of the time with
-`bench/tamp.py --feasibility-weights 0,0.15,0.3,0.5` (2 seeds): on the 5-box problems 0.15 cut
-the rejected task plans from 11 / 147 / 39.5 to 10 / 116.5 / 17 (Reorder / Unpack / Swap) and
-the expanded nodes from 85 / 1038 / 1380 to 78 / 818 / 546; 0.5 made the search wide (every
-cheaper partial plan first: Unpack-5 unsolved in 200 s), and charging only the actions with
-p < 0.5 was worse still. The weights I (which also take the hand clearances) are surer of
-themselves, and at 0.15 Swap-5 went wide (1455 nodes expanded, 19.5 rejected plans, 10.8 s; 10
-seeds); at 0.1 it took 417 nodes, 8.7 plans and 3.5 s, Reorder-5 and Unpack-5 changed little,
-and 0.05 gave the same as 0.1 on 5 seeds. (The previous weights H: 0.1 and 0.15 within 1 s of
-each other in total.) The weight is not used with the oracle: its p in {0, 1} is a verdict,
-not a probability, and 0.15 made its search wide (Swap-2: 811 s instead of a few seconds).
-With the `none` predictor (p = 1) w changes nothing.
+(`afp_pddl.tamp.solve.solve`): large enough that a plan through an action predicted infeasible
+waits behind a short detour, small enough that the search does not widen over every cheaper
+partial plan first. The weight is not used with the oracle: its p in {0, 1} is a verdict, not a
+probability, and any positive weight turns a 0 into the largest penalty, which makes its search
+wide. With the `none` predictor (p = 1) w changes nothing.
 
 Why not a pure tree search: the tree of all action sequences is infinite (pick and place the
 same box forever) and, even without cycles, exponential, so a problem whose plans are all

@@ -9,7 +9,8 @@
 `bridge.yaml` and the problem's `PROBLEM.scene.yaml` (or the paths given). `solve` runs the TAMP
 search with a feasibility predictor and the geometric verifier; the run keeps the statistics
 (the paper's Table I columns and the time split), the verified plan and its trajectory.
-Also `verify_plan_file`: check the plan of any planner (IPC plan format) geometrically.
+Also `verify_plan`: check the plan of any planner (its operators, e.g. from an IPC plan file
+through `plan_operators`) symbolically, then geometrically.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ from afp_pddl.tamp.search import (
     plan_tamp,
 )
 from afp_pddl.tamp.verifier import GeometricVerifier
-from geometry.motion import DEFAULT_BUDGET
+from geometry.motion import DEFAULT_BUDGET, MotionSettings
 from geometry.verify import VerifyResult
 
 
@@ -124,11 +125,13 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           remember_failures: bool = False,
           feasibility_weight: float | None = None) -> TampRun:
     """Plan `tp` with the named predictor. feasibility_weight None: the weight that suits the
-    predictor (`default_feasibility_weight`)."""
+    predictor (`default_feasibility_weight`). `seed`, `budget` and `planner` make the one
+    `MotionSettings` that the oracle and the verifier share."""
     if feasibility_weight is None:
         feasibility_weight = default_feasibility_weight(predictor)
-    pred = make_predictor(predictor, tp.bridge, seed=seed, model=model)
-    verifier = GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner)
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
+    verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      node_limit=node_limit, remember_failures=remember_failures,
                      feasibility_weight=feasibility_weight)
@@ -183,8 +186,8 @@ def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
         state = task.apply(state, op)
     if not task.is_goal(state):
         return PlanCheck(list(plan), "the plan does not reach the goal", None)
-    with GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner,
-                           cache=False) as v:
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    with GeometricVerifier(tp.bridge, motion, cache=False) as v:
         return PlanCheck(list(plan), None, v.verify(plan))
 
 

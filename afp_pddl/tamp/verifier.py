@@ -20,7 +20,7 @@ from afp_pddl.planning.task import Operator
 from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.search import Verdict
 from geometry.grasp_types import ActionKind
-from geometry.motion import DEFAULT_BUDGET
+from geometry.motion import DEFAULT_MOTION, MotionSettings
 from geometry.robot import HOME_Q
 from geometry.verify import PlanState, StepResult, verify
 from geometry.world import World
@@ -29,12 +29,10 @@ from geometry.world import World
 class GeometricVerifier:
     """Verifies complete task plans geometrically (see module docstring)."""
 
-    def __init__(self, bridge: Bridge, *, seed: int = 0, budget: float = DEFAULT_BUDGET,
-                 planner: str = "rrtconnect", cache: bool = True):
+    def __init__(self, bridge: Bridge, motion: MotionSettings = DEFAULT_MOTION, *,
+                 cache: bool = True):
         self.bridge = bridge
-        self.seed = seed
-        self.budget = budget
-        self.planner = planner
+        self.motion = motion
         self.use_cache = cache
         self.scene = bridge.scene_for(bridge.task.init)
         self._start = PlanState(HOME_Q.astype(float), bridge.state(bridge.task.init))
@@ -62,8 +60,8 @@ class GeometricVerifier:
                     start_at, (state, prior) = j + 1, hit
                     break
         rest = [s for _, s in geo[start_at:]]
-        res = verify(self.scene, rest, start=state, seed=self.seed, first_index=start_at,
-                     budget=self.budget, world=self._world, planner=self.planner)
+        res = verify(self.scene, rest, start=state, motion=self.motion, first_index=start_at,
+                     world=self._world)
         results = list(prior)
         for j, sr in enumerate(res.step_results):
             if sr.state is None:
