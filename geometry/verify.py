@@ -7,28 +7,30 @@ stands at the step's target pose). It stops at the first infeasible step.
 
 Re-sampling (bounded): when a place fails and the step before it is the pick of the same box
 checked in this call, the pick is retried with other grasp candidates of the same type
-(`max_regrasps` times, default 2), each followed by the place again. Nothing else is re-sampled;
+(`MotionSettings.max_regrasps` times, default 2), each followed by the place again. Nothing else is re-sampled;
 the step indices and the reason reported are those of the place if all retries fail.
 
 Every `StepResult` carries the state after it (arm configuration, what the hand holds, where
 the boxes stand), so a caller that caches a verified prefix can continue with
-`verify(scene, rest, start=result.step_results[k].state)`.
+`verify(scene, rest, start=result.step_results[k].state)` and make the result of the whole plan
+with `VerifyResult.after(prefix, start)`.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from geometry.actions import ActionResult, Segment, check_pick, check_place
+from geometry.actions import ActionResult, FailureReason, Segment, check_pick, check_place
 from geometry.grasp_types import ActionKind, GraspType
-from geometry.grasps import Grasp, nominal_grasp
-from geometry.motion import DEFAULT_BUDGET
+from geometry.grasps import Grasp
+from geometry.motion import DEFAULT_MOTION, MotionSettings
 from geometry.robot import HOME_Q
 from geometry.scene import Pose, Scene
-from geometry.world import World
+from geometry.state import BoxState, Held
+from geometry.world import Collision, World
 
 POSE_TOL = 0.01
 """How far (m) a pick step's pose may be from where the box really stands."""
@@ -45,13 +47,20 @@ class Step:
     pose: Pose
 
 
-@dataclass
+@dataclass(frozen=True)
 class PlanState:
-    """Where everything is between two steps."""
+    """Where everything is between two steps: the arm configuration and the boxes."""
 
     q: np.ndarray
-    held: tuple[str, Grasp] | None
-    placements: dict[str, Pose]
+    boxes: BoxState
+
+    @property
+    def held(self) -> Held | None:
+        return self.boxes.held
+
+    @property
+    def placements(self) -> dict[str, Pose]:
+        return self.boxes.placement_map()
 
 
 @dataclass
@@ -65,7 +74,7 @@ class StepResult:
         return self.state.q if self.state else None
 
     @property
-    def held(self) -> tuple[str, Grasp] | None:
+    def held(self) -> Held | None:
         return self.state.held if self.state else None
 
     @property
@@ -75,11 +84,17 @@ class StepResult:
 
 @dataclass
 class VerifyResult:
+    """The outcome of a plan: every step's result up to the first infeasible one, and why that
+    one failed (its index, the reason, the detail and what collided, if a collision did).
+
+    The counters count the work of the call that made the result (a prefix continued from a
+    cache is not checked again)."""
+
     ok: bool
-    trajectory: list[list[np.ndarray]] = field(default_factory=list)
     failed_step: int | None = None
-    reason: str | None = None
+    reason: FailureReason | None = None
     detail: str = ""
+    collision: Collision | None = None
     step_results: list[StepResult] = field(default_factory=list)
     n_motion_calls: int = 0      # actions checked (the paper's "motion-planning calls")
     n_infeasible: int = 0        # of those, the infeasible ones
@@ -88,27 +103,35 @@ class VerifyResult:
     start: PlanState | None = None
 
     @property
-    def n_actions_checked(self) -> int:
-        """Same as n_motion_calls (the name used by earlier callers)."""
-        return self.n_motion_calls
+    def steps(self) -> list[Step]:
+        """The steps with a result (all of them when ok, up to the failing one otherwise)."""
+        return [sr.step for sr in self.step_results]
+
+    @property
+    def trajectory(self) -> list[list[np.ndarray]]:
+        """Per feasible step, its joint path."""
+        return [sr.result.trajectory for sr in self.step_results if sr.result.feasible]
 
     @property
     def segments(self) -> list[list[Segment]]:
         """Per step, its segments (with what the hand holds in each)."""
         return [sr.result.segments for sr in self.step_results if sr.result.feasible]
 
+    def after(self, prefix: list[StepResult], start: PlanState) -> VerifyResult:
+        """The result of the whole plan when this one continued it after the verified steps
+        `prefix` (which began at `start`): the step results of both, the failing step counted
+        from the plan's first step, this call's counters."""
+        return replace(self, step_results=[*prefix, *self.step_results], start=start,
+                       failed_step=None if self.failed_step is None
+                       else len(prefix) + self.failed_step)
 
-def _start_state(scene: Scene, q_start, held) -> PlanState:
-    if held is not None:
-        name, g = held
-        if isinstance(g, (GraspType, str)):
-            g = nominal_grasp(scene.box(name), Pose(0.0, 0.0, 0.0), GraspType(g))
-        held = (name, g)
-    return PlanState(np.asarray(q_start, float), held, dict(scene.placements))
+
+def _start_state(scene: Scene, q_start, held: Held | None) -> PlanState:
+    return PlanState(np.asarray(q_start, float), BoxState.of_scene(scene, held))
 
 
 def _load(world: World, scene: Scene, state: PlanState) -> None:
-    world.reset(scene.with_placements(state.placements))
+    world.reset(scene.with_state(state.boxes))
     world.set_q(state.q)
     if state.held is not None:
         name, g = state.held
@@ -118,16 +141,15 @@ def _load(world: World, scene: Scene, state: PlanState) -> None:
 
 
 def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
-           held: tuple[str, Grasp | GraspType] | None = None, seed: int = 0,
-           budget: float = DEFAULT_BUDGET, start: PlanState | None = None,
-           world: World | None = None, max_regrasps: int = 2,
-           planner: str = "rrtconnect", first_index: int = 0) -> VerifyResult:
+           held: Held | None = None, motion: MotionSettings = DEFAULT_MOTION,
+           start: PlanState | None = None, world: World | None = None,
+           first_index: int = 0) -> VerifyResult:
     """Replay `steps` in order; see the module docstring.
 
     `world` may be an existing World to reuse (it is reset to the scene; building one costs
-    ~0.1-0.2 s); otherwise a World is created and closed here. `budget` is the OMPL time per
-    action. Step i uses seed `seed * 1000 + first_index + i` (+ 100 per regrasp), so results
-    are deterministic; continuing a plan from the state after its step k with
+    ~0.1-0.2 s); otherwise a World is created and closed here. `motion` gives the OMPL time
+    per action, the planner, the regrasp bound and the seed: each check's seed is derived from
+    it, the step's index and the regrasp (`step_seed`), so results are deterministic; continuing a plan from the state after its step k with
     `start=..., first_index=k + 1` draws exactly what a replay of the whole plan would draw
     (failed_step and the step indices in the result stay relative to `steps`).
     """
@@ -135,19 +157,30 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
     state = start if start is not None else _start_state(scene, q_start, held)
     own = world is None
     if own:
-        world = World(scene.with_placements(state.placements))
+        world = World(scene.with_state(state.boxes))
     try:
         _load(world, scene, state)
-        return _run(world, steps, state, seed * 1000 + first_index, budget, max_regrasps,
-                    planner, t0)
+        return _run(world, steps, state, motion, first_index, t0)
     finally:
         if own:
             world.close()
 
 
+VERIFY_STREAM = 0x5E9F
+"""Keys the verifier's seeds apart from the other streams derived from the same run seed."""
+
+
+def step_seed(motion: MotionSettings, index: int, regrasp: int = 0) -> int:
+    """The seed of the check of step `index` of a plan (its `regrasp`-th retry, for the pick
+    and the place after it), drawn from a `numpy.random.SeedSequence` keyed by (run seed,
+    stream, step, regrasp): distinct keys give independent seeds, whatever the plan's length
+    or the number of retries."""
+    ss = np.random.SeedSequence([motion.seed, VERIFY_STREAM, index, regrasp])
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
+
+
 def _snapshot(world: World, q) -> PlanState:
-    held = (world.held.name, world.held.grasp) if world.held is not None else None
-    return PlanState(np.asarray(q, float), held, world.placements())
+    return PlanState(np.asarray(q, float), world.state())
 
 
 def _apply(world: World, step: Step, res: ActionResult) -> None:
@@ -160,8 +193,9 @@ def _apply(world: World, step: Step, res: ActionResult) -> None:
         world.set_q(res.q_end)
 
 
-def _check(world: World, step: Step, q, seed: int, budget: float, planner: str,
+def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
            skip: tuple[Grasp, ...] = ()) -> ActionResult:
+    budget, planner = motion.budget, motion.planner
     if step.kind == ActionKind.PICK:
         if world.held is not None:
             raise ValueError(f"pick of {step.box!r} while holding {world.held.name!r}")
@@ -182,7 +216,7 @@ def _check(world: World, step: Step, q, seed: int, budget: float, planner: str,
                        budget=budget, planner=planner)
 
 
-def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, planner,
+def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: int,
          t0) -> VerifyResult:
     out = VerifyResult(ok=False, start=state)
     q = state.q
@@ -190,18 +224,18 @@ def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, plan
     i = 0
     while i < len(steps):
         step = steps[i]
-        res = _check(world, step, q, base + i, budget, planner)
+        res = _check(world, step, q, motion, step_seed(motion, first + i))
         out.n_motion_calls += 1
         out.n_planner_calls += res.n_motion_calls
         if (not res.feasible and step.kind == ActionKind.PLACE and i > 0 and results
                 and steps[i - 1].kind == ActionKind.PICK and steps[i - 1].box == step.box
                 and len(results) == i):
-            res = _regrasp(world, steps, i, results, out, base, budget, max_regrasps, planner,
-                           res)
+            res = _regrasp(world, steps, i, results, out, motion, first, res)
         if not res.feasible:
             out.n_infeasible += 1
             results.append(StepResult(step, res, None))
             out.failed_step, out.reason, out.detail = i, res.reason, res.detail
+            out.collision = res.collision
             break
         _apply(world, step, res)
         q = res.q_end
@@ -210,21 +244,20 @@ def _run(world: World, steps, state: PlanState, base, budget, max_regrasps, plan
     else:
         out.ok = True
     out.step_results = results
-    out.trajectory = [sr.result.trajectory for sr in results if sr.result.feasible]
     out.time = time.perf_counter() - t0
     return out
 
 
-def _regrasp(world: World, steps, i, results, out: VerifyResult, base, budget, max_regrasps,
-             planner, failed: ActionResult) -> ActionResult:
+def _regrasp(world: World, steps, i, results, out: VerifyResult, motion: MotionSettings,
+             first: int, failed: ActionResult) -> ActionResult:
     """Retry the pick at i-1 with other candidates, then the place at i again."""
     pick_step = steps[i - 1]
     before = results[i - 2].state.q if i >= 2 else out.start.q
     used = [results[i - 1].result.grasp]
-    for k in range(1, max_regrasps + 1):
+    for k in range(1, motion.max_regrasps + 1):
         out.n_infeasible += 1                    # the failed place
         world.detach(pick_step.pose)             # undo the pick
-        pick = _check(world, pick_step, before, base + i - 1 + 100 * k, budget, planner,
+        pick = _check(world, pick_step, before, motion, step_seed(motion, first + i - 1, k),
                       skip=tuple(used))
         out.n_motion_calls += 1
         out.n_planner_calls += pick.n_motion_calls
@@ -237,7 +270,7 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, base, budget, m
         used.append(pick.grasp)
         _apply(world, pick_step, pick)
         results[i - 1] = StepResult(pick_step, pick, _snapshot(world, pick.q_end))
-        failed = _check(world, steps[i], pick.q_end, base + i + 100 * k, budget, planner)
+        failed = _check(world, steps[i], pick.q_end, motion, step_seed(motion, first + i, k))
         out.n_motion_calls += 1
         out.n_planner_calls += failed.n_motion_calls
         if failed.feasible:

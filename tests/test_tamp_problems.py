@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from afp_pddl.pddl.plan_io import steps_of
@@ -72,12 +73,18 @@ def test_same_seed_same_plan_and_statistics():
 def test_prefix_cache_counts_only_new_checks():
     """Verifying a plan twice costs no motion-planning call the second time, same verdict."""
     from afp_pddl.tamp.verifier import GeometricVerifier
+    from geometry.motion import MotionSettings
 
     tp = load_problem(DOMAIN, DOMAINS / "reorder-2.pddl")
     run = solve(tp, predictor="none", seed=0, time_limit=60)
-    with GeometricVerifier(tp.bridge, seed=0) as v:
+    with GeometricVerifier(tp.bridge, MotionSettings(seed=0)) as v:
         first = v.verify(run.result.plan)
         again = v.verify(run.result.plan)
     assert first.ok and again.ok
     assert first.motion_calls >= len(run.result.plan)
     assert again.motion_calls == 0
+    # the cached verdict's geometric result still covers every step, with the same paths
+    assert again.result.steps == first.result.steps
+    assert len(again.result.step_results) == len(run.result.plan)
+    for a, b in zip(again.result.trajectory, first.result.trajectory):
+        assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))

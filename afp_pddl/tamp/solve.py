@@ -9,7 +9,8 @@
 `bridge.yaml` and the problem's `PROBLEM.scene.yaml` (or the paths given). `solve` runs the TAMP
 search with a feasibility predictor and the geometric verifier; the run keeps the statistics
 (the paper's Table I columns and the time split), the verified plan and its trajectory.
-Also `verify_plan_file`: check the plan of any planner (IPC plan format) geometrically.
+Also `verify_plan`: check the plan of any planner (its operators, e.g. from an IPC plan file
+through `plan_operators`) symbolically, then geometrically.
 """
 
 from __future__ import annotations
@@ -33,8 +34,9 @@ from afp_pddl.tamp.search import (
     Verdict,
     plan_tamp,
 )
-from afp_pddl.tamp.verifier import GeometricVerifier, VerifiedPlan
-from geometry.motion import DEFAULT_BUDGET
+from afp_pddl.tamp.verifier import GeometricVerifier
+from geometry.motion import DEFAULT_BUDGET, MotionSettings
+from geometry.verify import VerifyResult
 
 
 @dataclass
@@ -66,12 +68,17 @@ class TampRun:
     predictor: str
     seed: int
     result: TampResult
-    verified: VerifiedPlan | None
     extra: dict = field(default_factory=dict)
 
     @property
     def solved(self) -> bool:
         return self.result.solved
+
+    @property
+    def verified(self) -> VerifyResult | None:
+        """The geometric result of the verified plan (every step), None when unsolved."""
+        verdict = self.result.verdict
+        return verdict.result if self.solved and verdict is not None else None
 
     def plan_text(self) -> str:
         from afp_pddl.pddl.plan_io import format_plan
@@ -108,10 +115,7 @@ class TampRun:
         from geometry.trajectory import to_json
         if self.verified is None:
             raise ValueError("no verified plan")
-        res = self.verified.result
-        full = type(res)(ok=True, step_results=self.verified.step_results,
-                         trajectory=[sr.result.trajectory for sr in self.verified.step_results])
-        return to_json(full, self.verified.steps)
+        return to_json(self.verified)
 
 
 def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
@@ -121,18 +125,20 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           remember_failures: bool = False,
           feasibility_weight: float | None = None) -> TampRun:
     """Plan `tp` with the named predictor. feasibility_weight None: the weight that suits the
-    predictor (`default_feasibility_weight`)."""
+    predictor (`default_feasibility_weight`). `seed`, `budget` and `planner` make the one
+    `MotionSettings` that the oracle and the verifier share."""
     if feasibility_weight is None:
         feasibility_weight = default_feasibility_weight(predictor)
-    pred = make_predictor(predictor, tp.bridge, seed=seed, model=model)
-    verifier = GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner)
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
+    verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      node_limit=node_limit, remember_failures=remember_failures,
                      feasibility_weight=feasibility_weight)
     bridge = tp.bridge
     try:
         result = plan_tamp(tp.task, pred, verifier, cfg,
-                           failure_key=lambda state, op: (bridge.config(state), op.index))
+                           failure_key=lambda state, op: (bridge.state(state), op.index))
     finally:
         verifier.close()
         close = getattr(pred, "close", None)
@@ -142,7 +148,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     pstats = getattr(pred, "stats", None)
     if pstats is not None and getattr(pstats, "geometric_checks", 0):
         extra["oracle_checks"] = pstats.geometric_checks
-    return TampRun(tp, predictor, seed, result, verifier.last if result.solved else None, extra)
+    return TampRun(tp, predictor, seed, result, extra)
 
 
 def default_feasibility_weight(predictor: str) -> float:
@@ -158,11 +164,15 @@ class PlanCheck:
     plan: list[Operator]
     symbolic_error: str | None
     verdict: Verdict | None
-    verified: VerifiedPlan | None
 
     @property
     def ok(self) -> bool:
         return self.symbolic_error is None and self.verdict is not None and self.verdict.ok
+
+    @property
+    def verified(self) -> VerifyResult | None:
+        """The geometric result of every step when the plan is feasible, else None."""
+        return self.verdict.result if self.ok and self.verdict is not None else None
 
 
 def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
@@ -172,15 +182,13 @@ def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
     state = task.init
     for k, op in enumerate(plan):
         if not op.is_applicable(state):
-            return PlanCheck(list(plan), f"step {k + 1} {op.label} is not applicable", None,
-                             None)
+            return PlanCheck(list(plan), f"step {k + 1} {op.label} is not applicable", None)
         state = task.apply(state, op)
     if not task.is_goal(state):
-        return PlanCheck(list(plan), "the plan does not reach the goal", None, None)
-    with GeometricVerifier(tp.bridge, seed=seed, budget=budget, planner=planner,
-                           cache=False) as v:
-        verdict = v.verify(plan)
-        return PlanCheck(list(plan), None, verdict, v.last if verdict.ok else None)
+        return PlanCheck(list(plan), "the plan does not reach the goal", None)
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    with GeometricVerifier(tp.bridge, motion, cache=False) as v:
+        return PlanCheck(list(plan), None, v.verify(plan))
 
 
 def write_json(path: str | Path, data: dict) -> None:
