@@ -132,7 +132,7 @@ def main(argv=None) -> int:
 
     # places: each feasible pick, 4 random table targets
     place_f, place_i = [], []
-    for b, g, pick in feasible_picks[:20]:
+    for b, _g, pick in feasible_picks[:20]:
         world.set_q(pick.q_end)
         world.attach(b.name, pick.grasp)
         try:
@@ -170,7 +170,7 @@ def main(argv=None) -> int:
             if done:
                 break
     ver_t, ver_ok, ver_fail = [], 0, []
-    for s in range(5):
+    for _ in range(5):
         r, dt = timed(verify, scene, plan, seed=0, world=world, budget=args.budget)
         ver_t.append(dt)
         ver_ok += r.ok

@@ -37,8 +37,8 @@ def main() -> None:
                 labels.CHECK_STREAM = stream
                 runs.append(labels.label_scene(seed, 2, 64, place_grasps="all"))
             acts.extend(runs[0].action.tolist())
-            labs.extend(zip(*(r.label.tolist() for r in runs)))
-            reasons.extend(zip(*(r.reason for r in runs)))
+            labs.extend(zip(*(r.label.tolist() for r in runs), strict=False))
+            reasons.extend(zip(*(r.reason for r in runs), strict=False))
     finally:
         labels.CHECK_STREAM = default
     a, y = np.array(acts), np.array(labs)
@@ -52,7 +52,7 @@ def main() -> None:
         print(f"{kind + ' ' + GRASP_ORDER[k % len(GRASP_ORDER)].value:<14} {m.sum():>5} "
               f"{y[m, 0].mean():>9.2f} {differ[m].mean():>9.3f}")
     print("reason patterns of the disagreeing labels:",
-          Counter(r for r, d in zip(reasons, differ) if d).most_common(8))
+          Counter(r for r, d in zip(reasons, differ, strict=False) if d).most_common(8))
 
 
 if __name__ == "__main__":

@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
     ]))
     print()
     groups: dict[tuple[str, str], list[float]] = defaultdict(list)
-    for a, r, t in zip(actions, reasons, secs):
+    for a, r, t in zip(actions, reasons, secs, strict=False):
         groups[("pick" if a < 6 else "place", r or "feasible")].append(float(t))
     n_inf = int((labels == 0).sum())
     rows = []

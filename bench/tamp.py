@@ -194,10 +194,11 @@ def table_rows(entries: list[Entry], predictors: list[str], weights: list[float 
 
 def markdown(head: tuple, rows: list[tuple]) -> str:
     """A markdown table with the columns padded to a common width."""
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows, strict=False)]
 
     def line(cells) -> str:
-        return "| " + " | ".join(str(x).ljust(w) for x, w in zip(cells, widths)) + " |"
+        padded = (str(x).ljust(w) for x, w in zip(cells, widths, strict=False))
+        return "| " + " | ".join(padded) + " |"
 
     sep = "|" + "|".join("-" * (w + 2) for w in widths) + "|"
     return "\n".join([line(head), sep, *(line(r) for r in rows)])

@@ -114,9 +114,9 @@ def main() -> int:
             else:
                 vals = ("-",) * 4
             rows.append((problem, label[m], str(y.size), f"{100 * y.mean():.1f}", *vals))
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows, strict=False)]
     for r in (head, *rows):
-        print("  ".join(str(x).rjust(w) for x, w in zip(r, widths)))
+        print("  ".join(str(x).rjust(w) for x, w in zip(r, widths, strict=False)))
     return 0
 
 

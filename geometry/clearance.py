@@ -161,7 +161,7 @@ def hand_clearance(scene: Scene, box_name: str, pose: Pose) -> np.ndarray:
     if rows and len(solids):
         gap = separation(np.concatenate(parts), solids).min(1).reshape(len(rows), -1)
         for k in range(N_PER_GRASP):
-            out[rows, k] = gap[:, _WHICH == k].min(1)
+            out[rows, k] = gap[:, k == _WHICH].min(1)
     elif rows:
         out[rows] = HIGH
     return np.clip(out, LOW, HIGH).astype(np.float32).reshape(-1)

@@ -6,7 +6,7 @@ from __future__ import annotations
 from enum import Enum
 
 
-class GraspType(str, Enum):
+class GraspType(str, Enum):  # noqa: UP042 (a StrEnum would change str()/format() of a member)
     """Seen from the robot (x forward, y left, z up)."""
 
     TOP_X = "top_x"  # from above, fingers closing along x
@@ -26,7 +26,7 @@ class GraspType(str, Enum):
             ) from None
 
 
-class ActionKind(str, Enum):
+class ActionKind(str, Enum):  # noqa: UP042 (a StrEnum would change str()/format() of a member)
     PICK = "pick"
     PLACE = "place"
 

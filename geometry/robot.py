@@ -30,10 +30,8 @@ import numpy as np
 
 def _flush_c_stdio() -> None:
     """Flush C's stdio buffers, so text printed by C code while fd 1 was redirected goes there."""
-    try:
+    with contextlib.suppress(OSError, AttributeError):
         ctypes.CDLL(None).fflush(None)
-    except (OSError, AttributeError):
-        pass
 
 
 @contextlib.contextmanager

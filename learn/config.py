@@ -79,7 +79,7 @@ class AFPNetConfig:
         return len(self.grasp_order) * len(self.action_order)
 
     def downsampling(self) -> int:
-        """Total stride of the encoder: stem 2, optional pool 2, then 2 per stage after the first."""
+        """Total stride of the encoder: stem 2, optional pool 2, 2 per stage after the first."""
         return 2 * (2 if self.stem_pool else 1) * 2 ** (len(self.widths) - 1)
 
     def feature_map_size(self) -> int:

@@ -28,6 +28,7 @@ same directory, then `os.replace`), so a reader or a rerun never sees half a sha
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import tempfile
@@ -111,10 +112,8 @@ def _atomic_write(path: Path, write) -> None:
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException:
-        try:
+        with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
-        except FileNotFoundError:
-            pass
         raise
 
 
@@ -161,7 +160,7 @@ def shard_arrays(parts: list[ShardPart], meta: dict) -> dict[str, np.ndarray]:
         extra["item_clearance"] = cat([p.item_clearance for p in parts]).astype(np.float32)
     return {
         "images": cat(images) if images else np.zeros((0, 10, size, size), np.uint8),
-        "item": cat([p.item.astype(np.int64) + off for p, off in zip(parts, offsets)]
+        "item": cat([p.item.astype(np.int64) + off for p, off in zip(parts, offsets, strict=False)]
                     ).astype(np.int32),
         "action": cat([p.action for p in parts]).astype(np.int8),
         "label": cat([p.label for p in parts]).astype(np.uint8),
@@ -314,25 +313,25 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
                              Location(str(d)))
         seen[key] = d
     checked = [_checked_shards(d, allow_partial) for d in dirs]
-    owner = [d for d, (_, ps) in zip(dirs, checked) for _ in ps]
+    owner = [d for d, (_, ps) in zip(dirs, checked, strict=True) for _ in ps]
     paths = [p for _, ps in checked for p in ps]
     shards = [read_shard(p, with_images=False) for p in paths]
     sizes = {s["images_shape"][1:] for s in shards if s["images_shape"][0]}
     if len(sizes) > 1:
-        shapes = [(d, tuple(s["images_shape"][1:])) for d, s in zip(owner, shards)
+        shapes = [(d, tuple(s["images_shape"][1:])) for d, s in zip(owner, shards, strict=True)
                   if s["images_shape"][0]]
         where = next(d for d, shape in shapes if shape != shapes[0][1])  # the first odd one
         what = "shards" if len(dirs) == 1 else "datasets"
         raise InputError(f"{what} disagree on the image shape: {sorted(sizes)}",
                          Location(str(where)))
     if len(dirs) > 1:
-        zooms = [recorded_local_extent(m, d) for d, (m, _) in zip(dirs, checked)]
-        for d, z in zip(dirs, zooms):
+        zooms = [recorded_local_extent(m, d) for d, (m, _) in zip(dirs, checked, strict=True)]
+        for d, z in zip(dirs, zooms, strict=True):
             if z != zooms[0]:
                 raise InputError(f"encoded with local zoom {z:g} m, {dirs[0]} with "
                                  f"{zooms[0]:g} m", Location(str(d)))
         first: dict[int, Path] = {}
-        for d, s in zip(owner, shards):
+        for d, s in zip(owner, shards, strict=True):
             for seed in np.unique(s["item_scene"]).tolist():
                 other = first.setdefault(seed, d)
                 if other != d:
@@ -352,7 +351,7 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
     shape = next(iter(sizes)) if sizes else tuple(shards[0]["images_shape"][1:])
     images = np.empty((offset, *shape), np.uint8)
     at = 0
-    for path, s in zip(paths, shards):
+    for path, s in zip(paths, shards, strict=True):
         m = s["images_shape"][0]
         if m:
             try:

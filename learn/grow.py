@@ -38,7 +38,7 @@ def grown_config(config: AFPNetConfig, blocks: tuple[int, ...]) -> AFPNetConfig:
     if len(blocks) != len(config.blocks):
         raise ValueError(f"the model has {len(config.blocks)} stages "
                          f"({','.join(map(str, config.blocks))} blocks), got {len(blocks)}")
-    if any(new < old for new, old in zip(blocks, config.blocks)):
+    if any(new < old for new, old in zip(blocks, config.blocks, strict=True)):
         raise ValueError(f"a stage can only gain blocks: "
                          f"{','.join(map(str, config.blocks))} -> {','.join(map(str, blocks))}")
     return replace(config, blocks=blocks)
@@ -60,7 +60,7 @@ def grow(model: AFPNet, blocks: tuple[int, ...]) -> AFPNet:
             new.encoder.stages[block_index(new_cfg.blocks, stage, j)].load_state_dict(
                 src.state_dict())
     with torch.no_grad():
-        for stage, (n_old, n_new) in enumerate(zip(old_cfg.blocks, new_cfg.blocks)):
+        for stage, (n_old, n_new) in enumerate(zip(old_cfg.blocks, new_cfg.blocks, strict=False)):
             for j in range(n_old, n_new):
                 block = new.encoder.stages[block_index(new_cfg.blocks, stage, j)]
                 block.bn2.weight.zero_()

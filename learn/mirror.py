@@ -89,8 +89,10 @@ def mirror_scene(scene: Scene) -> Scene:
     def surf(s: Surface) -> Surface:
         return replace(s, center=(s.center[0], -s.center[1], s.center[2]), yaw=-s.yaw)
 
-    return replace(scene, table=surf(scene.table), surfaces=tuple(surf(s) for s in scene.surfaces),
-                   placements={n: Pose(p.x, -p.y, p.z, -p.yaw) for n, p in scene.placements.items()})
+    return replace(scene, table=surf(scene.table),
+                   surfaces=tuple(surf(s) for s in scene.surfaces),
+                   placements={n: Pose(p.x, -p.y, p.z, -p.yaw)
+                               for n, p in scene.placements.items()})
 
 
 def recommended(meta: dict) -> bool:

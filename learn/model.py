@@ -69,7 +69,7 @@ class ImageEncoder(nn.Module):
         self.stem = nn.Sequential(*stem)
         stages: list[nn.Module] = []
         c = cfg.stem_width
-        for i, (width, n) in enumerate(zip(cfg.widths, cfg.blocks)):
+        for i, (width, n) in enumerate(zip(cfg.widths, cfg.blocks, strict=False)):
             for j in range(n):
                 stages.append(BasicBlock(c, width, stride=2 if (i > 0 and j == 0) else 1))
                 c = width

@@ -182,7 +182,7 @@ class AfpPredictor:
         keys = [self.key(scene, box, pose, conf) for box, pose in items]
         found: dict[tuple, torch.Tensor] = {}
         todo: dict[tuple, tuple[str, Pose]] = {}
-        for k, item in zip(keys, items):
+        for k, item in zip(keys, items, strict=True):
             if k in found or k in todo:
                 continue
             hit = self._cache.get(k)
@@ -215,7 +215,7 @@ class AfpPredictor:
                                       torch.from_numpy(clear).to(self.device))
             if self.mirror:
                 z = torch.stack([z[:len(todo)], z[len(todo):]], dim=1)
-            for k, latent in zip(todo, z):
+            for k, latent in zip(todo, z, strict=False):
                 found[k] = latent
                 self._remember(k, latent)
         return torch.stack([found[k] for k in keys])

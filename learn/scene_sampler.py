@@ -29,7 +29,7 @@ from geometry.scene import Box, Pose, Scene, Surface
 SAMPLER_VERSION = 1
 
 
-class PlacementType(str, Enum):
+class PlacementType(str, Enum):  # noqa: UP042 (a StrEnum would change str()/format() of a member)
     """The paper's three placement types, also used for the place targets of the labels."""
 
     RANDOM = "random"  # random pose on a random support surface (the table included)

@@ -125,7 +125,7 @@ def test_same_seed_same_result(world):
     b = check_pick(world, "under", G.FRONT, HOME_Q, seed=5)
     assert a.feasible == b.feasible and a.reason == b.reason
     assert len(a.trajectory) == len(b.trajectory)
-    assert all(np.array_equal(x, y) for x, y in zip(a.trajectory, b.trajectory))
+    assert all(np.array_equal(x, y) for x, y in zip(a.trajectory, b.trajectory, strict=True))
 
 
 def test_reasons_are_from_the_documented_set(world):

@@ -41,7 +41,7 @@ def test_table_means_and_paper_columns():
                  status="solved", infeasible_task_plans=k, plan_length=None) for k in (2, 4)]
     (row,) = tamp.table_rows([entry], ["none"], [None], runs)
     assert len(row) == len(tamp.HEAD)
-    cells = dict(zip(tamp.HEAD, row))
+    cells = dict(zip(tamp.HEAD, row, strict=False))
     assert cells["runs"] == "solved 2/2"
     assert cells["inf.TP"] == "3.0" and cells["length"] == "-"
     assert cells["paper: inf.TP"] == "5.0"

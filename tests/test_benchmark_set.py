@@ -36,7 +36,7 @@ def test_manifest_fields_and_names():
     assert len(names) == len(set(names)), "problem names repeat"
     assert len(ENTRIES) >= 14
     for e in ENTRIES:
-        assert FIELDS <= set(e), f"{e.get('name')}: missing {FIELDS - set(e)}"
+        assert set(e) >= FIELDS, f"{e.get('name')}: missing {FIELDS - set(e)}"
         assert Path(e["problem"]).stem == e["name"]
         assert isinstance(e["feasible"], bool)
         assert set(e["outcome"]) >= {"none", "afpnet"}

@@ -78,13 +78,13 @@ def test_label_scene_structure():
     assert part.n_items == 2 * 7  # per box: one pick item, six place targets
     assert list(part.item_kind) == ([ITEM_PICK] + [ITEM_PLACE] * 6) * 2
     assert part.item_placement[0] == -1 and part.item_placement[7] == -1
-    for got, drawn in zip(part.item_placement[1:7], [0, 0, 1, 1, 2, 2]):
+    for got, drawn in zip(part.item_placement[1:7], [0, 0, 1, 1, 2, 2], strict=False):
         assert got in (drawn, 0)  # the drawn type, or RANDOM when it was impossible
     picks = part.action < 6
     assert set(part.item[picks]) <= {0, 7}
     assert (part.item_kind[part.item[~picks]] == ITEM_PLACE).all()
     assert part.label.dtype == np.uint8 and set(np.unique(part.label)) <= {0, 1}
-    assert all((r == "") == bool(lab) for r, lab in zip(part.reason, part.label))
+    assert all((r == "") == bool(lab) for r, lab in zip(part.reason, part.label, strict=False))
     # a pick item shows its box in the views and in the masks
     assert part.images[0, :5].any() and part.images[0, 5:].any()
 
@@ -97,7 +97,7 @@ def test_one_place_grasp_per_target():
     items = one.item[place]
     assert len(items) == len(set(items.tolist())) == 12  # one place label per target
     assert (one.action[~place] == every.action[every.action < 6]).all()  # picks unchanged
-    for it, a in zip(items, one.action[place]):
+    for it, a in zip(items, one.action[place], strict=False):
         assert a in every.action[(every.item == it)]
     assert label_scene(11, 2, 16, RuleChecker(), place_grasps="one").action.tolist() == \
         one.action.tolist()

@@ -57,7 +57,7 @@ def test_default_weights_agree_with_the_motion_checks_where_they_were_trained():
             world.close()
         assert real == want
         p = pred.predict(scene, [("b", pose, ActionKind.PICK, g) for g in grasps])
-        assert np.all((0 <= p) & (p <= 1))
+        assert np.all((p >= 0) & (p <= 1))
         assert tuple(bool(x > 0.5) for x in p) == want, p
 
 

@@ -184,7 +184,7 @@ def test_any_image_size(size: int) -> None:
     scene = scene_with({"b": BOX})
     enc = encode(scene, "b", BOX[1], size=size)
     assert enc.shape == (10, size, size) and enc.dtype == np.float32
-    assert 0.0 <= enc.min() and enc.max() <= 1.0
+    assert enc.min() >= 0.0 and enc.max() <= 1.0
     if size == 32:  # pixels twice as big: x rows 7..8 (x_7 = 0.53125, x_8 = 0.46875)
         top = enc[TOP]
         assert np.allclose(top[7:9, 12:14], 0.25) and np.isclose(top[6, 12], FLOOR)
@@ -347,7 +347,7 @@ def _pybullet_views(scene: Scene, n: int) -> np.ndarray:
                 chunk = rays[i:i + 4096]
                 hits = p.rayTestBatch([a for a, _, _ in chunk], [b for _, b, _ in chunk],
                                       physicsClientId=cid)
-                for j, (h, (_, _, span)) in enumerate(zip(hits, chunk)):
+                for j, (h, (_, _, span)) in enumerate(zip(hits, chunk, strict=False)):
                     if h[0] >= 0:
                         flat[i + j] = 1 - (h[2] * (span + pad) - pad) / span
         return out

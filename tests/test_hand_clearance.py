@@ -29,7 +29,7 @@ AT = Pose(0.5, 0.0, 0.06, 0.0)
 
 def rows(values: np.ndarray) -> dict[G, dict[str, float]]:
     v = values.reshape(len(GRASP_ORDER), cl.N_PER_GRASP)
-    return {g: {p: round(float(x), 6) for p, x in zip(cl.PARTS, v[i])}
+    return {g: {p: round(float(x), 6) for p, x in zip(cl.PARTS, v[i], strict=False)}
             for i, g in enumerate(GRASP_ORDER)}
 
 

@@ -73,7 +73,7 @@ def test_items_and_labels(labelled):
         place_items = rows[part.item_kind[rows] == ITEM_PLACE]
         assert len(place_items) == len(targets) == 6
         rest = without_box(scene, box.name)
-        for it, (ptype, target) in zip(place_items, targets):
+        for it, (ptype, target) in zip(place_items, targets, strict=False):
             assert part.item_placement[it] == PLACEMENT_ORDER.index(ptype)
             # the held box is not in the views; the mask is at the target
             assert np.array_equal(part.images[it], to_uint8(encode(rest, box.name, target, 32)))
@@ -121,7 +121,7 @@ def test_a_reset_world_labels_as_fresh_worlds(labelled):
         reused = [label_scene(SEED + 1, 2, 32, checker), label_scene(SEED, 2, 32, checker)]
     finally:
         checker.close()
-    for fresh, part in zip((other, first), reused):
+    for fresh, part in zip((other, first), reused, strict=False):
         assert np.array_equal(fresh.action, part.action)
         assert np.array_equal(fresh.label, part.label)
         assert fresh.reason == part.reason

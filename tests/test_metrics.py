@@ -25,8 +25,8 @@ GRASPS = ("top_x", "top_y", "front", "rear", "left", "right")
 
 def brute_auc(scores, labels) -> float:
     """P(score of a positive > score of a negative) + 1/2 P(equal), over all pairs."""
-    pos = [s for s, y in zip(scores, labels) if y == 1]
-    neg = [s for s, y in zip(scores, labels) if y == 0]
+    pos = [s for s, y in zip(scores, labels, strict=False) if y == 1]
+    neg = [s for s, y in zip(scores, labels, strict=False) if y == 0]
     total = sum(1.0 if p > n else 0.5 if p == n else 0.0 for p in pos for n in neg)
     return total / (len(pos) * len(neg))
 

@@ -76,7 +76,7 @@ def test_same_seed_same_path_in_process(world):
     b = plan_motion(world, Q_LEFT, Q_RIGHT, seed=5, budget=2.0)
     assert a.ok and b.ok
     assert len(a.path) == len(b.path)
-    assert all(np.array_equal(x, y) for x, y in zip(a.path, b.path))
+    assert all(np.array_equal(x, y) for x, y in zip(a.path, b.path, strict=True))
 
 
 _CHILD = """

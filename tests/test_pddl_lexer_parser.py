@@ -223,7 +223,8 @@ def test_missing_paren_before_the_next_action():
 
 
 def test_unclosed_predicates_section():
-    with pytest.raises(PDDLError, match=r"to close '\(:predicates' opened at 1:20, found '\(:action'"):
+    with pytest.raises(PDDLError,
+                       match=r"to close '\(:predicates' opened at 1:20, found '\(:action'"):
         parse_domain("(define (domain d) (:predicates (p) (q)\n (:action a))")
 
 

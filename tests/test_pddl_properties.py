@@ -3,6 +3,7 @@ generated ASTs survive print -> parse unchanged."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 
@@ -137,10 +138,8 @@ def test_mutated_real_pddl_raises_only_pddl_errors(case):
     if "domain" not in path.name:
         own = path.with_name(path.stem + "-domain.pddl")
         domain = parse_domain_file(own if own.exists() else path.with_name("domain.pddl"))
-        try:
+        with contextlib.suppress(PDDLError):
             check_problem(parse_problem(text), domain)
-        except PDDLError:
-            pass
 
 
 @SETTINGS

@@ -98,7 +98,7 @@ def test_cache_is_bounded_lru(model):
     pred = AfpPredictor(model, cache_size=2)
     poses = [Pose(0.5 + 0.05 * i, 0.0, 0.06) for i in range(3)]
     sc = [scene.with_placements({**scene.placements, "a": p}) for p in poses]
-    for s, p in zip(sc, poses):
+    for s, p in zip(sc, poses, strict=False):
         pred.predict(s, [("a", p, ActionKind.PICK, GraspType.TOP_X)])
     assert pred.cache_info().size == 2 and pred.cache_info().misses == 3
     pred.predict(sc[2], [("a", poses[2], ActionKind.PICK, GraspType.LEFT)])  # newest: hit

@@ -104,7 +104,8 @@ def test_example_files_load() -> None:
     ("color: red", "color: mauve", (5, "mauve"), "boxes.b1.color", "unknown colour 'mauve'"),
     ("color: [0.1, 0.2, 0.3]", "color: [0.1, 2, 0.3]",
      (6, "2,"), "boxes.b2.color[1]", "expected a number in 0..1, got 2"),
-    ("  b1: {size", "  b1: {szie", (5, "szie"), "boxes.b1.szie", "unknown key; expected one of size"),
+    ("  b1: {size", "  b1: {szie", (5, "szie"), "boxes.b1.szie",
+     "unknown key; expected one of size"),
     # unknown names
     ("surface: shelf1", "surface: shelf9", (9, "shelf9"), "poses.p2.surface",
      "unknown surface 'shelf9'; expected one of table, shelf1"),

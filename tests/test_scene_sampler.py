@@ -54,7 +54,7 @@ def test_global_rng_untouched():
 
 
 def test_every_scene_is_collision_free(scenes):
-    for (scene, _), seed in zip(scenes, SEEDS):
+    for (scene, _), seed in zip(scenes, SEEDS, strict=False):
         assert scene_collisions(scene) == [], seed
 
 
@@ -197,7 +197,7 @@ def test_cupboard_scenes_are_valid_and_stack_shelves(cupboard_scenes):
     from geometry.scene_file import validate_placements
 
     stacked = 0
-    for (scene, _), seed in zip(cupboard_scenes, SEEDS):
+    for (scene, _), seed in zip(cupboard_scenes, SEEDS, strict=False):
         assert scene_collisions(scene) == [], seed
         assert validate_placements(scene) == [], seed
         for s in scene.surfaces:

@@ -86,5 +86,5 @@ def test_prefix_cache_counts_only_new_checks():
     # the cached verdict's geometric result still covers every step, with the same paths
     assert again.result.steps == first.result.steps
     assert len(again.result.step_results) == len(run.result.plan)
-    for a, b in zip(again.result.trajectory, first.result.trajectory):
-        assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b))
+    for a, b in zip(again.result.trajectory, first.result.trajectory, strict=False):
+        assert len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))

@@ -139,7 +139,7 @@ def test_time_limit_reported():
 def _needs_regrasp(lab: str) -> bool:
     """Side grasps fail at the start poses and top grasps at the goal shelves: every box needs
     a detour (put down with the top grasp, picked again from the side)."""
-    side = not ("top-" in lab)
+    side = "top-" not in lab
     return ((lab.startswith("(pick") and side and ("a-low-1" in lab or "a-up-1" in lab))
             or (lab.startswith("(place") and not side and " b-" in lab))
 

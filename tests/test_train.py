@@ -9,6 +9,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pytest
 import torch
+from test_dataset import RuleChecker
 
 from geometry.errors import InputError
 from learn import checkpoint
@@ -297,8 +298,6 @@ def test_threads_restored(tmp_path):
 
 # ------------------------------------------------------------------ CLI, end to end on files
 
-from test_dataset import RuleChecker
-
 
 def rule_chunk(seeds, n_boxes, image_size, *rest):
     """learn.labels.label_chunk with the rule checker (extra options passed through)."""
@@ -443,7 +442,7 @@ def test_mirror_images_equal_the_encoding_of_the_mirrored_scene(seed):
 
     scene = sample_scene(seed)
     mirrored = mirror_scene(scene)
-    for (name, pose), local in zip(scene.placements.items(), (0.0, 0.3)):
+    for (name, pose), local in zip(scene.placements.items(), (0.0, 0.3), strict=False):
         img = encode(scene, name, pose, 32, local)
         want = encode(mirrored, name, mirrored.placements[name], 32, local)
         assert img.std() > 0

@@ -104,8 +104,8 @@ def test_continue_from_a_verified_prefix(verified, world):
     assert rest.ok
     assert np.array_equal(rest.trajectory[0][0], verified.step_results[1].q_end)
     # with first_index the continuation draws what the full replay drew: same trajectory
-    for t1, t2 in zip(rest.trajectory, verified.trajectory[2:]):
-        assert len(t1) == len(t2) and all(np.array_equal(a, b) for a, b in zip(t1, t2))
+    for t1, t2 in zip(rest.trajectory, verified.trajectory[2:], strict=False):
+        assert len(t1) == len(t2) and all(np.array_equal(a, b) for a, b in zip(t1, t2, strict=True))
 
 
 def test_start_with_a_full_hand(verified, world):
@@ -141,12 +141,12 @@ def test_same_seed_same_trajectory_in_process_and_subprocess(verified, world):
     fresh = verify(SCENE, PLAN, motion=M0)                # a new World
     for other in (again, fresh):
         assert [len(t) for t in other.trajectory] == [len(t) for t in verified.trajectory]
-        for t1, t2 in zip(other.trajectory, verified.trajectory):
-            assert all(np.array_equal(a, b) for a, b in zip(t1, t2))
+        for t1, t2 in zip(other.trajectory, verified.trajectory, strict=True):
+            assert all(np.array_equal(a, b) for a, b in zip(t1, t2, strict=True))
     out = subprocess.run([sys.executable, "-c", _CHILD], capture_output=True, text=True,
                          check=True, cwd=Path(__file__).resolve().parents[1])
     there = json.loads(out.stdout)
-    for t1, t2 in zip(there, verified.trajectory):
+    for t1, t2 in zip(there, verified.trajectory, strict=False):
         assert np.array_equal(np.array(t1), np.array(t2))
 
 

@@ -301,7 +301,7 @@ class _Checker:
             raise PDDLError(f"wrong number of arguments for '{atom.predicate}': expected "
                             f"{len(pred.params)}, got {len(atom.args)} (declared at "
                             f"{_where(pred.loc)})", atom.loc)
-        for k, (arg, param) in enumerate(zip(atom.args, pred.params), 1):
+        for k, (arg, param) in enumerate(zip(atom.args, pred.params, strict=True), 1):
             types = scope.get(arg.name) if type(arg) is Variable else None
             if types is None:
                 types = self.term(arg, scope)
@@ -423,7 +423,7 @@ class _Checker:
                 # `atom`, which says what is wrong.
                 pred = predicates.get(fact.predicate)
                 if pred is not None and len(fact.args) == len(pred.params):
-                    for arg, param in zip(fact.args, pred.params):
+                    for arg, param in zip(fact.args, pred.params, strict=True):
                         slot = param.types
                         if type(arg) is not Constant:
                             break

@@ -71,8 +71,8 @@ class Operator:
 
     Identity semantics (``eq=False``): two operators are the same only if they are the same
     object; ``index`` is the operator's position in ``task.operators``. On a very large task
-    (more than `afp_pddl.planning.grounding.EAGER_MASKS` facts) the bitmasks ``pre``, ``neg``, ``add``,
-    ``delete`` are None until `Task.prepare` (called by ``applicable``/``apply`` and the
+    (more than `afp_pddl.planning.grounding.EAGER_MASKS` facts) the bitmasks ``pre``, ``neg``,
+    ``add``, ``delete`` are None until `Task.prepare` (called by ``applicable``/``apply`` and the
     heuristics) builds them from the sorted fact tuples ``pre_facts``/``neg_facts``/
     ``add_facts``/``del_facts``, which are filled only in that case: a Python int costs memory
     up to its highest bit, so 100k operators over 30k facts would need about a gigabyte of
@@ -155,7 +155,7 @@ class Task:
                 freq[f] += 1
         buckets: dict[int, list[Operator]] = {}
         always: list[Operator] = []
-        for op, pre in zip(self.operators, pres):
+        for op, pre in zip(self.operators, pres, strict=False):
             if not pre:
                 always.append(op)
                 continue
@@ -198,10 +198,7 @@ class Task:
 
     def is_goal(self, state: int) -> bool:
         """True iff ``state`` satisfies the goal."""
-        for pos, neg in self.goals:
-            if state & pos == pos and not state & neg:
-                return True
-        return False
+        return any(state & pos == pos and not state & neg for pos, neg in self.goals)
 
     def unsatisfied_goals(self, state: int) -> int:
         """How many goal literals are false in ``state`` (minimum over goal disjuncts)."""

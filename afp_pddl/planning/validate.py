@@ -102,7 +102,7 @@ class _Evaluator:
         domains = [self.types.objects_of(p.types, p.loc) for p in params]
         for combo in itertools.product(*domains):
             e = dict(env)
-            e.update(zip(names, combo))
+            e.update(zip(names, combo, strict=False))
             yield e
 
     def why_false(self, c: Condition, env: dict[str, str], state: set[Fact]) -> str:
@@ -156,7 +156,7 @@ def validate_plan(domain: Domain, problem: Problem, steps: Sequence[PlanStep]
             return ValidationResult(False, i - 1, cost, i, step.label, step.loc, reason,
                                     state=frozenset(state))
         action = actions[step.name]
-        env = dict(zip((p.name for p in action.params), step.args))
+        env = dict(zip((p.name for p in action.params), step.args, strict=False))
         if action.precondition is not None and not ev.holds(action.precondition, env, state):
             why = ev.why_false(action.precondition, env, state)
             return ValidationResult(False, i - 1, cost, i, step.label, step.loc,
@@ -193,7 +193,7 @@ def _step_problem(step: PlanStep, actions: dict[str, Action], ev: _Evaluator) ->
     if len(step.args) != len(action.params):
         return (f"'{action.name}' takes {len(action.params)} arguments, "
                 f"the step gives {len(step.args)}")
-    for param, obj in zip(action.params, step.args):
+    for param, obj in zip(action.params, step.args, strict=True):
         if obj not in ev.types.object_types:
             return f"unknown object '{obj}'"
         if obj not in ev.types.members(param.types):

@@ -142,7 +142,7 @@ def binding_from_text(text: str, domain: Domain, source: str | None = None) -> B
     holding = _predicate(r, top["holding"][1], "holding", ("object", "grasp"), predicates)
 
     grasps: dict[str, GraspType] = {}
-    for name, (knode, vnode) in r.mapping(top["grasps"][1], "grasps").items():
+    for name, (_knode, vnode) in r.mapping(top["grasps"][1], "grasps").items():
         value = r.name(vnode, f"grasps.{name}")
         try:
             grasps[name.lower()] = GraspType.parse(value)

@@ -73,7 +73,7 @@ class ConditionGrounder:
 
             def body(combo: tuple[str, ...]):
                 env2 = dict(env)
-                env2.update(zip(names, combo))
+                env2.update(zip(names, combo, strict=False))
                 return self.dnf(c.body, env2, positive, loc)
             parts = [lambda combo=combo: body(combo) for combo in itertools.product(*domains)]
             return combine(parts, isinstance(c, ForAll) == positive, loc)

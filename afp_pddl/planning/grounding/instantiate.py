@@ -38,7 +38,7 @@ class Candidate:
 
 def action_cost(sch: Schema, binding: tuple[str, ...], values: dict) -> float:
     """The cost of the schema's action under ``binding`` (its increases of total-cost)."""
-    env = {p.name: o for p, o in zip(sch.normal.params, binding)}
+    env = {p.name: o for p, o in zip(sch.normal.params, binding, strict=False)}
     return sum(cost_value(c, env, values) for c in sch.normal.costs)
 
 
@@ -46,7 +46,7 @@ def instantiate(sch: Schema, binding: tuple[str, ...], conds: ConditionGrounder,
                 ) -> Candidate | None:
     """The candidate of ``sch`` under ``binding``; None when its precondition is false."""
     na = sch.normal
-    env = {p.name: o for p, o in zip(na.params, binding)}
+    env = {p.name: o for p, o in zip(na.params, binding, strict=False)}
     fluents, static = conds.fluents, conds.static
     pos = set()
     for a in na.core_atoms:
@@ -91,12 +91,9 @@ def _effects(sch: Schema, env: dict[str, str], conds: ConditionGrounder
         domains = [types.objects_of(p.types, p.type_loc or p.loc) for p in e.params]
         for combo in itertools.product(*domains):
             env2 = dict(env)
-            env2.update(zip(names, combo))
+            env2.update(zip(names, combo, strict=False))
             fact = (e.atom.predicate,) + tuple(term_value(t, env2) for t in e.atom.args)
-            if e.condition is None:
-                cdnf = TRUE
-            else:
-                cdnf = conds.dnf(e.condition, env2, True, e.atom.loc)
+            cdnf = TRUE if e.condition is None else conds.dnf(e.condition, env2, True, e.atom.loc)
             if not cdnf:
                 continue
             if cdnf == TRUE:

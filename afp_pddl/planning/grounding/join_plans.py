@@ -79,7 +79,7 @@ def plan_steps(shape: tuple, order: tuple[int, ...], delta_first: bool) -> Plan:
             layout.append(v)
         checks = []
         index_filters = []
-        for pos, v in zip(extract, newly):
+        for pos, v in zip(extract, newly, strict=False):
             if not typed[v] or (ai, pos) in fits:
                 continue  # untyped, or every static tuple already fits the variable's type
             if is_delta:
@@ -168,7 +168,7 @@ class JoinPlanner:
         vt = sch.var_types
         fits = []
         info = []
-        for ai, (a, (pred, args)) in enumerate(zip(sch.join_atoms, atoms)):
+        for ai, (a, (pred, args)) in enumerate(zip(sch.join_atoms, atoms, strict=False)):
             size = self.sizes[pred]
             arg_vars = tuple([x if v else None for v, x in args])
             if fluent[ai]:

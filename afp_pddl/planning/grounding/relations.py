@@ -58,7 +58,7 @@ class Relation:
                 facts = [a for a in facts if all(a[p] in s for p, s in filters)]
             key = itemgetter(*positions)  # the value at one position, a tuple for several
             idx: dict = {}
-            for a, k in zip(facts, map(key, facts)):
+            for a, k in zip(facts, map(key, facts), strict=False):
                 lst = idx.get(k)
                 if lst is None:
                     idx[k] = [a]

@@ -80,7 +80,7 @@ def _renumbered(ops: tuple[Operator, ...], keep: list[bool]) -> tuple[Operator, 
     if all(keep):
         return ops
     out = []
-    for op, k in zip(ops, keep):
+    for op, k in zip(ops, keep, strict=False):
         if not k:
             continue
         if op.index != len(out):

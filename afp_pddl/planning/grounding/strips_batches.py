@@ -47,7 +47,7 @@ def _facts(t: Template, cols: Sequence[tuple], n: int) -> list[tuple[str, ...]]:
     if not args:
         return [(pred,)] * n
     return list(zip(repeat(pred, n), *[cols[a] if is_var else repeat(a, n)
-                                       for is_var, a in args]))
+                                       for is_var, a in args], strict=False))
 
 
 def _fact(t: Template, b: Binding) -> tuple[str, ...]:
@@ -60,7 +60,8 @@ def _fact_iter(t: Template, cols: Sequence[tuple], n: int) -> Iterable[tuple[str
     pred, args = t
     if not args:
         return repeat((pred,), n)
-    return zip(repeat(pred, n), *[cols[a] if is_var else repeat(a, n) for is_var, a in args])
+    return zip(repeat(pred, n), *[cols[a] if is_var else repeat(a, n) for is_var, a in args],
+               strict=False)
 
 
 _SMALL = 4
@@ -96,7 +97,7 @@ def _looked_up(spec: _Spec, cols: Sequence[tuple], n: int, table: dict, default:
                 values = map(table.__getitem__, facts)
             else:
                 values = map(table.get, facts, repeat(default))
-            return list(map(dict(zip(objs, values)).__getitem__, col))
+            return list(map(dict(zip(objs, values, strict=False)).__getitem__, col))
     if default is _MUST:
         return list(map(table.__getitem__, _fact_iter((pred, args), cols, n)))
     return list(map(table.get, _fact_iter((pred, args), cols, n), repeat(default)))
@@ -129,7 +130,7 @@ def _can_coincide(a: Template, b: Template) -> bool:
     """Whether some binding may give templates ``a`` and ``b`` the same fact."""
     if a[0] != b[0] or len(a[1]) != len(b[1]):
         return False
-    return all(va or vb or x == y for (va, x), (vb, y) in zip(a[1], b[1]))
+    return all(va or vb or x == y for (va, x), (vb, y) in zip(a[1], b[1], strict=False))
 
 
 class StripsSchema:
@@ -191,7 +192,7 @@ class StripsSchema:
             return bindings, []
         if n <= _SMALL:
             return self._emit_few(bindings, static, reached, new)
-        cols = list(zip(*bindings)) if self.arity else []
+        cols = list(zip(*bindings, strict=False)) if self.arity else []
         if self.static_neg or self._conflicts:
             keep: list | None = None
             for t in self.static_neg:
@@ -205,7 +206,7 @@ class StripsSchema:
                 n = len(bindings)
                 if not n:
                     return bindings, []
-                cols = list(zip(*bindings)) if self.arity else []
+                cols = list(zip(*bindings, strict=False)) if self.arity else []
         if self.add:
             self._mark_new(cols, n, reached, new)
         return bindings, cols
@@ -225,7 +226,7 @@ class StripsSchema:
                 f = (pred,) + tuple([b[a] if is_var else a for is_var, a in args])
                 if f not in reached:
                     new[f] = None
-        return kept, (list(zip(*kept)) if self.arity else [])
+        return kept, (list(zip(*kept, strict=False)) if self.arity else [])
 
     def _mark_new(self, cols: list[tuple], n: int, reached: set, new: dict) -> None:
         """`emit`'s marking of the add effects not yet reached."""
@@ -239,7 +240,7 @@ class StripsSchema:
         elif len(self.add) == 1:
             facts = _fact_iter(self.add[0], cols, n)
         else:
-            facts = chain.from_iterable(zip(*[_facts(t, cols, n) for t in self.add]))
+            facts = chain.from_iterable(zip(*[_facts(t, cols, n) for t in self.add], strict=False))
         new.update(dict.fromkeys(filterfalse(reached.__contains__, facts)))
 
     def build(self, bindings: list[Binding], cols: list[tuple], one: dict, ops: list,
@@ -296,7 +297,7 @@ class StripsSchema:
         must = self._must
         pre_g, neg_g, add_g, del_g = self._groups
         may_add, always = self._del_may_add, self._always_effect
-        for b, c in zip(bindings, costs):
+        for b, c in zip(bindings, costs, strict=False):
             bits = [one[(pred,) + tuple([b[a] if is_var else a for is_var, a in args])]
                     if k < must else
                     one.get((pred,) + tuple([b[a] if is_var else a for is_var, a in args]), 0)
@@ -322,8 +323,11 @@ class StripsSchema:
         ``delete`` columns may hold None for facts never reached)."""
         app = ops.append
         empty = repeat(())
-        rows = zip(bindings, costs, zip(*pos) if pos else empty, zip(*neg) if neg else empty,
-                   zip(*add) if add else empty, zip(*delete) if delete else empty)
+        rows = zip(bindings, costs,
+                   zip(*pos, strict=False) if pos else empty,
+                   zip(*neg, strict=False) if neg else empty,
+                   zip(*add, strict=False) if add else empty,
+                   zip(*delete, strict=False) if delete else empty, strict=False)
         for b, c, p, ng, a, d in rows:
             pre = set(p)
             negs = set(ng)

@@ -130,10 +130,7 @@ def _goal_value(rt: RelaxedTask, cost: list[float], use_max: bool) -> tuple[floa
     """(value, index of the best goal disjunct) from fact costs."""
     best, best_i = INF, -1
     for i, g in enumerate(rt.goals):
-        if use_max:
-            v = max((cost[f] for f in g), default=0)
-        else:
-            v = sum(cost[f] for f in g)
+        v = max((cost[f] for f in g), default=0) if use_max else sum(cost[f] for f in g)
         if v < best:
             best, best_i = v, i
     return best, best_i
