@@ -256,7 +256,7 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
                         budget=budget - plan_time, planner=planner)
         n_motion += 1
         plan_time += m.n_checks / CHECKS_PER_SECOND
-        if not m.ok:
+        if m.path is None:
             what = f": {m.collision}" if m.collision is not None else ""
             fail.note("no_path", f"transit to the pre-grasp of {box}: {m.status}{what}",
                       m.collision)
@@ -343,7 +343,7 @@ def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, 
                         budget=budget - plan_time, planner=planner)
         n_motion += 1
         plan_time += m.n_checks / CHECKS_PER_SECOND
-        if not m.ok:
+        if m.path is None:
             what = f": {m.collision}" if m.collision is not None else ""
             fail.note("no_path", f"transfer of {box}: {m.status}{what}", m.collision)
             continue

@@ -100,7 +100,10 @@ class _Cuboids:
     def of(solids: list[tuple[float, float, float, float, float, float, float]]) -> _Cuboids:
         """From rows (cx, cy, cz, sx, sy, sz, yaw): centres and full sizes."""
         a = np.asarray(solids, dtype=np.float64).reshape(-1, 7)
-        col = lambda i: a[:, i:i + 1]
+
+        def col(i: int) -> np.ndarray:
+            return a[:, i:i + 1]
+
         return _Cuboids(
             cx=col(0), cy=col(1), z0=col(2) - col(5) / 2, z1=col(2) + col(5) / 2,
             hx=col(3) / 2, hy=col(4) / 2, cos=np.cos(col(6)), sin=np.sin(col(6)),
@@ -201,8 +204,8 @@ def _top(cub: _Cuboids, xs: np.ndarray, ys: np.ndarray, zrange: tuple[float, flo
         rows = np.flatnonzero(hit[k])                       # contiguous: the footprint is convex
         a, b = rows[0], rows[-1] + 1
         lo_k, hi_k = t_lo[k, a:b, None], t_hi[k, a:b, None]
-        c0, c1 = _row_ranges(ys, lo_k.min(), hi_k.max())
-        c0, c1 = int(c0[0]), int(c1[0])
+        lo_c, hi_c = _row_ranges(ys, lo_k.min(), hi_k.max())
+        c0, c1 = int(lo_c[0]), int(hi_c[0])
         if c0 >= c1:
             continue
         y = ys[None, c0:c1]

@@ -73,7 +73,8 @@ def matrix_quat(R: np.ndarray) -> np.ndarray:
     tr = m[0, 0] + m[1, 1] + m[2, 2]
     if tr > 0:
         s = math.sqrt(tr + 1.0) * 2
-        q = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s]
+        q: list[float] = [(m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s,
+                          (m[1, 0] - m[0, 1]) / s, 0.25 * s]
     elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
         s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
         q = [0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s]
@@ -83,8 +84,8 @@ def matrix_quat(R: np.ndarray) -> np.ndarray:
     else:
         s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
         q = [(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s]
-    q = np.array(q)
-    return q / np.linalg.norm(q)
+    quat = np.array(q)
+    return quat / np.linalg.norm(quat)
 
 
 def matrix_pose(T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -234,10 +235,8 @@ def nominal_grasp(box: Box, pose: Pose, grasp_type: GraspType) -> Grasp:
     f = _faces(box, pose, grasp_type)
     (dmin, dmax), (lo, hi) = _param_ranges(box, f, grasp_type)
     depth = 0.5 * (dmin + dmax)
-    if grasp_type in (GraspType.TOP_X, GraspType.TOP_Y):
-        off = 0.0
-    else:
-        off = min(max(0.0, lo), hi)   # the centre height when the palm clears the support
+    # the centre height: 0 for top grasps, else where the palm clears the support
+    off = 0.0 if grasp_type in (GraspType.TOP_X, GraspType.TOP_Y) else min(max(0.0, lo), hi)
     return _make(box, f, grasp_type, _preferred_flip(f, pose, grasp_type), depth, off)
 
 

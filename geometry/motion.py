@@ -2,12 +2,14 @@
 
 `plan_motion` first tries the straight joint-space line (often valid and ~100x cheaper than a
 planner call), then straight lines through the home configuration or through "lifted" copies
-of the two ends (shoulder back, elbow bent: the hand rises), then OMPL (PyPI `ompl` 2.x) over a 7-D RealVectorStateSpace bounded by the Panda's
-joint limits, with the World's collision query as validity checker. The planner is chosen by name
-(`PLANNERS`: RRTConnect by default, RRT, KPIECE1, BKPIECE1, RRTstar), runs for at most
-`budget` seconds' worth of validity checks (`CHECKS_PER_SECOND`, so not the clock), and is seeded before every solve (`ompl.util.RNG.setSeed`) so the same seed
-gives the same path, in one process and across processes. The result is shortcut-simplified
-(`shortcut`: greedy, deterministic and much cheaper than OMPL's) and re-checked.
+of the two ends (shoulder back, elbow bent: the hand rises), then OMPL (PyPI `ompl` 2.x) over a
+7-D RealVectorStateSpace bounded by the Panda's joint limits, with the World's collision query
+as validity checker. The planner is chosen by name (`PLANNERS`: RRTConnect by default, RRT,
+KPIECE1, BKPIECE1, RRTstar), runs for at most `budget` seconds' worth of validity checks
+(`CHECKS_PER_SECOND`, so not the clock), and is seeded before every solve
+(`ompl.util.RNG.setSeed`) so the same seed gives the same path, in one process and across
+processes. The result is shortcut-simplified (`shortcut`: greedy, deterministic and much
+cheaper than OMPL's) and re-checked.
 
 Clearance (why free-space motions cannot graze anything between two checked states): every
 free-space line (straight line, via path, OMPL path, shortcut) is checked with
@@ -418,9 +420,9 @@ def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
         if free_path_collision(world, [q_start, q_goal]) is None:
             return MotionResult([q_start, q_goal], "direct", None, time.perf_counter() - t0,
                                 world.n_checks - n0)
-        for path in _via_paths(q_start, q_goal):
-            if _chain_free(world, path):
-                return MotionResult(path, "via", None, time.perf_counter() - t0,
+        for via in _via_paths(q_start, q_goal):
+            if _chain_free(world, via):
+                return MotionResult(via, "via", None, time.perf_counter() - t0,
                                     world.n_checks - n0)
     calls = 0
     c = None

@@ -32,10 +32,8 @@ _POSE_MARK = (0.035, 0.035, 0.002)  # free named poses: thin yellow squares on t
 @contextlib.contextmanager
 def _stdout_to_devnull() -> Iterator[None]:
     """Keep PyBullet's C-level banner off file descriptor 1 (CLI stdout stays clean)."""
-    try:
+    with contextlib.suppress(AttributeError, ValueError):
         sys.stdout.flush()
-    except (AttributeError, ValueError):
-        pass
     saved = os.dup(1)
     null = os.open(os.devnull, os.O_WRONLY)
     try:
@@ -64,7 +62,8 @@ def _add_box(cid: int, center: Sequence[float], size: Sequence[float], yaw: floa
                       baseOrientation=_quat(yaw), physicsClientId=cid)
 
 
-def render_scene(scene: Scene, out_png: str | Path, robot_q: Sequence[float] | None = None, *,
+def render_scene(scene: Scene, out_png: str | Path,
+                 robot_q: Sequence[float] | np.ndarray | None = None, *,
                  width: int = 640, height: int = 480) -> Path:
     """Write a PNG snapshot of `scene` with the Panda at `robot_q` (7 joints; default HOME_Q).
 

@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import yaml
 
@@ -180,6 +180,11 @@ class LocatedReader:
         return tuple(self.number(v, f"{path}[{i}]", positive=positive)
                      for i, v in enumerate(node.value))
 
+    def vector3(self, node: LocatedNode, path: str, *, positive: bool = False
+                ) -> tuple[float, float, float]:
+        """`vector` of three numbers, typed as a 3-tuple."""
+        return cast(tuple[float, float, float], self.vector(node, path, 3, positive=positive))
+
     def name(self, node: LocatedNode, path: str) -> str:
         text = _as_name(node)
         if text is None:
@@ -198,7 +203,7 @@ class LocatedReader:
             raise self.error(node, path, "expected a colour name or a list [r, g, b] or "
                                          f"[r, g, b, a] of numbers in 0..1, got {_describe(v)}")
         comps = [self.number(c, f"{path}[{i}]") for i, c in enumerate(v)]
-        for i, (c, cn) in enumerate(zip(comps, v)):
+        for i, (c, cn) in enumerate(zip(comps, v, strict=True)):
             if not 0.0 <= c <= 1.0:
                 raise self.error(cn, f"{path}[{i}]", f"expected a number in 0..1, got {c}")
         return (comps[0], comps[1], comps[2], comps[3] if len(comps) == 4 else 1.0)
@@ -259,8 +264,8 @@ def _parse(root: LocatedNode | None, source: str | None) -> Scene:
         f = r.mapping(node, path, ("center", "size", "yaw", "color"), ("center", "size"))
         surfaces.append(Surface(
             name=name,
-            center=r.vector(f["center"][1], f"{path}.center", 3),
-            size=r.vector(f["size"][1], f"{path}.size", 3, positive=True),
+            center=r.vector3(f["center"][1], f"{path}.center"),
+            size=r.vector3(f["size"][1], f"{path}.size", positive=True),
             yaw=r.number(f["yaw"][1], f"{path}.yaw") if "yaw" in f else 0.0,
             **({"color": r.color(f["color"][1], f"{path}.color")} if "color" in f else {}),
         ))
@@ -272,7 +277,7 @@ def _parse(root: LocatedNode | None, source: str | None) -> Scene:
         claim(name, f"box {name!r}", knode, path)
         f = r.mapping(node, path, ("size", "color"), ("size",))
         boxes.append(Box(
-            name=name, size=r.vector(f["size"][1], f"{path}.size", 3, positive=True),
+            name=name, size=r.vector3(f["size"][1], f"{path}.size", positive=True),
             **({"color": r.color(f["color"][1], f"{path}.color")} if "color" in f else {}),
         ))
     by_box = {b.name: b for b in boxes}
@@ -315,7 +320,7 @@ def _names(d: dict) -> str:
 
 def _table(r: LocatedReader, node: LocatedNode) -> Surface:
     f = r.mapping(node, "table", ("size", "center", "yaw", "color"))
-    size = (r.vector(f["size"][1], "table.size", 3, positive=True) if "size" in f
+    size = (r.vector3(f["size"][1], "table.size", positive=True) if "size" in f
             else DEFAULT_TABLE_SIZE)
     cx, cy = r.vector(f["center"][1], "table.center", 2) if "center" in f else (0.0, 0.0)
     extra = {"color": r.color(f["color"][1], "table.color")} if "color" in f else {}

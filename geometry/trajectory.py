@@ -47,6 +47,19 @@ if TYPE_CHECKING:
     from geometry.verify import VerifyResult
 
 
+def _segment_json(seg: Segment) -> dict:
+    """JSON-able dict of one segment: its path and, while holding, the grasp."""
+    grasp = seg.grasp if seg.holding else None
+    if seg.holding:
+        assert grasp is not None
+    return {
+        "name": seg.name, "holding": seg.holding,
+        "box_T_hand": grasp.box_T_hand.tolist() if grasp is not None else None,
+        "grasp_type": grasp.type.value if grasp is not None else None,
+        "q": [list(map(float, q)) for q in seg.path],
+    }
+
+
 def to_json(result: VerifyResult) -> dict:
     """JSON-able dict of a VerifyResult's trajectory (feasible steps only)."""
     out_steps = []
@@ -58,12 +71,7 @@ def to_json(result: VerifyResult) -> dict:
             "index": i, "kind": ActionKind(st.kind).value, "box": st.box,
             "grasp": GraspType(st.grasp).value,
             "pose": {"x": st.pose.x, "y": st.pose.y, "z": st.pose.z, "yaw": st.pose.yaw},
-            "segments": [{
-                "name": seg.name, "holding": seg.holding,
-                "box_T_hand": seg.grasp.box_T_hand.tolist() if seg.holding else None,
-                "grasp_type": seg.grasp.type.value if seg.holding else None,
-                "q": [list(map(float, q)) for q in seg.path],
-            } for seg in sr.result.segments],
+            "segments": [_segment_json(seg) for seg in sr.result.segments],
         })
     return {"format": FORMAT, "joint_names": list(JOINT_NAMES), "ok": bool(result.ok),
             "failed_step": result.failed_step, "reason": result.reason, "steps": out_steps}
@@ -185,7 +193,7 @@ def _same_pose(a: Pose, b: Pose) -> bool:
     d = np.linalg.norm(np.subtract(a.position, b.position))
     qa = [0, 0, math.sin(a.yaw / 2), math.cos(a.yaw / 2)]
     qb = [0, 0, math.sin(b.yaw / 2), math.cos(b.yaw / 2)]
-    return d <= POSE_MATCH and quat_angle(qa, qb) <= math.radians(1.0)
+    return bool(d <= POSE_MATCH) and quat_angle(qa, qb) <= math.radians(1.0)
 
 
 RESOLUTION = (0.01, math.radians(1.0))
@@ -239,6 +247,7 @@ def _hold_change(world: World, i: int, step, seg: Segment) -> RecheckIssue | Non
     if seg.holding == held_now:
         return None
     if held_now is not None and seg.holding is None:       # release
+        assert world.held is not None
         at = _box_pose_from_hand(world, seg.path[0], world.held.grasp)
         if step.kind != ActionKind.PLACE or step.box != held_now or not _same_pose(at,
                                                                                    step.pose):
@@ -248,6 +257,7 @@ def _hold_change(world: World, i: int, step, seg: Segment) -> RecheckIssue | Non
         return None
     if held_now is None:                                   # attach
         name = seg.holding
+        assert name is not None and seg.grasp is not None
         if not world.has_box(name):
             return RecheckIssue(i, seg.name, 0, "plan", f"{name} is not standing anywhere")
         at = _box_pose_from_hand(world, seg.path[0], seg.grasp)

@@ -7,8 +7,9 @@ stands at the step's target pose). It stops at the first infeasible step.
 
 Re-sampling (bounded): when a place fails and the step before it is the pick of the same box
 checked in this call, the pick is retried with other grasp candidates of the same type
-(`MotionSettings.max_regrasps` times, default 2), each followed by the place again. Nothing else is re-sampled;
-the step indices and the reason reported are those of the place if all retries fail.
+(`MotionSettings.max_regrasps` times, default 2), each followed by the place again. Nothing
+else is re-sampled; the step indices and the reason reported are those of the place if all
+retries fail.
 
 Every `StepResult` carries the state after it (arm configuration, what the hand holds, where
 the boxes stand), so a caller that caches a verified prefix can continue with
@@ -149,14 +150,15 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
     `world` may be an existing World to reuse (it is reset to the scene; building one costs
     ~0.1-0.2 s); otherwise a World is created and closed here. `motion` gives the OMPL time
     per action, the planner, the regrasp bound and the seed: each check's seed is derived from
-    it, the step's index and the regrasp (`step_seed`), so results are deterministic; continuing a plan from the state after its step k with
-    `start=..., first_index=k + 1` draws exactly what a replay of the whole plan would draw
-    (failed_step and the step indices in the result stay relative to `steps`).
+    it, the step's index and the regrasp (`step_seed`), so results are deterministic; continuing
+    a plan from the state after its step k with `start=..., first_index=k + 1` draws exactly
+    what a replay of the whole plan would draw (failed_step and the step indices in the result
+    stay relative to `steps`).
     """
     t0 = time.perf_counter()
     state = start if start is not None else _start_state(scene, q_start, held)
     own = world is None
-    if own:
+    if world is None:
         world = World(scene.with_state(state.boxes))
     try:
         _load(world, scene, state)
@@ -186,6 +188,7 @@ def _snapshot(world: World, q) -> PlanState:
 def _apply(world: World, step: Step, res: ActionResult) -> None:
     """Move the world to the state after a feasible step."""
     if step.kind == ActionKind.PICK:
+        assert res.grasp is not None      # a feasible pick has its grasp
         world.set_q(res.q_end)
         world.attach(step.box, res.grasp)
     else:
@@ -238,6 +241,7 @@ def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: i
             out.collision = res.collision
             break
         _apply(world, step, res)
+        assert res.q_end is not None      # a feasible step ends somewhere
         q = res.q_end
         results.append(StepResult(step, res, _snapshot(world, q)))
         i += 1
@@ -252,7 +256,9 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, motion: MotionS
              first: int, failed: ActionResult) -> ActionResult:
     """Retry the pick at i-1 with other candidates, then the place at i again."""
     pick_step = steps[i - 1]
-    before = results[i - 2].state.q if i >= 2 else out.start.q
+    prev = results[i - 2].state if i >= 2 else out.start
+    assert prev is not None              # the steps before a feasible pick were feasible
+    before = prev.q
     used = [results[i - 1].result.grasp]
     for k in range(1, motion.max_regrasps + 1):
         out.n_infeasible += 1                    # the failed place

@@ -39,6 +39,7 @@ World answers exactly as a fresh one (tested).
 
 from __future__ import annotations
 
+import contextlib
 import math
 from dataclasses import dataclass
 
@@ -97,6 +98,8 @@ def _quat_yaw(yaw: float) -> list[float]:
 class World:
     """PyBullet world of a scene. Use as a context manager or call `close()`."""
 
+    table_body: int   # the table's body id, set by `_build_surfaces`
+
     def __init__(self, scene: Scene, *, tolerance: float = COLLISION_TOL, visual: bool = False):
         """`visual=True` also loads the Panda's visual meshes (for camera pictures)."""
         with stdout_silenced():
@@ -113,7 +116,7 @@ class World:
         self._boxes: dict[str, int] = {}
         self._box_defs: dict[str, Box] = {}
         self._box_poses: dict[str, Pose] = {}
-        self._shapes: dict[tuple[float, float, float], int] = {}
+        self._shapes: dict[tuple[float, ...], int] = {}
         self.held: _Held | None = None
         self.n_checks = 0   # collision queries answered so far (for statistics)
         self.robot = Panda(self.client, visual=visual)
@@ -264,6 +267,7 @@ class World:
 
     def _move_held(self) -> None:
         h = self.held
+        assert h is not None
         s = p.getLinkState(self.robot.body, TCP_LINK, computeForwardKinematics=True,
                            physicsClientId=self.client)
         bp, bq = p.multiplyTransforms(s[4], s[5], h.offset[0], h.offset[1],
@@ -272,6 +276,7 @@ class World:
 
     def _drop_held(self) -> None:
         h = self.held
+        assert h is not None
         # PyBullet keeps filter pairs by body id after the body is gone, and reuses ids: a box
         # added later (e.g. this one put down again) would silently pass through the hand
         for link in (HAND_LINK, *FINGER_LINKS):
@@ -412,10 +417,8 @@ class World:
 
     def close(self) -> None:
         if self.client is not None and self.client >= 0:
-            try:
+            with contextlib.suppress(p.error):
                 p.disconnect(physicsClientId=self.client)
-            except p.error:
-                pass
             self.client = -1
 
     def __enter__(self) -> World:  # noqa: PYI034

@@ -52,7 +52,8 @@ class GeometricVerifier:
         geo = self.bridge.steps(plan)  # (plan index, step)
         keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo]
         # longest cached prefix of geometric steps, not ending with a pick
-        start_at, state, prior = 0, self._start, []
+        prior: list[StepResult] = []
+        start_at, state = 0, self._start
         if self.use_cache:
             for j in range(len(geo) - 1, -1, -1):
                 hit = self._cache.get(keys[j])
@@ -75,5 +76,6 @@ class GeometricVerifier:
                           reason=full.reason, detail=full.detail, collision=full.collision,
                           result=full)
         if not full.ok:
+            assert full.failed_step is not None   # a failed replay names its step
             verdict.failed_index = geo[full.failed_step][0]
         return verdict
