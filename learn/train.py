@@ -329,38 +329,8 @@ def train(train_set: ActionSet, val_set: ActionSet, out: str | Path,
 def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, device,
            initial) -> TrainResult:
     t_start = time.perf_counter()
-    _, c, h, w = train_set.images.shape
-    if h != w:
-        raise InputError(f"images must be square, got {h}x{w}", Location(train_set.source),
-                         key="images")
-    if val_set.images.shape[1:] != train_set.images.shape[1:]:
-        raise InputError(f"validation images are {val_set.images.shape[1:]}, training images "
-                         f"{train_set.images.shape[1:]}", Location(val_set.source), key="images")
-    if resume is not None:
-        payload = checkpoint.read(resume)
-        state = payload.get("train_state")
-        if not isinstance(state, dict):
-            raise InputError("checkpoint has no training state to resume from (use the "
-                             "'.last.pt' file that training writes beside the model)",
-                             Location(str(resume)), key="train_state")
-        model = checkpoint.build(payload, resume)
-        # where the run's network came from stays recorded across resumes
-        earlier = payload.get("meta") or {}
-        meta = {**{k: earlier[k] for k in RUN_ORIGIN if k in earlier}, **meta}
-        seed = int(state["seed"])
-        if seed != opts.seed:
-            log.warning("resuming with the checkpoint's seed %d, not %d", seed, opts.seed)
-        torch.set_rng_state(state["torch_rng"])
-    else:
-        seed = opts.seed
-        torch.manual_seed(seed)
-        if initial is not None:
-            model = AFPNet(initial.config)
-            model.load_state_dict(initial.state_dict())
-        else:
-            config = config or AFPNetConfig(image_size=h, in_channels=c)
-            model = AFPNet(config)
-        state = None
+    c, h, w = _image_shape(train_set, val_set)
+    model, state, seed, meta = _start_model(train_set, config, opts, resume, meta, initial, c, h)
     cfg = model.config
     if (cfg.in_channels, cfg.image_size) != (c, h):
         raise InputError(f"the model takes {cfg.in_channels}x{cfg.image_size}x{cfg.image_size} "
@@ -377,128 +347,205 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
     if val_set.n_pos in (0, len(val_set)):
         log.warning("validation data has only one class: AUC is undefined")
     pw = torch.tensor(pos_weight, device=device)
-
-    history: list[EpochLog] = []
-    start_epoch, best_auc, best_epoch, bad_epochs, elapsed0 = 0, -math.inf, 0, 0, 0.0
-    best_state = None
-    if state is not None:
-        optimizer.load_state_dict(state["optimizer"])
-        start_epoch = int(state["epoch"])
-        best_auc = float(state["best_auc"])
-        best_epoch = int(state["best_epoch"])
-        bad_epochs = int(state["bad_epochs"])
-        elapsed0 = float(state["elapsed"])
-        history = [EpochLog.from_dict(d) for d in state["history"]]
-        best_state = state["best_state_dict"]
-        if opts.restart_lr is not None:
-            for group in optimizer.param_groups:
-                group["lr"] = opts.restart_lr
-            bad_epochs = 0
-        log.info("resuming %s at epoch %d (best AUC %.4f at epoch %d)", resume,
-                 start_epoch + 1, best_auc, best_epoch)
-
     counts = {
         "train_actions": len(train_set), "train_feasible": train_set.n_pos,
         "train_images": train_set.n_items(), "val_actions": len(val_set),
         "val_feasible": val_set.n_pos, "val_images": val_set.n_items(),
     }
-    run_meta = {**meta, "seed": seed, "options": asdict(opts), "pos_weight": pos_weight,
-                "counts": counts}
-    stop_reason = "max epochs"
-    n_rows = len(train_set)
-    n_batches = math.ceil(n_rows / opts.batch_size)
-
-    def train_state(epoch_done: int, elapsed: float) -> dict:
-        return {
-            "epoch": epoch_done, "seed": seed, "optimizer": optimizer.state_dict(),
-            "torch_rng": torch.get_rng_state(), "best_auc": best_auc,
-            "best_epoch": best_epoch, "bad_epochs": bad_epochs, "elapsed": elapsed,
-            "history": [e.to_dict() for e in history], "best_state_dict": best_state,
-        }
-
-    def best_meta(elapsed: float) -> dict:
-        best_log = next((e for e in history if e.epoch == best_epoch), None)
-        return {**run_meta, "best_epoch": best_epoch, "best_val": best_log.to_dict()
-                if best_log else None, "history": [e.to_dict() for e in history],
-                "training_seconds": elapsed, "peak_rss_mb": _peak_rss_mb(),
-                "stop_reason": stop_reason}
-
-    epoch = start_epoch
-    if start_epoch >= opts.epochs:
-        stop_reason = "already trained for the requested epochs"
-    elif bad_epochs >= opts.patience:
-        stop_reason = "early stopping (already reached in the resumed run)"
-    for epoch in range(start_epoch, opts.epochs):
-        if bad_epochs >= opts.patience:
+    run = _Run(seed, {**meta, "seed": seed, "options": asdict(opts), "pos_weight": pos_weight,
+                      "counts": counts})
+    if state is not None:
+        run.resume(state, optimizer, opts)
+        log.info("resuming %s at epoch %d (best AUC %.4f at epoch %d)", resume,
+                 run.start_epoch + 1, run.best_auc, run.best_epoch)
+    if run.start_epoch >= opts.epochs:
+        run.stop_reason = "already trained for the requested epochs"
+    elif run.bad_epochs >= opts.patience:
+        run.stop_reason = "early stopping (already reached in the resumed run)"
+    for epoch in range(run.start_epoch, opts.epochs):
+        if run.bad_epochs >= opts.patience:
             break
-        t0 = time.perf_counter()
-        model.train()
-        order = epoch_order(train_set, seed, epoch)
-        total, n_images = 0.0, 0
-        bar = tqdm(range(n_batches), desc=f"epoch {epoch + 1}/{opts.epochs}", unit="batch",
-                   file=sys.stderr, disable=not opts.progress, leave=False, dynamic_ncols=True)
-        for b in bar:
-            rows = order[b * opts.batch_size:(b + 1) * opts.batch_size]
-            mirror_rng = (np.random.default_rng([seed, epoch, b, 0x313])
-                          if opts.augment_mirror else None)
-            x, p, cl, inv, a, y = _batch_tensors(train_set, rows, device, mirror_rng,
-                                                 cfg.grasp_order, cfg.pose_dim > 0,
-                                                 cfg.clearance_dim > 0)
-            logits = model.decode(model.encode(x, p, cl)[inv], a)
-            loss = torch.nn.functional.binary_cross_entropy_with_logits(logits, y, pos_weight=pw)
-            optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            optimizer.step()
-            if b % FLUSH_EVERY == 0:
-                _flush_subnormal(model, optimizer)
-            batch_loss = float(loss.detach())
-            total += batch_loss * rows.size
-            n_images += x.shape[0]
-            if b % 20 == 0:
-                bar.set_postfix(loss=f"{batch_loss:.4f}")
-        bar.close()
-        train_seconds = time.perf_counter() - t0
-        val_logits = predict_logits(model, val_set, opts.eval_batch, device)
-        m = binary_metrics(sigmoid(val_logits), val_set.label)
-        entry = EpochLog(
-            epoch=epoch + 1, loss=total / n_rows,
-            val_loss=_weighted_bce(val_logits, val_set.label, pos_weight),
-            val_auc=m.auc, val_f1=m.f1, val_tpr=m.tpr, val_tnr=m.tnr,
-            seconds=time.perf_counter() - t0, images_per_s=n_images / max(train_seconds, 1e-9))
-        history.append(entry)
-        score = m.auc if not math.isnan(m.auc) else -entry.val_loss
-        improved = score > best_auc + opts.min_delta
+        entry, improved = _epoch(model, optimizer, train_set, val_set, run, epoch, opts,
+                                 device, pw, pos_weight)
+        elapsed = run.elapsed0 + time.perf_counter() - t_start
         if improved:
-            best_auc, best_epoch, bad_epochs = score, epoch + 1, 0
-            best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
-        else:
-            bad_epochs += 1
-            if opts.lr_drop != 1.0:  # the new lr is in the optimizer's state: resumes with it
-                for group in optimizer.param_groups:
-                    group["lr"] *= opts.lr_drop
-                log.info("learning rate now %.3g", optimizer.param_groups[0]["lr"])
-        elapsed = elapsed0 + time.perf_counter() - t_start
-        if improved:
-            _save_state(model, best_state, out, best_meta(elapsed))
-        checkpoint.save(model, last, extra=run_meta, train_state=train_state(epoch + 1, elapsed))
+            _save_state(model, run.best_state, out, run.best_meta(elapsed))
+        checkpoint.save(model, last, extra=run.run_meta,
+                        train_state=run.train_state(optimizer, epoch + 1, elapsed))
         log.info("epoch %d: loss %.4f, val loss %.4f, AUC %.4f, F1 %.4f, %.1f s%s",
                  entry.epoch, entry.loss, entry.val_loss, entry.val_auc, entry.val_f1,
                  entry.seconds, " (best)" if improved else "")
         if on_epoch is not None:
             on_epoch(entry, improved)
-        if bad_epochs >= opts.patience:
-            stop_reason = f"early stopping: no better validation AUC for {opts.patience} epochs"
+        if run.bad_epochs >= opts.patience:
+            run.stop_reason = ("early stopping: no better validation AUC for "
+                               f"{opts.patience} epochs")
             break
         if opts.max_minutes is not None and elapsed > 60.0 * opts.max_minutes:
-            stop_reason = f"time budget of {opts.max_minutes} min reached"
+            run.stop_reason = f"time budget of {opts.max_minutes} min reached"
             break
-    elapsed = elapsed0 + time.perf_counter() - t_start
-    if best_state is None:
+    elapsed = run.elapsed0 + time.perf_counter() - t_start
+    if run.best_state is None:
         raise InputError("no epoch was trained (epochs must be at least 1)", key="epochs")
-    _save_state(model, best_state, out, best_meta(elapsed))
-    return TrainResult(best_path=out, last_path=last, best_epoch=best_epoch, best_auc=best_auc,
-                       history=history, stop_reason=stop_reason, seconds=elapsed,
-                       peak_rss_mb=_peak_rss_mb())
+    _save_state(model, run.best_state, out, run.best_meta(elapsed))
+    return TrainResult(best_path=out, last_path=last, best_epoch=run.best_epoch,
+                       best_auc=run.best_auc, history=run.history, stop_reason=run.stop_reason,
+                       seconds=elapsed, peak_rss_mb=_peak_rss_mb())
+
+
+def _image_shape(train_set: ActionSet, val_set: ActionSet) -> tuple[int, int, int]:
+    """(channels, height, width) of the training images, which must be square and the same
+    as the validation images'."""
+    _, c, h, w = train_set.images.shape
+    if h != w:
+        raise InputError(f"images must be square, got {h}x{w}", Location(train_set.source),
+                         key="images")
+    if val_set.images.shape[1:] != train_set.images.shape[1:]:
+        raise InputError(f"validation images are {val_set.images.shape[1:]}, training images "
+                         f"{train_set.images.shape[1:]}", Location(val_set.source), key="images")
+    return c, h, w
+
+
+def _start_model(train_set, config, opts, resume, meta, initial, c, h):
+    """(model, training state to resume or None, seed, metadata) at the start of a run: from
+    `resume`'s checkpoint (its RNG state restored), else a fresh or `initial`-weighted network
+    built after seeding torch with the run's seed."""
+    if resume is None:
+        seed = opts.seed
+        torch.manual_seed(seed)
+        if initial is not None:
+            model = AFPNet(initial.config)
+            model.load_state_dict(initial.state_dict())
+        else:
+            model = AFPNet(config or AFPNetConfig(image_size=h, in_channels=c))
+        return model, None, seed, meta
+    payload = checkpoint.read(resume)
+    state = payload.get("train_state")
+    if not isinstance(state, dict):
+        raise InputError("checkpoint has no training state to resume from (use the "
+                         "'.last.pt' file that training writes beside the model)",
+                         Location(str(resume)), key="train_state")
+    model = checkpoint.build(payload, resume)
+    # where the run's network came from stays recorded across resumes
+    earlier = payload.get("meta") or {}
+    meta = {**{k: earlier[k] for k in RUN_ORIGIN if k in earlier}, **meta}
+    seed = int(state["seed"])
+    if seed != opts.seed:
+        log.warning("resuming with the checkpoint's seed %d, not %d", seed, opts.seed)
+    torch.set_rng_state(state["torch_rng"])
+    return model, state, seed, meta
+
+
+@dataclass
+class _Run:
+    """What a training run carries from epoch to epoch (and saves to be resumed)."""
+
+    seed: int
+    run_meta: dict
+    history: list[EpochLog] = field(default_factory=list)
+    start_epoch: int = 0
+    best_auc: float = -math.inf
+    best_epoch: int = 0
+    bad_epochs: int = 0
+    elapsed0: float = 0.0
+    best_state: dict | None = None
+    stop_reason: str = "max epochs"
+
+    def resume(self, state: dict, optimizer: torch.optim.Optimizer, opts: TrainOptions) -> None:
+        """Continue from a saved `train_state` (a new `restart_lr` resets the patience)."""
+        optimizer.load_state_dict(state["optimizer"])
+        self.start_epoch = int(state["epoch"])
+        self.best_auc = float(state["best_auc"])
+        self.best_epoch = int(state["best_epoch"])
+        self.bad_epochs = int(state["bad_epochs"])
+        self.elapsed0 = float(state["elapsed"])
+        self.history = [EpochLog.from_dict(d) for d in state["history"]]
+        self.best_state = state["best_state_dict"]
+        if opts.restart_lr is not None:
+            for group in optimizer.param_groups:
+                group["lr"] = opts.restart_lr
+            self.bad_epochs = 0
+
+    def train_state(self, optimizer: torch.optim.Optimizer, epoch_done: int,
+                    elapsed: float) -> dict:
+        return {
+            "epoch": epoch_done, "seed": self.seed, "optimizer": optimizer.state_dict(),
+            "torch_rng": torch.get_rng_state(), "best_auc": self.best_auc,
+            "best_epoch": self.best_epoch, "bad_epochs": self.bad_epochs, "elapsed": elapsed,
+            "history": [e.to_dict() for e in self.history], "best_state_dict": self.best_state,
+        }
+
+    def best_meta(self, elapsed: float) -> dict:
+        best_log = next((e for e in self.history if e.epoch == self.best_epoch), None)
+        return {**self.run_meta, "best_epoch": self.best_epoch, "best_val": best_log.to_dict()
+                if best_log else None, "history": [e.to_dict() for e in self.history],
+                "training_seconds": elapsed, "peak_rss_mb": _peak_rss_mb(),
+                "stop_reason": self.stop_reason}
+
+
+def _epoch(model, optimizer, train_set, val_set, run: _Run, epoch: int, opts: TrainOptions,
+           device, pw: torch.Tensor, pos_weight: float) -> tuple[EpochLog, bool]:
+    """Train one epoch, validate, and record it in `run` (the best weights when it improved,
+    else one more bad epoch and the learning-rate drop). Returns its log and whether it
+    improved."""
+    t0 = time.perf_counter()
+    model.train()
+    total, n_images = _train_batches(model, optimizer, train_set, run.seed, epoch, opts, device,
+                                     pw)
+    train_seconds = time.perf_counter() - t0
+    val_logits = predict_logits(model, val_set, opts.eval_batch, device)
+    m = binary_metrics(sigmoid(val_logits), val_set.label)
+    entry = EpochLog(
+        epoch=epoch + 1, loss=total / len(train_set),
+        val_loss=_weighted_bce(val_logits, val_set.label, pos_weight),
+        val_auc=m.auc, val_f1=m.f1, val_tpr=m.tpr, val_tnr=m.tnr,
+        seconds=time.perf_counter() - t0, images_per_s=n_images / max(train_seconds, 1e-9))
+    run.history.append(entry)
+    score = m.auc if not math.isnan(m.auc) else -entry.val_loss
+    improved = score > run.best_auc + opts.min_delta
+    if improved:
+        run.best_auc, run.best_epoch, run.bad_epochs = score, epoch + 1, 0
+        run.best_state = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
+    else:
+        run.bad_epochs += 1
+        if opts.lr_drop != 1.0:  # the new lr is in the optimizer's state: resumes with it
+            for group in optimizer.param_groups:
+                group["lr"] *= opts.lr_drop
+            log.info("learning rate now %.3g", optimizer.param_groups[0]["lr"])
+    return entry, improved
+
+
+def _train_batches(model, optimizer, train_set, seed: int, epoch: int, opts: TrainOptions,
+                   device, pw: torch.Tensor) -> tuple[float, int]:
+    """One pass over the training rows in the epoch's order: (sum of the per-row losses,
+    images encoded)."""
+    cfg = model.config
+    order = epoch_order(train_set, seed, epoch)
+    n_batches = math.ceil(len(train_set) / opts.batch_size)
+    total, n_images = 0.0, 0
+    bar = tqdm(range(n_batches), desc=f"epoch {epoch + 1}/{opts.epochs}", unit="batch",
+               file=sys.stderr, disable=not opts.progress, leave=False, dynamic_ncols=True)
+    for b in bar:
+        rows = order[b * opts.batch_size:(b + 1) * opts.batch_size]
+        mirror_rng = (np.random.default_rng([seed, epoch, b, 0x313])
+                      if opts.augment_mirror else None)
+        x, p, cl, inv, a, y = _batch_tensors(train_set, rows, device, mirror_rng,
+                                             cfg.grasp_order, cfg.pose_dim > 0,
+                                             cfg.clearance_dim > 0)
+        logits = model.decode(model.encode(x, p, cl)[inv], a)
+        loss = torch.nn.functional.binary_cross_entropy_with_logits(logits, y, pos_weight=pw)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        if b % FLUSH_EVERY == 0:
+            _flush_subnormal(model, optimizer)
+        batch_loss = float(loss.detach())
+        total += batch_loss * rows.size
+        n_images += x.shape[0]
+        if b % 20 == 0:
+            bar.set_postfix(loss=f"{batch_loss:.4f}")
+    bar.close()
+    return total, n_images
 
 
 # Metadata of a run's first start that a resumed run keeps (its own options are its own).
