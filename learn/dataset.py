@@ -305,6 +305,44 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
     dirs = [Path(d) for d in directories]
     if not dirs:
         raise InputError("no dataset directory given")
+    _refuse_repeats(dirs)
+    checked = [_checked_shards(d, allow_partial) for d in dirs]
+    owner = [d for d, (_, ps) in zip(dirs, checked, strict=True) for _ in ps]
+    paths = [p for _, ps in checked for p in ps]
+    shards = [read_shard(p, with_images=False) for p in paths]
+    sizes = {s["images_shape"][1:] for s in shards if s["images_shape"][0]}
+    _refuse_mismatches(dirs, checked, owner, shards, sizes)
+    reasons = sorted({str(r) for s in shards for r in s["reasons"]})
+    code = {r: i for i, r in enumerate(reasons)}
+    items, labels_reason, offset = [], [], 0
+    for s in shards:
+        items.append(s["item"].astype(np.int64) + offset)
+        remap = np.array([code[str(r)] for r in s["reasons"]] + [-1], np.int8)
+        labels_reason.append(remap[s["reason"]])  # -1 indexes the appended -1
+        offset += s["images_shape"][0]
+    if offset >= 2 ** 31:
+        raise InputError("dataset too large for int32 item indices", Location(str(dirs[0])))
+    shape = next(iter(sizes)) if sizes else tuple(shards[0]["images_shape"][1:])
+    images = _read_images(paths, shards, (offset, *shape))
+
+    def cat(name):
+        return np.concatenate([s[name] for s in shards])
+
+    clearance = None
+    if all("item_clearance" in s for s in shards):
+        clearance = cat("item_clearance")
+    return LabelledSet(
+        images=images, item=np.concatenate(items).astype(np.int32),
+        action=cat("action"), label=cat("label"), reason=np.concatenate(labels_reason),
+        reasons=reasons, item_scene=cat("item_scene"),
+        manifest=_merged_manifest(dirs, [m for m, _ in checked]),
+        item_box=cat("item_box"), item_kind=cat("item_kind"),
+        item_placement=cat("item_placement"), item_pose=cat("item_pose"),
+        item_clearance=clearance)
+
+
+def _refuse_repeats(dirs: list[Path]) -> None:
+    """InputError when one dataset directory is given twice (under any spelling)."""
     seen: dict[Path, Path] = {}
     for d in dirs:
         key = d.resolve()
@@ -312,11 +350,12 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
             raise InputError(f"the same dataset is given twice (also as {seen[key]})",
                              Location(str(d)))
         seen[key] = d
-    checked = [_checked_shards(d, allow_partial) for d in dirs]
-    owner = [d for d, (_, ps) in zip(dirs, checked, strict=True) for _ in ps]
-    paths = [p for _, ps in checked for p in ps]
-    shards = [read_shard(p, with_images=False) for p in paths]
-    sizes = {s["images_shape"][1:] for s in shards if s["images_shape"][0]}
+
+
+def _refuse_mismatches(dirs: list[Path], checked: list, owner: list[Path], shards: list[dict],
+                       sizes: set) -> None:
+    """InputError when the shards disagree on the image shape or, across several datasets, on
+    the local zoom, or when two datasets share a scene seed."""
     if len(sizes) > 1:
         shapes = [(d, tuple(s["images_shape"][1:])) for d, s in zip(owner, shards, strict=True)
                   if s["images_shape"][0]]
@@ -337,19 +376,12 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
                 if other != d:
                     raise InputError(f"scene seed {seed} is also in {other}: the same scene "
                                      "would be counted twice", Location(str(d)))
-    reasons = sorted({str(r) for s in shards for r in s["reasons"]})
-    code = {r: i for i, r in enumerate(reasons)}
-    items, labels_reason, offset = [], [], 0
-    for s in shards:
-        items.append(s["item"].astype(np.int64) + offset)
-        remap = np.array([code[str(r)] for r in s["reasons"]] + [-1], np.int8)
-        labels_reason.append(remap[s["reason"]])  # -1 indexes the appended -1
-        offset += s["images_shape"][0]
-    if offset >= 2 ** 31:
-        raise InputError("dataset too large for int32 item indices", Location(str(dirs[0])))
-    # images: one preallocated array, filled shard by shard (no second copy at the end)
-    shape = next(iter(sizes)) if sizes else tuple(shards[0]["images_shape"][1:])
-    images = np.empty((offset, *shape), np.uint8)
+
+
+def _read_images(paths: list[Path], shards: list[dict], shape: tuple) -> np.ndarray:
+    """The shards' images in one preallocated array, filled shard by shard (no second copy at
+    the end)."""
+    images = np.empty(shape, np.uint8)
     at = 0
     for path, s in zip(paths, shards, strict=True):
         m = s["images_shape"][0]
@@ -361,32 +393,22 @@ def load_many(directories, allow_partial: bool = False) -> LabelledSet:
                 raise InputError(f"not a readable dataset shard ({exc})",
                                  Location(str(path))) from None
         at += m
+    return images
 
-    def cat(name):
-        return np.concatenate([s[name] for s in shards])
 
-    manifests = [m for m, _ in checked]
+def _merged_manifest(dirs: list[Path], manifests: list[dict]) -> dict:
+    """The one directory's manifest, or for several the parts and the config they share."""
     if len(dirs) == 1:
-        manifest = manifests[0]
+        return manifests[0]
+    manifest = {"directories": [str(d) for d in dirs], "parts": manifests}
+    configs = [m.get("config") for m in manifests]
+    if all(c == configs[0] for c in configs):
+        manifest["config"] = configs[0]
     else:
-        manifest = {"directories": [str(d) for d in dirs], "parts": manifests}
-        configs = [m.get("config") for m in manifests]
-        if all(c == configs[0] for c in configs):
-            manifest["config"] = configs[0]
-        else:
-            shared = {k: v for k, v in (configs[0] or {}).items()
-                      if all(isinstance(c, dict) and c.get(k) == v for c in configs)}
-            manifest["config"] = shared
-    clearance = None
-    if all("item_clearance" in s for s in shards):
-        clearance = cat("item_clearance")
-    return LabelledSet(
-        images=images, item=np.concatenate(items).astype(np.int32),
-        action=cat("action"), label=cat("label"), reason=np.concatenate(labels_reason),
-        reasons=reasons, item_scene=cat("item_scene"), manifest=manifest,
-        item_box=cat("item_box"), item_kind=cat("item_kind"),
-        item_placement=cat("item_placement"), item_pose=cat("item_pose"),
-        item_clearance=clearance)
+        shared = {k: v for k, v in (configs[0] or {}).items()
+                  if all(isinstance(c, dict) and c.get(k) == v for c in configs)}
+        manifest["config"] = shared
+    return manifest
 
 
 # ---------------------------------------------------------------- summaries

@@ -160,41 +160,10 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
         raise InputError("expected a directory", Location(str(out)))
     out.mkdir(parents=True, exist_ok=True)
     backend = backend or LocalBackend(1)
-    record = config_record(cfg)
     manifest_path = out / ds.MANIFEST
-    manifest: dict = {}
-    if manifest_path.exists():
-        old = ds.read_manifest(out)
-        grown = {**(old.get("config") or {}), "scenes": cfg.scenes} == record
-        if grown and old["config"]["scenes"] < cfg.scenes:
-            # more scenes of the same dataset: scene i's seed does not depend on the count, so
-            # every full shard already there is kept (the checks below) and only new scenes
-            # are labelled
-            log.info("growing %s from %d to %d scenes", out, old["config"]["scenes"], cfg.scenes)
-        elif old.get("config") != record:
-            was = old.get("config") or {}
-            diff = ", ".join(f"{k} {was.get(k)!r} (now {v!r})" for k, v in record.items()
-                             if was.get(k) != v)
-            raise InputError(
-                f"directory holds another dataset ({diff}); use an empty directory or the "
-                f"same options", Location(str(manifest_path)))
-        manifest = old
-    manifest.update({"generator": GENERATOR, "config": record, "n_shards": cfg.n_shards,
-                     "scene_seeds": {"rule": f"seed * {SEED_STRIDE} + i",
-                                     "first": scene_seed(cfg.seed, 0),
-                                     "last": scene_seed(cfg.seed, cfg.scenes - 1)},
-                     "complete": False})
+    manifest = _start_manifest(cfg, out, manifest_path)
     shards_info: dict = manifest.setdefault("shards", {})
-    todo = []
-    for k in range(cfg.n_shards):
-        path = out / ds.shard_name(k)
-        if _shard_ok(path, cfg, k):
-            if path.name not in shards_info:
-                shards_info[path.name] = {**_shard_summary(ds.read_shard(path)),
-                                          "seconds": None, "cpu_seconds": None}
-        else:
-            shards_info.pop(path.name, None)
-            todo.append(k)
+    todo = _shards_to_do(cfg, out, shards_info)
     ds.write_json(manifest_path, manifest)
     if progress:
         progress(sum(len(shard_seeds(cfg, k)) for k in range(cfg.n_shards) if k not in todo))
@@ -230,6 +199,52 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
                 on_shard(k, path)
     wall = time.perf_counter() - t_run
     return _finish(cfg, out, manifest, backend, wall, n_done_run)
+
+
+def _start_manifest(cfg: GenerateConfig, out: Path, manifest_path: Path) -> dict:
+    """The manifest of a run (not yet complete): the one on disk when it is of this dataset
+    (or of the same dataset with fewer scenes), else a new one; InputError when `out` holds
+    another dataset."""
+    record = config_record(cfg)
+    manifest: dict = {}
+    if manifest_path.exists():
+        old = ds.read_manifest(out)
+        grown = {**(old.get("config") or {}), "scenes": cfg.scenes} == record
+        if grown and old["config"]["scenes"] < cfg.scenes:
+            # more scenes of the same dataset: scene i's seed does not depend on the count, so
+            # every full shard already there is kept (`_shards_to_do`) and only new scenes
+            # are labelled
+            log.info("growing %s from %d to %d scenes", out, old["config"]["scenes"], cfg.scenes)
+        elif old.get("config") != record:
+            was = old.get("config") or {}
+            diff = ", ".join(f"{k} {was.get(k)!r} (now {v!r})" for k, v in record.items()
+                             if was.get(k) != v)
+            raise InputError(
+                f"directory holds another dataset ({diff}); use an empty directory or the "
+                f"same options", Location(str(manifest_path)))
+        manifest = old
+    manifest.update({"generator": GENERATOR, "config": record, "n_shards": cfg.n_shards,
+                     "scene_seeds": {"rule": f"seed * {SEED_STRIDE} + i",
+                                     "first": scene_seed(cfg.seed, 0),
+                                     "last": scene_seed(cfg.seed, cfg.scenes - 1)},
+                     "complete": False})
+    return manifest
+
+
+def _shards_to_do(cfg: GenerateConfig, out: Path, shards_info: dict) -> list[int]:
+    """The shards still to label; the summaries of those kept are added to `shards_info`
+    (where missing) and those of the others removed."""
+    todo = []
+    for k in range(cfg.n_shards):
+        path = out / ds.shard_name(k)
+        if _shard_ok(path, cfg, k):
+            if path.name not in shards_info:
+                shards_info[path.name] = {**_shard_summary(ds.read_shard(path)),
+                                          "seconds": None, "cpu_seconds": None}
+        else:
+            shards_info.pop(path.name, None)
+            todo.append(k)
+    return todo
 
 
 def _finish(cfg: GenerateConfig, out: Path, manifest: dict, backend: Backend, wall: float,
