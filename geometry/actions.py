@@ -224,35 +224,13 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
             fail.note("grasp_collision", f"at the grasp: {c}", c)
             continue
         near = [q_grasp]   # later candidates of this type are close: seed their IK here
-        # the grasp as realised by this IK solution (within 1 mm / 1 degree of the candidate)
-        hp, hq = world.robot.fk(q_grasp)
-        g = Grasp(g.type, invert(box_matrix(pose)) @ pose_matrix(hp, hq), g.params)
-        pre_pos = pos - PREGRASP_DISTANCE * g.approach(pose)
-        back = cartesian_path(world, q_grasp, pos, pre_pos, quat, rng=rng)
-        if back.path is None:
-            if back.reason == "collision":
-                fail.note("approach_collision", f"approach: {back.collision}", back.collision)
-            else:
-                fail.note("no_ik", f"approach of {box}: {back.reason} inverse kinematics")
+        found = _approach_and_lift(world, box, pose, g, q_grasp, pos, quat, rng, fail)
+        if found is None:
             continue
-        approach = back.path[::-1]
-        q_pre = approach[0]
-        world.set_q(q_grasp)
-        world.attach(box, g)
-        try:
-            lift = cartesian_path(world, q_grasp, pos, pos + np.array([0.0, 0.0, LIFT]), quat,
-                                  rng=rng)
-        finally:
-            world.detach(pose)
-        if lift.path is None:
-            if lift.reason == "collision":
-                fail.note("approach_collision", f"lift: {lift.collision}", lift.collision)
-            else:
-                fail.note("no_ik", f"lift of {box}: {lift.reason} inverse kinematics")
-            continue
+        g, approach, lift_path = found
         if n_motion >= max_plans or plan_time >= budget:
             break
-        m = plan_motion(world, q_start, q_pre, seed=seed + 7919 * n_motion,
+        m = plan_motion(world, q_start, approach[0], seed=seed + 7919 * n_motion,
                         budget=budget - plan_time, planner=planner)
         n_motion += 1
         plan_time += m.n_checks / CHECKS_PER_SECOND
@@ -262,14 +240,47 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
                       m.collision)
             continue
         segs = [Segment("transit", m.path), Segment("approach", approach),
-                Segment("lift", lift.path, box, g)]
-        return ActionResult(True, None, "", _join(segs), lift.path[-1], g, n_motion,
+                Segment("lift", lift_path, box, g)]
+        return ActionResult(True, None, "", _join(segs), lift_path[-1], g, n_motion,
                             time.perf_counter() - t0, segs, None, tried)
     if fail.reason is None:
         fail.note("no_ik", f"no grasp candidate left for {box} ({grasp_type.value})")
     return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
                         time=time.perf_counter() - t0, collision=fail.collision,
                         n_candidates_tried=tried)
+
+
+def _approach_and_lift(world: World, box: str, pose: Pose, g: Grasp, q_grasp: np.ndarray,
+                       pos: np.ndarray, quat, rng: np.random.Generator, fail: _Failure
+                       ) -> tuple[Grasp, list[np.ndarray], list[np.ndarray]] | None:
+    """For a pick at the collision-free `q_grasp`: the grasp as realised there (within 1 mm /
+    1 degree of the candidate `g`), the approach from the pre-grasp and the lift with the box in
+    the hand; None, with the reason noted in `fail`, when either is blocked."""
+    hp, hq = world.robot.fk(q_grasp)
+    g = Grasp(g.type, invert(box_matrix(pose)) @ pose_matrix(hp, hq), g.params)
+    pre_pos = pos - PREGRASP_DISTANCE * g.approach(pose)
+    back = cartesian_path(world, q_grasp, pos, pre_pos, quat, rng=rng)
+    if back.path is None:
+        if back.reason == "collision":
+            fail.note("approach_collision", f"approach: {back.collision}", back.collision)
+        else:
+            fail.note("no_ik", f"approach of {box}: {back.reason} inverse kinematics")
+        return None
+    approach = back.path[::-1]
+    world.set_q(q_grasp)
+    world.attach(box, g)
+    try:
+        lift = cartesian_path(world, q_grasp, pos, pos + np.array([0.0, 0.0, LIFT]), quat,
+                              rng=rng)
+    finally:
+        world.detach(pose)
+    if lift.path is None:
+        if lift.reason == "collision":
+            fail.note("approach_collision", f"lift: {lift.collision}", lift.collision)
+        else:
+            fail.note("no_ik", f"lift of {box}: {lift.reason} inverse kinematics")
+        return None
+    return g, approach, lift.path
 
 
 def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_start, *,
