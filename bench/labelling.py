@@ -135,6 +135,14 @@ def main(argv: list[str] | None = None) -> int:
          f"{labels[actions < 6].mean():.1%} / {labels[actions >= 6].mean():.1%}", "-"],
     ]))
     print()
+    print_time_split(actions, reasons, secs, labels, res["wall"])
+    return 0
+
+
+def print_time_split(actions: np.ndarray, reasons: list[str], secs: np.ndarray,
+                     labels: np.ndarray, wall: float) -> None:
+    """Print where the labelling time goes: per kind of check and outcome, and the checks'
+    share of the wall time."""
     groups: dict[tuple[str, str], list[float]] = defaultdict(list)
     for a, r, t in zip(actions, reasons, secs, strict=False):
         groups[("pick" if a < 6 else "place", r or "feasible")].append(float(t))
@@ -147,9 +155,8 @@ def main(argv: list[str] | None = None) -> int:
     print("Where the time goes (per check, 1 worker); share = of the infeasible labels")
     print(_table(["kind", "outcome", "n", "share", "median ms", "mean ms", "total s"], rows))
     check_total = float(secs.sum())
-    print(f"checks {check_total:.1f} s of {res['wall']:.1f} s "
-          f"({check_total / res['wall']:.0%}); the rest: scene sampling, World, encoding")
-    return 0
+    print(f"checks {check_total:.1f} s of {wall:.1f} s "
+          f"({check_total / wall:.0%}); the rest: scene sampling, World, encoding")
 
 
 if __name__ == "__main__":

@@ -82,12 +82,43 @@ def main() -> None:
         model, meta = AFPNet(AFPNetConfig()).eval(), {}
     mirror = recommended(meta) if args.mirror is None else args.mirror
     cfg = model.config
-    size = cfg.image_size
     scenes = [sample_scene(args.seed * 1000 + i) for i in range(args.scenes)]
     cases = [(s, name, s.placements[name]) for s in scenes for name in sorted(s.placements)]
     torch.set_num_threads(args.threads)
+    print_latency(model, cases, mirror, args)
+    if args.train_steps < 1:  # latency only
+        return
+    print_training_throughput(cfg, args)
 
+
+def print_latency(model: AFPNet, cases: list, mirror: bool, args) -> None:
+    """Time each row of `latency_rows` (`args.trials` times) and print the table."""
+    cfg = model.config
+    size = cfg.image_size
     pred = AfpPredictor(model, cache_size=4 * len(cases) + 16, mirror=mirror)
+    rows = latency_rows(model, pred, cases)
+    print(f"AFP-Net CPU latency: {count_parameters(model) / 1e6:.2f} M parameters, widths "
+          f"{','.join(map(str, cfg.widths))}, blocks {','.join(map(str, cfg.blocks))}, "
+          f"{size}x{size}, torch {torch.__version__}, {args.threads} thread(s), "
+          f"{len(cases)} (scene, box) cases, {args.trials} trials, mirror averaging "
+          f"{'on' if mirror else 'off'}")
+    print(f"{'what':<50} {'median ms':>10} {'p90 ms':>8} {'paper ms':>9} {'goal ms':>8}")
+    print("-" * 89)
+    for name, fn, setup, paper, goal in rows:
+        if setup is not None:
+            setup()
+        med, p90 = stats_ms(timed(fn, args.trials))
+        print(f"{name:<50} {med:10.3f} {p90:8.3f} {paper:>9} {goal:>8}")
+    info = pred.cache_info()
+    print(f"cache after the cached run: {info.size} latents, {info.hits} hits, "
+          f"{info.misses} misses")
+
+
+def latency_rows(model: AFPNet, pred: AfpPredictor, cases: list) -> list[tuple]:
+    """(name, timed call, setup before timing or None, paper ms, goal ms) per table row; the
+    calls go round the (scene, box, pose) cases."""
+    cfg = model.config
+    size = cfg.image_size
     it = iter(range(10 ** 9))
 
     def uncached():
@@ -132,7 +163,7 @@ def main() -> None:
         with torch.no_grad():
             model.decode_all(z1)
 
-    rows = [
+    return [
         ("uncached: inputs + encoder + decoder, 12 actions", uncached, None, "50", "10"),
         (f"  views only (encode, {cfg.in_channels} channels)", views_only, None, "", ""),
         *([("  hand clearances only (geometry.clearance)", clearance_only, None, "", "")]
@@ -141,25 +172,12 @@ def main() -> None:
         ("cached: predict 12 actions (key + decoder)", cached, fill_cache, "10", "1"),
         ("  decoder only (decode_all, 12 actions)", decoder_only, None, "", ""),
     ]
-    print(f"AFP-Net CPU latency: {count_parameters(model) / 1e6:.2f} M parameters, widths "
-          f"{','.join(map(str, cfg.widths))}, blocks {','.join(map(str, cfg.blocks))}, "
-          f"{size}x{size}, torch {torch.__version__}, {args.threads} thread(s), "
-          f"{len(cases)} (scene, box) cases, {args.trials} trials, mirror averaging "
-          f"{'on' if mirror else 'off'}")
-    print(f"{'what':<50} {'median ms':>10} {'p90 ms':>8} {'paper ms':>9} {'goal ms':>8}")
-    print("-" * 89)
-    for name, fn, setup, paper, goal in rows:
-        if setup is not None:
-            setup()
-        med, p90 = stats_ms(timed(fn, args.trials))
-        print(f"{name:<50} {med:10.3f} {p90:8.3f} {paper:>9} {goal:>8}")
-    info = pred.cache_info()
-    print(f"cache after the cached run: {info.size} latents, {info.hits} hits, "
-          f"{info.misses} misses")
 
-    if args.train_steps < 1:  # latency only
-        return
-    # training throughput
+
+def print_training_throughput(cfg: AFPNetConfig, args) -> None:
+    """Images and actions per second through forward, backward and an Adam step, with one
+    thread and with `args.train_threads`."""
+    size = cfg.image_size
     n_img = max(1, round(128 / args.actions_per_image))
     print()
     print(f"training throughput, batches of 128 actions over {n_img} images "
