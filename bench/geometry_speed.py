@@ -87,103 +87,19 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     scene = bench_scene(args.seed)
-    rows = []
+    rows: list[tuple] = []
+    reasons: dict = {}
 
     world, t_build = timed(World, scene)
     rows.append(("World(scene) build", *stats([t_build]), "ms"))
-
-    # collision checks: random configurations, and configurations near the home pose
-    qs = rng.uniform(LOWER, UPPER, size=(args.collision_samples, 7))
-    near = HOME_Q + rng.normal(0, 0.3, size=(args.collision_samples, 7))
-    near = np.clip(near, LOWER, UPPER)
-    for label, batch in (("random q", qs), ("near home", near)):
-        free_t, all_t = [], []
-        for q in batch:
-            c, dt = timed(world.collision, q)
-            all_t.append(dt)
-            if c is None:
-                free_t.append(dt)
-        rows.append((f"collision check, {label}, all", *stats(all_t), "us"))
-        rows.append((f"collision check, {label}, free", *stats(free_t), "us"))
-
-    # IK of reachable hand poses
-    ik_t, ik_ok = [], 0
-    for q in rng.uniform(LOWER * 0.9, UPPER * 0.9, size=(200, 7)):
-        pos, quat = world.robot.fk(q)
-        sol, dt = timed(world.robot.ik, pos, quat, rng)
-        ik_t.append(dt)
-        ik_ok += sol is not None
-    rows.append((f"IK solve, reachable pose ({ik_ok}/200 solved)", *stats(ik_t), "ms"))
-
-    # picks: every box x every grasp type from HOME_Q
-    pick_f, pick_i, reasons = [], [], {}
-    feasible_picks = []
-    for b in scene.boxes:
-        for g in GraspType:
-            res, dt = timed(check_pick, world, b.name, g, HOME_Q, seed=args.seed,
-                            budget=args.budget)
-            (pick_f if res.feasible else pick_i).append(dt)
-            if res.feasible:
-                feasible_picks.append((b, g, res))
-            else:
-                reasons[res.reason] = reasons.get(res.reason, 0) + 1
-    rows.append(("check_pick feasible", *stats(pick_f), "ms"))
-    rows.append(("check_pick infeasible", *stats(pick_i), "ms"))
-
-    # places: each feasible pick, 4 random table targets
-    place_f, place_i = [], []
-    for b, _g, pick in feasible_picks[:20]:
-        world.set_q(pick.q_end)
-        world.attach(b.name, pick.grasp)
-        try:
-            for target in free_targets(scene, b, rng, 4):
-                res, dt = timed(check_place, world, b.name, pick.grasp, target, pick.q_end,
-                                seed=args.seed, budget=args.budget)
-                (place_f if res.feasible else place_i).append(dt)
-                if not res.feasible:
-                    reasons["place:" + res.reason] = reasons.get("place:" + res.reason, 0) + 1
-        finally:
-            world.detach(scene.placements[b.name])
-    rows.append(("check_place feasible", *stats(place_f), "ms"))
-    rows.append(("check_place infeasible", *stats(place_i), "ms"))
-
-    # a 10-step plan: 5 boxes, each picked with some type and placed at a free table target,
-    # every pair chosen so that it verifies from the state the previous pairs left (seed 0)
-    plan, state = [], None
-    cur = dict(scene.placements)
-    for b in scene.boxes:
-        if len(plan) >= 10:
-            break
-        done = False
-        for g in GraspType:
-            for tgt in free_targets(scene.with_placements(cur), b, rng, 4):
-                pair = [Step(ActionKind.PICK, b.name, g, cur[b.name]),
-                        Step(ActionKind.PLACE, b.name, g, tgt)]
-                r = verify(scene.with_placements(cur), pair, start=state, world=world,
-                           motion=MotionSettings(budget=args.budget), first_index=len(plan))
-                if r.ok:
-                    plan += pair
-                    state = r.step_results[-1].state
-                    cur[b.name] = tgt
-                    done = True
-                    break
-            if done:
-                break
-    ver_t, ver_ok, ver_fail = [], 0, []
-    for _ in range(5):
-        r, dt = timed(verify, scene, plan, seed=0, world=world, budget=args.budget)
-        ver_t.append(dt)
-        ver_ok += r.ok
-    rows.append((f"verify {len(plan)}-step plan, World reused, seed 0 ({ver_ok}/5 ok)",
-                 *stats(ver_t), "ms"))
-    other_t = []
-    for s in range(1, 6):
-        r, dt = timed(verify, scene, plan, seed=s, world=world, budget=args.budget)
-        other_t.append(dt)
-        if not r.ok:
-            ver_fail.append((s, r.failed_step, r.reason))
-    rows.append((f"verify {len(plan)}-step plan, seeds 1-5 ({5 - len(ver_fail)}/5 ok)",
-                 *stats(other_t), "ms"))
+    rows += collision_rows(world, rng, args.collision_samples)
+    rows.append(ik_row(world, rng))
+    pick_rows, feasible_picks = check_pick_rows(world, scene, args, reasons)
+    rows += pick_rows
+    rows += check_place_rows(world, scene, feasible_picks, rng, args, reasons)
+    plan = verified_plan(world, scene, rng, args.budget)
+    ver_rows, ver_fail = verify_rows(world, scene, plan, args.budget)
+    rows += ver_rows
     world.close()
 
     try:
@@ -209,6 +125,128 @@ def main(argv=None) -> int:
     if ver_fail:
         print(f"verify failures (seed, step, reason): {ver_fail}", file=sys.stderr)
     return 0
+
+
+def collision_rows(world: World, rng, n: int) -> list[tuple]:
+    """Collision checks of random configurations and of configurations near the home pose."""
+    rows = []
+    qs = rng.uniform(LOWER, UPPER, size=(n, 7))
+    near = HOME_Q + rng.normal(0, 0.3, size=(n, 7))
+    near = np.clip(near, LOWER, UPPER)
+    for label, batch in (("random q", qs), ("near home", near)):
+        free_t, all_t = [], []
+        for q in batch:
+            c, dt = timed(world.collision, q)
+            all_t.append(dt)
+            if c is None:
+                free_t.append(dt)
+        rows.append((f"collision check, {label}, all", *stats(all_t), "us"))
+        rows.append((f"collision check, {label}, free", *stats(free_t), "us"))
+    return rows
+
+
+def ik_row(world: World, rng) -> tuple:
+    """IK of reachable hand poses (the FK of random configurations)."""
+    ik_t, ik_ok = [], 0
+    for q in rng.uniform(LOWER * 0.9, UPPER * 0.9, size=(200, 7)):
+        pos, quat = world.robot.fk(q)
+        sol, dt = timed(world.robot.ik, pos, quat, rng)
+        ik_t.append(dt)
+        ik_ok += sol is not None
+    return (f"IK solve, reachable pose ({ik_ok}/200 solved)", *stats(ik_t), "ms")
+
+
+def check_pick_rows(world: World, scene: Scene, args, reasons: dict
+                    ) -> tuple[list[tuple], list]:
+    """Picks of every box with every grasp type from HOME_Q: the rows and the feasible picks
+    as (box, grasp type, result); the reasons of the infeasible ones are counted in
+    `reasons`."""
+    pick_f, pick_i = [], []
+    feasible_picks = []
+    for b in scene.boxes:
+        for g in GraspType:
+            res, dt = timed(check_pick, world, b.name, g, HOME_Q, seed=args.seed,
+                            budget=args.budget)
+            (pick_f if res.feasible else pick_i).append(dt)
+            if res.feasible:
+                feasible_picks.append((b, g, res))
+            else:
+                reasons[res.reason] = reasons.get(res.reason, 0) + 1
+    return [("check_pick feasible", *stats(pick_f), "ms"),
+            ("check_pick infeasible", *stats(pick_i), "ms")], feasible_picks
+
+
+def check_place_rows(world: World, scene: Scene, feasible_picks, rng, args,
+                     reasons: dict) -> list[tuple]:
+    """Places after each of the first 20 feasible picks, at 4 random table targets."""
+    place_f, place_i = [], []
+    for b, _g, pick in feasible_picks[:20]:
+        world.set_q(pick.q_end)
+        world.attach(b.name, pick.grasp)
+        try:
+            for target in free_targets(scene, b, rng, 4):
+                res, dt = timed(check_place, world, b.name, pick.grasp, target, pick.q_end,
+                                seed=args.seed, budget=args.budget)
+                (place_f if res.feasible else place_i).append(dt)
+                if not res.feasible:
+                    reasons["place:" + res.reason] = reasons.get("place:" + res.reason, 0) + 1
+        finally:
+            world.detach(scene.placements[b.name])
+    return [("check_place feasible", *stats(place_f), "ms"),
+            ("check_place infeasible", *stats(place_i), "ms")]
+
+
+def verified_plan(world: World, scene: Scene, rng, budget: float) -> list[Step]:
+    """A plan of up to 10 steps: boxes in turn, each picked with some type and placed at a
+    free table target, every pair chosen so that it verifies (seed 0) from the state the
+    previous pairs left."""
+    plan: list[Step] = []
+    state = None
+    cur = dict(scene.placements)
+    for b in scene.boxes:
+        if len(plan) >= 10:
+            break
+        done = False
+        for g in GraspType:
+            for tgt in free_targets(scene.with_placements(cur), b, rng, 4):
+                pair = [Step(ActionKind.PICK, b.name, g, cur[b.name]),
+                        Step(ActionKind.PLACE, b.name, g, tgt)]
+                r = verify(scene.with_placements(cur), pair, start=state, world=world,
+                           motion=MotionSettings(budget=budget), first_index=len(plan))
+                if r.ok:
+                    plan += pair
+                    state = r.step_results[-1].state
+                    cur[b.name] = tgt
+                    done = True
+                    break
+            if done:
+                break
+    return plan
+
+
+def verify_rows(world: World, scene: Scene, plan: list[Step], budget: float
+                ) -> tuple[list[tuple], list]:
+    """The plan verified 5 times with seed 0 and once with each of seeds 1-5 (the World
+    reused): the rows and the failures as (seed, failed step, reason)."""
+    rows = []
+    ver_t, ver_ok, ver_fail = [], 0, []
+    for _ in range(5):
+        r, dt = timed(verify, scene, plan, world=world,
+                      motion=MotionSettings(seed=0, budget=budget))
+        ver_t.append(dt)
+        ver_ok += r.ok
+    rows.append((f"verify {len(plan)}-step plan, World reused, seed 0 ({ver_ok}/5 ok)",
+                 *stats(ver_t), "ms"))
+    other_t = []
+    for s in range(1, 6):
+        r, dt = timed(verify, scene, plan, world=world,
+                      motion=MotionSettings(seed=s, budget=budget))
+        other_t.append(dt)
+        if not r.ok:
+            ver_fail.append((s, r.failed_step, r.reason))
+    rows.append((f"verify {len(plan)}-step plan, seeds 1-5 ({5 - len(ver_fail)}/5 ok)",
+                 *stats(other_t), "ms"))
+    return rows, ver_fail
 
 
 if __name__ == "__main__":
