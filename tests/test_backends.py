@@ -3,6 +3,8 @@ with the real labeller (real PyBullet and OMPL checks)."""
 
 from __future__ import annotations
 
+import posixpath
+
 import pytest
 
 from geometry.errors import InputError
@@ -31,6 +33,20 @@ def test_process_pool_matches_inline(inline, tmp_path):
     assert _bytes(tmp_path) == _bytes(inline) and len(_bytes(inline)) == 2
 
 
+def test_ray_backend_runs_tasks_and_tags_their_results():
+    """The Ray backend on a local instance, with a cheap task (the labelling through Ray is
+    `test_ray_matches_inline`, slow: Ray's start and its workers' imports take most of it)."""
+    pytest.importorskip("ray")
+    backend = RayBackend(workers=2)
+    try:
+        got = dict(backend.map_unordered(posixpath.join, [("a", "b"), ("c", "d"), ("e", "f")]))
+        assert backend.workers == 2
+    finally:
+        backend.close()
+    assert got == {0: "a/b", 1: "c/d", 2: "e/f"}
+
+
+@pytest.mark.slow
 def test_ray_matches_inline(inline, tmp_path):
     ray = pytest.importorskip("ray")
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
