@@ -11,7 +11,6 @@ from pathlib import Path
 import pytest
 
 from afp_pddl.cli.main import main
-from afp_pddl.tamp.search import CLASSIFIER_FEASIBILITY_WEIGHT
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 DOMAIN = str(DOMAINS / "domain.pddl")
@@ -35,9 +34,9 @@ def test_plan_writes_plan_stats_and_trajectory(tmp_path, capsys):
     assert t["ok"] and len(t["steps"]) == 4 and len(t["joint_names"]) == 7
 
 
-@pytest.mark.parametrize("given, used", [(None, CLASSIFIER_FEASIBILITY_WEIGHT), ("0", 0.0),
+@pytest.mark.parametrize("given, used", [(None, 0.0), ("0", 0.0),
                                          ("0.3", 0.3)])
-def test_feasibility_weight_default_for_afpnet_and_explicit(tmp_path, capsys, given, used):
+def test_feasibility_weight_default_and_explicit(tmp_path, capsys, given, used):
     stats = tmp_path / "s.json"
     extra = [] if given is None else ["--feasibility-weight", given]
     rc = main(["plan", DOMAIN, str(DOMAINS / "reorder-2.pddl"), "--predictor", "afpnet",

@@ -116,13 +116,28 @@ def test_weights_change_nothing_about_correctness(w_goal):
     assert res.solved and len(res.plan) == 6  # swap needs a spare pose: 3 pick/place pairs
 
 
+class FailureMemoryStub:
+    """Suspects a failed action everywhere: the simplest failure model."""
+
+    def __init__(self):
+        self.failed: set[int] = set()
+
+    def record(self, state, op, verdict):
+        self.failed.add(op.index)
+
+    def adjust(self, state, ops, probs):
+        return np.array([min(p, 1e-3) if op.index in self.failed else p
+                         for op, p in zip(ops, probs, strict=True)])
+
+
 def test_remembered_failures_save_task_plans_and_keep_the_answer():
     task = _task("reorder-2")
     counts = []
     for remember in (False, True):
         ver = ScriptedVerifier(lambda lab: "top-" in lab or "rear" in lab)
         res = plan_tamp(task, FavourPredictor("top-"), ver,
-                        TampConfig(seed=2, remember_failures=remember))
+                        TampConfig(seed=2, thresholds=(0.5, 0.0)),
+                        failures=FailureMemoryStub() if remember else None)
         assert res.solved
         assert all("top-" not in op.label and "rear" not in op.label for op in res.plan)
         counts.append(res.stats.infeasible_task_plans)

@@ -13,6 +13,7 @@ import importlib
 import logging
 import sys
 
+import afp_pddl.cli.clock  # noqa: F401  (first: it notes when the process started)
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError
 

@@ -18,7 +18,7 @@ from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
 from afp_pddl.tamp.predictors import PREDICTORS
-from afp_pddl.tamp.search import CLASSIFIER_FEASIBILITY_WEIGHT
+from afp_pddl.tamp.search import DEFAULT_THRESHOLDS
 
 DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
                "on stderr. Exit codes: 0 plan found, 1 no plan exists, 2 bad input, 3 time/node "
@@ -79,13 +79,17 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                        help="write the statistics as JSON")
     group.add_argument("--render", metavar="DIR", default=None,
                        help="write a picture of the scene after each step")
-    group.add_argument("--remember-failures", action="store_true",
-                       help="treat an action that failed once as infeasible in the same "
-                            "configuration everywhere (off: the paper's pruning only)")
+    group.add_argument("--no-failure-memory", dest="failure_memory", action="store_false",
+                       help="forget each rejected plan once its subtree is pruned (the paper's "
+                            "search); by default its failing step is suspect wherever the same "
+                            "action meets the same geometry")
+    default = ",".join(f"{t:g}" for t in DEFAULT_THRESHOLDS)
+    group.add_argument("--thresholds", default=None, metavar="T1,T2,...,0",
+                       help="first plan only with actions predicted feasible with p >= T1, "
+                            "then lower the threshold in turn when that space is exhausted, "
+                            f"down to 0 (default {default} with a predictor; 0 is the "
+                            "paper's search, where p only orders the queue)")
     group.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
-                       help="add W * -log p of each action to the search cost, so that plans "
-                            "through actions predicted infeasible come after detours "
-                            f"(default {CLASSIFIER_FEASIBILITY_WEIGHT:g} with afpnet, 0 with the "
-                            "oracle; 0 is the paper's search, where p only breaks ties)")
+                       help="add W * -log p of each action to the search cost (default 0)")
     group.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")

@@ -18,8 +18,10 @@ import argparse
 import math
 import sys
 
+from afp_pddl.cli.clock import process_start
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, Location
+from afp_pddl.tamp.search import TampConfig
 
 
 def add_geometry_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
@@ -67,6 +69,19 @@ def _feasibility_weight(args) -> float | None:
     return w
 
 
+def _thresholds(args) -> tuple[float, ...] | None:
+    if args.thresholds is None:
+        return None
+    try:
+        values = tuple(float(x) for x in args.thresholds.split(","))
+        TampConfig(thresholds=values)
+    except ValueError:
+        raise InputError("expected thresholds that decrease strictly from at most 1 to a "
+                         f"last 0, e.g. 0.5,0.05,0; got {args.thresholds!r}",
+                         Location("--thresholds")) from None
+    return values
+
+
 def tamp_plan_command(args: argparse.Namespace) -> int:
     """``afp-pddl plan`` on a problem with a scene: the TAMP search."""
     from afp_pddl.pddl.plan_io import write_plan
@@ -75,10 +90,12 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
+    deadline = None if args.time_limit is None else process_start() + args.time_limit
+    thresholds = _thresholds(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
-    run = solve(tp, predictor=args.predictor, seed=args.seed, time_limit=args.time_limit,
+    run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
                 node_limit=args.node_limit, model=args.model,
-                remember_failures=args.remember_failures,
+                failure_memory=args.failure_memory, thresholds=thresholds,
                 feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
     print(run.stats_table(), file=sys.stderr)
     if args.stats:
@@ -98,7 +115,9 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
         print(f"{status.value} reached: no geometrically feasible plan found yet",
               file=sys.stderr)
         return ExitCode.TIME_LIMIT
-    print("no plan: every task plan is geometrically infeasible", file=sys.stderr)
+    why = run.explain()
+    print("no plan: every task plan is geometrically infeasible" + (f" ({why})" if why else ""),
+          file=sys.stderr)
     return ExitCode.NO_PLAN
 
 

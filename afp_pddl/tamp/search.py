@@ -2,7 +2,7 @@
 
 Each node is a symbolic state reached by one action sequence. Its priority is
 
-    (w_depth * depth + w_goal * unsatisfied goal atoms,  -p,  -depth,  random)
+    (w_depth * depth + w_goal * unsatisfied goal atoms + w * risk,  -p,  -depth,  random)
 
 smallest first: the cost of the paper, ties broken by the highest predicted feasibility p of the
 action that produced the node (predicted in one batch for all children of a node, Algorithm 2),
@@ -13,45 +13,44 @@ by a seeded random draw (a reproducible exploration order for the baseline).
 Defaults w_depth = 1, w_goal = 3: moving one box to its goal takes two steps (pick, place), so
 a goal-directed pick/place pair lowers the cost by 1, a pick alone raises it by 1 and a detour
 (placing elsewhere) by 2. Each box brought home strictly lowers the cost, which keeps the search
-going down towards a goal instead of widening over every sequence with as many detours. p still
-decides among actions of equal cost, e.g. which box to pick and with which grasp.
+going down towards a goal instead of widening over every sequence with as many detours.
 
 At a goal node the whole plan goes to the verifier. If it fails at step k, the node reached by
 step k and all its descendants leave the queue (Algorithm 1, line 12), and the search goes on.
-Nothing is dropped because of a low p.
 
-`feasibility_weight` w (0 by default: the paper's rule) also puts p into the cost: each action
-adds w * -log(max(p, P_FLOOR)) to the cost of every node below it, so the cost is the plan's
-length and goal distance plus w times -log of the plan's predicted probability of being
-feasible (the actions taken as independent). Why: with p only breaking ties, a plan through an
-action predicted infeasible is still tried before any feasible plan that needs a detour,
-because the detour costs more. P_FLOOR bounds the penalty of one action (6.9 w), so nothing is
-dropped and the search stays complete.
+Thresholds (`TampConfig.thresholds`, `DEFAULT_THRESHOLDS` with a predictor): the search first
+admits only actions with p >= tau_0; the children below the threshold are deferred, not
+dropped. When the admitted space is exhausted (every plan in it verified infeasible, or no goal
+reachable in it), the threshold drops to the next level and the deferred children whose p
+reaches it join the queue, down to tau = 0, where every action is admitted. So the search
+first looks for a plan among actions the predictor believes in, and a low p only delays an
+action: the search stays complete. This acts on the predictor where a cost term cannot: the
+cost rewards diving to the goal, so a doomed place one step after a pick (the grasp is chosen at
+the pick, the doom shows at the place) is always tried before a same-length plan that picks
+with another grasp, however low its p. With the `none` predictor (p = 1) thresholds change
+nothing; with the oracle (p in {0, 1}) they give the checked-feasible actions first.
 
-CLASSIFIER_FEASIBILITY_WEIGHT = 0.1 is what the planner uses with AFP-Net
-(`afp_pddl.tamp.solve.solve`): large enough that a plan through an action predicted infeasible
-waits behind a short detour, small enough that the search does not widen over every cheaper
-partial plan first. The weight is not used with the oracle: its p in {0, 1} is a verdict, not a
-probability, and any positive weight turns a 0 into the largest penalty, which makes its search
-wide. With the `none` predictor (p = 1) w changes nothing.
+`feasibility_weight` w (0 by default) adds w * -log(max(p, P_FLOOR)) per action to the cost:
+the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
+probability of being feasible (the actions taken as independent).
+
+Failures (`FailureModel`, `afp_pddl.tamp.failures`): a verified failure is evidence about
+other nodes with the same step in the same geometry; the model lowers their p (never to 0),
+so with thresholds they wait for the last level instead of being verified again.
 
 Why not a pure tree search: the tree of all action sequences is infinite (pick and place the
 same box forever) and, even without cycles, exponential, so a problem whose plans are all
 infeasible would never end. Here each symbolic state has one live node at a time; another path
 reaching a state that already has a live node waits beside it instead of being expanded. When
-a pruning removes the live node of a state, the best waiting path to that state takes its place
-(a new node, so geometrically a new situation). Every (parent node, action) pair becomes a node
-at most once, so the search is finite, and it is complete: every action sequence that is not
-cut by a verified failure of its own prefix stays reachable.
+a pruning removes the live node of a state, the best waiting path to that state (among those
+the threshold admits) takes its place (a new node, so geometrically a new situation). Every
+(parent node, action) pair becomes a node at most once, so the search is finite, and it is
+complete: every action sequence that is not cut by a verified failure of its own prefix stays
+reachable.
 
-With `remember_failures` (off by default, to match the paper), a failed step also marks its
-(geometric configuration, action) pair as infeasible everywhere: the Markov assumption that an
-action's feasibility depends on where the boxes are and not on how they got there. It saves
-task plans that would fail at the same step again.
-
-This loop is separate from `afp_pddl.planning.search.engine.BestFirstSearch` because it needs pruning
-with re-admission of waiting paths, which a classical engine does not have; it shares the task
-interface (`applicable`, `apply`, `is_goal`, `unsatisfied_goals`).
+This loop is separate from `afp_pddl.planning.search.engine.BestFirstSearch` because it needs
+pruning with re-admission of waiting paths, which a classical engine does not have; it shares
+the task interface (`applicable`, `apply`, `is_goal`, `unsatisfied_goals`).
 """
 
 from __future__ import annotations
@@ -62,9 +61,12 @@ import logging
 import math
 import random
 import time
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
 
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
@@ -99,31 +101,51 @@ class PlanVerifier(Protocol):
     def verify(self, plan: Sequence[Operator]) -> Verdict: ...
 
 
+class FailureModel(Protocol):
+    """What the search learns from verified failures (see `afp_pddl.tamp.failures`)."""
+
+    def record(self, state: int, op: Operator, verdict: Verdict) -> None:
+        """Step `op`, taken in symbolic `state`, failed as `verdict` says."""
+
+    def adjust(self, state: int, ops: Sequence[Operator], probs: np.ndarray) -> np.ndarray:
+        """`probs` of `ops` in `state`, lowered where a verified failure speaks against them."""
+
+
+DEFAULT_THRESHOLDS = (0.5, 0.05, 0.005, 0.0)
+"""The threshold schedule for a predictor's probabilities: first the actions predicted at
+least as likely feasible as not, then ten times less likely at each level, then every action."""
+
+
 @dataclass
 class TampConfig:
     w_depth: float = 1.0
     w_goal: float = 3.0
     seed: int = 0
-    time_limit: float | None = None
+    time_limit: float | None = None  # seconds from the start of the search
+    deadline: float | None = None    # an absolute `time.perf_counter()` limit (the earlier wins)
     node_limit: int | None = None
-    remember_failures: bool = False
     feasibility_weight: float = 0.0  # cost per unit of -log p of the plan (0: p breaks ties)
+    thresholds: tuple[float, ...] = (0.0,)  # p thresholds, lowered in turn; (0.0,): the paper's
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
             raise ValueError(f"feasibility_weight must be finite and >= 0, got "
                              f"{self.feasibility_weight!r}")
+        t = tuple(float(x) for x in self.thresholds)
+        if (not t or t[-1] != 0.0 or any(not 0.0 <= x <= 1.0 for x in t)
+                or any(a <= b for a, b in zip(t, t[1:], strict=False))):
+            raise ValueError("thresholds must decrease strictly from at most 1 to a last 0, "
+                             f"got {self.thresholds!r}")
+        self.thresholds = t
 
 
-CLASSIFIER_FEASIBILITY_WEIGHT = 0.1
-"""The feasibility weight for a classifier's probabilities (AFP-Net); see the module doc."""
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
 
 
 @dataclass
 class TampStats:
-    """The paper's Table I columns, plus where the time went."""
+    """The paper's Table I columns, plus where the time went and why plans failed."""
 
     infeasible_task_plans: int = 0
     motion_planning_calls: int = 0
@@ -136,6 +158,9 @@ class TampStats:
     time_prediction: float = 0.0
     time_motion: float = 0.0
     predictions: int = 0
+    deferred_nodes: int = 0          # children held back by a threshold (at some level)
+    threshold: float = 0.0           # the threshold in force when the search ended
+    failure_reasons: dict[str, int] = field(default_factory=dict)  # of the rejected plans
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -148,6 +173,7 @@ class TampResult:
     verdict: Verdict | None
     stats: TampStats = field(default_factory=TampStats)
     rejected: list[Verdict] = field(default_factory=list)
+    failed_steps: list[Operator] = field(default_factory=list)  # the failing op of each rejected
 
     @property
     def solved(self) -> bool:
@@ -179,51 +205,77 @@ class TampNode:
         return nodes
 
     def plan(self) -> list[Operator]:
-        return [n.op for n in self.path()[1:]]
+        return [n.op for n in self.path()[1:] if n.op is not None]
 
 
-def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
-              config: TampConfig | None = None, *, failure_key=None) -> TampResult:
-    """Find a task plan that the verifier accepts (see the module docstring).
+@dataclass
+class _Edge:
+    """A child not yet a node: its key, parent, action and p."""
 
-    `failure_key(state, op)` gives the geometric identity of an action for `remember_failures`
-    (the bridge's configuration of the state and the operator); by default the state itself.
-    """
-    cfg = config or TampConfig()
-    rng = random.Random(cfg.seed)
-    stats = TampStats()
-    rejected: list[Verdict] = []
-    t_start = time.perf_counter()
-    deadline = None if cfg.time_limit is None else t_start + cfg.time_limit
-    key_of = failure_key or (lambda state, op: (state, op.index))
-    failed_edges: set = set()
+    key: tuple
+    parent: TampNode
+    op: Operator
+    p: float
 
-    heap: list = []
-    counter = itertools.count()
-    live: dict[int, TampNode] = {}                 # state -> its live node
-    waiting: dict[int, list[tuple[tuple, TampNode, Operator, float]]] = {}
 
-    def risk_of(parent: TampNode | None, p: float) -> float:
-        if not cfg.feasibility_weight:
+class _Search:
+    """One run of the search (see the module docstring); `run()` gives the result."""
+
+    def __init__(self, task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
+                 cfg: TampConfig, failures: FailureModel | None) -> None:
+        self.task, self.predictor, self.verifier = task, predictor, verifier
+        self.cfg, self.failures = cfg, failures
+        self.rng = random.Random(cfg.seed)
+        self.stats = TampStats()
+        self.rejected: list[Verdict] = []
+        self.failed_steps: list[Operator] = []
+        self.t_start = time.perf_counter()
+        limits = [x for x in (cfg.deadline, None if cfg.time_limit is None
+                              else self.t_start + cfg.time_limit) if x is not None]
+        self.deadline = min(limits) if limits else None
+        self.heap: list = []
+        self.counter = itertools.count()
+        self.live: dict[int, TampNode] = {}            # state -> its live node
+        self.waiting: dict[int, list[_Edge]] = {}      # state -> paths waiting for it
+        self.deferred: list[_Edge] = []                # children below the threshold
+        self.level = 0
+
+    @property
+    def tau(self) -> float:
+        return self.cfg.thresholds[self.level]
+
+    # -- nodes ------------------------------------------------------------------------------
+    def risk_of(self, parent: TampNode | None, p: float) -> float:
+        if not self.cfg.feasibility_weight:
             return 0.0
         base = 0.0 if parent is None else parent.risk
         return base - math.log(min(1.0, max(p, P_FLOOR)))
 
-    def key(depth: int, state: int, p: float, risk: float) -> tuple:
-        cost = (cfg.w_depth * depth + cfg.w_goal * task.unsatisfied_goals(state)
+    def key(self, depth: int, state: int, p: float, risk: float) -> tuple:
+        cfg = self.cfg
+        cost = (cfg.w_depth * depth + cfg.w_goal * self.task.unsatisfied_goals(state)
                 + cfg.feasibility_weight * risk)
-        return (cost, -p, -depth, rng.random())
+        return (cost, -p, -depth, self.rng.random())
 
-    def add(parent: TampNode | None, op: Operator | None, state: int, p: float,
-            k: tuple, risk: float) -> None:
-        node = TampNode(state, parent, op, 0 if parent is None else parent.depth + 1, p, risk)
+    def add(self, parent: TampNode | None, op: Operator | None, state: int, p: float,
+            k: tuple) -> None:
+        node = TampNode(state, parent, op, 0 if parent is None else parent.depth + 1, p,
+                        self.risk_of(parent, p))
         if parent is not None:
             parent.children.append(node)
-        live[state] = node
-        heapq.heappush(heap, (k, next(counter), node))
-        stats.generated_nodes += 1
+        self.live[state] = node
+        heapq.heappush(self.heap, (k, next(self.counter), node))
+        self.stats.generated_nodes += 1
 
-    def prune(node: TampNode) -> None:
+    def admit(self, edge: _Edge) -> None:
+        """A child the threshold admits: a node, or a waiting path if its state is taken."""
+        succ = self.task.apply(edge.parent.state, edge.op)
+        if self.live.get(succ) is not None:
+            self.waiting.setdefault(succ, []).append(edge)
+        else:
+            self.add(edge.parent, edge.op, succ, edge.p, edge.key)
+
+    def prune(self, node: TampNode) -> None:
         stack = [node]
         freed: list[int] = []
         while stack:
@@ -231,82 +283,133 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
             if n.pruned:
                 continue
             n.pruned = True
-            if live.get(n.state) is n:
-                del live[n.state]
+            if self.live.get(n.state) is n:
+                del self.live[n.state]
                 freed.append(n.state)
             stack.extend(n.children)
-        for state in freed:  # the best waiting path to a freed state takes its place
-            queue = [w for w in waiting.get(state, ()) if not w[1].pruned]
-            if not queue:
-                waiting.pop(state, None)
-                continue
-            queue.sort(key=lambda w: w[0])
-            k, parent, op, p = queue.pop(0)
-            waiting[state] = queue
-            add(parent, op, state, p, k, risk_of(parent, p))
+        for state in freed:  # the best admitted waiting path to a freed state takes its place
+            queue = [w for w in self.waiting.pop(state, ()) if not w.parent.pruned]
+            self.readmit_waiting(state, queue)
 
-    def expand(node: TampNode) -> None:
+    def readmit_waiting(self, state: int, queue: list[_Edge]) -> None:
+        admitted = [w for w in queue if w.p >= self.tau]
+        self.deferred.extend(w for w in queue if w.p < self.tau)
+        if not admitted:
+            return
+        admitted.sort(key=lambda w: w.key)
+        best = admitted.pop(0)
+        if admitted:
+            self.waiting[state] = admitted
+        self.add(best.parent, best.op, state, best.p, best.key)
+
+    def expand(self, node: TampNode) -> None:
         node.expanded = True
-        stats.expanded_nodes += 1
-        ops = list(task.applicable(node.state))
+        self.stats.expanded_nodes += 1
+        ops = list(self.task.applicable(node.state))
         if not ops:
             return
         t0 = time.perf_counter()
-        probs = predictor.predict(node.state, ops)
-        stats.time_prediction += time.perf_counter() - t0
-        stats.predictions += len(ops)
-        for op, p in zip(ops, probs):
-            if cfg.remember_failures and key_of(node.state, op) in failed_edges:
-                continue
-            succ = task.apply(node.state, op)
-            risk = risk_of(node, float(p))
-            k = key(node.depth + 1, succ, float(p), risk)
-            holder = live.get(succ)
-            if holder is not None:
-                waiting.setdefault(succ, []).append((k, node, op, float(p)))
-                continue
-            add(node, op, succ, float(p), k, risk)
+        probs = self.predictor.predict(node.state, ops)
+        if self.failures is not None:
+            probs = self.failures.adjust(node.state, ops, probs)
+        self.stats.time_prediction += time.perf_counter() - t0
+        self.stats.predictions += len(ops)
+        for op, p in zip(ops, probs, strict=True):
+            succ = self.task.apply(node.state, op)
+            k = self.key(node.depth + 1, succ, float(p), self.risk_of(node, float(p)))
+            edge = _Edge(k, node, op, float(p))
+            if edge.p < self.tau:
+                self.deferred.append(edge)
+                self.stats.deferred_nodes += 1
+            else:
+                self.admit(edge)
 
-    add(None, None, task.init, 1.0, key(0, task.init, 1.0, 0.0), 0.0)
-    status = SearchStatus.UNSOLVABLE
-    found: TampNode | None = None
-    verdict_ok: Verdict | None = None
-    while heap:
-        node = heapq.heappop(heap)[2]
-        if node.pruned or node.expanded:
-            continue
-        if task.is_goal(node.state):
-            plan = node.plan()
-            verdict = verifier.verify(plan)
-            stats.time_motion += verdict.time
-            stats.motion_planning_calls += verdict.motion_calls
-            stats.infeasible_motion_plans += verdict.infeasible_motions
-            if verdict.ok:
-                found, verdict_ok, status = node, verdict, SearchStatus.SOLVED
+    def lower_threshold(self) -> bool:
+        """The next threshold level, its deferred children admitted; False at the last."""
+        if self.level + 1 >= len(self.cfg.thresholds):
+            return False
+        self.level += 1
+        keep = []
+        for edge in self.deferred:
+            if edge.parent.pruned:
+                continue
+            if edge.p >= self.tau:
+                self.admit(edge)
+            else:
+                keep.append(edge)
+        self.deferred = keep
+        log.info("threshold lowered to %g: %d paths in the queue", self.tau, len(self.heap))
+        return True
+
+    # -- the loop ---------------------------------------------------------------------------
+    def verify(self, node: TampNode) -> bool:
+        """Verify the plan to a goal node; True if feasible, else prune and remember why."""
+        plan = node.plan()
+        verdict = self.verifier.verify(plan)
+        st = self.stats
+        st.time_motion += verdict.time
+        st.motion_planning_calls += verdict.motion_calls
+        st.infeasible_motion_plans += verdict.infeasible_motions
+        if verdict.ok:
+            self.found, self.verdict_ok = node, verdict
+            return True
+        st.infeasible_task_plans += 1
+        self.rejected.append(verdict)
+        k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
+        self.failed_steps.append(plan[k])
+        path = node.path()
+        log.info("task plan %d infeasible at step %d %s (p %.3f): %s %s",
+                 st.infeasible_task_plans, k + 1, plan[k].label, path[k + 1].p,
+                 verdict.reason, verdict.detail)
+        if self.failures is not None:
+            self.failures.record(path[k].state, plan[k], verdict)
+        self.prune(path[k + 1])
+        return False
+
+    def run(self) -> TampResult:
+        self.found: TampNode | None = None
+        self.verdict_ok: Verdict | None = None
+        task = self.task
+        self.add(None, None, task.init, 1.0, self.key(0, task.init, 1.0, 0.0))
+        status = SearchStatus.UNSOLVABLE
+        while self.heap or (self.deferred and self.lower_threshold()):
+            if not self.heap:
+                continue
+            node = heapq.heappop(self.heap)[2]
+            if node.pruned or node.expanded:
+                continue
+            if self.deadline is not None and time.perf_counter() > self.deadline:
+                status = SearchStatus.TIME_LIMIT
                 break
-            stats.infeasible_task_plans += 1
-            rejected.append(verdict)
-            k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
-            path = node.path()
-            log.info("task plan %d infeasible at step %d %s (p %.3f): %s %s",
-                     stats.infeasible_task_plans, k + 1, plan[k].label, path[k + 1].p,
-                     verdict.reason, verdict.detail)
-            if cfg.remember_failures:
-                failed_edges.add(key_of(path[k].state, plan[k]))
-            prune(path[k + 1])
-            continue
-        if deadline is not None and time.perf_counter() > deadline:
-            status = SearchStatus.TIME_LIMIT
-            break
-        if cfg.node_limit is not None and stats.expanded_nodes >= cfg.node_limit:
-            status = SearchStatus.NODE_LIMIT
-            break
-        expand(node)
+            if task.is_goal(node.state):
+                if self.verify(node):
+                    status = SearchStatus.SOLVED
+                    break
+                continue
+            if self.cfg.node_limit is not None and self.stats.expanded_nodes >= \
+                    self.cfg.node_limit:
+                status = SearchStatus.NODE_LIMIT
+                break
+            self.expand(node)
+        return self.result(status)
 
-    stats.time_total = time.perf_counter() - t_start
-    stats.time_search = max(stats.time_total - stats.time_prediction - stats.time_motion, 0.0)
-    if found is None:
-        return TampResult(status, None, None, stats, rejected)
-    plan = found.plan()
-    stats.plan_length = len(plan)
-    return TampResult(status, plan, verdict_ok, stats, rejected)
+    def result(self, status: SearchStatus) -> TampResult:
+        st = self.stats
+        st.time_total = time.perf_counter() - self.t_start
+        st.time_search = max(st.time_total - st.time_prediction - st.time_motion, 0.0)
+        st.threshold = self.tau
+        st.failure_reasons = dict(Counter(str(getattr(v.reason, "value", v.reason))
+                                          for v in self.rejected))
+        plan = None
+        if self.found is not None:
+            plan = self.found.plan()
+            st.plan_length = len(plan)
+        return TampResult(status, plan, self.verdict_ok, st, self.rejected, self.failed_steps)
+
+
+def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
+              config: TampConfig | None = None, *,
+              failures: FailureModel | None = None) -> TampResult:
+    """Find a task plan that the verifier accepts (see the module docstring). `failures`
+    learns from each rejected plan (None: the paper's pruning only)."""
+    return _Search(task, predictor, verifier, config or TampConfig(), failures).run()

@@ -26,9 +26,10 @@ from afp_pddl.pddl.checks import load
 from afp_pddl.planning.grounding import ground
 from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.bridge import Bridge
+from afp_pddl.tamp.failures import FailureMemory, explain_failure
 from afp_pddl.tamp.predictors import make_predictor
 from afp_pddl.tamp.search import (
-    CLASSIFIER_FEASIBILITY_WEIGHT,
+    DEFAULT_THRESHOLDS,
     TampConfig,
     TampResult,
     Verdict,
@@ -111,6 +112,10 @@ class TampRun:
         w = max(len(k) for k, _ in rows)
         return "\n".join(f"{k:<{w}}  {v}" for k, v in rows)
 
+    def explain(self) -> str:
+        """Why no feasible plan was found, in one line (empty for a solved run)."""
+        return "" if self.solved else explain_failure(self.result, self.problem.bridge)
+
     def trajectory_json(self) -> dict:
         from geometry.trajectory import to_json
         if self.verified is None:
@@ -119,32 +124,39 @@ class TampRun:
 
 
 def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
-          time_limit: float | None = None, node_limit: int | None = None,
-          model: str | None = None, budget: float = DEFAULT_BUDGET,
-          planner: str = "rrtconnect", w_depth: float = 1.0, w_goal: float = 3.0,
-          remember_failures: bool = False,
-          feasibility_weight: float | None = None) -> TampRun:
-    """Plan `tp` with the named predictor. feasibility_weight None: the weight that suits the
-    predictor (`default_feasibility_weight`). `seed`, `budget` and `planner` make the one
-    `MotionSettings` that the oracle and the verifier share."""
+          time_limit: float | None = None, deadline: float | None = None,
+          node_limit: int | None = None, model: str | None = None,
+          budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect", w_depth: float = 1.0,
+          w_goal: float = 3.0, feasibility_weight: float | None = None,
+          thresholds: Sequence[float] | None = None, failure_memory: bool = True) -> TampRun:
+    """Plan `tp` with the named predictor.
+
+    `feasibility_weight` and `thresholds` None: what suits the predictor
+    (`default_feasibility_weight`, `default_thresholds`). `failure_memory`: each rejected plan
+    lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `deadline` is an
+    absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
+    from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
+    one `MotionSettings` that the oracle and the verifier share."""
     if feasibility_weight is None:
         feasibility_weight = default_feasibility_weight(predictor)
+    if thresholds is None:
+        thresholds = default_thresholds(predictor)
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
     verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
-                     node_limit=node_limit, remember_failures=remember_failures,
-                     feasibility_weight=feasibility_weight)
-    bridge = tp.bridge
+                     deadline=deadline, node_limit=node_limit,
+                     feasibility_weight=feasibility_weight, thresholds=tuple(thresholds))
+    memory = FailureMemory(tp.bridge) if failure_memory else None
     try:
-        result = plan_tamp(tp.task, pred, verifier, cfg,
-                           failure_key=lambda state, op: (bridge.state(state), op.index))
+        result = plan_tamp(tp.task, pred, verifier, cfg, failures=memory)
     finally:
         verifier.close()
         close = getattr(pred, "close", None)
         if close is not None:
             close()
-    extra: dict = {"feasibility_weight": feasibility_weight}
+    extra: dict = {"feasibility_weight": feasibility_weight,
+                   "thresholds": ",".join(f"{t:g}" for t in cfg.thresholds)}
     pstats = getattr(pred, "stats", None)
     if pstats is not None and getattr(pstats, "geometric_checks", 0):
         extra["oracle_checks"] = pstats.geometric_checks
@@ -152,9 +164,13 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
 
 
 def default_feasibility_weight(predictor: str) -> float:
-    """`afp_pddl.tamp.search.CLASSIFIER_FEASIBILITY_WEIGHT` for AFP-Net's probabilities; 0 (the paper's
-    search) for the oracle's 0/1 verdicts and for `none`."""
-    return CLASSIFIER_FEASIBILITY_WEIGHT if predictor == "afpnet" else 0.0
+    """0 for every predictor: the thresholds act on p (see `afp_pddl.tamp.search`)."""
+    return 0.0
+
+
+def default_thresholds(predictor: str) -> tuple[float, ...]:
+    """`DEFAULT_THRESHOLDS` for a predictor that knows geometry; (0,) for `none`."""
+    return (0.0,) if predictor == "none" else DEFAULT_THRESHOLDS
 
 
 @dataclass

@@ -1,0 +1,150 @@
+"""What the TAMP search learns from verified failures, and how it explains a search that fails.
+
+`FailureMemory` keeps each verified failure as evidence about the same step elsewhere in the
+search tree, at the scope that its reason supports:
+
+- `not_graspable`, `no_ik`: the step's box, pose and grasp type are out of the gripper's or the
+  arm's reach whatever else stands where (inverse kinematics ignores obstacles), so the same
+  ground action is suspect in every state;
+- `grasp_collision`, `approach_collision`: the hand or arm met a solid. If that was a movable
+  box, the same action is suspect wherever that box stands at the same pose; if it was a fixed
+  part of the scene (a shelf, the table) or the arm itself, wherever;
+- anything else (`no_path`, no reason given): the same action in the same geometric state.
+
+A suspect action's p becomes at most `KNOWN_FAILURE_P`: below every threshold but the last, so
+the search tries it again only once everything else is exhausted (it stays complete: the
+verifier may still find a grasp or a path that the failing plan did not).
+
+`explain_failure` turns the rejected plans of a search without a plan into one line: the most
+frequent failing step, and a box that no grasp type could take from its start pose.
+"""
+
+from __future__ import annotations
+
+from collections import Counter, defaultdict
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from afp_pddl.planning.task import Operator
+from geometry.actions import FailureReason
+from geometry.grasp_types import ActionKind
+from geometry.scene import Pose
+
+if TYPE_CHECKING:
+    from afp_pddl.tamp.bridge import Bridge
+    from afp_pddl.tamp.search import TampResult, Verdict
+    from geometry.state import BoxState
+
+KNOWN_FAILURE_P = 1e-3
+"""The p of an action that a verified failure speaks against (below the threshold 0.005)."""
+
+_ANYWHERE = frozenset({FailureReason.NOT_GRASPABLE, FailureReason.NO_IK})
+_LOCAL = frozenset({FailureReason.GRASP_COLLISION, FailureReason.APPROACH_COLLISION})
+
+
+class FailureMemory:
+    """Verified failures of one problem, kept per ground action (see the module docstring)."""
+
+    def __init__(self, bridge: Bridge) -> None:
+        self.bridge = bridge
+        self._movable = {b.name for b in bridge.scene.boxes}
+        self._anywhere: set[int] = set()
+        self._near: dict[int, list[frozenset[tuple[str, Pose]]]] = defaultdict(list)
+        self._exact: set[tuple[int, BoxState]] = set()
+
+    def record(self, state: int, op: Operator, verdict: Verdict) -> None:
+        reason = _reason(verdict.reason)
+        if reason in _ANYWHERE:
+            self._anywhere.add(op.index)
+            return
+        geo = self.bridge.state(state)
+        if reason in _LOCAL and verdict.collision is not None:
+            step = self.bridge.step(op)
+            own = step.box if step is not None else None
+            names = {verdict.collision.a, verdict.collision.b} & self._movable - {own}
+            poses = {(n, geo.pose(n)) for n in names}
+            if all(pose is not None for _, pose in poses):
+                self._near[op.index].append(frozenset(poses))  # type: ignore[arg-type]
+                return
+        self._exact.add((op.index, geo))
+
+    def adjust(self, state: int, ops: Sequence[Operator], probs: np.ndarray) -> np.ndarray:
+        out: np.ndarray | None = None
+        geo: BoxState | None = None
+        for i, op in enumerate(ops):
+            idx = op.index
+            if idx not in self._anywhere and idx not in self._near and not self._exact:
+                continue
+            if geo is None:
+                geo = self.bridge.state(state)
+            if self._suspect(idx, geo):
+                if out is None:
+                    out = np.array(probs, dtype=float)
+                out[i] = min(out[i], KNOWN_FAILURE_P)
+        return probs if out is None else out
+
+    def _suspect(self, idx: int, geo: BoxState) -> bool:
+        if idx in self._anywhere or (idx, geo) in self._exact:
+            return True
+        near = self._near.get(idx)
+        if not near:
+            return False
+        standing = set(geo.placements)
+        return any(s <= standing for s in near)
+
+
+def _reason(reason: object) -> FailureReason | None:
+    try:
+        return FailureReason(str(getattr(reason, "value", reason)))
+    except ValueError:
+        return None
+
+
+def explain_failure(result: TampResult, bridge: Bridge | None) -> str:
+    """One line on why a search found no feasible plan, from its rejected plans."""
+    if not result.rejected:
+        return "no task plan reached the goal" if result.stats.expanded_nodes else ""
+    reasons = Counter(str(getattr(v.reason, "value", v.reason)) for v in result.rejected)
+    n = len(result.rejected)
+    parts = []
+    if bridge is not None:
+        hopeless = _boxes_out_of_reach(result, bridge)
+        if hopeless:
+            parts.append(hopeless)
+        steps = Counter(_step_words(op, bridge) for op in result.failed_steps)
+        (what, count), = steps.most_common(1)
+        parts.append(f"{count} of {n} rejected plans failed at {what}")
+    parts.append("reasons: " + ", ".join(f"{r} {c}" for r, c in reasons.most_common()))
+    return "; ".join(parts)
+
+
+def _step_words(op: Operator, bridge: Bridge) -> str:
+    step = bridge.step(op)
+    if step is None:
+        return op.label
+    return f"a {step.kind.value} of {step.box}"
+
+
+def _boxes_out_of_reach(result: TampResult, bridge: Bridge) -> str:
+    """'crate: no grasp type reaches it at its start pose (no_ik for 6)' for each box whose
+    pick failed for every grasp type at its initial pose for a reason no move can change."""
+    init = bridge.state(bridge.task.init)
+    failed: dict[str, dict[str, str]] = defaultdict(dict)
+    for op, verdict in zip(result.failed_steps, result.rejected, strict=True):
+        step = bridge.step(op)
+        reason = _reason(verdict.reason)
+        if step is None or step.kind is not ActionKind.PICK or reason not in _ANYWHERE:
+            continue
+        at = init.pose(step.box)
+        if at is not None and np.allclose(at.position, step.pose.position, atol=1e-6):
+            failed[step.box][step.grasp.value] = reason.value
+    kinds = set(bridge.binding.grasps.values())
+    lines = []
+    for box, by_grasp in failed.items():
+        if len(by_grasp) >= len(kinds):
+            counts = Counter(by_grasp.values())
+            why = ", ".join(f"{r} for {c}" for r, c in counts.most_common())
+            lines.append(f"{box}: no grasp type reaches it at its start pose ({why})")
+    return "; ".join(lines)
