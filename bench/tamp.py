@@ -4,17 +4,16 @@
     python -m bench.tamp --problems bundled    # the six bundled problems of domains/pick-place
     python -m bench.tamp --seeds 3 --predictors none,oracle,afpnet --problems reorder-5,swap-5
     python -m bench.tamp --json out.json       # also every run's statistics
-    python -m bench.tamp --predictors afpnet --feasibility-weights 0,0.15,0.3
+    python -m bench.tamp --predictors afpnet --searches default,paper,thresholds,memory,w=0.1
 
 The problems are those of the benchmark set, `benchmarks/tamp/set.yaml` (paths in it are
 relative to the repository root; `benchmarks/tamp/INDEX.md` describes each problem). Prints one
-markdown table, a row per (problem, predictor, weight): how the runs ended (solved, "no plan"
+markdown table, a row per (problem, predictor, search): how the runs ended (solved, "no plan"
 i.e. the symbolic space was exhausted, or a time or node limit) out of all runs, then means over
 the seeds of infeasible task plans, motion-planning calls (actions checked by the motion
 planner), infeasible motion plans, expanded nodes, plan length, and seconds spent in total,
-search, prediction and motion planning. `--feasibility-weights` compares search priorities
-(`afp_pddl.tamp.search.TampConfig.feasibility_weight`; 0 is the paper's, `default` the
-planner's). Beside the 5-box rows, the paper's (Table I and, for the total time, the AGFP-Net
+search, prediction and motion planning. `--searches` compares search variants (`SEARCHES`:
+the planner's default, the paper's, and each of its mechanisms alone). Beside the 5-box rows, the paper's (Table I and, for the total time, the AGFP-Net
 paper's AFP-Net planner).
 """
 
@@ -50,7 +49,7 @@ PAPER = {
 COLS = ("infeasible_task_plans", "motion_planning_calls", "infeasible_motion_plans",
         "expanded_nodes", "plan_length", "time_total", "time_search", "time_prediction",
         "time_motion")
-HEAD = ("problem", "feasible", "predictor", "weight", "runs", "inf.TP", "MP calls", "inf.MP",
+HEAD = ("problem", "feasible", "predictor", "search", "runs", "inf.TP", "MP calls", "inf.MP",
         "expanded", "length", "total s", "search s", "pred. s", "motion s", "paper: inf.TP",
         "paper: MP calls", "paper: inf.MP", "paper: expanded", "paper: total s")
 # How a run ended, as the table names it (keys: the search's status values).
@@ -78,7 +77,30 @@ class Job:
     seed: int
     time_limit: float
     model: str | None
-    weight: float | None
+    search: str
+
+
+SEARCHES: dict[str, dict] = {
+    "default": {},
+    "paper": {"thresholds": (0.0,), "failure_memory": False, "feasibility_weight": 0.0},
+    "weight": {"thresholds": (0.0,), "failure_memory": False, "feasibility_weight": 0.1},
+    "thresholds": {"failure_memory": False},
+    "memory": {"thresholds": (0.0,)},
+}
+"""Search variants by name, as `solve` keyword arguments: `default` is the planner's own
+(thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
+ties), `weight` a cost of 0.1 * -log p per action, `thresholds` and `memory` one mechanism
+each; `w=X` is the paper's search with a cost of X * -log p."""
+
+
+def search_kwargs(name: str) -> dict:
+    """`solve` keyword arguments of a search variant (see `SEARCHES`)."""
+    if name.startswith("w="):
+        return {**SEARCHES["paper"], "feasibility_weight": float(name[2:])}
+    if name not in SEARCHES:
+        raise SystemExit(f"unknown search {name!r}; expected one of {', '.join(SEARCHES)} "
+                         "or w=X")
+    return SEARCHES[name]
 
 
 def load_set(path: Path = SET_FILE) -> list[Entry]:
@@ -127,7 +149,7 @@ def run_one(job: Job) -> dict:
         load_time = time.perf_counter() - t0
         t1 = time.perf_counter()
         run = solve(tp, predictor=job.predictor, seed=job.seed, time_limit=job.time_limit,
-                    model=job.model, feasibility_weight=job.weight)
+                    model=job.model, **search_kwargs(job.search))
         stats = run.result.stats
         d.update(stats.as_dict() if hasattr(stats, "as_dict") else dataclasses.asdict(stats))
         d.update(getattr(run, "extra", None) or {})
@@ -137,7 +159,7 @@ def run_one(job: Job) -> dict:
     except Exception as exc:  # noqa: BLE001 - recorded in the run's statistics
         d.update(status="error", error=f"{type(exc).__name__}: {exc}",
                  wall=time.perf_counter() - t0)
-    d["feasibility_weight"] = job.weight  # as asked for (None: the predictor's default)
+    d["search"] = job.search
     return d
 
 
@@ -173,19 +195,19 @@ def outcome(runs: list[dict], feasible: bool) -> str:
     return ", ".join(parts)
 
 
-def table_rows(entries: list[Entry], predictors: list[str], weights: list[float | None],
+def table_rows(entries: list[Entry], predictors: list[str], searches: list[str],
                runs: list[dict]) -> list[tuple]:
-    """One row per (problem, predictor, weight), in HEAD's columns."""
+    """One row per (problem, predictor, search), in HEAD's columns."""
     rows = []
     for e in entries:
         for pd in predictors:
-            for w in weights:
+            for w in searches:
                 rs = [r for r in runs if r["problem"] == e.name and r["predictor"] == pd
-                      and r["feasibility_weight"] == w]
+                      and r["search"] == w]
                 mean = {c: _mean([r.get(c) for r in rs]) for c in COLS}
                 paper = PAPER.get((e.name, pd))
                 rows.append((e.name, "yes" if e.feasible else "no", pd,
-                             "default" if w is None else f"{w:g}", outcome(rs, e.feasible),
+                             w, outcome(rs, e.feasible),
                              *(_fmt(mean[c], 1) for c in COLS[:5]),
                              *(_fmt(mean[c], 2) for c in COLS[5:]),
                              *(map(str, paper) if paper else ("",) * 5)))
@@ -215,9 +237,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                     help="worker processes, one torch thread each")
     ap.add_argument("--model", default=None, help="AFP-Net checkpoint (default: packaged)")
-    ap.add_argument("--feasibility-weights", default="default",
-                    help="comma-separated search weights of -log p (0: the paper's priority; "
-                         "default: the predictor's own, afp_pddl.tamp.solve)")
+    ap.add_argument("--searches", default="default",
+                    help="comma-separated search variants: " + ", ".join(SEARCHES)
+                         + ", or w=X (see SEARCHES)")
     ap.add_argument("--json", default=None, help="write every run's statistics here")
     return ap.parse_args(argv)
 
@@ -226,9 +248,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     entries = select(load_set(), args.problems)
     predictors = [p for p in args.predictors.split(",") if p]
-    weights = [None if w == "default" else float(w) for w in args.feasibility_weights.split(",")]
+    searches = [w for w in args.searches.split(",") if w]
+    for w in searches:
+        search_kwargs(w)
     jobs = [Job(e, pd, s, args.time_limit, args.model, w)
-            for e in entries for pd in predictors for w in weights for s in range(args.seeds)]
+            for e in entries for pd in predictors for w in searches for s in range(args.seeds)]
     t0 = time.perf_counter()
     runs = run_all(jobs, args.workers)
     print(f"# {len(runs)} runs in {time.perf_counter() - t0:.0f} s, {args.workers} workers, "
@@ -239,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
                   file=sys.stderr)
     if args.json:
         Path(args.json).write_text(json.dumps(runs, indent=1, default=float))
-    print(markdown(HEAD, table_rows(entries, predictors, weights, runs)))
+    print(markdown(HEAD, table_rows(entries, predictors, searches, runs)))
     return 1 if any(r["status"] == "error" for r in runs) else 0
 
 

@@ -37,9 +37,9 @@ def test_outcome_puts_the_expected_ending_first():
 def test_table_means_and_paper_columns():
     entry = tamp.Entry("reorder-5", "d.pddl", "p.pddl", feasible=True)
     stats = dict.fromkeys(tamp.COLS, 1.0)
-    runs = [dict(stats, problem="reorder-5", predictor="none", feasibility_weight=None,
+    runs = [dict(stats, problem="reorder-5", predictor="none", search="default",
                  status="solved", infeasible_task_plans=k, plan_length=None) for k in (2, 4)]
-    (row,) = tamp.table_rows([entry], ["none"], [None], runs)
+    (row,) = tamp.table_rows([entry], ["none"], ["default"], runs)
     assert len(row) == len(tamp.HEAD)
     cells = dict(zip(tamp.HEAD, row))
     assert cells["runs"] == "solved 2/2"
@@ -52,5 +52,5 @@ def test_table_means_and_paper_columns():
 
 def test_a_run_that_fails_to_load_is_recorded():
     entry = tamp.Entry("missing", "no/domain.pddl", "no/missing.pddl", feasible=True)
-    r = tamp.run_one(tamp.Job(entry, "none", 0, 1.0, None, None))
+    r = tamp.run_one(tamp.Job(entry, "none", 0, 1.0, None, "default"))
     assert r["status"] == "error" and r["problem"] == "missing" and r["error"]
