@@ -6,6 +6,7 @@ import json
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,7 @@ from afp_pddl.cli.main import main
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 DOMAIN = str(DOMAINS / "domain.pddl")
+BENCH = DOMAINS.parents[1] / "benchmarks" / "tamp" / "pick-place"
 
 
 def test_plan_writes_plan_stats_and_trajectory(tmp_path, capsys):
@@ -175,3 +177,25 @@ def test_boxes_colliding_in_initial_state(tmp_path, capsys):
     # the PDDL itself allows two boxes at one pose in init; the geometry does not
     err = _run_bad(["plan", str(d / "domain.pddl"), str(p)], capsys)
     assert "not collision-free" in err
+
+
+def test_time_limit_counts_the_whole_command(tmp_path):
+    """`--time-limit` holds for the whole command, start-up (torch, the weights) included:
+    a problem that takes far longer stops with exit 3 within the limit and a small grace."""
+    limit = 8.0
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "plan",
+                           str(BENCH / "domain.pddl"), str(BENCH / "unpack-10.pddl"),
+                           "--predictor", "afpnet", "--time-limit", str(limit)],
+                          capture_output=True, text=True, timeout=120)
+    wall = time.perf_counter() - t0
+    assert proc.returncode == 3, proc.stderr
+    assert wall < limit * 1.25 + 1.0  # the grace is 5%; the rest is the interpreter's exit
+    assert proc.stdout == ""
+
+
+def test_no_plan_says_why(capsys):
+    rc = main(["plan", str(BENCH / "domain.pddl"), str(BENCH / "infeasible-reach-2.pddl")])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "no plan" in err and "red: no grasp type reaches it at its start pose" in err

@@ -1,10 +1,16 @@
 """When this process started, on the `time.perf_counter()` clock, so that a command's time
-limit counts its start-up (the interpreter, imports, loading weights) too."""
+limit counts its start-up (the interpreter, imports, loading weights) too, and an alarm that
+holds a command to its limit.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import threading
 import time
+from collections.abc import Iterator
 
 _IMPORTED = time.perf_counter()
 
@@ -29,3 +35,36 @@ def process_start() -> float:
     """The process's start time on the `time.perf_counter()` clock (where the kernel does not
     tell, the time this module was first imported, which the CLI does first)."""
     return _START
+
+
+class TimeLimitReached(Exception):
+    """The command's whole time limit is spent (raised by the alarm of `hard_limit`)."""
+
+
+GRACE = 0.05
+"""How far past its limit a command may run (a share of the limit) before the alarm stops it:
+the search stops itself at the limit; the alarm stops what cannot check the clock (imports,
+loading, one long motion-planning call)."""
+
+
+@contextlib.contextmanager
+def hard_limit(started: float, limit: float | None) -> Iterator[None]:
+    """Raise `TimeLimitReached` in the main thread once `limit` seconds (plus `GRACE`) have
+    passed since `started` (a `time.perf_counter()` time); no alarm for None, for a bad limit
+    (the command rejects it) or where signals are unavailable."""
+    if (limit is None or not limit > 0 or not hasattr(signal, "setitimer")
+            or threading.current_thread() is not threading.main_thread()):
+        yield
+        return
+
+    def _alarm(signum, frame) -> None:
+        raise TimeLimitReached(f"{limit:g} s")
+
+    remaining = started + limit * (1.0 + GRACE) - time.perf_counter()
+    before = signal.signal(signal.SIGALRM, _alarm)
+    signal.setitimer(signal.ITIMER_REAL, max(remaining, 1e-3))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, before)

@@ -12,8 +12,9 @@ import argparse
 import importlib
 import logging
 import sys
+import time
 
-import afp_pddl.cli.clock  # noqa: F401  (first: it notes when the process started)
+from afp_pddl.cli.clock import TimeLimitReached, hard_limit, process_start
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError
 
@@ -53,8 +54,15 @@ def main(argv: list[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help(sys.stderr)
         return ExitCode.BAD_INPUT
+    # from the shell a command's time counts from its process's start; called from Python, from
+    # this call
+    args.started = process_start() if argv is None else time.perf_counter()
     try:
-        return int(args.func(args))
+        with hard_limit(args.started, getattr(args, "time_limit", None)):
+            return int(args.func(args))
+    except TimeLimitReached as exc:
+        print(f"time limit reached ({exc}): stopped", file=sys.stderr)
+        return ExitCode.TIME_LIMIT
     except InputError as exc:
         if args.debug:
             raise

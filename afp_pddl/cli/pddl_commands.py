@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, Location
@@ -42,8 +43,11 @@ def classical_plan_command(args: argparse.Namespace) -> int:
         raise InputError(str(exc), Location("--search")) from None
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
+    limit = args.time_limit
+    if limit is not None:  # what is left of the command's limit after its start-up
+        limit = max(limit - (time.perf_counter() - args.started), 1e-3)
     result = plan(args.domain, args.problem, search=search, optimal=args.optimal,
-                  time_limit=args.time_limit, node_limit=args.node_limit)
+                  time_limit=limit, node_limit=args.node_limit)
     print(result.stats_text(), file=sys.stderr)
     if result.status is SearchStatus.SOLVED:
         text = result.plan_text()

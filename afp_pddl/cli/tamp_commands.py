@@ -18,7 +18,6 @@ import argparse
 import math
 import sys
 
-from afp_pddl.cli.clock import process_start
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, Location
 from afp_pddl.tamp.search import TampConfig
@@ -90,7 +89,7 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
-    deadline = None if args.time_limit is None else process_start() + args.time_limit
+    deadline = None if args.time_limit is None else args.started + args.time_limit
     thresholds = _thresholds(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
