@@ -112,12 +112,19 @@ class OraclePredictor:
         return 1.0 if res.feasible else 0.0
 
 
+PLANNER_THREADS = 1
+"""Torch threads for the planner's predictions: its batches are small (one node's children), so
+a second thread gains little on an idle machine and, on a busy one, costs many times what it
+gains (threads spin-waiting for a core); see bench/RESULTS.md."""
+
+
 class AfpNetPredictor:
     """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per scene/box/pose)."""
 
     name = "afpnet"
 
-    def __init__(self, bridge: Bridge, model: str | None = None, *, threads: int | None = None):
+    def __init__(self, bridge: Bridge, model: str | None = None, *,
+                 threads: int | None = PLANNER_THREADS):
         try:
             from learn.predictor import AfpPredictor
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
