@@ -13,8 +13,6 @@ from geometry.robot import (
     JOINT_NAMES,
     LOWER,
     UPPER,
-    fk,
-    ik,
     p,
     quat_angle,
     within_limits,
@@ -39,7 +37,7 @@ def test_limits_match_the_urdf(world):
 
 
 def test_fk_home_hand_points_down_between_the_fingertips(world):
-    pos, quat = fk(world, HOME_Q)
+    pos, quat = world.robot.fk(HOME_Q)
     R = pose_matrix(pos, quat)[:3, :3]
     assert R[:, 2] @ np.array([0, 0, -1.0]) > 0.99        # approach axis down
     assert 0.3 < pos[0] < 0.7 and abs(pos[1]) < 1e-3 and 0.1 < pos[2] < 0.6
@@ -58,13 +56,13 @@ def test_ik_round_trip_within_tolerance_and_limits(world):
     solved = 0
     for _ in range(10):
         q_true = rng.uniform(LOWER * 0.8, UPPER * 0.8)
-        pos, quat = fk(world, q_true)
-        q = ik(world, pos, quat, np.random.default_rng(0), restarts=6)
+        pos, quat = world.robot.fk(q_true)
+        q = world.robot.ik(pos, quat, np.random.default_rng(0), restarts=6)
         if q is None:
             continue
         solved += 1
         assert within_limits(q)
-        fp, fq = fk(world, q)
+        fp, fq = world.robot.fk(q)
         assert np.linalg.norm(fp - pos) < IK_POS_TOL
         assert quat_angle(fq, quat) < IK_ANG_TOL
     assert solved >= 8
@@ -72,19 +70,19 @@ def test_ik_round_trip_within_tolerance_and_limits(world):
 
 def test_ik_far_target_is_none(world):
     quat = p.getQuaternionFromEuler([np.pi, 0, 0])
-    assert ik(world, (1.5, 0.0, 0.04), quat, np.random.default_rng(0)) is None
-    assert ik(world, (0.0, 0.0, 2.0), quat, np.random.default_rng(0)) is None
+    assert world.robot.ik((1.5, 0.0, 0.04), quat, np.random.default_rng(0)) is None
+    assert world.robot.ik((0.0, 0.0, 2.0), quat, np.random.default_rng(0)) is None
 
 
 def test_ik_is_deterministic_for_a_seed(world):
-    pos, quat = fk(world, HOME_Q + 0.2)
-    a = ik(world, pos, quat, np.random.default_rng(11), seeds=[np.zeros(7)])
-    b = ik(world, pos, quat, np.random.default_rng(11), seeds=[np.zeros(7)])
+    pos, quat = world.robot.fk(HOME_Q + 0.2)
+    a = world.robot.ik(pos, quat, np.random.default_rng(11), seeds=[np.zeros(7)])
+    b = world.robot.ik(pos, quat, np.random.default_rng(11), seeds=[np.zeros(7)])
     assert a is not None and np.array_equal(a, b)
 
 
 def test_ik_prefers_the_seed_neighbourhood(world):
     q0 = HOME_Q + np.array([0.1, 0.1, -0.1, 0.1, 0.1, -0.1, 0.1])
-    pos, quat = fk(world, q0)
-    q = ik(world, pos, quat, np.random.default_rng(0), seeds=[q0 + 0.01])
+    pos, quat = world.robot.fk(q0)
+    q = world.robot.ik(pos, quat, np.random.default_rng(0), seeds=[q0 + 0.01])
     assert q is not None and np.max(np.abs(q - q0)) < 0.05
