@@ -139,6 +139,11 @@ class TampConfig:
         self.thresholds = t
 
 
+LEVEL_EXPANSIONS = 100
+"""A threshold level that has expanded this many nodes (or as many as all levels before it,
+if more) without reaching a goal gives way to the next: its queue stays, the next level only
+admits more, so nothing is lost by moving on early."""
+
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
 
@@ -239,6 +244,8 @@ class _Search:
         self.waiting: dict[int, list[_Edge]] = {}      # state -> paths waiting for it
         self.deferred: list[_Edge] = []                # children below the threshold
         self.level = 0
+        self.level_start = 0                           # expansions when the level began
+        self.goal_in_level = False
 
     @property
     def tau(self) -> float:
@@ -329,6 +336,7 @@ class _Search:
         if self.level + 1 >= len(self.cfg.thresholds):
             return False
         self.level += 1
+        self.level_start, self.goal_in_level = self.stats.expanded_nodes, False
         keep = []
         for edge in self.deferred:
             if edge.parent.pruned:
@@ -366,6 +374,34 @@ class _Search:
         self.prune(path[k + 1])
         return False
 
+    def level_spent(self) -> bool:
+        """The current level has expanded its share without reaching a goal."""
+        if (self.goal_in_level or not self.deferred
+                or self.level + 1 >= len(self.cfg.thresholds)):
+            return False
+        done = self.stats.expanded_nodes - self.level_start
+        return done >= max(LEVEL_EXPANSIONS, self.level_start)
+
+    def defer_if_suspect(self, node: TampNode) -> bool:
+        """Move `node` (a goal: the first step on its path) back to the deferred children if a
+        failure verified since it was queued speaks against its action; True if it did."""
+        if self.failures is None:
+            return False
+        path = node.path()
+        steps = range(len(path) - 1) if self.task.is_goal(node.state) else [len(path) - 2]
+        for k in steps:
+            child = path[k + 1]
+            if k < 0 or child.op is None:
+                continue
+            p = float(self.failures.adjust(path[k].state, [child.op], np.array([child.p]))[0])
+            if p < child.p and p < self.tau:
+                self.prune(child)
+                key = self.key(child.depth, child.state, p, self.risk_of(path[k], p))
+                self.deferred.append(_Edge(key, path[k], child.op, p))
+                self.stats.deferred_nodes += 1
+                return True
+        return False
+
     def run(self) -> TampResult:
         self.found: TampNode | None = None
         self.verdict_ok: Verdict | None = None
@@ -373,15 +409,18 @@ class _Search:
         self.add(None, None, task.init, 1.0, self.key(0, task.init, 1.0, 0.0))
         status = SearchStatus.UNSOLVABLE
         while self.heap or (self.deferred and self.lower_threshold()):
-            if not self.heap:
+            if not self.heap or self.level_spent():
+                if self.heap:
+                    self.lower_threshold()
                 continue
             node = heapq.heappop(self.heap)[2]
-            if node.pruned or node.expanded:
+            if node.pruned or node.expanded or self.defer_if_suspect(node):
                 continue
             if self.deadline is not None and time.perf_counter() > self.deadline:
                 status = SearchStatus.TIME_LIMIT
                 break
             if task.is_goal(node.state):
+                self.goal_in_level = True
                 if self.verify(node):
                     status = SearchStatus.SOLVED
                     break
