@@ -13,8 +13,8 @@ i.e. the symbolic space was exhausted, or a time or node limit) out of all runs,
 the seeds of infeasible task plans, motion-planning calls (actions checked by the motion
 planner), infeasible motion plans, expanded nodes, plan length, and seconds spent in total,
 search, prediction and motion planning. `--searches` compares search variants (`SEARCHES`:
-the planner's default, the paper's, and each of its mechanisms alone). Beside the 5-box rows, the paper's (Table I and, for the total time, the AGFP-Net
-paper's AFP-Net planner).
+the planner's default, the paper's, and each of its mechanisms alone). Beside the 5-box rows,
+the paper's (Table I and, for the total time, the AGFP-Net paper's AFP-Net planner).
 """
 
 from __future__ import annotations

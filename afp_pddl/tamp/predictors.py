@@ -5,8 +5,9 @@ orders its queue by (cost, -p). Three predictors share the interface:
 
 - `none`: always 1, the paper's baseline (the search then knows no geometry until it verifies).
 - `oracle`: asks the geometric action check itself (`geometry.actions.check_action` from the
-  home configuration, the held box with the nominal grasp of its type at the target). An upper bound on what a
-  classifier can give, and a test tool; its checks are counted apart from motion planning.
+  home configuration, the held box with the nominal grasp of its type at the target). An upper
+  bound on what a classifier can give, and a test tool; its checks are counted apart from
+  motion planning.
 - `afpnet`: AFP-Net (the packaged default weights or `--model`), through `learn.predictor`.
 
 Operators that move no box (not bound in bridge.yaml) get p = 1. Predictors never drop a node:
