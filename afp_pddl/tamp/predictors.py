@@ -131,8 +131,7 @@ class AfpNetPredictor:
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
-        kw = {} if threads is None else {"threads": threads}
-        self.model = AfpPredictor(model, **kw)  # None or a packaged name: resolved there
+        self.model = AfpPredictor(model, threads=threads)  # None or a packaged name: resolved there
         self.stats = PredictorStats()
 
     def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:

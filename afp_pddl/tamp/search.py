@@ -246,6 +246,8 @@ class _Search:
         self.level = 0
         self.level_start = 0                           # expansions when the level began
         self.goal_in_level = False
+        self.found: TampNode | None = None
+        self.verdict_ok: Verdict | None = None
 
     @property
     def tau(self) -> float:
@@ -403,8 +405,6 @@ class _Search:
         return False
 
     def run(self) -> TampResult:
-        self.found: TampNode | None = None
-        self.verdict_ok: Verdict | None = None
         task = self.task
         self.add(None, None, task.init, 1.0, self.key(0, task.init, 1.0, 0.0))
         status = SearchStatus.UNSOLVABLE

@@ -157,9 +157,9 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
             close()
     extra: dict = {"feasibility_weight": feasibility_weight,
                    "thresholds": ",".join(f"{t:g}" for t in cfg.thresholds)}
-    pstats = getattr(pred, "stats", None)
-    if pstats is not None and getattr(pstats, "geometric_checks", 0):
-        extra["oracle_checks"] = pstats.geometric_checks
+    checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
+    if checks:
+        extra["oracle_checks"] = checks
     return TampRun(tp, predictor, seed, result, extra)
 
 
@@ -215,16 +215,16 @@ def plan_operators(tp: TampProblem, steps) -> list[Operator]:
     """The task operators of plan-file steps; an unknown step is an InputError at its line."""
     from afp_pddl.errors import InputError
 
-    by_label = {}
+    by_label: dict[tuple[str, tuple[str, ...]], Operator] = {}
     for op in tp.task.operators:
         by_label.setdefault((op.name, tuple(op.args)), op)
     ops = []
     for s in steps:
-        op = by_label.get((s.name, tuple(s.args)))
-        if op is None:
+        found = by_label.get((s.name, tuple(s.args)))
+        if found is None:
             raise InputError(f"step {s.label} is not an action of this problem (unknown action, "
                              "wrong arguments, or never applicable)", s.loc)
-        ops.append(op)
+        ops.append(found)
     return ops
 
 
@@ -243,6 +243,7 @@ def render_steps(run: TampRun, out_dir: str | Path) -> list[Path]:
     with World(scene) as world:
         for k, sr in enumerate(run.verified.step_results, 1):
             state = sr.state
+            assert state is not None  # every step of a verified plan has its end state
             placements = dict(state.placements)
             if state.held is not None:
                 world.reset(scene.with_placements({}))
