@@ -6,15 +6,16 @@ import json
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
 
 from afp_pddl.cli.main import main
-from afp_pddl.tamp.search import CLASSIFIER_FEASIBILITY_WEIGHT
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
 DOMAIN = str(DOMAINS / "domain.pddl")
+BENCH = DOMAINS.parents[1] / "benchmarks" / "tamp" / "pick-place"
 
 
 def test_plan_writes_plan_stats_and_trajectory(tmp_path, capsys):
@@ -35,9 +36,9 @@ def test_plan_writes_plan_stats_and_trajectory(tmp_path, capsys):
     assert t["ok"] and len(t["steps"]) == 4 and len(t["joint_names"]) == 7
 
 
-@pytest.mark.parametrize("given, used", [(None, CLASSIFIER_FEASIBILITY_WEIGHT), ("0", 0.0),
+@pytest.mark.parametrize("given, used", [(None, 0.0), ("0", 0.0),
                                          ("0.3", 0.3)])
-def test_feasibility_weight_default_for_afpnet_and_explicit(tmp_path, capsys, given, used):
+def test_feasibility_weight_default_and_explicit(tmp_path, capsys, given, used):
     stats = tmp_path / "s.json"
     extra = [] if given is None else ["--feasibility-weight", given]
     rc = main(["plan", DOMAIN, str(DOMAINS / "reorder-2.pddl"), "--predictor", "afpnet",
@@ -176,3 +177,25 @@ def test_boxes_colliding_in_initial_state(tmp_path, capsys):
     # the PDDL itself allows two boxes at one pose in init; the geometry does not
     err = _run_bad(["plan", str(d / "domain.pddl"), str(p)], capsys)
     assert "not collision-free" in err
+
+
+def test_time_limit_counts_the_whole_command(tmp_path):
+    """`--time-limit` holds for the whole command, start-up (torch, the weights) included:
+    a problem that takes far longer stops with exit 3 within the limit and a small grace."""
+    limit = 8.0
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "plan",
+                           str(BENCH / "domain.pddl"), str(BENCH / "unpack-10.pddl"),
+                           "--predictor", "afpnet", "--time-limit", str(limit)],
+                          capture_output=True, text=True, timeout=120)
+    wall = time.perf_counter() - t0
+    assert proc.returncode == 3, proc.stderr
+    assert wall < limit * 1.25 + 1.0  # the grace is 5%; the rest is the interpreter's exit
+    assert proc.stdout == ""
+
+
+def test_no_plan_says_why(capsys):
+    rc = main(["plan", str(BENCH / "domain.pddl"), str(BENCH / "infeasible-reach-2.pddl")])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "no plan" in err and "red: no grasp type reaches it at its start pose" in err

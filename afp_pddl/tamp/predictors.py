@@ -5,8 +5,9 @@ orders its queue by (cost, -p). Three predictors share the interface:
 
 - `none`: always 1, the paper's baseline (the search then knows no geometry until it verifies).
 - `oracle`: asks the geometric action check itself (`geometry.actions.check_action` from the
-  home configuration, the held box with the nominal grasp of its type at the target). An upper bound on what a
-  classifier can give, and a test tool; its checks are counted apart from motion planning.
+  home configuration, the held box with the nominal grasp of its type at the target). An upper
+  bound on what a classifier can give, and a test tool; its checks are counted apart from
+  motion planning.
 - `afpnet`: AFP-Net (the packaged default weights or `--model`), through `learn.predictor`.
 
 Operators that move no box (not bound in bridge.yaml) get p = 1. Predictors never drop a node:
@@ -112,19 +113,25 @@ class OraclePredictor:
         return 1.0 if res.feasible else 0.0
 
 
+PLANNER_THREADS = 1
+"""Torch threads for the planner's predictions: its batches are small (one node's children), so
+a second thread gains little on an idle machine and, on a busy one, costs many times what it
+gains (threads spin-waiting for a core); see bench/RESULTS.md."""
+
+
 class AfpNetPredictor:
     """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per scene/box/pose)."""
 
     name = "afpnet"
 
-    def __init__(self, bridge: Bridge, model: str | None = None, *, threads: int | None = None):
+    def __init__(self, bridge: Bridge, model: str | None = None, *,
+                 threads: int | None = PLANNER_THREADS):
         try:
             from learn.predictor import AfpPredictor
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
-        kw = {} if threads is None else {"threads": threads}
-        self.model = AfpPredictor(model, **kw)  # None or a packaged name: resolved there
+        self.model = AfpPredictor(model, threads=threads)  # None or a packaged name: resolved there
         self.stats = PredictorStats()
 
     def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
