@@ -200,3 +200,24 @@ def test_feasibility_weight_never_drops_an_action():
 def test_negative_feasibility_weight_rejected():
     with pytest.raises(ValueError, match="feasibility_weight"):
         TampConfig(feasibility_weight=-1.0)
+
+
+def test_thresholds_first_plan_with_believed_actions_and_stay_complete():
+    task = _task("reorder-2")
+    # every action predicted feasible is a top grasp: the first level holds only those
+    ver = ScriptedVerifier(lambda lab: False)
+    res = plan_tamp(task, FavourPredictor("top-"), ver, TampConfig(seed=0, thresholds=(0.5, 0.0)))
+    assert res.solved and all("top-" in op.label for op in res.plan)
+    assert res.stats.threshold == 0.5 and res.stats.deferred_nodes > 0
+    # ... and when every such plan is infeasible, the threshold drops and a plan is found
+    ver = ScriptedVerifier(lambda lab: "top-" in lab)
+    res = plan_tamp(task, FavourPredictor("top-"), ver, TampConfig(seed=0, thresholds=(0.5, 0.0)))
+    assert res.solved and all("top-" not in op.label for op in res.plan)
+    assert res.stats.threshold == 0.0
+    assert res.stats.failure_reasons == {"no_ik": res.stats.infeasible_task_plans}
+
+
+@pytest.mark.parametrize("bad", [(), (0.5,), (0.1, 0.5, 0.0), (1.5, 0.0)])
+def test_bad_thresholds_are_refused(bad):
+    with pytest.raises(ValueError):
+        TampConfig(thresholds=bad)

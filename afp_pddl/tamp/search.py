@@ -385,8 +385,9 @@ class _Search:
         return done >= max(LEVEL_EXPANSIONS, self.level_start)
 
     def defer_if_suspect(self, node: TampNode) -> bool:
-        """Move `node` (a goal: the first step on its path) back to the deferred children if a
-        failure verified since it was queued speaks against its action; True if it did."""
+        """Send the popped `node` back among the deferred children if a failure verified since
+        it was queued speaks against its action (for a goal node, against any step on its
+        path: the first such step goes back, with its subtree); True if it did."""
         if self.failures is None:
             return False
         path = node.path()
