@@ -27,6 +27,7 @@ def inline(tmp_path_factory):
     return out
 
 
+@pytest.mark.slow
 def test_process_pool_matches_inline(inline, tmp_path):
     man = generate(CFG, tmp_path, LocalBackend(2), chunk_size=1)
     assert man["complete"] and man["time"]["last_run_workers"] == 2

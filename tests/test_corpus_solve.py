@@ -13,6 +13,7 @@ from afp_pddl.pddl.plan_io import parse_plan
 from afp_pddl.planning.validate import validate_plan
 
 
+@pytest.mark.slow
 def test_gbfs_solves_the_whole_corpus_within_60_s():
     start = time.perf_counter()
     unsolved = [p.id for p in PROBLEMS if not gbfs_result(p).solved]

@@ -182,7 +182,7 @@ def test_boxes_colliding_in_initial_state(tmp_path, capsys):
 def test_time_limit_counts_the_whole_command(tmp_path):
     """`--time-limit` holds for the whole command, start-up (torch, the weights) included:
     a problem that takes far longer stops with exit 3 within the limit and a small grace."""
-    limit = 8.0
+    limit = 5.0
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "plan",
                            str(BENCH / "domain.pddl"), str(BENCH / "unpack-10.pddl"),
