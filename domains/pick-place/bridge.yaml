@@ -1,4 +1,4 @@
-# How the symbols of domain.pddl map to geometry (see DESIGN.md, "Files a user writes").
+# How the symbols of domain.pddl map to geometry (README, "Writing your own pick/place domain").
 # Parameters are written with their '?', quoted: YAML reads an unquoted ?b in a {...} mapping
 # as a key marker. A bare name (object: b) works too.
 actions:
