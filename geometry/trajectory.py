@@ -162,8 +162,11 @@ def _points(world: World, q) -> np.ndarray:
     states = p.getLinkStates(rb, list(range(TCP_LINK + 1)), computeForwardKinematics=True,
                              physicsClientId=c)
     pts = [s[4] for s in states]
-    if world.held is not None:
-        pts.extend(box_corners(world.held.box, world.held_box_pose()))
+    if world.held is not None:  # the box as the hand holds it (no upright assumption)
+        pos, quat = world.robot.tcp_pose()
+        T = pose_matrix(pos, quat) @ world.held.hand_T_box
+        local = box_corners(world.held.box, Pose(0.0, 0.0, 0.0))
+        pts.extend(local @ T[:3, :3].T + T[:3, 3])
     return np.array(pts)
 
 
