@@ -168,9 +168,17 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
             world.close()
 
 
+VERIFY_STREAM = 0x5E9F
+"""Keys the verifier's seeds apart from the other streams derived from the same run seed."""
+
+
 def step_seed(motion: MotionSettings, index: int, regrasp: int = 0) -> int:
-    """The seed of the check of step `index` of a plan (its `regrasp`-th retry for a pick)."""
-    return motion.seed * 1000 + index + 100 * regrasp
+    """The seed of the check of step `index` of a plan (its `regrasp`-th retry, for the pick
+    and the place after it), drawn from a `numpy.random.SeedSequence` keyed by (run seed,
+    stream, step, regrasp): distinct keys give independent seeds, whatever the plan's length
+    or the number of retries."""
+    ss = np.random.SeedSequence([motion.seed % 2**63, VERIFY_STREAM, index, regrasp])
+    return int(ss.generate_state(1, dtype=np.uint32)[0])
 
 
 def _snapshot(world: World, q) -> PlanState:
