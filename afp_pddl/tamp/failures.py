@@ -106,7 +106,7 @@ def explain_failure(result: TampResult, bridge: Bridge | None) -> str:
     """One line on why a search found no feasible plan, from its rejected plans."""
     if not result.rejected:
         return "no task plan reached the goal" if result.stats.expanded_nodes else ""
-    reasons = Counter(str(getattr(v.reason, "value", v.reason)) for v in result.rejected)
+    reasons = Counter(result.stats.failure_reasons)  # counted once, by the search
     n = len(result.rejected)
     parts = []
     if bridge is not None:
