@@ -37,8 +37,9 @@ def _check_run(tp, run):
     assert s.plan_length == len(run.result.plan)
 
 
-PROBLEMS_FAST = [("reorder-2", "none"), ("unpack-2", "none"), ("swap-2", "none"),
-                 ("reorder-2", "oracle"), ("swap-2", "oracle"),
+PROBLEMS_FAST = [("reorder-2", "none"), ("swap-2", "none"), ("swap-2", "oracle"),
+                 pytest.param("unpack-2", "none", marks=pytest.mark.slow),
+                 pytest.param("reorder-2", "oracle", marks=pytest.mark.slow),
                  pytest.param("reorder-5", "none", marks=pytest.mark.slow),
                  pytest.param("unpack-5", "none", marks=pytest.mark.slow)]
 PROBLEMS_SLOW = [("unpack-2", "oracle"), ("swap-5", "none"), ("reorder-5", "oracle"),
