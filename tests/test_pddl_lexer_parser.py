@@ -246,7 +246,7 @@ def test_text_after_the_end():
     ("(define (domain d) (:predicates (p ?x - )))", "expected a type after '-'", (1, 41)),
     ("(define (domain d) (:predicates (p x)))", "expected a ?variable, '-' or ')', found 'x'",
      (1, 36)),
-    ("(define (domain d) (:predicates (and ?x)))", "expected a predicate name", (1, 34)),
+    ("(define (domain d) (:predicates (and)))", "predicate 'and' needs a parameter", (1, 34)),
     ("(define (domain d) (:action a :parameters (?x) :precondition (p ?x) :precondition (q)))",
      "duplicate ':precondition' in action 'a' (the first is at 1:48)", (1, 69)),
     ("(define (domain d) (:types a) (:types b))", "duplicate ':types' section", (1, 32)),

@@ -164,7 +164,9 @@ def test_scanners_agree_on_the_corpus():
 
 _word = st.from_regex(r"[a-z][a-z0-9_\-]{0,5}", fullmatch=True).filter(
     lambda w: w not in RESERVED and w != "object")
-names = _word
+# A keyword is a keyword only where the grammar expects one: anywhere a name goes, keywords
+# (or, and, not, either, forall, ...) must parse as names too.
+names = st.one_of(_word, _word, st.sampled_from(sorted(RESERVED)))
 variables = _word.map(lambda w: "?" + w)
 terms = st.one_of(variables.map(Variable), names.map(Constant))
 type_tuples = st.one_of(st.just(("object",)),
@@ -178,7 +180,15 @@ def typed(name_strategy):
 
 
 params = st.lists(typed(variables), max_size=3).map(tuple)
-atoms = st.builds(Atom, names, st.lists(terms, max_size=3).map(tuple))
+
+
+def _needs_args(predicate: str, args: tuple) -> bool:
+    """A keyword-named atom or predicate with no argument reads as the keyword: `(and)`."""
+    return bool(args) or predicate not in RESERVED
+
+
+atoms = st.builds(Atom, names, st.lists(terms, max_size=3).map(tuple)).filter(
+    lambda a: _needs_args(a.predicate, a.args))
 
 conditions = st.recursive(
     st.one_of(atoms, st.builds(Equals, terms, terms)),
@@ -223,13 +233,15 @@ domains = st.builds(
     requirements,
     type_decls(),
     st.lists(typed(names), max_size=3).map(tuple),
-    st.lists(st.builds(PredicateDecl, names, params), max_size=3).map(tuple),
+    st.lists(st.builds(PredicateDecl, names, params).filter(
+        lambda p: _needs_args(p.name, p.params)), max_size=3).map(tuple),
     st.lists(st.builds(FunctionDecl, names, params), max_size=2).map(tuple),
     st.lists(st.builds(Action, names, params, st.none() | conditions, st.none() | effects),
              max_size=3).map(tuple),
 )
 
-ground_atoms = st.builds(Atom, names, st.lists(names.map(Constant), max_size=3).map(tuple))
+ground_atoms = st.builds(Atom, names, st.lists(names.map(Constant), max_size=3).map(tuple)
+                         ).filter(lambda a: _needs_args(a.predicate, a.args))
 problems = st.builds(
     Problem,
     names,

@@ -18,6 +18,7 @@ from afp_pddl.pddl.expression_parser import ExpressionParser
 from afp_pddl.pddl.parser_base import (
     _EOF,
     _NAME,
+    RESERVED,
     _predicate_decl,
 )
 
@@ -88,6 +89,9 @@ class DomainParser(ExpressionParser):
             o = self.open("'(' to start a predicate declaration '(name ?x ...)' or ')'")
             name, ni = self.name("a predicate name")
             params = self.typed_list(True, "?variable")
+            if not params and name in RESERVED:
+                self.fail(f"predicate '{name}' needs a parameter: '({name})' is read as the "
+                          f"keyword '{name}'", ni)
             self.close(o)
             result.append(_predicate_decl(name, tuple(params), self.loc(ni)))
         return result

@@ -24,7 +24,9 @@ from afp_pddl.pddl.ast import (
 from afp_pddl.pddl.parser_base import (
     _EOF,
     _NAME,
+    CONNECTIVES,
     MAX_DEPTH,
+    RESERVED,
     BaseParser,
     _add_effect,
     _and,
@@ -34,6 +36,9 @@ from afp_pddl.pddl.parser_base import (
     _not,
     parse_number,
 )
+
+_SLOW_HEADS = RESERVED | {"at", "over"}
+"""Heads that the fast path does not take as atoms: keywords, and `at`/`over` (temporal)."""
 
 
 class ExpressionParser(BaseParser):
@@ -59,8 +64,9 @@ class ExpressionParser(BaseParser):
         t = self.t
         hi = self.i
         head = t[hi]
-        if head in self.names and head != "at" and head != "over":
-            return self.atom_rest(o)  # a predicate seen before (not a connective: reserved)
+        if head in self.names and head not in _SLOW_HEADS \
+                or head in RESERVED and self.atom_head(hi):
+            return self.atom_rest(o)  # a predicate seen before, or a connective word as one
         if head == ")":
             self.i = hi + 1
             return _and((), self.loc(o))
@@ -140,8 +146,9 @@ class ExpressionParser(BaseParser):
         t = self.t
         hi = self.i
         head = t[hi]
-        if head in self.names and head != "at" and head != "over":
-            atom = self.atom_rest(o)  # a predicate seen before (not a keyword: reserved)
+        if head in self.names and head not in _SLOW_HEADS \
+                or head in RESERVED and self.atom_head(hi):
+            atom = self.atom_rest(o)  # a predicate seen before, or a connective word as one
             return _add_effect(atom, atom.loc)
         if head == ")":
             self.i = hi + 1
@@ -155,7 +162,8 @@ class ExpressionParser(BaseParser):
             return _and_effect(tuple(parts), self.loc(hi))
         if head == "not":
             self.i = hi + 1
-            if t[self.i] == "(" and t[self.i + 1] in ("=", "not", "and", "or"):
+            if t[self.i] == "(" and (t[self.i + 1] == "=" or t[self.i + 1] in CONNECTIVES
+                                     and not self.atom_head(self.i + 1)):
                 self.fail(f"expected an atom to delete after '(not', found '({t[self.i + 1]}'",
                           self.i + 1)
             atom = self.atom("an atom after '(not' in an effect")

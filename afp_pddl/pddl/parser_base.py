@@ -68,7 +68,15 @@ RESERVED = frozenset({
     "and", "or", "not", "imply", "exists", "forall", "when", "either", "increase", "decrease",
     "assign", "scale-up", "scale-down", "preference", "define", "domain", "problem",
 })
-"""Words that cannot name a predicate, type, action or object (the printer could not write them)."""
+"""The PDDL keywords. Each is a keyword only where the grammar expects one (right after the '('
+of a condition, an effect or a type, or in the file header); anywhere a name is expected it is
+a name, so an object, a type or a predicate may be called `or` (as in IPC blocks problems)."""
+
+CONNECTIVES = frozenset({"and", "or", "not", "imply", "exists", "forall", "when"})
+NUMERIC_EFFECTS = frozenset({"increase", "decrease", "assign", "scale-up", "scale-down"})
+"""Heads that open a condition or an effect: each is followed by '(' or ')'. Followed by a name
+or a variable instead, the word is the predicate of an atom, `(and x)`; so a predicate with one
+of these names needs at least one parameter."""
 
 _EOF = ""  # sentinel after the last token; never a real token
 
@@ -369,10 +377,22 @@ class BaseParser:
     def is_name(self, tok: str) -> bool:
         """Whether tok is a valid name; valid ones are remembered in ``names`` (files repeat
         names: test ``tok in self.names`` first)."""
-        if _NAME.match(tok) and tok not in RESERVED:
+        if _NAME.match(tok):
             self.names.add(tok)
             return True
         return False
+
+    def atom_head(self, hi: int) -> bool:
+        """Whether the word at token hi, just after a '(', names the predicate of an atom: a
+        keyword only where the grammar allows that keyword, else a name (see RESERVED)."""
+        t = self.t
+        head = t[hi]
+        if head in CONNECTIVES or head in NUMERIC_EFFECTS:
+            nxt = t[hi + 1]
+            return bool(_NAME.match(nxt) or _VARIABLE.match(nxt))
+        if head == "preference":  # (preference NAME (...))
+            return t[hi + 2] != "("
+        return head in self.names or self.is_name(head)
 
     def is_variable(self, tok: str) -> bool:
         """Whether tok is a valid ?variable; valid ones are remembered in ``variables``."""

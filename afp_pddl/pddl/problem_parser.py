@@ -16,7 +16,6 @@ from afp_pddl.pddl.expression_parser import ExpressionParser
 from afp_pddl.pddl.parser_base import (
     _NAME,
     _VARIABLE,
-    RESERVED,
     _atom,
     _constant,
     parse_number,
@@ -125,7 +124,7 @@ class ProblemParser(ExpressionParser):
             if tok == ")":
                 self.i = i + 1
                 return tuple(args)
-            if _NAME.match(tok) and tok not in RESERVED:
+            if _NAME.match(tok):
                 args.append(_constant(tok, self.loc(i)))
                 self.i = i + 1
             elif _VARIABLE.match(tok):

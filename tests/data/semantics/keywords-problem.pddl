@@ -1,0 +1,5 @@
+(define (problem keywords)
+  (:domain keyword-blocks)
+  (:objects or and either forall)
+  (:init (ontable or) (ontable and) (clear or) (clear and) (handempty))
+  (:goal (and (on or and) (not or))))
