@@ -12,6 +12,7 @@ BAD_INPUT or TIME_LIMIT.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from afp_pddl.cli.pddl_commands import classical_plan_command
 from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
@@ -39,6 +40,10 @@ def plan_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl plan``: TAMP when the problem has a scene, else classical."""
     has_scene = args.scene is not None or default_scene_path(args.problem).exists()
     if args.symbolic or not has_scene:
+        if not args.symbolic and args.bridge is not None:
+            print(f"note: no scene for {args.problem} (expected "
+                  f"{default_scene_path(args.problem)} or --scene): planning classically, "
+                  f"without geometry; --bridge {args.bridge} is not used", file=sys.stderr)
         return classical_plan_command(args)
     return tamp_plan_command(args)
 

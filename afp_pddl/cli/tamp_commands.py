@@ -15,6 +15,7 @@ if infeasible, BAD_INPUT for bad input.
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import sys
 
@@ -22,18 +23,35 @@ from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, Location
 from afp_pddl.tamp.search import TampConfig
 
+log = logging.getLogger(__name__)
+
 
 def add_geometry_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """--scene --bridge --seed --budget --trajectory: what ``plan`` and ``verify`` share."""
     p.add_argument("--scene", metavar="S", default=None,
                    help="scene file (default: PROBLEM.scene.yaml next to the problem)")
     p.add_argument("--bridge", metavar="B", default=None,
-                   help="domain binding (default: bridge.yaml next to the domain)")
+                   help="domain binding (default: DOMAIN.bridge.yaml, else bridge.yaml, next "
+                        "to the domain file)")
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (0)")
     p.add_argument("--budget", type=float, default=None, metavar="S",
                    help="OMPL time per motion plan, seconds (default: geometry's)")
     p.add_argument("--trajectory", metavar="T.json", default=None,
                    help="write the joint trajectory of the verified plan as JSON")
+
+
+def log_files(tp, predictor: str | None = None, model: str | None = None) -> None:
+    """With --verbose: which domain, problem, scene, bridge and model files are used."""
+    if not log.isEnabledFor(logging.INFO):
+        return
+    br = tp.bridge
+    log.info("domain %s", tp.domain_path)
+    log.info("problem %s", tp.problem_path)
+    log.info("scene %s", br.scene.source)
+    log.info("bridge %s", br.binding.source)
+    if predictor == "afpnet":
+        from learn.predictor import resolve_model
+        log.info("model %s", resolve_model(model))
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -42,7 +60,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "verify", help="check a plan file geometrically (from any planner)",
         description="Replay a plan (IPC format) symbolically, then with the motion planner in "
                     "the problem's scene; report the first infeasible step and why. Exit "
-                    "codes: 0 feasible, 1 infeasible, 2 bad input.")
+                    "codes: 0 feasible, 1 infeasible (also a step that is no action of the "
+                    "problem: unknown action or wrong arguments, as in validate), 2 bad input "
+                    "(unreadable or malformed files).")
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
     v.add_argument("plan", metavar="PLAN")
@@ -92,6 +112,7 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     deadline = None if args.time_limit is None else args.started + args.time_limit
     thresholds = _thresholds(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
+    log_files(tp, args.predictor, args.model)
     run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
                 node_limit=args.node_limit, model=args.model,
                 failure_memory=args.failure_memory, thresholds=thresholds,
@@ -126,8 +147,13 @@ def verify_command(args: argparse.Namespace) -> int:
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
+    log_files(tp)
     steps = read_plan(args.plan)
-    ops = plan_operators(tp, steps)
+    try:
+        ops = plan_operators(tp, steps)
+    except InputError as exc:  # a step that is no action of the problem: an invalid plan
+        print(exc.format())
+        return ExitCode.NO_PLAN
     check = verify_plan(tp, ops, seed=args.seed, **_budget_kw(args))
     if check.symbolic_error is not None:
         print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")

@@ -49,9 +49,28 @@ class Bridge:
                                  f"({binding.holding.predicate} ...) fact for it", obj.loc)
         problems = validate_placements(self.scene_for(task.init))
         if problems:
-            raise InputError("the initial state is not collision-free in the scene "
-                             f"{scene.source}: " + "; ".join(str(p) for p in problems),
-                             Location(problem_file))
+            raise self._init_collision(problems)
+
+    def _init_collision(self, problems: list) -> InputError:
+        """The first collision of the initial state, located at the :init atom that places
+        the box, naming its pose and what it collides with."""
+        loc = self.binding.located
+        first = problems[0]
+        placed: dict[str, Atom] = {}  # scene box -> the first :init atom that places it
+        for a in self.problem.init:
+            if isinstance(a, Atom) and a.predicate == loc.predicate:
+                box = self.boxes.get(a.args[loc.object_arg].name)
+                if box is not None:
+                    placed.setdefault(box, a)
+        atom = placed.get(first.box)
+        where = atom.loc if atom is not None else Location(self.problem_file)
+        poses = [f"{b!r} at pose {a.args[loc.other_arg].name!r}"
+                 for b, a in ((first.box, atom), (first.other, placed.get(first.other or "")))
+                 if a is not None]
+        more = f" (and {len(problems) - 1} more problem(s))" if len(problems) > 1 else ""
+        return InputError(f"the initial state is not collision-free: {first.message}{more}; "
+                          f"{' and '.join(poses) or 'as placed'} in the scene "
+                          f"{self.scene.source}", where)
 
     # -- loading ----------------------------------------------------------------------------
     @classmethod
