@@ -96,5 +96,9 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "paper's search, where p only orders the queue)")
     group.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
                        help="add W * -log p of each action to the search cost (default 0)")
+    group.add_argument("--strict", action="store_true",
+                       help="treat the scene warnings (a box no grasp type can hold, a box "
+                            "that cannot stand at a pose, a pose out of reach) as errors "
+                            "(exit 2)")
     group.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")

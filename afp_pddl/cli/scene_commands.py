@@ -1,9 +1,14 @@
 """`afp-pddl scene check SCENE.yaml` and `afp-pddl scene render SCENE.yaml --out DIR`.
 
 `check` validates a scene file and prints what it holds as tables on stdout (exit 0), or the
-located error on stderr (exit 2). `render` writes `DIR/scene.png` (a 3-D snapshot with the Panda
-at its home pose) and `DIR/encoding-<box>.png` (the 10 classifier channels for that box at its
-placement; default: the first placed box), and prints the paths it wrote.
+located error on stderr (exit 2). It also warns, at the file:line:col of the box or pose, about
+what no plan can use (`geometry.scene_checks`: boxes no grasp type can hold, boxes that cannot
+stand at a pose, poses out of the arm's reach); `--strict` makes those errors (exit 2). `plan`
+runs the same checks on the scene it loads (`report_scene_warnings`).
+
+`render` writes `DIR/scene.png` (a 3-D snapshot with the Panda at its home pose) and
+`DIR/encoding-<box>.png` (the 10 classifier channels for that box at its placement; default:
+the first placed box), and prints the paths it wrote.
 """
 
 from __future__ import annotations
@@ -18,8 +23,10 @@ from pathlib import Path
 from afp_pddl.cli.exit_codes import ExitCode
 from geometry.encoding import DEFAULT_SIZE, WORKSPACE
 from geometry.errors import InputError, Location
+from geometry.grasp_types import GRASP_ORDER, GraspType
 from geometry.scene import Scene
-from geometry.scene_file import color_label, load_scene
+from geometry.scene_checks import scene_warnings
+from geometry.scene_file import color_label, compose_located, load_scene
 
 log = logging.getLogger(__name__)
 
@@ -31,8 +38,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     check = sub.add_parser("check", help="validate a scene file and print what it holds",
                            description="Validate a scene file and print its surfaces, boxes, "
-                                       "poses and placements. Exit 0 if valid, 2 if not.")
+                                       "poses and placements; warn about boxes no grasp type "
+                                       "can hold, boxes that cannot stand at a pose and poses "
+                                       "out of the arm's reach. Exit 0 if valid, 2 if not (or "
+                                       "with --strict, if there are such warnings).")
     check.add_argument("scene", type=Path, metavar="SCENE.yaml")
+    check.add_argument("--strict", action="store_true",
+                       help="treat the warnings about unusable boxes and poses (no grasp type "
+                            "can hold, cannot stand, out of reach) as errors (exit 2)")
     check.set_defaults(func=run_check)
 
     render = sub.add_parser("render", help="write a snapshot and an encoding contact sheet",
@@ -113,8 +126,40 @@ def _too_thin(scene: Scene, size: int = DEFAULT_SIZE) -> list[str]:
             for s in scene.surfaces if s.size[2] < pixel]
 
 
+def _key_location(source: str | None, key: str) -> Location:
+    """Where `boxes.NAME` or `poses.NAME` is written in the scene file (the file alone when the
+    key cannot be found)."""
+    if source is None:
+        return Location(None)
+    try:
+        root = compose_located(Path(source).read_text(encoding="utf-8"), source)
+    except (OSError, UnicodeDecodeError, InputError):
+        return Location(source)
+    top = root.value if root is not None and isinstance(root.value, dict) else {}
+    section, name = key.split(".", 1)
+    entries = top[section][1].value if section in top else None
+    if not isinstance(entries, dict) or name not in entries:
+        return Location(source)
+    knode = entries[name][0]
+    return Location(source, knode.line, knode.col)
+
+
+def report_scene_warnings(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER, *,
+                          strict: bool = False) -> None:
+    """Print `file:line:col: warning: ...` on stderr for every box or pose that no plan can use;
+    with `strict`, raise the first as an InputError instead."""
+    found = scene_warnings(scene, grasp_types)
+    for w in found:
+        loc = _key_location(scene.source, w.key)
+        if strict:
+            more = f" (and {len(found) - 1} more warning(s))" if len(found) > 1 else ""
+            raise InputError(w.message + more, loc, key=w.key)
+        print(f"{loc}: warning: {w.key}: {w.message}", file=sys.stderr)
+
+
 def run_check(args: argparse.Namespace) -> int:
     scene = load_scene(args.scene)
+    report_scene_warnings(scene, strict=args.strict)
     print(describe(scene))
     for note in _outside_workspace(scene) + _too_thin(scene):
         print(f"warning: {note}", file=sys.stderr)

@@ -113,6 +113,9 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     thresholds = _thresholds(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     log_files(tp, args.predictor, args.model)
+    from afp_pddl.cli.scene_commands import report_scene_warnings
+    report_scene_warnings(tp.bridge.scene, sorted(set(tp.bridge.binding.grasps.values())),
+                          strict=args.strict)
     run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
                 node_limit=args.node_limit, model=args.model,
                 failure_memory=args.failure_memory, thresholds=thresholds,

@@ -1,0 +1,140 @@
+"""Checks that a valid scene can be used: boxes a grasp can hold, poses the arm can reach,
+boxes that fit where they are meant to stand.
+
+A scene file can be well formed and still doom every plan: a box wider than the gripper's
+opening on every side the grasp types close on, a pose beyond the arm's reach, a box too tall
+for the gap under a shelf. The planner would search until its time limit and say "no plan";
+these checks say why at once. Each finding is a `SceneWarning` naming the box or pose and its
+key path in the scene file (`boxes.NAME`, `poses.NAME`); the CLI prints them as warnings with
+file:line:col, or as errors with `--strict`.
+
+- holdable: some grasp type's closing side is at most `MAX_GRASP_WIDTH` (and the box is tall
+  enough for the fingers), with the box at yaw 0 or a quarter turn;
+- standing: the box, put at the pose, cuts into no surface (shelf, plate) of the scene;
+- reach: for a box that can stand at the pose, some grasp type it allows has an IK solution
+  for its nominal grasp (hand only, no collision): one PyBullet client, a few ms per IK.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from geometry.grasp_types import GRASP_ORDER, GraspType
+from geometry.grasps import graspable, nominal_grasp
+from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER
+from geometry.scene import Box, NamedPose, Pose, Scene
+from geometry.scene_file import validate_placements
+
+IK_RESTARTS = 4  # per grasp type: enough for the poses the planner reaches (see `reachable`)
+
+
+@dataclass(frozen=True)
+class SceneWarning:
+    """A box or pose that no plan can use as it stands, and why."""
+
+    kind: str      # "unholdable", "cannot_stand" or "out_of_reach"
+    key: str       # its key path in the scene file: boxes.NAME or poses.NAME
+    message: str
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def _size(box: Box) -> str:
+    return " x ".join(f"{v:g}" for v in box.size) + " m"
+
+
+def holdable(box: Box, grasp_types: Sequence[GraspType] = GRASP_ORDER) -> bool:
+    """Whether some grasp type of `grasp_types` can hold `box` (at yaw 0 or a quarter turn)."""
+    return any(graspable(box, Pose(0.0, 0.0, 0.0, yaw), g)
+               for yaw in (0.0, math.pi / 2) for g in grasp_types)
+
+
+def unholdable_boxes(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER
+                     ) -> list[SceneWarning]:
+    out = []
+    for b in scene.boxes:
+        if holdable(b, grasp_types):
+            continue
+        if min(b.size[0], b.size[1]) > MAX_GRASP_WIDTH:
+            why = (f"both of its horizontal sides are wider than the gripper's opening "
+                   f"({MAX_GRASP_WIDTH:g} m), and every grasp type closes on one of them")
+        else:
+            why = "it is too low for the fingers of the grasp types allowed"
+        out.append(SceneWarning("unholdable", f"boxes.{b.name}",
+                                f"no grasp type can hold box {b.name!r} ({_size(b)}): {why}"))
+    return out
+
+
+def cannot_stand(scene: Scene) -> list[SceneWarning]:
+    """Per pose: the boxes that would cut into a surface if they stood there."""
+    out = []
+    for np_ in scene.poses:
+        base = scene.surface(np_.surface)
+        for b in scene.boxes:
+            problems = [p for p in validate_placements(
+                scene.with_placements({b.name: scene.resolve(np_, b)}))
+                if p.kind == "surface_overlap"]
+            if not problems:
+                continue
+            s = scene.surface(problems[0].other or "")
+            gap = s.bottom - base.top
+            why = (f"the gap under surface {s.name!r} is {gap:.3g} m and the box is "
+                   f"{b.size[2]:g} m tall" if 0 < gap < b.size[2] and s.bottom > base.top
+                   else problems[0].message)
+            out.append(SceneWarning("cannot_stand", f"poses.{np_.name}",
+                                    f"box {b.name!r} cannot stand at pose {np_.name!r}: {why}"))
+    return out
+
+
+def out_of_reach(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER
+                 ) -> list[SceneWarning]:
+    """Poses where no box that can stand there has an IK solution for any grasp type."""
+    from geometry.world import World  # PyBullet: only when reach is checked
+
+    bad_fit = {(w.key, w.message.split("'")[1]) for w in cannot_stand(scene)}
+    out = []
+    with World(scene.with_placements({})) as world:
+        for np_ in scene.poses:
+            boxes = [b for b in scene.boxes if holdable(b, grasp_types)
+                     and (f"poses.{np_.name}", b.name) not in bad_fit]
+            if not boxes or any(reachable(world, scene, np_, b, grasp_types) for b in boxes):
+                continue
+            pose = scene.resolve(np_, boxes[0])
+            d = float(np.linalg.norm(np.array(pose.position) - SHOULDER))
+            far = (f", {d:.3g} m from the shoulder (reach {MAX_REACH:g} m)" if d > MAX_REACH
+                   else "")
+            out.append(SceneWarning(
+                "out_of_reach", f"poses.{np_.name}",
+                f"pose {np_.name!r} at ({np_.x:g}, {np_.y:g}) on {np_.surface!r} is out of the "
+                f"arm's reach{far}: no grasp type has an inverse-kinematics solution there for "
+                f"{', '.join(b.name for b in boxes)}"))
+    return out
+
+
+def reachable(world, scene: Scene, np_: NamedPose, box: Box,
+              grasp_types: Sequence[GraspType] = GRASP_ORDER) -> bool:
+    """Whether the hand reaches the nominal grasp of some grasp type of `box` at `np_`."""
+    pose = scene.resolve(np_, box)
+    rng = np.random.default_rng(0)
+    for g in grasp_types:
+        if not graspable(box, pose, g):
+            continue
+        pos, quat = nominal_grasp(box, pose, g).hand_pose(pose)
+        if world.robot.ik(pos, quat, rng, restarts=IK_RESTARTS) is not None:
+            return True
+    return False
+
+
+def scene_warnings(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER, *,
+                   reach: bool = True) -> list[SceneWarning]:
+    """Every finding of the three checks, boxes first, then poses in file order."""
+    found = unholdable_boxes(scene, grasp_types) + cannot_stand(scene)
+    if reach and scene.poses:
+        found += out_of_reach(scene, grasp_types)
+    order = {f"poses.{p.name}": i for i, p in enumerate(scene.poses)}
+    return sorted(found, key=lambda w: (w.key.startswith("poses."), order.get(w.key, 0)))
