@@ -39,6 +39,7 @@ class SceneWarning:
     kind: str      # "unholdable", "cannot_stand" or "out_of_reach"
     key: str       # its key path in the scene file: boxes.NAME or poses.NAME
     message: str
+    box: str | None = None  # the box concerned, for "unholdable" and "cannot_stand"
 
     def __str__(self) -> str:
         return self.message
@@ -66,7 +67,8 @@ def unholdable_boxes(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDE
         else:
             why = "it is too low for the fingers of the grasp types allowed"
         out.append(SceneWarning("unholdable", f"boxes.{b.name}",
-                                f"no grasp type can hold box {b.name!r} ({_size(b)}): {why}"))
+                                f"no grasp type can hold box {b.name!r} ({_size(b)}): {why}",
+                                b.name))
     return out
 
 
@@ -87,16 +89,18 @@ def cannot_stand(scene: Scene) -> list[SceneWarning]:
                    f"{b.size[2]:g} m tall" if 0 < gap < b.size[2] and s.bottom > base.top
                    else problems[0].message)
             out.append(SceneWarning("cannot_stand", f"poses.{np_.name}",
-                                    f"box {b.name!r} cannot stand at pose {np_.name!r}: {why}"))
+                                    f"box {b.name!r} cannot stand at pose {np_.name!r}: {why}",
+                                    b.name))
     return out
 
 
-def out_of_reach(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER
-                 ) -> list[SceneWarning]:
-    """Poses where no box that can stand there has an IK solution for any grasp type."""
+def out_of_reach(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER,
+                 misfits: list[SceneWarning] | None = None) -> list[SceneWarning]:
+    """Poses where no box that can stand there has an IK solution for any grasp type
+    (`misfits`: what `cannot_stand` found, when it was already computed)."""
     from geometry.world import World  # PyBullet: only when reach is checked
 
-    bad_fit = {(w.key, w.message.split("'")[1]) for w in cannot_stand(scene)}
+    bad_fit = {(w.key, w.box) for w in (cannot_stand(scene) if misfits is None else misfits)}
     out = []
     with World(scene.with_placements({})) as world:
         for np_ in scene.poses:
@@ -133,8 +137,9 @@ def reachable(world, scene: Scene, np_: NamedPose, box: Box,
 def scene_warnings(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER, *,
                    reach: bool = True) -> list[SceneWarning]:
     """Every finding of the three checks, boxes first, then poses in file order."""
-    found = unholdable_boxes(scene, grasp_types) + cannot_stand(scene)
+    misfits = cannot_stand(scene)
+    found = unholdable_boxes(scene, grasp_types) + misfits
     if reach and scene.poses:
-        found += out_of_reach(scene, grasp_types)
+        found += out_of_reach(scene, grasp_types, misfits)
     order = {f"poses.{p.name}": i for i, p in enumerate(scene.poses)}
     return sorted(found, key=lambda w: (w.key.startswith("poses."), order.get(w.key, 0)))

@@ -25,7 +25,6 @@ from geometry.encoding import DEFAULT_SIZE, WORKSPACE
 from geometry.errors import InputError, Location
 from geometry.grasp_types import GRASP_ORDER, GraspType
 from geometry.scene import Scene
-from geometry.scene_checks import scene_warnings
 from geometry.scene_file import color_label, compose_located, load_scene
 
 log = logging.getLogger(__name__)
@@ -148,6 +147,8 @@ def report_scene_warnings(scene: Scene, grasp_types: Sequence[GraspType] = GRASP
                           strict: bool = False) -> None:
     """Print `file:line:col: warning: ...` on stderr for every box or pose that no plan can use;
     with `strict`, raise the first as an InputError instead."""
+    from geometry.scene_checks import scene_warnings  # PyBullet: only for commands with a scene
+
     found = scene_warnings(scene, grasp_types)
     for w in found:
         loc = _key_location(scene.source, w.key)
