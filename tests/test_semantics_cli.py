@@ -116,3 +116,14 @@ def test_bridge_without_a_scene_says_it_plans_classically(capsys):
                          str(DATA / "keywords-problem.pddl"), "--bridge", "b.yaml")
     assert code == ExitCode.OK
     assert "planning classically" in err and "--bridge b.yaml is not used" in err
+
+
+def test_plan_warns_about_the_scene_it_loads_and_strict_stops(capsys):
+    domain, problem = str(REACH / "domain.pddl"), str(REACH / "infeasible-wide-2.pddl")
+    scene = REACH / "infeasible-wide-2.scene.yaml"
+    code, _, err = run(capsys, "plan", domain, problem, "--node-limit", "1")
+    assert code == ExitCode.TIME_LIMIT
+    assert f"{scene}:8:3: warning: boxes.orange: no grasp type can hold box 'orange'" in err
+    code, _, err = run(capsys, "plan", domain, problem, "--strict")
+    assert code == ExitCode.BAD_INPUT
+    assert err.startswith(f"{scene}:8:3: boxes.orange: no grasp type can hold box 'orange'")
