@@ -11,7 +11,8 @@ class ExitCode(IntEnum):
     OK = 0
     """A plan was found, a plan or scene check passed, or a command did its work."""
     NO_PLAN = 1
-    """No plan exists, or the plan checked is invalid or geometrically infeasible."""
+    """No plan exists, or the plan checked is invalid (a step that is no action of the problem
+    included: `validate` and `verify` agree) or geometrically infeasible."""
     BAD_INPUT = 2
     """A file or an option is wrong (the message says where)."""
     TIME_LIMIT = 3

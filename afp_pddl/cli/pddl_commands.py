@@ -27,8 +27,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v = subparsers.add_parser(
         "validate", help="check a plan against a PDDL domain and problem",
         description="Replay a plan (IPC format) under the PDDL semantics. Exit codes: 0 valid, "
-                    "1 invalid (the first failing step and its unsatisfied precondition, or the "
-                    "goal atoms left unsatisfied, are printed), 2 bad input.")
+                    "1 invalid (the first failing step and its unsatisfied precondition, a step "
+                    "that names no action of the domain, or the goal atoms left unsatisfied, "
+                    "are printed; verify gives 1 for the same plans), 2 bad input (unreadable "
+                    "or malformed files).")
     v.add_argument("domain", metavar="DOMAIN", help="PDDL domain file")
     v.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
     v.add_argument("plan", metavar="PLAN", help="plan file: one (action arg ...) per line")
