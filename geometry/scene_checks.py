@@ -12,7 +12,8 @@ file:line:col, or as errors with `--strict`.
   enough for the fingers), with the box at yaw 0 or a quarter turn;
 - standing: the box, put at the pose, cuts into no surface (shelf, plate) of the scene;
 - reach: for a box that can stand at the pose, some grasp type it allows has an IK solution
-  for its nominal grasp (hand only, no collision): one PyBullet client, a few ms per IK.
+  for its nominal grasp (hand only, no collision): one PyBullet client with the arm alone, a
+  few ms per IK.
 """
 
 from __future__ import annotations
@@ -22,10 +23,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import pybullet as p
 
 from geometry.grasp_types import GRASP_ORDER, GraspType
 from geometry.grasps import graspable, nominal_grasp
-from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER
+from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER, Panda, stdout_silenced
 from geometry.scene import Box, NamedPose, Pose, Scene
 from geometry.scene_file import validate_placements
 
@@ -98,15 +100,16 @@ def out_of_reach(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER,
                  misfits: list[SceneWarning] | None = None) -> list[SceneWarning]:
     """Poses where no box that can stand there has an IK solution for any grasp type
     (`misfits`: what `cannot_stand` found, when it was already computed)."""
-    from geometry.world import World  # PyBullet: only when reach is checked
-
     bad_fit = {(w.key, w.box) for w in (cannot_stand(scene) if misfits is None else misfits)}
     out = []
-    with World(scene.with_placements({})) as world:
+    with stdout_silenced():
+        client = p.connect(p.DIRECT)
+    try:
+        robot = Panda(client)  # the arm alone: IK needs no scene
         for np_ in scene.poses:
             boxes = [b for b in scene.boxes if holdable(b, grasp_types)
                      and (f"poses.{np_.name}", b.name) not in bad_fit]
-            if not boxes or any(reachable(world, scene, np_, b, grasp_types) for b in boxes):
+            if not boxes or any(reachable(robot, scene, np_, b, grasp_types) for b in boxes):
                 continue
             pose = scene.resolve(np_, boxes[0])
             d = float(np.linalg.norm(np.array(pose.position) - SHOULDER))
@@ -117,10 +120,12 @@ def out_of_reach(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER,
                 f"pose {np_.name!r} at ({np_.x:g}, {np_.y:g}) on {np_.surface!r} is out of the "
                 f"arm's reach{far}: no grasp type has an inverse-kinematics solution there for "
                 f"{', '.join(b.name for b in boxes)}"))
+    finally:
+        p.disconnect(client)
     return out
 
 
-def reachable(world, scene: Scene, np_: NamedPose, box: Box,
+def reachable(robot: Panda, scene: Scene, np_: NamedPose, box: Box,
               grasp_types: Sequence[GraspType] = GRASP_ORDER) -> bool:
     """Whether the hand reaches the nominal grasp of some grasp type of `box` at `np_`."""
     pose = scene.resolve(np_, box)
@@ -129,7 +134,7 @@ def reachable(world, scene: Scene, np_: NamedPose, box: Box,
         if not graspable(box, pose, g):
             continue
         pos, quat = nominal_grasp(box, pose, g).hand_pose(pose)
-        if world.robot.ik(pos, quat, rng, restarts=IK_RESTARTS) is not None:
+        if robot.ik(pos, quat, rng, restarts=IK_RESTARTS) is not None:
             return True
     return False
 
