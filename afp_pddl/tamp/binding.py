@@ -232,7 +232,7 @@ def _compose(text: str, source: str | None) -> LocatedNode | None:
     shifts: dict[int, list[int]] = {}   # line -> new-text columns (1-based) of inserted quotes
     lines = text.split("\n")
     for n, line in enumerate(lines):
-        if "?" not in line or _in_quotes_or_comment(line, line.find("?")):
+        if "?" not in line:
             continue
         out, cols, last = [], [], 0
         for m in _BARE.finditer(line):
