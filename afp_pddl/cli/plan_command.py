@@ -82,8 +82,6 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "predictions, slightly less accurate)")
     group.add_argument("--stats", metavar="S.json", default=None,
                        help="write the statistics as JSON")
-    group.add_argument("--render", metavar="DIR", default=None,
-                       help="write a picture of the scene after each step")
     group.add_argument("--no-failure-memory", dest="failure_memory", action="store_false",
                        help="forget each rejected plan once its subtree is pruned (the paper's "
                             "search); by default its failing step is suspect wherever the same "

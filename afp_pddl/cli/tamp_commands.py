@@ -27,7 +27,8 @@ log = logging.getLogger(__name__)
 
 
 def add_geometry_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
-    """--scene --bridge --seed --budget --trajectory: what ``plan`` and ``verify`` share."""
+    """--scene --bridge --seed --budget --trajectory --render --animate: what ``plan`` and
+    ``verify`` share."""
     p.add_argument("--scene", metavar="S", default=None,
                    help="scene file (default: PROBLEM.scene.yaml next to the problem)")
     p.add_argument("--bridge", metavar="B", default=None,
@@ -38,6 +39,13 @@ def add_geometry_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup)
                    help="OMPL time per motion plan, seconds (default: geometry's)")
     p.add_argument("--trajectory", metavar="T.json", default=None,
                    help="write the joint trajectory of the verified plan as JSON")
+    p.add_argument("--render", metavar="DIR", default=None,
+                   help="write pictures: the start and each step (two labelled views); an "
+                        "infeasible step with what collided tinted; without a plan, the start "
+                        "and the most frequent failing step")
+    p.add_argument("--animate", metavar="OUT", default=None,
+                   help="write the verified trajectory as an animation (OUT.gif, or OUT.mp4 "
+                        "with imageio-ffmpeg installed)")
 
 
 def log_files(tp, predictor: str | None = None, model: str | None = None) -> None:
@@ -105,8 +113,10 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     """``afp-pddl plan`` on a problem with a scene: the TAMP search."""
     from afp_pddl.pddl.plan_io import write_plan
     from afp_pddl.planning.search.engine import SearchStatus
-    from afp_pddl.tamp.solve import load_problem, render_steps, solve, write_json
+    from afp_pddl.tamp.pictures import check_animation_path
+    from afp_pddl.tamp.solve import load_problem, solve, write_json
 
+    check_animation_path(args.animate)
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
     deadline = None if args.time_limit is None else args.started + args.time_limit
@@ -123,6 +133,7 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     print(run.stats_table(), file=sys.stderr)
     if args.stats:
         write_json(args.stats, run.stats_dict())
+    _pictures(run.problem.bridge, run.result.plan, run.verified, args, run)
     status = run.result.status
     if run.solved:
         sys.stdout.write(run.plan_text())
@@ -130,9 +141,6 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
             write_plan(args.out, run.result.plan)
         if args.trajectory:
             write_json(args.trajectory, run.trajectory_json())
-        if args.render:
-            for path in render_steps(run, args.render):
-                print(f"wrote {path}", file=sys.stderr)
         return ExitCode.OK
     if status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
         print(f"{status.value} reached: no geometrically feasible plan found yet",
@@ -147,8 +155,10 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 def verify_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl verify``."""
     from afp_pddl.pddl.plan_io import read_plan
+    from afp_pddl.tamp.pictures import check_animation_path
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
+    check_animation_path(args.animate)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     log_files(tp)
     steps = read_plan(args.plan)
@@ -162,6 +172,7 @@ def verify_command(args: argparse.Namespace) -> int:
         print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
         return ExitCode.NO_PLAN
     v = check.verdict
+    _pictures(tp.bridge, ops, v.result, args)
     if v.ok:
         print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
               f"({v.motion_calls} action checks, {v.time:.2f} s)")
@@ -173,3 +184,13 @@ def verify_command(args: argparse.Namespace) -> int:
     print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
           + (f" ({v.detail})" if v.detail else ""))
     return ExitCode.NO_PLAN
+
+
+def _pictures(bridge, plan, result, args: argparse.Namespace, run=None) -> None:
+    """Write what --render and --animate ask for; say on stderr what was written."""
+    if args.render or args.animate:
+        from afp_pddl.tamp.pictures import write_pictures
+
+        for line in write_pictures(bridge, plan, result, render=args.render,
+                                   animate=args.animate, run=run):
+            print(line, file=sys.stderr)

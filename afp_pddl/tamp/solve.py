@@ -229,28 +229,8 @@ def plan_operators(tp: TampProblem, steps) -> list[Operator]:
 
 
 def render_steps(run: TampRun, out_dir: str | Path) -> list[Path]:
-    """A picture of the start and of the scene after each step of the verified plan."""
-    from geometry.render import render_scene
-    from geometry.robot import HOME_Q
-    from geometry.world import World
+    """Pictures of the run (`afp_pddl.tamp.pictures.render_run`): the start and each verified
+    step, or, without a plan, the start and the most frequent failing step."""
+    from afp_pddl.tamp.pictures import render_run
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    if run.verified is None:
-        return []
-    scene = run.problem.bridge.scene_for(run.problem.task.init)
-    paths = [render_scene(scene, out / "step-00-start.png", HOME_Q)]
-    with World(scene) as world:
-        for k, sr in enumerate(run.verified.step_results, 1):
-            state = sr.state
-            assert state is not None  # every step of a verified plan has its end state
-            placements = dict(state.placements)
-            if state.held is not None:
-                world.reset(scene.with_placements({}))
-                world.set_q(state.q)
-                world.attach_new(scene.box(state.held[0]), state.held[1])
-                placements[state.held[0]] = world.held_box_pose()
-            step = sr.step
-            name = f"step-{k:02d}-{step.kind.value}-{step.box}.png"
-            paths.append(render_scene(scene.with_placements(placements), out / name, state.q))
-    return paths
+    return render_run(run, out_dir)
