@@ -125,7 +125,7 @@ def test_scene_render_writes_both_pictures(tmp_path: Path,
     assert run_cli(["scene", "render", str(SHELF), "--out", str(out), "--size", "32"]) == 0
     assert capsys.readouterr().out.split() == [str(out / "scene.png"),
                                                str(out / "encoding-b1.png")]
-    assert imread(out / "scene.png").shape[:2] == (480, 640)
+    assert imread(out / "scene.png").shape[:2] == (400, 960)
     assert run_cli(["scene", "render", str(SHELF), "--out", str(out), "--box", "b3"]) == 0
     assert (out / "encoding-b3.png").exists()
     with pytest.raises(InputError) as info:

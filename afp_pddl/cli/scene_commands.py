@@ -6,7 +6,8 @@ what no plan can use (`geometry.scene_checks`: boxes no grasp type can hold, box
 stand at a pose, poses out of the arm's reach); `--strict` makes those errors (exit 2). `plan`
 runs the same checks on the scene it loads (`report_scene_warnings`).
 
-`render` writes `DIR/scene.png` (a 3-D snapshot with the Panda at its home pose) and
+`render` writes `DIR/scene.png` (two labelled views with the Panda at its home pose; with
+`--problem`, the boxes where the problem's :init puts them) and
 `DIR/encoding-<box>.png` (the 10 classifier channels for that box at its placement; default:
 the first placed box), and prints the paths it wrote.
 """
@@ -58,6 +59,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="box whose masks to draw (default: the first placed box)")
     render.add_argument("--size", type=int, default=DEFAULT_SIZE, metavar="N",
                         help=f"image size of the encoding in pixels (default {DEFAULT_SIZE})")
+    render.add_argument("--problem", type=Path, metavar="P.pddl",
+                        help="place the boxes where this problem's :init puts them (through the "
+                             "domain's bridge)")
+    render.add_argument("--domain", type=Path, metavar="D.pddl",
+                        help="the problem's domain (default: domain.pddl beside the problem)")
+    render.add_argument("--bridge", type=Path, metavar="B",
+                        help="domain binding (default: bridge.yaml beside the domain)")
     render.set_defaults(func=run_render)
 
 
@@ -173,7 +181,7 @@ def run_render(args: argparse.Namespace) -> int:
 
     if args.size < 1:
         raise InputError(f"expected a positive image size, got {args.size}", key="--size")
-    scene = load_scene(args.scene)
+    scene, held, caption = _scene_to_render(args)
     box = args.box
     if box is not None and box not in scene.placements:
         known = ", ".join(scene.placements) or "none is placed"
@@ -182,7 +190,7 @@ def run_render(args: argparse.Namespace) -> int:
     if box is None and scene.placements:
         box = next(iter(scene.placements))
     args.out.mkdir(parents=True, exist_ok=True)
-    written = [render_scene(scene, args.out / "scene.png")]
+    written = [render_scene(scene, args.out / "scene.png", held=held, caption=caption)]
     if box is None:
         print("note: no box is placed in the scene, so there is no encoding to draw",
               file=sys.stderr)
@@ -196,3 +204,22 @@ def run_render(args: argparse.Namespace) -> int:
     for path in written:
         print(path)
     return ExitCode.OK
+
+
+def _scene_to_render(args: argparse.Namespace):
+    """The scene, the held box and the caption of ``scene render``: the scene file as it is,
+    or with the boxes where ``--problem``'s :init puts them (the bridge's reading of it)."""
+    if args.problem is None:
+        return load_scene(args.scene), None, (f"scene {args.scene}",)
+    from afp_pddl.tamp.solve import load_problem
+
+    domain = args.domain if args.domain is not None else args.problem.parent / "domain.pddl"
+    if not domain.exists():
+        raise InputError("domain file not found (give --domain D.pddl)", Location(str(domain)),
+                         key="--domain")
+    tp = load_problem(domain, args.problem, scene=args.scene, bridge=args.bridge)
+    init = tp.bridge.state(tp.task.init)
+    hand = "hand empty" if init.held is None else \
+        f"holding {init.held.box} ({init.held.grasp.type.value})"
+    return (tp.bridge.scene_for(init), init.held,
+            (f"{args.problem.name}: the initial state in {args.scene}", hand))

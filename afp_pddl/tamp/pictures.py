@@ -110,7 +110,8 @@ def _render_failure(bridge: Bridge, sr: StepResult, result: VerifyResult, before
     lines = [headline]
     if sr.result.detail:
         lines.append(sr.result.detail)
-    lines.append(("tinted: " + " and ".join(dict.fromkeys(parts))) + "; " + _hand(before))
+    lines.append("tinted: " + " and ".join(dict.fromkeys(parts)) + " (the arm as the step "
+                 "starts); " + _hand(before))
     target = (step.box, step.pose) if step.kind is ActionKind.PLACE else None
     scene = bridge.scene_for(bridge.task.init).with_state(before.boxes)
     return render_scene(scene, out, before.q, held=before.held, caption=lines, highlight=parts,
@@ -139,8 +140,9 @@ def render_no_plan(run: TampRun, out_dir: str | Path) -> list[Path]:
     failed = run.result.failed_steps
     if not failed:
         return paths
-    (op_index, count), = Counter(op.index for op in failed).most_common(1)
-    k = next(i for i, op in enumerate(failed) if op.index == op_index)
+    words = [_step_words(bridge, op) for op in failed]
+    (what, count), = Counter(words).most_common(1)
+    k = words.index(what)
     verdict = run.result.rejected[k]
     res = verdict.result
     if res is None or not res.step_results or res.step_results[-1].state is not None:
@@ -149,11 +151,17 @@ def render_no_plan(run: TampRun, out_dir: str | Path) -> list[Path]:
     before = res.step_results[-2].state if len(res.step_results) > 1 else res.start
     if before is None:
         return paths
-    head = (f"most frequent failure: {failed[k].label} ({count} of {len(failed)} rejected "
-            f"plans): {sr.result.reason.value if sr.result.reason else 'infeasible'}")
+    head = (f"no plan: {count} of {len(failed)} rejected plans failed at {what}, e.g. "
+            f"{failed[k].label}: {sr.result.reason.value if sr.result.reason else 'infeasible'}")
     paths.append(_render_failure(bridge, sr, res, before, out / "most-frequent-failure.png",
                                  head, width=960, height=400))
     return paths
+
+
+def _step_words(bridge: Bridge, op: Operator) -> str:
+    """'a pick of red': how the failures of one kind of step are counted together."""
+    step = bridge.step(op)
+    return op.label if step is None else f"a {step.kind.value} of {step.box}"
 
 
 def render_check(tp: TampProblem, plan: Sequence[Operator], check: PlanCheck,
