@@ -4,6 +4,7 @@
     python -m bench.tamp --problems bundled    # the six bundled problems of domains/pick-place
     python -m bench.tamp --seeds 3 --predictors none,oracle,afpnet --problems reorder-5,swap-5
     python -m bench.tamp --json out.json       # also every run's statistics
+    python -m bench.tamp --plot out.png        # also a bar chart (bench/plot_tamp.py)
     python -m bench.tamp --predictors afpnet --searches default,paper,thresholds,memory,w=0.1
 
 The problems are those of the benchmark set, `benchmarks/tamp/set.yaml` (paths in it are
@@ -242,6 +243,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                     help="comma-separated search variants: " + ", ".join(SEARCHES)
                          + ", or w=X (see SEARCHES)")
     ap.add_argument("--json", default=None, help="write every run's statistics here")
+    ap.add_argument("--plot", default=None, metavar="OUT.png",
+                    help="also draw rejected plans and the time split per problem "
+                         "(bench.plot_tamp)")
     return ap.parse_args(argv)
 
 
@@ -265,6 +269,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         Path(args.json).write_text(json.dumps(runs, indent=1, default=float))
     print(markdown(HEAD, table_rows(entries, predictors, searches, runs)))
+    if args.plot:
+        from bench.plot_tamp import plot_runs
+        print(f"# wrote {plot_runs(runs, args.plot)}", file=sys.stderr)
     return 1 if any(r["status"] == "error" for r in runs) else 0
 
 
