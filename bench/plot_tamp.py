@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 PREDICTOR_COLORS = {"none": "#9e9e9e", "oracle": "#4c72b0", "afpnet": "#dd8452"}
-TIME_PARTS = (("prediction", "#dd8452"), ("motion planning", "#4c72b0"), ("other", "#c8c8c8"))
+TIME_PARTS = (("prediction", "#8172b3"), ("motion planning", "#55a868"), ("other", "#d0d0d0"))
 
 
 def _mean(rs: Sequence[dict], key: str) -> float:
@@ -89,27 +89,32 @@ def plot_runs(runs: Sequence[dict], out: str | Path, title: str = "TAMP benchmar
             bottom = 0.0
             for (_, c), v in zip(TIME_PARTS, parts, strict=True):
                 v = 0.0 if math.isnan(v) else v
-                tim.bar(xs[i], v, width, bottom=bottom, color=c, edgecolor=color, linewidth=1.2)
+                tim.bar(xs[i], v, width, bottom=bottom, color=c, edgecolor="black",
+                        linewidth=0.4)
                 bottom += v
             bad = _unsolved(rs)
             if bad:
                 for ax, top in ((rej, max(vals)), (tim, bottom)):
                     ax.annotate(f"{bad} unsolved", (xs[i], top), ha="center", va="bottom",
                                 fontsize=6, rotation=90, color="firebrick")
+    ticks = [x - 0.4 + width * (j + 0.5) for j in range(len(bars))]
     for ax, label in ((rej, "rejected task plans (mean; line: range over seeds)"),
                       (tim, "seconds per run (mean)")):
-        ax.set_xticks(x, problems, rotation=40, ha="right", fontsize=8)
+        ax.set_xticks(np.concatenate(ticks), [b for b in bars for _ in problems], rotation=90,
+                      fontsize=6)
+        for i, prob in enumerate(problems):
+            ax.text(x[i], -0.2, prob, transform=ax.get_xaxis_transform(), ha="center",
+                    va="top", fontsize=8)
         ax.set_ylabel(label, fontsize=8)
+        ax.set_ylim(0, ax.get_ylim()[1] * 1.18)
         ax.grid(axis="y", alpha=0.3)
         ax.set_axisbelow(True)
-    rej.legend(handles=[Patch(color=PREDICTOR_COLORS.get(b.split("/")[0], f"C{j}"), label=b)
-                        for j, b in enumerate(bars)], fontsize=7, title="predictor",
-               title_fontsize=7)
-    tim.legend(handles=[Patch(color=c, label=n) for n, c in TIME_PARTS], fontsize=7,
-               title="time spent in (bar edge: predictor)", title_fontsize=7)
+    tim.legend(handles=[Patch(color=c, label=n) for n, c in TIME_PARTS], fontsize=7, ncols=3,
+               loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
     n_seeds = max(len(v) for v in cells.values())
     fig.suptitle(f"{title}: {len(problems)} problems, up to {n_seeds} seeds each", fontsize=10)
     fig.tight_layout()
+    fig.subplots_adjust(bottom=0.24, top=0.84)
     path = Path(out)
     fig.savefig(path, format="png")
     return path

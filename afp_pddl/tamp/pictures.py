@@ -135,8 +135,10 @@ def render_no_plan(run: TampRun, out_dir: str | Path) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     init = bridge.state(bridge.task.init)
     why = run.explain() or "no task plan reached the goal"
+    status = str(getattr(run.result.status, "value", run.result.status))
+    ended = "no plan" if status == "unsolvable" else f"no plan within the {status}"
     paths = [render_scene(bridge.scene_for(init), out / "start.png", HOME_Q, held=init.held,
-                          caption=("no plan: start state", why[:160]))]
+                          caption=(f"{ended}: the start state", why[:160]))]
     failed = run.result.failed_steps
     if not failed:
         return paths
@@ -151,7 +153,7 @@ def render_no_plan(run: TampRun, out_dir: str | Path) -> list[Path]:
     before = res.step_results[-2].state if len(res.step_results) > 1 else res.start
     if before is None:
         return paths
-    head = (f"no plan: {count} of {len(failed)} rejected plans failed at {what}, e.g. "
+    head = (f"{ended}: {count} of {len(failed)} rejected plans failed at {what}, e.g. "
             f"{failed[k].label}: {sr.result.reason.value if sr.result.reason else 'infeasible'}")
     paths.append(_render_failure(bridge, sr, res, before, out / "most-frequent-failure.png",
                                  head, width=960, height=400))
