@@ -296,6 +296,37 @@ def render_scene(scene: Scene, out_png: str | Path,
     return save_png(image, out_png)
 
 
+@dataclass(frozen=True)
+class PictureSpec:
+    """One picture of a set: the file, the moment, its caption lines, the parts to tint."""
+
+    path: Path
+    moment: Moment
+    caption: tuple[str, ...] = ()
+    highlight: tuple[str, ...] = ()
+
+
+def render_pictures(scene: Scene, specs: Sequence[PictureSpec], *, width: int = 960,
+                    height: int = 400) -> list[Path]:
+    """Write a set of pictures of one scene (e.g. every step of a plan) with one renderer:
+    the same framing (fitted to `scene`) and size in all of them, the caption band as tall as
+    the longest caption. Cheaper than `render_scene` per picture (one world, built once)."""
+    if not specs:
+        return []
+    lines = max(len(sp.caption) for sp in specs)
+    view_h = height - caption_height(lines)
+    out = []
+    with SceneRenderer(scene, width // 2, view_h) as r:
+        for sp in specs:
+            caption = (*sp.caption, *("",) * (lines - len(sp.caption)))
+            image = r.picture(sp.moment, caption, sp.highlight, font_px=_font_px(width))
+            if image.shape[1] != width:
+                image = np.pad(image, ((0, 0), (0, width - image.shape[1]), (0, 0)),
+                               constant_values=255)
+            out.append(save_png(image, sp.path))
+    return out
+
+
 def _font_px(width: int) -> float:
     """Label size for a picture `width` px wide: readable, and small on small pictures."""
     return float(min(11.0, max(6.0, width / 90)))

@@ -25,7 +25,9 @@ from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.task import Operator
 from afp_pddl.tamp.bridge import Bridge
 from geometry.grasp_types import ActionKind
+from geometry.render import Moment, PictureSpec
 from geometry.robot import HOME_Q
+from geometry.scene import Pose
 from geometry.verify import PlanState, StepResult, VerifyResult
 
 if TYPE_CHECKING:
@@ -69,41 +71,38 @@ def _safe(name: str) -> str:
 def render_result(bridge: Bridge, plan: Sequence[Operator], result: VerifyResult,
                   out_dir: str | Path, *, width: int = 960, height: int = 400) -> list[Path]:
     """The pictures of a verified (or failed) plan; see the module docstring."""
-    from geometry.render import render_scene
+    from geometry.render import render_pictures
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    scene = bridge.scene_for(bridge.task.init)
     start = result.start or PlanState(HOME_Q, bridge.state(bridge.task.init))
     geo = bridge.steps(plan)
-    paths = [render_scene(scene.with_state(start.boxes), out / "step-00-start.png", start.q,
-                          held=start.held, caption=("start", _hand(start)),
-                          width=width, height=height)]
+    specs = [PictureSpec(out / "step-00-start.png", _moment(start), ("start", _hand(start)))]
     before = start
     for j, sr in enumerate(result.step_results):
         index = geo[j][0] if j < len(geo) else j
         step = sr.step
         if sr.state is None:
             reason = sr.result.reason.value if sr.result.reason is not None else "infeasible"
-            paths.append(_render_failure(bridge, sr, result, before,
-                                         out / f"step-{index + 1:02d}-infeasible.png",
-                                         f"{_caption(plan, index)} is infeasible: {reason}",
-                                         width=width, height=height))
+            specs.append(_failure_spec(sr, result, before,
+                                       out / f"step-{index + 1:02d}-infeasible.png",
+                                       f"{_caption(plan, index)} is infeasible: {reason}"))
             break
         name = f"step-{index + 1:02d}-{step.kind.value}-{_safe(step.box)}.png"
-        paths.append(render_scene(scene.with_state(sr.state.boxes), out / name, sr.state.q,
-                                  held=sr.state.held,
-                                  caption=(_caption(plan, index), _hand(sr.state)),
-                                  width=width, height=height))
+        specs.append(PictureSpec(out / name, _moment(sr.state),
+                                 (_caption(plan, index), _hand(sr.state))))
         before = sr.state
-    return paths
+    scene = bridge.scene_for(bridge.task.init).with_state(start.boxes)
+    return render_pictures(scene, specs, width=width, height=height)
 
 
-def _render_failure(bridge: Bridge, sr: StepResult, result: VerifyResult, before: PlanState,
-                    out: Path, headline: str, *, width: int, height: int) -> Path:
+def _moment(state: PlanState, target: tuple[str, Pose] | None = None) -> Moment:
+    return Moment(state.placements, tuple(map(float, state.q)), state.held, target)
+
+
+def _failure_spec(sr: StepResult, result: VerifyResult, before: PlanState, out: Path,
+                  headline: str) -> PictureSpec:
     """The state before the failing step, what collided tinted and named, the reason below."""
-    from geometry.render import render_scene
-
     step = sr.step
     collision = result.collision if result.collision is not None else sr.result.collision
     parts = list(collision.names) if collision is not None else [step.box]
@@ -113,9 +112,7 @@ def _render_failure(bridge: Bridge, sr: StepResult, result: VerifyResult, before
     lines.append("tinted: " + " and ".join(dict.fromkeys(parts)) + " (the arm as the step "
                  "starts); " + _hand(before))
     target = (step.box, step.pose) if step.kind is ActionKind.PLACE else None
-    scene = bridge.scene_for(bridge.task.init).with_state(before.boxes)
-    return render_scene(scene, out, before.q, held=before.held, caption=lines, highlight=parts,
-                        target=target, width=width, height=height)
+    return PictureSpec(out, _moment(before, target), tuple(lines), tuple(parts))
 
 
 def render_run(run: TampRun, out_dir: str | Path) -> list[Path]:
@@ -128,7 +125,7 @@ def render_run(run: TampRun, out_dir: str | Path) -> list[Path]:
 def render_no_plan(run: TampRun, out_dir: str | Path) -> list[Path]:
     """The start state, and the most frequent failing step among the rejected plans (from the
     first rejected plan that failed there). Only the start when no plan was rejected."""
-    from geometry.render import render_scene
+    from geometry.render import render_pictures
 
     bridge = run.problem.bridge
     out = Path(out_dir)
@@ -137,27 +134,28 @@ def render_no_plan(run: TampRun, out_dir: str | Path) -> list[Path]:
     why = run.explain() or "no task plan reached the goal"
     status = str(getattr(run.result.status, "value", run.result.status))
     ended = "no plan" if status == "unsolvable" else f"no plan within the {status}"
-    paths = [render_scene(bridge.scene_for(init), out / "start.png", HOME_Q, held=init.held,
-                          caption=(f"{ended}: the start state", why[:160]))]
+    start = PlanState(HOME_Q, init)
+    specs = [PictureSpec(out / "start.png", _moment(start),
+                         (f"{ended}: the start state", why[:160]))]
+    scene = bridge.scene_for(init)
     failed = run.result.failed_steps
     if not failed:
-        return paths
+        return render_pictures(scene, specs)
     words = [_step_words(bridge, op) for op in failed]
     (what, count), = Counter(words).most_common(1)
     k = words.index(what)
     verdict = run.result.rejected[k]
     res = verdict.result
-    if res is None or not res.step_results or res.step_results[-1].state is not None:
-        return paths
-    sr = res.step_results[-1]
-    before = res.step_results[-2].state if len(res.step_results) > 1 else res.start
-    if before is None:
-        return paths
+    sr = res.step_results[-1] if res is not None and res.step_results else None
+    before = None
+    if res is not None and sr is not None and sr.state is None:
+        before = res.step_results[-2].state if len(res.step_results) > 1 else res.start
+    if res is None or sr is None or before is None:
+        return render_pictures(scene, specs)
     head = (f"{ended}: {count} of {len(failed)} rejected plans failed at {what}, e.g. "
             f"{failed[k].label}: {sr.result.reason.value if sr.result.reason else 'infeasible'}")
-    paths.append(_render_failure(bridge, sr, res, before, out / "most-frequent-failure.png",
-                                 head, width=960, height=400))
-    return paths
+    specs.append(_failure_spec(sr, res, before, out / "most-frequent-failure.png", head))
+    return render_pictures(scene, specs)
 
 
 def _step_words(bridge: Bridge, op: Operator) -> str:
