@@ -6,7 +6,8 @@ are and what the hand holds: a picked box stands until its lift begins and rides
 with the segment's grasp until the place's retreat. `write_animation` sub-samples those
 moments to `fps * seconds` frames (each step gets frames in proportion to its length, at least
 two, and its last configuration is always shown, so no step vanishes), draws each with a
-`SceneRenderer` (both views, the step's caption) and writes the file with imageio.
+`SceneRenderer` (both views, box names but not pose names, which would crowd frames this
+small; the step's caption names the pose) and writes the file with imageio.
 
 Sizes: a 2-3 step plan at the defaults (480 px wide, 8 fps, 6 s) is a few hundred kB.
 """
@@ -105,7 +106,8 @@ def write_animation(scene: Scene, result: VerifyResult, out: str | Path,
             title = captions[k] if k < len(captions) else f"step {k + 1} of {n}"
             hand = (f"holding {m.held.box} ({m.held.grasp.type.value})" if m.held is not None
                     else "hand empty")
-            frames.append(r.picture(m, (title, hand), font_px=max(6.0, width / 60)))
+            frames.append(r.picture(m, (title, hand), poses=False,
+                                    font_px=max(6.0, width / 60)))
     frames += [frames[-1]] * int(round(hold_last * fps))
     _write(path, frames, fps)
     return Animation(path, len(frames), len(frames) / fps, path.stat().st_size)

@@ -229,7 +229,8 @@ class SceneRenderer:
                        [:, :, :3].copy())
         return out
 
-    def labels(self, m: Moment, highlight: Iterable[str] = ()) -> list[Label]:
+    def labels(self, m: Moment, highlight: Iterable[str] = (), *,
+               poses: bool = True) -> list[Label]:
         """Box names above each box (the held one with its grasp type), pose names below each
         pose's point, the names in `highlight` (in the alert style, robot links and surfaces
         too) and the target's box name."""
@@ -241,7 +242,7 @@ class SceneRenderer:
             text = name if held is None else f"{name} (held, {held.grasp.type.value})"
             style = "alert" if name in alert else "box" if held is None else "held"
             out.append(Label(text, top, style))
-        for np_ in self.scene.poses:
+        for np_ in self.scene.poses if poses else ():
             z = self.scene.surface(np_.surface).top
             out.append(Label(np_.name, (np_.x, np_.y, z), "pose"))
         surfaces = {s.name: s for s in self.scene.all_surfaces()}
@@ -266,11 +267,13 @@ class SceneRenderer:
         return (float(pos[0]), float(pos[1]), float(pos[2]))
 
     def picture(self, m: Moment, caption: Sequence[str] = (), highlight: Iterable[str] = (),
-                *, labels: bool = True, font_px: float = 10.0) -> np.ndarray:
-        """The labelled views of `m` side by side under `caption`: an RGB uint8 array."""
+                *, labels: bool = True, poses: bool = True, font_px: float = 10.0
+                ) -> np.ndarray:
+        """The labelled views of `m` side by side under `caption`: an RGB uint8 array
+        (`labels` False: no names at all; `poses` False: box names only)."""
         names = list(highlight)
         views = self.views(m, names)
-        marks = self.labels(m, names) if labels else []
+        marks = self.labels(m, names, poses=poses) if labels else []
         return compose(views, self.cameras, marks, caption, VIEW_TITLES, font_px=font_px)
 
 

@@ -4,11 +4,13 @@ and `afp-pddl verify`.
 `tamp_plan_command` runs the TAMP search for ``plan`` (`plan_command` sends it the problems
 with a scene: the sidecar `PROBLEM.scene.yaml` or `--scene`): the plan that the motion planner
 verified goes to stdout in IPC format, the statistics table to stderr, and `--out`,
-`--trajectory`, `--stats` and `--render` write files. It exits OK, NO_PLAN, BAD_INPUT or
-TIME_LIMIT (time or node limit).
+`--trajectory`, `--stats`, `--render` and `--animate` write files (`afp_pddl.tamp.pictures`:
+without a plan, `--render` draws the start and the most frequent failing step). It exits OK,
+NO_PLAN, BAD_INPUT or TIME_LIMIT (time or node limit).
 
 `verify DOMAIN PROBLEM PLAN` checks a plan file from any planner: symbolically, then
-geometrically; it reports the first infeasible step and why. It exits OK if feasible, NO_PLAN
+geometrically; it reports the first infeasible step and why (`--render`: a picture of each
+step, the infeasible one with what collided tinted). It exits OK if feasible, NO_PLAN
 if infeasible, BAD_INPUT for bad input.
 """
 
