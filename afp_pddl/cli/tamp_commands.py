@@ -135,7 +135,6 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     print(run.stats_table(), file=sys.stderr)
     if args.stats:
         write_json(args.stats, run.stats_dict())
-    _pictures(run.problem.bridge, run.result.plan, run.verified, args, run)
     status = run.result.status
     if run.solved:
         sys.stdout.write(run.plan_text())
@@ -143,15 +142,20 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
             write_plan(args.out, run.result.plan)
         if args.trajectory:
             write_json(args.trajectory, run.trajectory_json())
+        sys.stdout.flush()   # the plan is out before the pictures spend the time limit
+        _pictures(run.problem.bridge, run.result.plan, run.verified, args, run)
         return ExitCode.OK
     if status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
         print(f"{status.value} reached: no geometrically feasible plan found yet",
               file=sys.stderr)
-        return ExitCode.TIME_LIMIT
-    why = run.explain()
-    print("no plan: every task plan is geometrically infeasible" + (f" ({why})" if why else ""),
-          file=sys.stderr)
-    return ExitCode.NO_PLAN
+        code = ExitCode.TIME_LIMIT
+    else:
+        why = run.explain()
+        print("no plan: every task plan is geometrically infeasible"
+              + (f" ({why})" if why else ""), file=sys.stderr)
+        code = ExitCode.NO_PLAN
+    _pictures(run.problem.bridge, run.result.plan, run.verified, args, run)
+    return code
 
 
 def verify_command(args: argparse.Namespace) -> int:
