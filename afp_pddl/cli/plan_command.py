@@ -15,6 +15,7 @@ import argparse
 
 from afp_pddl.cli.pddl_commands import classical_plan_command
 from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
+from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
 from afp_pddl.tamp.predictors import PREDICTORS
@@ -39,6 +40,9 @@ def plan_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl plan``: TAMP when the problem has a scene, else classical."""
     has_scene = args.scene is not None or default_scene_path(args.problem).exists()
     if args.symbolic or not has_scene:
+        if args.task_planner != "builtin":
+            raise InputError(f"--task-planner {args.task_planner} plans with the feasibility "
+                             "bridge: the problem needs a scene", Location(args.problem))
         return classical_plan_command(args)
     return tamp_plan_command(args)
 
@@ -93,3 +97,5 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                        help="add W * -log p of each action to the search cost (default 0)")
     group.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")
+    from afp_pddl.external.command import add_arguments as add_external_arguments
+    add_external_arguments(group)

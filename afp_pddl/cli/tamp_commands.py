@@ -92,10 +92,15 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     deadline = None if args.time_limit is None else args.started + args.time_limit
     thresholds = _thresholds(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
-    run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
-                node_limit=args.node_limit, model=args.model,
-                failure_memory=args.failure_memory, thresholds=thresholds,
-                feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
+    if getattr(args, "task_planner", "builtin") != "builtin":
+        from afp_pddl.external.command import run_external
+        run = run_external(args, tp, deadline, _budget_kw(args), thresholds,
+                           _feasibility_weight(args))
+    else:
+        run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
+                    node_limit=args.node_limit, model=args.model,
+                    failure_memory=args.failure_memory, thresholds=thresholds,
+                    feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
     print(run.stats_table(), file=sys.stderr)
     if args.stats:
         write_json(args.stats, run.stats_dict())

@@ -22,13 +22,14 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from afp_pddl.errors import InputError, Location
 from afp_pddl.external import require
 from afp_pddl.external.checking import PlanChecker
 from afp_pddl.external.feasibility import PlanFeasibility
+from afp_pddl.external.skeletons import one_grasp_files
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator
 from afp_pddl.tamp.predictors import make_predictor
@@ -44,11 +45,15 @@ HEURISTIC = "lmcut(transform=undo_to_origin())"
 
 @dataclass(frozen=True)
 class KstarConfig:
-    """How many plans to ask K* for: `k` first, then `growth` times more, up to `max_k`."""
+    """How many plans to ask K* for: `k` first, then `growth` times more, up to `max_k`;
+    `skeletons`: give K* the problem with one grasp (`afp_pddl.external.skeletons`) and choose
+    grasps by p, trying up to `regrasps` other grasp choices of a skeleton that fails."""
 
     k: int = 100
     growth: int = 4
     max_k: int = 25600
+    skeletons: bool = True
+    regrasps: int = 3
 
     def __post_init__(self) -> None:
         if self.k < 1 or self.growth < 2 or self.max_k < self.k:
@@ -65,9 +70,9 @@ class TopK:
 
 
 def kstar_topk(domain: str | Path, problem: str | Path, k: int, *,
-               timeout: float | None = None) -> TopK:
+               timeout: float | None = None, source: str | Path | None = None) -> TopK:
     """The `k` cheapest plans of a STRIPS problem, from K* (raises InputError when K* cannot
-    read the files)."""
+    read the files, located at `source`, by default `domain`)."""
     require("kstar_planner", "the K* top-k planner")
     from kstar_planner.driver import limits
     from kstar_planner.planners import build_dir
@@ -88,13 +93,12 @@ def kstar_topk(domain: str | Path, problem: str | Path, k: int, *,
         plans = []
         if out.is_file() and out.stat().st_size > 0:
             plans = [p["actions"] for p in json.loads(out.read_text("utf-8"))["plans"]]
-    _raise_for(proc, domain, problem, bool(plans))
+    _raise_for(proc, source or domain, bool(plans))
     timed_out = proc.returncode in (2, 3, 21, 23, 24) or "time limit" in proc.stdout[-2000:]
     return TopK(plans, timed_out, time.perf_counter() - t0)
 
 
-def _raise_for(proc: subprocess.CompletedProcess, domain: str | Path, problem: str | Path,
-               got_plans: bool) -> None:
+def _raise_for(proc: subprocess.CompletedProcess, domain: str | Path, got_plans: bool) -> None:
     """An InputError for a K* run that failed on its input."""
     if got_plans or proc.returncode in (0, 2, 3, 10, 11, 12, 21, 23, 24):
         return
@@ -105,7 +109,7 @@ def _raise_for(proc: subprocess.CompletedProcess, domain: str | Path, problem: s
                          "STRIPS (a clear/free fact kept by the actions), as "
                          "domains/pick-place-strips/domain.pddl does", Location(str(domain)))
     last = [ln for ln in text.splitlines() if ln.strip()][-3:]
-    raise InputError(f"K* failed on {problem} (exit code {proc.returncode}): "
+    raise InputError(f"K* failed (exit code {proc.returncode}): "
                      + " / ".join(last), Location(str(domain)))
 
 
@@ -115,75 +119,105 @@ def plan_kstar(tp: TampProblem, *, predictor: str = "afpnet", model: str | None 
     """K*'s top-k plans of `tp`, ranked by `predictor` and verified (see the module doc)."""
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
-    feas = PlanFeasibility(tp, pred)
-    checker = PlanChecker(tp, motion)
-    extra = {"task_planner": "kstar", "kstar_calls": 0, "kstar_plans": 0, "kstar_time": 0.0,
-             "pruned_plans": 0}
-    status = SearchStatus.NODE_LIMIT
-    k = config.k
+    run = _KstarRun(tp, config, PlanFeasibility(tp, pred), PlanChecker(tp, motion), deadline)
     try:
-        while True:
-            left = None if deadline is None else deadline - time.perf_counter()
-            if left is not None and left <= 0:
-                status = SearchStatus.TIME_LIMIT
-                break
-            top = kstar_topk(tp.domain_path, tp.problem_path, k, timeout=left)
-            extra["kstar_calls"] += 1
-            extra["kstar_plans"] = len(top.plans)
-            extra["kstar_time"] = round(extra["kstar_time"] + top.time, 3)
-            fresh = _fresh_plans(feas, checker, top.plans, tp.problem_path)
-            if _verify_ranked(feas, checker, fresh, deadline):
-                break
-            if deadline is not None and time.perf_counter() >= deadline or top.timed_out:
-                status = SearchStatus.TIME_LIMIT
-                break
-            if len(top.plans) < k:
-                status = SearchStatus.UNSOLVABLE  # K* listed every plan there is
-                break
-            if k >= config.max_k:
-                break
-            k = min(k * config.growth, config.max_k)
+        with tempfile.TemporaryDirectory(prefix="afp-kstar-files-") as tmp:
+            files = one_grasp_files(tp, tmp) if config.skeletons else None
+            run.extra["kstar_mode"] = "skeletons" if files else "variants"
+            status = run.loop(files or (Path(tp.domain_path), Path(tp.problem_path)),
+                              skeletons=files is not None)
     finally:
-        checker.close()
+        run.checker.close()
         close = getattr(pred, "close", None)
         if close is not None:
             close()
-    extra["pruned_plans"] = checker.pruned
-    extra["top_k"] = k
-    result = checker.result(status, time_prediction=feas.stats.time)
-    return TampRun(tp, predictor, seed, result, extra)
+    run.extra["pruned_plans"] = run.checker.pruned
+    result = run.checker.result(status, time_prediction=run.feas.stats.time)
+    return TampRun(tp, predictor, seed, result, run.extra)
 
 
-def _fresh_plans(feas: PlanFeasibility, checker: PlanChecker, plans: list[list[str]],
-                 problem_path: str) -> list[list[Operator]]:
-    """K*'s plans as task operators, without those checked before or doomed by a failed
-    prefix (those count as pruned)."""
-    out = []
-    for actions in plans:
+@dataclass
+class _KstarRun:
+    """The state of one `plan_kstar` run."""
+
+    tp: TampProblem
+    config: KstarConfig
+    feas: PlanFeasibility
+    checker: PlanChecker
+    deadline: float | None
+    extra: dict = field(default_factory=lambda: {"task_planner": "kstar", "kstar_calls": 0,
+                                                 "kstar_plans": 0, "kstar_time": 0.0})
+
+    def out_of_time(self) -> bool:
+        return self.deadline is not None and time.perf_counter() >= self.deadline
+
+    def loop(self, files: tuple[Path, Path], *, skeletons: bool) -> SearchStatus:
+        """Ask for k plans, rank and verify the new ones, ask for more; the final status."""
+        k = self.config.k
+        while True:
+            left = None if self.deadline is None else self.deadline - time.perf_counter()
+            if left is not None and left <= 0:
+                return SearchStatus.TIME_LIMIT
+            top = kstar_topk(files[0], files[1], k, timeout=left, source=self.tp.domain_path)
+            self.extra["kstar_calls"] += 1
+            self.extra["kstar_plans"] = len(top.plans)
+            self.extra["kstar_time"] = round(self.extra["kstar_time"] + top.time, 3)
+            self.extra["top_k"] = k
+            plans = [self._operators(actions) for actions in top.plans]
+            if skeletons:
+                plans = [self.feas.repair(p) for p in plans]
+            if self._verify_ranked(self._fresh(plans), regrasp=skeletons):
+                return SearchStatus.SOLVED
+            if self.out_of_time() or top.timed_out:
+                return SearchStatus.TIME_LIMIT
+            if len(top.plans) < k:  # K* listed every plan there is
+                return SearchStatus.NODE_LIMIT if skeletons else SearchStatus.UNSOLVABLE
+            if k >= self.config.max_k:
+                return SearchStatus.NODE_LIMIT
+            k = min(k * self.config.growth, self.config.max_k)
+
+    def _operators(self, actions: list[str]) -> list[Operator]:
+        """One K* plan as task operators."""
         ops = []
         for text in actions:
             name, *args = text.strip("() ").split()
-            op = feas.operator(name, args)
+            op = self.feas.operator(name, args)
             if op is None:
                 raise InputError(f"K* returned ({text}), which is not an action of this "
-                                 "problem", Location(problem_path))
+                                 "problem", Location(self.tp.problem_path))
             ops.append(op)
-        if checker.seen(ops):
-            continue
-        if checker.doomed(ops):
-            checker.check(ops)  # counts it as pruned
-            continue
-        out.append(ops)
-    return out
+        return ops
 
+    def _fresh(self, plans: list[list[Operator]]) -> list[list[Operator]]:
+        """`plans` without those checked before or doomed by a failed prefix (those count as
+        pruned), each once."""
+        out, keys = [], set()
+        for ops in plans:
+            key = tuple(op.index for op in ops)
+            if key in keys or self.checker.seen(ops):
+                continue
+            keys.add(key)
+            if self.checker.doomed(ops):
+                self.checker.check(ops)  # counts it as pruned
+                continue
+            out.append(ops)
+        return out
 
-def _verify_ranked(feas: PlanFeasibility, checker: PlanChecker,
-                   plans: list[list[Operator]], deadline: float | None) -> bool:
-    """Verify `plans` most probably feasible first; True once one is feasible."""
-    for i, _log_p in feas.rank(plans):
-        if deadline is not None and time.perf_counter() >= deadline:
-            return False
-        verdict = checker.check(plans[i])
-        if verdict is not None and verdict.ok:
-            return True
-    return False
+    def _verify_ranked(self, plans: list[list[Operator]], *, regrasp: bool) -> bool:
+        """Verify `plans` most probably feasible first; True once one is feasible. With
+        `regrasp`, a failed plan's step is blocked and the plan repaired again (other grasps
+        for the same skeleton), up to `config.regrasps` times."""
+        for i, _log_p in self.feas.rank(plans):
+            plan = plans[i]
+            for _ in range(1 + (self.config.regrasps if regrasp else 0)):
+                if self.out_of_time():
+                    return False
+                verdict = self.checker.check(plan)
+                if verdict is None or verdict.ok:
+                    if verdict is not None:
+                        return True
+                    break
+                k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
+                self.feas.block(self.feas.states(plan)[k], plan[k])
+                plan = self.feas.repair(plan)
+        return False

@@ -41,6 +41,10 @@ class _OutOfTime(Exception):
     """Raised inside pyperplan's search when the deadline has passed."""
 
 
+class _OutOfNodes(Exception):
+    """Raised inside pyperplan's search when the expansion limit is reached."""
+
+
 @dataclass(frozen=True)
 class PyperplanConfig:
     """Which pyperplan search and heuristic, the p thresholds, the heuristic's p weight."""
@@ -50,6 +54,7 @@ class PyperplanConfig:
     thresholds: tuple[float, ...] = DEFAULT_THRESHOLDS
     feasibility_weight: float = 0.0
     max_plans: int = 200
+    node_limit: int | None = None  # expansions over all searches
 
 
 class _Translation:
@@ -88,8 +93,9 @@ class _Translation:
 class _FilteredTask:
     """A pyperplan task whose successors with p below `threshold` are dropped."""
 
-    def __init__(self, task: Any, tr: _Translation, deadline: float | None) -> None:
-        self._task, self.tr, self.deadline = task, tr, deadline
+    def __init__(self, task: Any, tr: _Translation, deadline: float | None,
+                 node_limit: int | None = None) -> None:
+        self._task, self.tr, self.deadline, self.node_limit = task, tr, deadline, node_limit
         self.threshold = 0.0
         self.expansions = 0
         self.name, self.facts = task.name, task.facts
@@ -109,6 +115,8 @@ class _FilteredTask:
     def get_successor_states(self, state: frozenset) -> list:
         if self.deadline is not None and time.perf_counter() > self.deadline:
             raise _OutOfTime
+        if self.node_limit is not None and self.expansions >= self.node_limit:
+            raise _OutOfNodes
         self.expansions += 1
         succ = self._task.get_successor_states(state)
         if not succ:
@@ -149,7 +157,7 @@ def plan_pyperplan(tp: TampProblem, *, predictor: str = "afpnet", model: str | N
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
     feas = PlanFeasibility(tp, pred)
     checker = PlanChecker(tp, motion)
-    filtered = _FilteredTask(task, _Translation(feas), deadline)
+    filtered = _FilteredTask(task, _Translation(feas), deadline, config.node_limit)
     heuristic = _FeasibilityHeuristic(pp.HEURISTICS[config.heuristic](task), filtered,
                                       config.feasibility_weight)
     extra: dict = {"task_planner": "pyperplan", "pyperplan_searches": 0, "repaired_steps": 0}
@@ -158,6 +166,8 @@ def plan_pyperplan(tp: TampProblem, *, predictor: str = "afpnet", model: str | N
         status = _loop(pp, config, filtered, heuristic, feas, checker, extra)
     except _OutOfTime:
         status = SearchStatus.TIME_LIMIT
+    except _OutOfNodes:
+        status = SearchStatus.NODE_LIMIT
     finally:
         checker.close()
         close = getattr(pred, "close", None)
