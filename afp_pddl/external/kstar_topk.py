@@ -117,6 +117,7 @@ def plan_kstar(tp: TampProblem, *, predictor: str = "afpnet", model: str | None 
                seed: int = 0, budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect",
                deadline: float | None = None, config: KstarConfig = KstarConfig()) -> TampRun:
     """K*'s top-k plans of `tp`, ranked by `predictor` and verified (see the module doc)."""
+    require("kstar_planner", "the K* top-k planner")
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
     run = _KstarRun(tp, config, PlanFeasibility(tp, pred), PlanChecker(tp, motion), deadline)
