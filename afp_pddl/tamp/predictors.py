@@ -25,18 +25,19 @@ import numpy as np
 
 from afp_pddl.errors import InputError
 from afp_pddl.planning.task import Operator
+from geometry.state import BoxState
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
     from geometry.motion import MotionSettings
-    from geometry.state import BoxState
 
 
 class FeasibilityPredictor(Protocol):
     name: str
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
-        """Probabilities in [0, 1], one per operator applicable in `state`."""
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
+        """Probabilities in [0, 1], one per operator applicable in `state` (a symbolic state
+        of the task, or the geometric state it maps to)."""
 
 
 @dataclass
@@ -55,7 +56,7 @@ class NonePredictor:
     def __init__(self) -> None:
         self.stats = PredictorStats()
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
         self.stats.calls += 1
         self.stats.queries += len(ops)
         return np.ones(len(ops))
@@ -81,11 +82,11 @@ class OraclePredictor:
     def close(self) -> None:
         self._world.close()
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
         t0 = time.perf_counter()
         self.stats.calls += 1
         self.stats.queries += len(ops)
-        config = self.bridge.state(state)
+        config = state if isinstance(state, BoxState) else self.bridge.state(state)
         out = np.ones(len(ops))
         for i, op in enumerate(ops):
             key = (config, op.index)
@@ -134,7 +135,7 @@ class AfpNetPredictor:
         self.model = AfpPredictor(model, threads=threads)  # None or a packaged name: resolved there
         self.stats = PredictorStats()
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
         t0 = time.perf_counter()
         self.stats.calls += 1
         self.stats.queries += len(ops)
