@@ -36,7 +36,7 @@ from afp_pddl.tamp.plan_scoring import (
     replay,
     score_plan,
 )
-from afp_pddl.tamp.predictors import PREDICTORS, make_predictor
+from afp_pddl.tamp.predictors import PREDICTORS, CachedPredictor, make_predictor
 from afp_pddl.tamp.query_errors import ErrorCode, QueryError
 from afp_pddl.tamp.solve import TampProblem, load_problem
 from geometry.actions import FailureReason
@@ -92,8 +92,9 @@ class FeasibilityBridge:
         self.problem = problem
         self.predictor_name = predictor
         self._reader = PddlReader(problem.bridge)
-        self._predictor = make_predictor(predictor, problem.bridge, motion=motion,
-                                         model=None if model is None else str(model))
+        self._predictor = CachedPredictor(
+            make_predictor(predictor, problem.bridge, motion=motion,
+                           model=None if model is None else str(model)), problem.bridge)
         self._verifier: GeometricVerifier | None = None
 
     @classmethod
@@ -184,7 +185,7 @@ class FeasibilityBridge:
 
         if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
             raise QueryError(ErrorCode.BAD_REQUEST, f"seed must be an integer >= 0, got {seed!r}")
-        if not (isinstance(budget, int | float) and budget > 0):
+        if isinstance(budget, bool) or not (isinstance(budget, int | float) and budget > 0):
             raise QueryError(ErrorCode.BAD_REQUEST, f"budget must be positive, got {budget!r}")
         task = self.problem.task
         r = replay(self._reader, plan_facts(plan), task.init)

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
 from afp_pddl.pddl.ast import Atom
 from afp_pddl.pddl.checks import objects_by_type
@@ -38,6 +38,8 @@ from geometry.state import BoxState
 Fact = tuple[str, ...]
 
 _TEXT = re.compile(r"\s*\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)\s*")
+STATE_CACHE = 4096
+"""How many distinct atom sets `PddlReader.state` remembers."""
 POSE_TOL = 1e-6
 """How close (m, rad) a standing box must be to a named pose to count as standing there."""
 
@@ -69,7 +71,7 @@ def plan_facts(plan: object) -> list[Fact]:
             return [(s.name, *s.args) for s in parse_plan(plan, "<plan>")]
         except InputError as exc:
             raise QueryError(ErrorCode.BAD_REQUEST, exc.format(with_source=False)) from None
-    if not isinstance(plan, Iterable):
+    if not isinstance(plan, list | tuple):
         raise QueryError(ErrorCode.BAD_REQUEST,
                          f"expected a plan: a list of actions as PDDL text, got {plan!r}")
     out: list[Fact] = []
@@ -99,16 +101,33 @@ class PddlReader:
         init = {(a.predicate, *(t.name for t in a.args))
                 for a in problem.init if isinstance(a, Atom)}
         self._static_true = {f for f in init if f not in self.task.fact_index}
+        self._states: dict[frozenset[str], tuple[int, BoxState]] = {}
         self._ops: dict[Fact, list[Operator]] = {}
         for op in self.task.operators:
             self._ops.setdefault((op.name, *op.args), []).append(op)
 
     # -- states -----------------------------------------------------------------------------
-    def state(self, atoms: Iterable[object]) -> tuple[int, BoxState]:
-        """The symbolic and the geometric state that the true `atoms` make (checked)."""
-        if isinstance(atoms, str) or not isinstance(atoms, Iterable):
+    def state(self, atoms: object) -> tuple[int, BoxState]:
+        """The symbolic and the geometric state that the true `atoms` make (checked; the
+        states of the last `STATE_CACHE` distinct atom sets are kept)."""
+        if not isinstance(atoms, list | tuple | set | frozenset):
             raise QueryError(ErrorCode.BAD_REQUEST,
                              f"expected a list of atoms as PDDL text, got {atoms!r}")
+        texts = [a for a in atoms if isinstance(a, str)]
+        if len(texts) < len(atoms):
+            bad = next(a for a in atoms if not isinstance(a, str))
+            raise QueryError(ErrorCode.BAD_REQUEST,
+                             f"expected an atom as PDDL text like '(at b1 p1)', got {bad!r}")
+        key = frozenset(texts)
+        hit = self._states.get(key)
+        if hit is None:
+            hit = self._read_state(texts)
+            if len(self._states) >= STATE_CACHE:
+                self._states.clear()
+            self._states[key] = hit
+        return hit
+
+    def _read_state(self, atoms: list[str]) -> tuple[int, BoxState]:
         facts = {self._atom(parse_literal(a, "atom")) for a in atoms}
         symbolic = 0
         for f in facts:

@@ -154,12 +154,56 @@ class AfpNetPredictor:
         return out
 
 
+class CachedPredictor:
+    """Another predictor with a bounded cache of its answers, keyed by (geometric state,
+    operator): a prediction depends only on where the boxes stand and what the hand holds, so
+    a query asked again (the same state by another symbolic route, a plan scored twice) costs
+    a dictionary lookup. The misses of one call go to the inner predictor in one batch."""
+
+    def __init__(self, inner: FeasibilityPredictor, bridge: Bridge, maxsize: int = 1 << 16):
+        self.inner, self.bridge, self.maxsize = inner, bridge, maxsize
+        self.name = inner.name
+        self._cache: dict[tuple[BoxState, int], float] = {}
+
+    @property
+    def stats(self) -> PredictorStats | None:
+        return getattr(self.inner, "stats", None)
+
+    def close(self) -> None:
+        close = getattr(self.inner, "close", None)
+        if close is not None:
+            close()
+
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
+        geo = state if isinstance(state, BoxState) else self.bridge.state(state)
+        out = np.empty(len(ops))
+        miss = []
+        for i, op in enumerate(ops):
+            p = self._cache.get((geo, op.index))
+            if p is None:
+                miss.append(i)
+            else:
+                out[i] = p
+        if miss:
+            if len(self._cache) + len(miss) > self.maxsize:
+                self._cache.clear()
+            fresh = self.inner.predict(geo, [ops[i] for i in miss])
+            for i, p in zip(miss, fresh, strict=True):
+                out[i] = self._cache[(geo, ops[i].index)] = float(p)
+        return out
+
+
 PREDICTORS = ("none", "oracle", "afpnet")
 
 
 def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings | None = None,
                    model: str | None = None) -> FeasibilityPredictor:
-    """The predictor `name`; the oracle checks with `motion` (seed, budget, planner)."""
+    """The feasibility predictor `name` (one of `PREDICTORS`) for the problem of `bridge`.
+
+    `none` needs no bridge; `oracle` checks each action with the motion planner under `motion`
+    (seed, OMPL budget, planner; the defaults when None); `afpnet` loads `model` (a checkpoint
+    path or a packaged name, "default" or "small"; None: the default weights). An unknown name,
+    or a geometric predictor without a bridge (the problem has no scene), is an InputError."""
     if name == "none":
         return NonePredictor()
     if bridge is None:
