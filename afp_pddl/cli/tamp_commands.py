@@ -15,6 +15,7 @@ if infeasible, BAD_INPUT for bad input.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 
@@ -45,7 +46,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "codes: 0 feasible, 1 infeasible, 2 bad input.")
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
-    v.add_argument("plan", metavar="PLAN")
+    v.add_argument("plan", metavar="PLAN", help="the plan file, or - for stdin")
+    v.add_argument("--json", action="store_true",
+                   help="print the verdict as one JSON object (feasible, failed_step from 0, "
+                        "step, reason, detail, collision, motion_calls, time)")
     add_geometry_arguments(v)
     v.set_defaults(func=verify_command)
 
@@ -122,25 +126,44 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
 def verify_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl verify``."""
-    from afp_pddl.pddl.plan_io import read_plan
+    from afp_pddl.pddl.plan_io import read_plan_arg
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
-    steps = read_plan(args.plan)
+    steps = read_plan_arg(args.plan)
     ops = plan_operators(tp, steps)
     check = verify_plan(tp, ops, seed=args.seed, **_budget_kw(args))
-    if check.symbolic_error is not None:
-        print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
-        return ExitCode.NO_PLAN
     v = check.verdict
+    if args.json:
+        print(json.dumps(_verdict_json(args.plan, ops, check), separators=(",", ":")))
+    if check.symbolic_error is not None:
+        if not args.json:
+            print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
+        return ExitCode.NO_PLAN
+    assert v is not None  # a symbolically valid plan is checked geometrically
     if v.ok:
-        print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
-              f"({v.motion_calls} action checks, {v.time:.2f} s)")
+        if not args.json:
+            print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
+                  f"({v.motion_calls} action checks, {v.time:.2f} s)")
         if args.trajectory:
             from geometry.trajectory import to_json
             write_json(args.trajectory, to_json(check.verified))
         return ExitCode.OK
     k = v.failed_index
-    print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
-          + (f" ({v.detail})" if v.detail else ""))
+    if not args.json:
+        print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
+              + (f" ({v.detail})" if v.detail else ""))
     return ExitCode.NO_PLAN
+
+
+def _verdict_json(plan: str, ops, check) -> dict:
+    """`verify --json`: the verdict as one object (steps numbered from 0)."""
+    v = check.verdict
+    k = None if v is None else v.failed_index
+    return {"plan": plan, "feasible": check.ok, "symbolic_error": check.symbolic_error,
+            "failed_step": k, "step": None if k is None else ops[k].label,
+            "reason": None if v is None or v.reason is None else v.reason.value,
+            "detail": "" if v is None else v.detail,
+            "collision": None if v is None or v.collision is None else list(v.collision.names),
+            "motion_calls": 0 if v is None else v.motion_calls,
+            "time": 0.0 if v is None else round(v.time, 4)}

@@ -124,6 +124,14 @@ def read_plan(path: str | Path) -> list[PlanStep]:
     return parse_plan(data, str(path))
 
 
+def read_plan_arg(path: str | Path) -> list[PlanStep]:
+    """`read_plan`, where ``-`` reads the plan from standard input."""
+    if str(path) == "-":
+        import sys
+        return parse_plan(sys.stdin.buffer.read(), "<stdin>")
+    return read_plan(path)
+
+
 def steps_of(ops: Sequence[_Step]) -> list[PlanStep]:
     """Plan steps (name, args) of task operators, e.g. to validate a found plan."""
     return [PlanStep(op.name, tuple(op.args)) for op in ops]

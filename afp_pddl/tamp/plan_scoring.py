@@ -62,7 +62,7 @@ def replay(reader: PddlReader, plan: Sequence[Fact], start: int) -> Replay:
         try:
             op = reader.operator(fact, state)
         except QueryError as exc:
-            raise QueryError(exc.code, f"step {k}: {exc.message}") from None
+            raise QueryError(exc.code, f"step {k}: {exc.message}", step=k) from None
         ops.append(op)
         before.append(state)
         state = reader.task.apply(state, op)
@@ -103,6 +103,6 @@ def rank_plans(reader: PddlReader, predictor: FeasibilityPredictor,
             scores.append(score_plan(reader, predictor, plan, start=start,
                                      threshold=threshold))
         except QueryError as exc:
-            raise QueryError(exc.code, f"plan {i}: {exc.message}") from None
+            raise QueryError(exc.code, f"plan {i}: {exc.message}", step=exc.step) from None
     order = sorted(range(len(scores)), key=lambda i: -scores[i].log_p)
     return Ranking(tuple(order), tuple(scores))

@@ -34,6 +34,9 @@ class ErrorCode(StrEnum):
 class QueryError(InputError):
     """A request the feasibility API cannot answer; `code` says what kind (see `ErrorCode`)."""
 
-    def __init__(self, code: ErrorCode, message: str, location: Location | None = None):
+    def __init__(self, code: ErrorCode, message: str, location: Location | None = None, *,
+                 step: int | None = None):
+        """`step`: the index (from 0) of the plan step the error is about, if any."""
         self.code = code
+        self.step = step
         super().__init__(message, location)
