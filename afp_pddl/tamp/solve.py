@@ -54,6 +54,13 @@ class TampProblem:
 def load_problem(domain_path: str | Path, problem_path: str | Path, *,
                  scene: str | Path | None = None, bridge: str | Path | None = None
                  ) -> TampProblem:
+    """Parse and check the domain and the problem, ground them, and build the bridge.
+
+    `scene` defaults to PROBLEM.scene.yaml beside the problem, `bridge` to bridge.yaml beside
+    the domain. Every error in the files (PDDL syntax or semantics, a bad binding, a scene
+    without geometry for some box or pose, an initial state that is not collision-free) is
+    an `InputError` located at `file:line:col`. The result carries the parsed files, the
+    grounded task, the bridge and the time this took."""
     t0 = time.perf_counter()
     domain, problem = load(domain_path, problem_path)
     task = ground(domain, problem)

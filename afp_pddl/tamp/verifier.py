@@ -49,6 +49,12 @@ class GeometricVerifier:
         self.close()
 
     def verify(self, plan: Sequence[Operator]) -> Verdict:
+        """Replay `plan` (task operators, applicable in order from the initial state) with
+        the motion planner from the home configuration under `self.motion`, continuing from
+        the longest cached prefix that ends with a place. The verdict says whether every
+        step is feasible, else the first infeasible one (`failed_index`, into `plan`), why
+        (`reason`, `detail`) and what collided; `result` holds every step's trajectory and
+        end state; `motion_calls` counts only the steps checked in this call."""
         geo = self.bridge.steps(plan)  # (plan index, step)
         keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo]
         # longest cached prefix of geometric steps, not ending with a pick
