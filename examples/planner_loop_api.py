@@ -29,7 +29,12 @@ pddl = fb.problem.problem
 boxes = [o.name for o in pddl.objects if "box" in o.types]
 poses = [o.name for o in pddl.objects if "pose" in o.types]
 grasps = [c.name for c in fb.problem.domain.constants]
-text = lambda a: f"({a.predicate} {' '.join(t.name for t in a.args)})".replace(" )", ")")
+
+
+def text(atom):
+    return f"({' '.join([atom.predicate, *(t.name for t in atom.args)])})"
+
+
 init = frozenset(text(a) for a in pddl.init)
 goal = {text(a) for a in pddl.goal.parts}
 
@@ -67,7 +72,7 @@ while queue:
     if len(plan) >= 2 * len(boxes) + 2 or not children:
         continue
     ps = fb.predict(sorted(state), [a for a, _ in children])
-    for (action, nxt), p in zip(children, ps):
+    for (action, nxt), p in zip(children, ps, strict=True):
         tie += 1
         cost = len(plan) + 1 + len(goal - nxt)
         heapq.heappush(queue, (cost, neg_log_p - math.log(max(p, 1e-9)), tie, nxt,

@@ -83,9 +83,9 @@ def test_boxes_that_intersect_are_inconsistent(tmp_path):
     path = tmp_path / "near.scene.yaml"
     path.write_text(scene.replace("a-low-2: {surface: a-low, x: 0.5, y: 0.3}",
                                   "a-low-2: {surface: a-low, x: 0.5, y: 0.2}"))
-    with FeasibilityBridge.open(DOMAIN, PROBLEM, scene=path, predictor="none") as fb:
-        with pytest.raises(QueryError) as info:
-            fb.state_from_atoms(["(handempty)", "(at red a-low-1)", "(at green a-low-2)"])
+    with FeasibilityBridge.open(DOMAIN, PROBLEM, scene=path, predictor="none") as fb, \
+            pytest.raises(QueryError) as info:
+        fb.state_from_atoms(["(handempty)", "(at red a-low-1)", "(at green a-low-2)"])
     assert info.value.code is ErrorCode.INCONSISTENT_STATE
     assert "intersects" in info.value.message
 
