@@ -22,5 +22,5 @@ def test_rank_kstar_plans_verifies_the_best_ranked_first():
     assert "rank 1 (K* plan" in out and "is feasible:" in out
     steps = [line.strip() for line in out.splitlines() if line.startswith("  (")]
     assert len(steps) == 6 and all(s.startswith(("(pick ", "(place ")) for s in steps)
-    # K*'s own first plan grasps a box on a raised plate from behind: ranking skips it
+    # K*'s own first plan (the cheapest, grasps chosen blindly) fails: ranking skips it
     assert "K* plan 1, unranked: fails at step" in out
