@@ -15,6 +15,10 @@ answers in terms of the problem's ground operators:
 
 Probabilities are cached per (geometric situation, operator): the same pick of the same box in
 the same arrangement is predicted once however many plans contain it.
+
+The public `afp_pddl.FeasibilityBridge` asks the same questions in PDDL text, one plan at a time;
+this class works on the ground operators a planner's inner loop already has, batches a ranking's
+predictions per state, and keeps the blocked steps a planner learns while it runs.
 """
 
 from __future__ import annotations

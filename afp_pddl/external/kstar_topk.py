@@ -1,18 +1,25 @@
 """The K* top-k planner (`kstar-planner` on PyPI: Fast Downward with K* inside) with AFP-Net.
 
-`plan_kstar(problem)` asks K* for the k cheapest task plans of the problem's PDDL files, orders
-them by predicted feasibility (the product of p along each plan, `PlanFeasibility.rank`),
-verifies them in that order with the motion planner, and when every one of them fails asks for
-more (k times `growth`, the plans it has seen skipped) until a plan is feasible, K* has no more
-plans (the problem's plans are exhausted: no plan), `max_k` is reached or time runs out. A plan
-that starts with a step already verified infeasible after the same prefix is pruned unverified
-(`PlanChecker`). K*'s top-k list holds every grasp variant of a skeleton (six grasp types per
-pick/place pair), so ranking by p is what chooses the grasps.
+`plan_kstar(problem)` asks K* for the k cheapest task plans of the problem, orders them by
+predicted feasibility (the product of p along each plan, `PlanFeasibility.rank`), verifies them
+in that order with the motion planner, and when every one of them fails asks for more (k times
+`growth`, the plans it has seen skipped) until a plan is feasible, K* has no more plans, `max_k`
+is reached or time runs out. A plan that starts with a step already verified infeasible after
+the same prefix is pruned unverified (`PlanChecker`), as the TAMP search prunes a subtree.
+
+Grasps: K*'s list holds every grasp variant of a skeleton as a plan of its own (six grasp
+types per pick/place pair: 6**n variants of one cost), so for a 5-box problem its first
+thousands of plans are one or two skeletons. By default (`KstarConfig.skeletons`) K* is given
+the problem with one grasp object (`afp_pddl.external.skeletons`, when the grasps are
+interchangeable symbolically): its plans are then skeletons, each gets its grasps by p
+(`PlanFeasibility.repair`), the repaired plans are ranked, and a skeleton that fails is
+repaired again with its failing step blocked (up to `regrasps` times). With `skeletons=False`
+K* lists the variants itself and ranking alone chooses among them.
 
 K* runs as a subprocess in a temporary folder (Fast Downward writes `output.sas` into its
 working directory). Its Fast Downward has no axioms: a domain with `forall` or negated
 preconditions over quantified variables (the ADL `domains/pick-place`) is refused with a clear
-error; `domains/pick-place-strips` is the STRIPS version it reads.
+error naming the domain file; `domains/pick-place-strips` is the STRIPS version it reads.
 """
 
 from __future__ import annotations
@@ -94,7 +101,7 @@ def kstar_topk(domain: str | Path, problem: str | Path, k: int, *,
         if out.is_file() and out.stat().st_size > 0:
             plans = [p["actions"] for p in json.loads(out.read_text("utf-8"))["plans"]]
     _raise_for(proc, source or domain, bool(plans))
-    timed_out = proc.returncode in (2, 3, 21, 23, 24) or "time limit" in proc.stdout[-2000:]
+    timed_out = proc.returncode in (2, 3, 21, 23, 24) or "search::time limit" in proc.stdout
     return TopK(plans, timed_out, time.perf_counter() - t0)
 
 
