@@ -30,8 +30,9 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
                             'pip install -e ".[planners]" and a STRIPS domain such as '
                             "domains/pick-place-strips")
     group.add_argument("--top-k", type=int, default=None, metavar="K",
-                       help="--task-planner kstar: ask K* for K plans first (default 100), "
-                            "four times more each time all of them fail")
+                       help="--task-planner kstar: ask K* for K plans first (default 20 "
+                            "skeletons, or 100 grasp variants when the grasps are not "
+                            "interchangeable), four times more each time all of them fail")
 
 
 def run_external(args: argparse.Namespace, tp: TampProblem, deadline: float | None,
@@ -43,11 +44,16 @@ def run_external(args: argparse.Namespace, tp: TampProblem, deadline: float | No
     if args.task_planner == "kstar":
         from afp_pddl.external.kstar_topk import KstarConfig, plan_kstar
 
-        k = 100 if args.top_k is None else args.top_k
-        if k < 1:
+        k = args.top_k
+        if k is not None and k < 1:
             raise InputError(f"must be at least 1, got {k}", Location("--top-k"))
-        max_k = max(k, args.node_limit if args.node_limit is not None else KstarConfig.max_k)
-        return plan_kstar(tp, config=KstarConfig(k=k, max_k=max_k), **common)
+        max_k = args.node_limit if args.node_limit is not None else KstarConfig.max_k
+        try:
+            cfg = KstarConfig(k=k, max_k=max_k)
+        except ValueError:
+            raise InputError(f"K*'s largest k ({max_k}) must be at least its first k "
+                             f"({KstarConfig(k=k).first_k})", Location("--node-limit")) from None
+        return plan_kstar(tp, config=cfg, **common)
     if args.top_k is not None:
         raise InputError("--top-k is an option of --task-planner kstar", Location("--top-k"))
     from afp_pddl.external.pyperplan_search import PyperplanConfig, plan_pyperplan

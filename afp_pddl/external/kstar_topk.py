@@ -52,19 +52,28 @@ HEURISTIC = "lmcut(transform=undo_to_origin())"
 
 @dataclass(frozen=True)
 class KstarConfig:
-    """How many plans to ask K* for: `k` first, then `growth` times more, up to `max_k`;
+    """How many plans to ask K* for: `k` first (`first_k`), then `growth` times more, up to
+    `max_k`;
     `skeletons`: give K* the problem with one grasp (`afp_pddl.external.skeletons`) and choose
     grasps by p, trying up to `regrasps` other grasp choices of a skeleton that fails."""
 
-    k: int = 100
+    k: int | None = None
     growth: int = 4
     max_k: int = 25600
     skeletons: bool = True
     regrasps: int = 3
 
     def __post_init__(self) -> None:
-        if self.k < 1 or self.growth < 2 or self.max_k < self.k:
+        if (self.k is not None and self.k < 1) or self.growth < 2 or self.max_k < self.first_k:
             raise ValueError(f"expected k >= 1, growth >= 2, max_k >= k; got {self}")
+
+    @property
+    def first_k(self) -> int:
+        """`k`, or by default 20 skeletons (each is repaired, which costs predictions) or 100
+        grasp variants."""
+        if self.k is not None:
+            return self.k
+        return 20 if self.skeletons else 100
 
 
 @dataclass
@@ -161,7 +170,7 @@ class _KstarRun:
 
     def loop(self, files: tuple[Path, Path], *, skeletons: bool) -> SearchStatus:
         """Ask for k plans, rank and verify the new ones, ask for more; the final status."""
-        k = self.config.k
+        k = self.config.first_k
         while True:
             left = None if self.deadline is None else self.deadline - time.perf_counter()
             if left is not None and left <= 0:
