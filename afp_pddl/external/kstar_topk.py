@@ -182,7 +182,7 @@ class _KstarRun:
             self.extra["top_k"] = k
             plans = [self._operators(actions) for actions in top.plans]
             if skeletons:
-                plans = [self.feas.repair(p) for p in plans]
+                plans = self._repaired(plans)
             if self._verify_ranked(self._fresh(plans), regrasp=skeletons):
                 return SearchStatus.SOLVED
             if self.out_of_time() or top.timed_out:
@@ -192,6 +192,15 @@ class _KstarRun:
             if k >= self.config.max_k:
                 return SearchStatus.NODE_LIMIT
             k = min(k * self.config.growth, self.config.max_k)
+
+    def _repaired(self, plans: list[list[Operator]]) -> list[list[Operator]]:
+        """Each skeleton with its grasps chosen by p, as many as time allows."""
+        out = []
+        for plan in plans:
+            if self.out_of_time():
+                break
+            out.append(plan if self.checker.doomed(plan) else self.feas.repair(plan))
+        return out
 
     def _operators(self, actions: list[str]) -> list[Operator]:
         """One K* plan as task operators."""
