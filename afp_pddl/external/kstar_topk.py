@@ -199,7 +199,7 @@ class _KstarRun:
         for plan in plans:
             if self.out_of_time():
                 break
-            out.append(plan if self.checker.doomed(plan) else self.feas.repair(plan))
+            out.append(self.feas.repair(plan))
         return out
 
     def _operators(self, actions: list[str]) -> list[Operator]:
