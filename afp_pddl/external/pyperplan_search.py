@@ -18,7 +18,6 @@ grounded task of afp_pddl (the same fluent facts), and its operators to afp_pddl
 
 from __future__ import annotations
 
-import logging
 import math
 import time
 from collections.abc import Sequence
@@ -151,7 +150,6 @@ def plan_pyperplan(tp: TampProblem, *, predictor: str = "afpnet", model: str | N
         raise InputError(f"pyperplan has no search {config.search!r} or heuristic "
                          f"{config.heuristic!r} (searches: {', '.join(pp.SEARCHES)}; "
                          f"heuristics: {', '.join(pp.HEURISTICS)})")
-    logging.getLogger().setLevel(max(logging.getLogger().level, logging.WARNING))
     task = _ground(pp, tp)
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
