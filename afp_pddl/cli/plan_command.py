@@ -16,6 +16,7 @@ import sys
 
 from afp_pddl.cli.pddl_commands import classical_plan_command
 from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
+from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
 from afp_pddl.tamp.predictors import PREDICTORS
@@ -40,6 +41,9 @@ def plan_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl plan``: TAMP when the problem has a scene, else classical."""
     has_scene = args.scene is not None or default_scene_path(args.problem).exists()
     if args.symbolic or not has_scene:
+        if args.task_planner != "builtin":
+            raise InputError(f"--task-planner {args.task_planner} plans with the feasibility "
+                             "bridge: the problem needs a scene", Location(args.problem))
         if not args.symbolic and args.bridge is not None:
             print(f"note: no scene for {args.problem} (expected "
                   f"{default_scene_path(args.problem)} or --scene): planning classically, "
@@ -100,3 +104,5 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "(exit 2)")
     group.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")
+    from afp_pddl.external.command import add_arguments as add_external_arguments
+    add_external_arguments(group)

@@ -17,6 +17,7 @@ if infeasible, BAD_INPUT for bad input.
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import math
 import sys
@@ -75,7 +76,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "(unreadable or malformed files).")
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
-    v.add_argument("plan", metavar="PLAN")
+    v.add_argument("plan", metavar="PLAN", help="the plan file, or - for stdin")
+    v.add_argument("--json", action="store_true",
+                   help="print the verdict as one JSON object (feasible, failed_step from 0, "
+                        "step, reason, detail, collision, motion_calls, time)")
     add_geometry_arguments(v)
     v.set_defaults(func=verify_command)
 
@@ -128,10 +132,15 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     from afp_pddl.cli.scene_commands import report_scene_warnings
     report_scene_warnings(tp.bridge.scene, sorted(set(tp.bridge.binding.grasps.values())),
                           strict=args.strict)
-    run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
-                node_limit=args.node_limit, model=args.model,
-                failure_memory=args.failure_memory, thresholds=thresholds,
-                feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
+    if getattr(args, "task_planner", "builtin") != "builtin":
+        from afp_pddl.external.command import run_external
+        run = run_external(args, tp, deadline, _budget_kw(args), thresholds,
+                           _feasibility_weight(args))
+    else:
+        run = solve(tp, predictor=args.predictor, seed=args.seed, deadline=deadline,
+                    node_limit=args.node_limit, model=args.model,
+                    failure_memory=args.failure_memory, thresholds=thresholds,
+                    feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
     print(run.stats_table(), file=sys.stderr)
     if args.stats:
         write_json(args.stats, run.stats_dict())
@@ -160,35 +169,47 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
 def verify_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl verify``."""
-    from afp_pddl.pddl.plan_io import read_plan
+    from afp_pddl.pddl.plan_io import read_plan_arg
     from afp_pddl.tamp.pictures import check_animation_path
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
     check_animation_path(args.animate)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     log_files(tp)
-    steps = read_plan(args.plan)
+    steps = read_plan_arg(args.plan)
     try:
         ops = plan_operators(tp, steps)
     except InputError as exc:  # a step that is no action of the problem: an invalid plan
-        print(exc.format())
+        if args.json:
+            print(json.dumps({"plan": args.plan, "feasible": False,
+                              "symbolic_error": exc.format(), "failed_step": None,
+                              "step": None, "reason": None, "detail": "", "collision": None,
+                              "motion_calls": 0, "time": 0.0}, separators=(",", ":")))
+        else:
+            print(exc.format())
         return ExitCode.NO_PLAN
     check = verify_plan(tp, ops, seed=args.seed, **_budget_kw(args))
-    if check.symbolic_error is not None:
-        print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
-        return ExitCode.NO_PLAN
     v = check.verdict
+    if args.json:
+        print(json.dumps(_verdict_json(args.plan, ops, check), separators=(",", ":")))
+    if check.symbolic_error is not None:
+        if not args.json:
+            print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
+        return ExitCode.NO_PLAN
+    assert v is not None  # a symbolically valid plan is checked geometrically
     _pictures(tp.bridge, ops, v.result, args)
     if v.ok:
-        print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
-              f"({v.motion_calls} action checks, {v.time:.2f} s)")
+        if not args.json:
+            print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
+                  f"({v.motion_calls} action checks, {v.time:.2f} s)")
         if args.trajectory:
             from geometry.trajectory import to_json
             write_json(args.trajectory, to_json(check.verified))
         return ExitCode.OK
     k = v.failed_index
-    print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
-          + (f" ({v.detail})" if v.detail else ""))
+    if not args.json:
+        print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
+              + (f" ({v.detail})" if v.detail else ""))
     return ExitCode.NO_PLAN
 
 
@@ -200,3 +221,16 @@ def _pictures(bridge, plan, result, args: argparse.Namespace, run=None) -> None:
         for line in write_pictures(bridge, plan, result, render=args.render,
                                    animate=args.animate, run=run):
             print(line, file=sys.stderr)
+
+
+def _verdict_json(plan: str, ops, check) -> dict:
+    """`verify --json`: the verdict as one object (steps numbered from 0)."""
+    v = check.verdict
+    k = None if v is None else v.failed_index
+    return {"plan": plan, "feasible": check.ok, "symbolic_error": check.symbolic_error,
+            "failed_step": k, "step": None if k is None else ops[k].label,
+            "reason": None if v is None or v.reason is None else v.reason.value,
+            "detail": "" if v is None else v.detail,
+            "collision": None if v is None or v.collision is None else list(v.collision.names),
+            "motion_calls": 0 if v is None else v.motion_calls,
+            "time": 0.0 if v is None else round(v.time, 4)}
