@@ -30,9 +30,11 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +43,9 @@ import numpy as np
 from geometry.errors import InputError, Location
 from learn.config import N_CLEARANCE
 from learn.labels import ShardPart
+from learn.shard_check import check_dataset
+
+log = logging.getLogger(__name__)
 
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
@@ -66,6 +71,8 @@ OPTIONAL: dict[str, tuple[str, int]] = {
     "item_clearance": ("float32", 2),
 }
 """Members that datasets made before them lack (`dataset reencode` adds them)."""
+READ_ERRORS = (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError, zlib.error)
+"""What numpy and zipfile raise on a truncated, garbled or deflate-corrupt shard."""
 
 
 @dataclass
@@ -216,7 +223,7 @@ def read_shard(path: Path, with_images: bool = True) -> dict[str, np.ndarray]:
             data.update({name: z[name] for name in OPTIONAL if name in z.files})
     except FileNotFoundError:
         raise InputError("no such shard", loc) from None
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+    except READ_ERRORS as exc:
         raise InputError(f"not a readable dataset shard ({exc})", loc) from None
     data["images_shape"] = shape
     if dtype != np.uint8 or len(shape) != 4:
@@ -273,12 +280,17 @@ def read_manifest(directory: Path) -> dict:
 
 
 def _checked_shards(directory: Path, allow_partial: bool) -> tuple[dict, list[Path]]:
-    """The manifest and shard paths of one dataset directory, after the completeness checks."""
+    """The manifest and shard paths of one dataset directory, after the completeness and
+    integrity checks (`learn.shard_check`)."""
     manifest = read_manifest(directory)
     paths = shard_paths(directory)
     if not allow_partial and not manifest.get("complete", False):
         raise InputError("dataset is incomplete (generation was interrupted; rerun the same "
                          "`dataset generate` command to finish it)", Location(str(directory)))
+    check = check_dataset(directory, manifest)
+    check.raise_if_damaged()
+    if check.unchecked:
+        log.warning("%s", check.unchecked_note())
     expected = manifest.get("n_shards")
     if not allow_partial and expected is not None and len(paths) != expected:
         raise InputError(f"expected {expected} shards, found {len(paths)}",
@@ -389,7 +401,7 @@ def _read_images(paths: list[Path], shards: list[dict], shape: tuple) -> np.ndar
             try:
                 with np.load(path, allow_pickle=False) as z:
                     images[at:at + m] = z["images"]
-            except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+            except READ_ERRORS as exc:
                 raise InputError(f"not a readable dataset shard ({exc})",
                                  Location(str(path))) from None
         at += m
@@ -443,7 +455,7 @@ def read_label_arrays(path: Path) -> dict[str, np.ndarray]:
         with np.load(path, allow_pickle=False) as z:
             data = {n: z[n] for n in ("item", "action", "label", "reason", "reasons",
                                       "item_placement", "scene_seeds")}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+    except READ_ERRORS as exc:
         raise InputError(f"not a readable dataset shard ({exc})", Location(str(path))) from None
     return data
 

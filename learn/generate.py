@@ -27,6 +27,7 @@ import numpy as np
 
 from geometry.errors import InputError, Location
 from learn import dataset as ds
+from learn import shard_check
 from learn.backends import Backend, LocalBackend
 from learn.labels import LABELS_VERSION, PLACE_GRASPS, ShardPart, label_chunk
 from learn.scene_sampler import DEFAULT_LAYOUT, LAYOUTS, SAMPLER_VERSION
@@ -119,11 +120,17 @@ def config_record(cfg: GenerateConfig) -> dict:
             "format": ds.FORMAT_VERSION}
 
 
-def _shard_ok(path: Path, cfg: GenerateConfig, index: int) -> bool:
+def _shard_ok(path: Path, cfg: GenerateConfig, index: int, info: dict | None) -> bool:
+    """Whether shard `index` on disk is intact (its recorded checksum, or its structure when
+    none is recorded) and of this configuration; a shard to redo is logged with the reason."""
     if not path.is_file():
         return False
+    problem = shard_check.shard_problem(path, info)
+    if problem is not None:
+        log.warning("redoing %s: %s", path.name, problem)
+        return False
     try:
-        data = ds.read_shard(path)
+        data = ds.read_shard(path, with_images=False)
     except InputError as exc:
         log.warning("redoing %s: %s", path.name, exc.message)
         return False
@@ -193,7 +200,8 @@ def generate(cfg: GenerateConfig, out: Path, backend: Backend | None = None, *,
             del parts[k]
             shards_info[path.name] = {**_shard_summary(ds.read_shard(path, with_images=False)),
                                       "seconds": float(sum(p.seconds for p in ordered)),
-                                      "cpu_seconds": float(sum(p.cpu_seconds for p in ordered))}
+                                      "cpu_seconds": float(sum(p.cpu_seconds for p in ordered)),
+                                      **shard_check.record(path)}
             ds.write_json(manifest_path, manifest)
             if on_shard:
                 on_shard(k, path)
@@ -232,15 +240,18 @@ def _start_manifest(cfg: GenerateConfig, out: Path, manifest_path: Path) -> dict
 
 
 def _shards_to_do(cfg: GenerateConfig, out: Path, shards_info: dict) -> list[int]:
-    """The shards still to label; the summaries of those kept are added to `shards_info`
-    (where missing) and those of the others removed."""
+    """The shards still to label (missing, damaged, or of another configuration); the
+    summaries and checksums of those kept are added to `shards_info` (where missing) and those
+    of the others removed."""
     todo = []
     for k in range(cfg.n_shards):
         path = out / ds.shard_name(k)
-        if _shard_ok(path, cfg, k):
+        if _shard_ok(path, cfg, k, shards_info.get(path.name)):
             if path.name not in shards_info:
                 shards_info[path.name] = {**_shard_summary(ds.read_shard(path)),
                                           "seconds": None, "cpu_seconds": None}
+            if "sha256" not in shards_info[path.name]:  # kept from before checksums
+                shards_info[path.name].update(shard_check.record(path))
         else:
             shards_info.pop(path.name, None)
             todo.append(k)

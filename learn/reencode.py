@@ -20,6 +20,7 @@ import numpy as np
 
 from geometry.errors import InputError, Location
 from learn import dataset as ds
+from learn import shard_check
 from learn.backends import Backend, LocalBackend
 from learn.generate import (
     GenerateConfig,
@@ -69,6 +70,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
     manifest = ds.read_manifest(src)
     if not manifest.get("complete", False):
         raise InputError("dataset is incomplete: finish its generation first", Location(str(src)))
+    shard_check.check_dataset(src, manifest).raise_if_damaged()
     old = source_config(manifest, src / ds.MANIFEST)
     new = GenerateConfig(old.scenes, old.seed, old.n_boxes,
                          old.image_size if image_size is None else image_size,
@@ -88,7 +90,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         if path.name != ds.shard_name(k):
             raise InputError(f"expected {ds.shard_name(k)}", Location(str(path)))
         target = out / path.name
-        if target.is_file():
+        if target.is_file() and shard_check.structure_problem(target) is None:
             try:
                 have = ds.read_shard(target, with_images=False)
                 if "item_clearance" in have and have["meta_dict"] == {
@@ -129,6 +131,8 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         ds.write_npz(out / ds.shard_name(k), arrays)
         del got[k], todo[k]
     result = dict(manifest)
+    result["shards"] = {p.name: {**(manifest.get("shards") or {}).get(p.name, {}),
+                                 **shard_check.record(out / p.name)} for p in paths}
     result["config"] = config_record(new)
     result["reencoded"] = {"from": str(src), "from_config": manifest.get("config"),
                            "seconds": time.perf_counter() - t0}

@@ -491,7 +491,10 @@ def test_a_dataset_from_before_the_clearances_loads_and_reencode_adds_them(tmp_p
     _gen(tmp_path / "now")
     old = tmp_path / "old"
     old.mkdir()
-    (old / ds.MANIFEST).write_bytes((tmp_path / "now" / ds.MANIFEST).read_bytes())
+    manifest = ds.read_manifest(tmp_path / "now")
+    for info in manifest["shards"].values():  # it predates the shard checksums too
+        del info["sha256"], info["bytes"]
+    ds.write_json(old / ds.MANIFEST, manifest)
     for path in ds.shard_paths(tmp_path / "now"):
         with np.load(path) as z:
             ds.write_npz(old / path.name, {k: z[k] for k in z.files if k != "item_clearance"})

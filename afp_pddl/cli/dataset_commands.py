@@ -7,9 +7,10 @@ scenes/s goes to stderr; Ctrl-C stops cleanly, keeping every finished shard, and
 command run again resumes where it stopped. `--backend ray [--address A]` runs the labelling on
 a Ray cluster (or a local Ray instance) with the same results. stdout gets a short summary.
 
-`show DIR [--out DIR2]` prints the manifest's summary (counts, class balance, reasons, per
-action and per placement type, timing) on stdout and writes a few sample encodings as contact
-sheets (`sample-*.png`) to DIR2 (default: DIR).
+`show DIR [--out DIR2]` checks every shard against the manifest (size and SHA-256; exit 2
+naming each damaged or missing shard), prints the manifest's summary (counts, class balance,
+reasons, per action and per placement type, timing) on stdout and writes a few sample encodings
+as contact sheets (`sample-*.png`) to DIR2 (default: DIR).
 """
 
 from __future__ import annotations
@@ -268,10 +269,24 @@ def write_samples(directory: Path, out: Path, n: int) -> list[Path]:
     return written
 
 
+def _check_shards(directory: Path) -> None:
+    """InputError naming every damaged or missing shard; a note on stderr when the shards have
+    no checksums to check (`learn.shard_check`)."""
+    from learn.dataset import read_manifest
+    from learn.shard_check import check_dataset
+
+    check = check_dataset(directory, read_manifest(directory))
+    check.raise_if_damaged()
+    note = check.unchecked_note()
+    if note:
+        print(f"note: {note}", file=sys.stderr)
+
+
 def run_show(args: argparse.Namespace) -> int:
     directory = args.data
     if not directory.is_dir():
         raise InputError("expected a dataset directory", Location(str(directory)))
+    _check_shards(directory)
     for line in summary_lines(directory):
         print(line)
     for path in write_samples(directory, args.out or directory, args.samples):
