@@ -10,7 +10,11 @@ labels depend on its seed only, and every backend gives the same shards for the 
 * `LocalBackend(workers=K)`: a `concurrent.futures.ProcessPoolExecutor` with the forkserver
   start method (spawn where that is missing; never fork, which is unsafe with PyBullet). Workers
   ignore SIGINT so that Ctrl-C reaches only the caller, which cancels what has not started and
-  stops the workers.
+  stops the workers. Workers also die with the caller, however it ends (SIGKILL, a crash): each
+  watches the caller's pid from a thread (a pidfd on Linux, else polling) and exits when it is
+  gone; where the caller is the worker's parent (spawn), a parent-death signal (Linux
+  `prctl(PR_SET_PDEATHSIG)`) does the same. The forkserver and multiprocessing's resource
+  tracker then end on their own, as they end once no process holds their pipes.
 * `RayBackend(address=None, workers=None)`: `ray.init(address=...)` to join a cluster, or a local
   instance with `workers` CPUs; the same function runs as a Ray remote task (one CPU each).
   Ray is optional (`pip install afp-pddl[ray]`).
@@ -18,10 +22,16 @@ labels depend on its seed only, and every backend gives the same shards for the 
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import logging
 import multiprocessing
 import os
+import select
 import signal
+import sys
+import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any, Protocol
@@ -43,8 +53,53 @@ class Backend(Protocol):
     def close(self) -> None: ...
 
 
-def _ignore_sigint() -> None:
+PR_SET_PDEATHSIG = 1
+POLL_SECONDS = 0.5
+
+
+def _init_worker(caller: int) -> None:
+    """Initializer of every pool worker: ignore SIGINT (Ctrl-C is the caller's to handle) and
+    die with the caller process `caller`."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if os.getppid() == caller:
+        _parent_death_signal()
+    try:
+        fd: int | None = os.pidfd_open(caller)
+    except ProcessLookupError:
+        os._exit(1)  # the caller is already gone
+    except (AttributeError, OSError):
+        fd = None  # no pidfds here (not Linux, or a kernel before 5.3): poll
+    threading.Thread(target=_exit_when_gone, args=(caller, fd), daemon=True,
+                     name="caller-watchdog").start()
+
+
+def _parent_death_signal() -> None:
+    """Ask Linux to SIGKILL this process when its parent ends (nothing elsewhere)."""
+    if not sys.platform.startswith("linux"):
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+
+
+def _exit_when_gone(caller: int, fd: int | None) -> None:
+    """Block until process `caller` has ended, then end this process at once (its tasks'
+    results have nobody to go to)."""
+    if fd is not None:
+        select.select([fd], [], [])  # a pidfd turns readable when its process ends
+    else:
+        while _alive(caller):
+            time.sleep(POLL_SECONDS)
+    os._exit(1)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 class LocalBackend:
@@ -65,7 +120,8 @@ class LocalBackend:
         methods = multiprocessing.get_all_start_methods()
         ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
         pool = ProcessPoolExecutor(max_workers=min(self.workers, max(len(tasks), 1)),
-                                   mp_context=ctx, initializer=_ignore_sigint)
+                                   mp_context=ctx, initializer=_init_worker,
+                                   initargs=(os.getpid(),))
         futures = {pool.submit(fn, *args): i for i, args in enumerate(tasks)}
         pending = set(futures)
         finished = False
