@@ -137,7 +137,7 @@ def test_plan_help_has_one_group_per_kind_of_planning(capsys):
 
 
 def test_exit_codes_are_the_documented_numbers():
-    assert [int(c) for c in ExitCode] == [0, 1, 2, 3, 130]
+    assert [int(c) for c in ExitCode] == [0, 1, 2, 3, 4, 130]
 
 
 def test_console_script_plan():

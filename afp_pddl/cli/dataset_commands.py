@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.outputs import check_output
 from geometry.errors import InputError, Location
 
 log = logging.getLogger(__name__)
@@ -103,6 +104,7 @@ def run_reencode(args: argparse.Namespace) -> int:
     from learn.backends import make_backend
     from learn.reencode import reencode
 
+    check_output("--out", args.out, directory=True)
     backend = make_backend("local", workers=args.workers, address=None)
     bar = None
 
@@ -139,6 +141,7 @@ def run_generate(args: argparse.Namespace) -> int:
     cfg.validate()
     if args.chunk < 1:
         raise InputError(f"--chunk must be at least 1, got {args.chunk}", key="chunk")
+    check_output("--out", args.out, directory=True)
     backend = make_backend(args.backend, workers=args.workers, address=args.address)
     bar = None
 
@@ -286,6 +289,7 @@ def run_show(args: argparse.Namespace) -> int:
     directory = args.data
     if not directory.is_dir():
         raise InputError("expected a dataset directory", Location(str(directory)))
+    check_output("--out", args.out, directory=True)
     _check_shards(directory)
     for line in summary_lines(directory):
         print(line)

@@ -17,5 +17,8 @@ class ExitCode(IntEnum):
     """A file or an option is wrong (the message says where)."""
     TIME_LIMIT = 3
     """The time or node limit was reached before an answer."""
+    OUTPUT_ERROR = 4
+    """The answer was found and printed on stdout, but an output file (`--out`, `--stats`,
+    `--trajectory`, `--render`, ...) could not be written; stderr says which and why."""
     INTERRUPTED = 130
     """Stopped with Ctrl-C (128 + SIGINT, as shells report it)."""

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.outputs import check_output
 from geometry.errors import InputError, Location
 
 log = logging.getLogger(__name__)
@@ -227,6 +228,7 @@ class _TrainData:
 
 def _check_train_options(args: argparse.Namespace) -> None:
     """Reject option values that `train` cannot run with, before any data is loaded."""
+    check_output("--out", args.out)
     if args.clearance_dim < 0:
         raise InputError(f"must be >= 0, got {args.clearance_dim}", key="--clearance-dim")
     for name in ("epochs", "patience", "batch_size"):
@@ -373,6 +375,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
     from learn.predictor import resolve_model
     from learn.train import ActionSet, predict_logits, sigmoid
 
+    check_output("--out", args.out, directory=True)
     model_path = resolve_model(args.model)
     model, meta = checkpoint.load(model_path)
     data = dataset.load(args.data)

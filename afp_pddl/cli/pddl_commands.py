@@ -14,6 +14,7 @@ import sys
 import time
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.outputs import OutputWriter
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl import load
 from afp_pddl.pddl.plan_io import read_plan, write_plan
@@ -52,12 +53,12 @@ def classical_plan_command(args: argparse.Namespace) -> int:
                   time_limit=limit, node_limit=args.node_limit)
     print(result.stats_text(), file=sys.stderr)
     if result.status is SearchStatus.SOLVED:
-        text = result.plan_text()
-        sys.stdout.write(text)
-        if args.out:
-            write_plan(args.out, result.plan or [], result.cost,
-                       unit_cost=not result.task.has_costs)
-        return ExitCode.OK
+        sys.stdout.write(result.plan_text())
+        sys.stdout.flush()
+        outputs = OutputWriter()
+        outputs.write("--out", args.out, lambda: write_plan(
+            args.out, result.plan or [], result.cost, unit_cost=not result.task.has_costs))
+        return outputs.exit_code(ExitCode.OK)
     if result.status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
         print(f"{result.status.value} reached, no plan found", file=sys.stderr)
         return ExitCode.TIME_LIMIT

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from afp_pddl.cli.outputs import check_outputs
 from afp_pddl.cli.pddl_commands import classical_plan_command
 from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
@@ -22,8 +23,10 @@ from afp_pddl.tamp.predictors import PREDICTORS
 from afp_pddl.tamp.search import DEFAULT_THRESHOLDS
 
 DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
-               "on stderr. Exit codes: 0 plan found, 1 no plan exists, 2 bad input, 3 time/node "
-               "limit reached.")
+               "on stderr. Output paths (--out, --stats, --trajectory, --render) are checked "
+               "before planning; their missing directories are created. Exit codes: 0 plan "
+               "found, 1 no plan exists, 2 bad input, 3 time/node limit reached, 4 plan found "
+               "and printed but an output could not be written.")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -38,6 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def plan_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl plan``: TAMP when the problem has a scene, else classical."""
+    check_outputs(args)
     has_scene = args.scene is not None or default_scene_path(args.problem).exists()
     if args.symbolic or not has_scene:
         if not args.symbolic and args.bridge is not None:

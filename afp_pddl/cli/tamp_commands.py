@@ -4,8 +4,9 @@ and `afp-pddl verify`.
 `tamp_plan_command` runs the TAMP search for ``plan`` (`plan_command` sends it the problems
 with a scene: the sidecar `PROBLEM.scene.yaml` or `--scene`): the plan that the motion planner
 verified goes to stdout in IPC format, the statistics table to stderr, and `--out`,
-`--trajectory`, `--stats` and `--render` write files. It exits OK, NO_PLAN, BAD_INPUT or
-TIME_LIMIT (time or node limit).
+`--trajectory`, `--stats` and `--render` write files (checked before the search, written after
+the plan is printed: `afp_pddl.cli.outputs`). It exits OK, NO_PLAN, BAD_INPUT, TIME_LIMIT (time
+or node limit) or OUTPUT_ERROR (the plan is printed, an output could not be written).
 
 `verify DOMAIN PROBLEM PLAN` checks a plan file from any planner: symbolically, then
 geometrically; it reports the first infeasible step and why. It exits OK if feasible, NO_PLAN
@@ -20,6 +21,7 @@ import math
 import sys
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.outputs import OutputWriter, check_outputs
 from afp_pddl.errors import InputError, Location
 from afp_pddl.tamp.search import TampConfig
 
@@ -62,7 +64,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the problem's scene; report the first infeasible step and why. Exit "
                     "codes: 0 feasible, 1 infeasible (also a step that is no action of the "
                     "problem: unknown action or wrong arguments, as in validate), 2 bad input "
-                    "(unreadable or malformed files).")
+                    "(unreadable or malformed files), 4 feasible but --trajectory could not be "
+                    "written (checked before; missing directories are created).")
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
     v.add_argument("plan", metavar="PLAN")
@@ -121,19 +124,19 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                 failure_memory=args.failure_memory, thresholds=thresholds,
                 feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
     print(run.stats_table(), file=sys.stderr)
-    if args.stats:
-        write_json(args.stats, run.stats_dict())
+    if run.solved:  # the plan first: no output error can lose it
+        sys.stdout.write(run.plan_text())
+        sys.stdout.flush()
+    outputs = OutputWriter()
+    outputs.write("--stats", args.stats, lambda: write_json(args.stats, run.stats_dict()))
     status = run.result.status
     if run.solved:
-        sys.stdout.write(run.plan_text())
-        if args.out:
-            write_plan(args.out, run.result.plan)
-        if args.trajectory:
-            write_json(args.trajectory, run.trajectory_json())
-        if args.render:
-            for path in render_steps(run, args.render):
-                print(f"wrote {path}", file=sys.stderr)
-        return ExitCode.OK
+        outputs.write("--out", args.out, lambda: write_plan(args.out, run.result.plan))
+        outputs.write("--trajectory", args.trajectory,
+                      lambda: write_json(args.trajectory, run.trajectory_json()))
+        outputs.write("--render", args.render, lambda: _render(run, args.render, render_steps),
+                      directory=True)
+        return outputs.exit_code(ExitCode.OK)
     if status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
         print(f"{status.value} reached: no geometrically feasible plan found yet",
               file=sys.stderr)
@@ -144,11 +147,17 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
     return ExitCode.NO_PLAN
 
 
+def _render(run, out: str, render_steps) -> None:
+    for path in render_steps(run, out):
+        print(f"wrote {path}", file=sys.stderr)
+
+
 def verify_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl verify``."""
     from afp_pddl.pddl.plan_io import read_plan
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
+    check_outputs(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     log_files(tp)
     steps = read_plan(args.plan)
@@ -165,10 +174,11 @@ def verify_command(args: argparse.Namespace) -> int:
     if v.ok:
         print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
               f"({v.motion_calls} action checks, {v.time:.2f} s)")
-        if args.trajectory:
-            from geometry.trajectory import to_json
-            write_json(args.trajectory, to_json(check.verified))
-        return ExitCode.OK
+        from geometry.trajectory import to_json
+        outputs = OutputWriter()
+        outputs.write("--trajectory", args.trajectory,
+                      lambda: write_json(args.trajectory, to_json(check.verified)))
+        return outputs.exit_code(ExitCode.OK)
     k = v.failed_index
     print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
           + (f" ({v.detail})" if v.detail else ""))

@@ -9,6 +9,7 @@ accepted. Anything else is an `InputError` located at the offending character.
 from __future__ import annotations
 
 import bisect
+import contextlib
 import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -48,11 +49,22 @@ def format_plan(steps: Iterable[_Step], cost: float | None = None, unit_cost: bo
 
 def write_plan(path: str | Path, steps: Iterable[_Step], cost: float | None = None,
                unit_cost: bool = True) -> None:
-    """Write a plan file (atomically: a temporary file beside it, then a rename)."""
+    """Write a plan file (atomically: a temporary file beside it, then a rename; what is not a
+    regular file, such as /dev/stdout, is written in place). A failed write leaves no
+    temporary file."""
     path = Path(path)
+    text = format_plan(steps, cost, unit_cost)
+    if path.exists() and not path.is_file():
+        path.write_text(text, encoding="utf-8")
+        return
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(format_plan(steps, cost, unit_cost), encoding="utf-8")
-    tmp.replace(path)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
 
 
 _NAME = r"[^\s();\[\]]+"
