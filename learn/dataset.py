@@ -274,9 +274,12 @@ def read_manifest(directory: Path) -> dict:
     if not path.is_file():
         raise InputError("not a dataset directory (no manifest.json)", Location(str(directory)))
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        manifest = json.loads(path.read_text(encoding="utf-8"))
     except ValueError as exc:
         raise InputError(f"manifest is not valid JSON ({exc})", Location(str(path))) from None
+    if not isinstance(manifest, dict):
+        raise InputError("manifest is not a JSON object", Location(str(path)))
+    return manifest
 
 
 def _checked_shards(directory: Path, allow_partial: bool) -> tuple[dict, list[Path]]:

@@ -119,6 +119,18 @@ def test_missing_shards_and_a_garbled_zip_directory_are_named(copy, fresh, capsy
     assert _bytes(copy) == fresh
 
 
+def test_train_and_evaluate_refuse_a_damaged_dataset_naming_the_shard(copy, capsys):
+    _garble_member(copy / "shard-00002.npz")
+    for argv in (["evaluate", "--data", str(copy)],
+                 ["train", "--data", str(copy), "--out", str(copy / "m.pt"), "--epochs", "1"]):
+        rc, _, err = main(argv), *capsys.readouterr()
+        assert rc == 2 and "shard-00002.npz: its SHA-256 differs" in err, argv
+        assert "Traceback" not in err
+    (copy / ds.MANIFEST).write_text("[]")
+    with pytest.raises(InputError, match="not a JSON object"):
+        ds.load(copy)
+
+
 def test_a_dataset_without_checksums_is_checked_for_structure(copy, fresh, capsys, caplog):
     """Made before checksums were recorded: loads with a note; a garbled shard is still found
     (its zip CRC or deflate stream), and a resume relabels it and records the checksums."""
