@@ -43,7 +43,14 @@ import numpy as np
 from geometry.errors import InputError, Location
 from learn.config import N_CLEARANCE
 from learn.labels import ShardPart
-from learn.shard_check import check_dataset
+from learn.shard_check import (
+    SHARD_NAME,
+    Damage,
+    ShardCheck,
+    checksum_problem,
+    has_checksum,
+    zip_problem,
+)
 
 log = logging.getLogger(__name__)
 
@@ -282,6 +289,44 @@ def read_manifest(directory: Path) -> dict:
     return manifest
 
 
+def shard_problem(path: Path, info: object) -> str | None:
+    """What is wrong with one shard, given the manifest's entry for it (None: nothing): missing,
+    or unlike its recorded size and SHA-256, or, with none recorded, a broken zip or arrays
+    (`learn.shard_check`)."""
+    path = Path(path)
+    if not path.is_file():
+        return "missing"
+    if isinstance(info, dict) and has_checksum(info):
+        return checksum_problem(path, info)
+    problem = zip_problem(path)
+    if problem is None:
+        try:
+            read_shard(path, with_images=False)
+        except InputError as exc:
+            problem = exc.message
+    return problem
+
+
+def check_shards(directory: Path, manifest: dict) -> ShardCheck:
+    """`shard_problem` of every shard the manifest lists, of all `n_shards` shards of a
+    complete dataset, and of every shard file in the directory."""
+    directory = Path(directory)
+    shards = manifest.get("shards")
+    shards = shards if isinstance(shards, dict) else {}
+    names = set(shards) | {p.name for p in shard_paths(directory)}
+    n = manifest.get("n_shards")
+    if manifest.get("complete") and isinstance(n, int) and n >= 0:
+        names |= {shard_name(k) for k in range(n)}
+    check = ShardCheck(directory)
+    for name in sorted(n for n in names if isinstance(n, str) and SHARD_NAME.fullmatch(n)):
+        problem = shard_problem(directory / name, shards.get(name))
+        if problem is not None:
+            check.damaged.append(Damage(name, problem))
+        elif not has_checksum(shards.get(name)):
+            check.unchecked.append(name)
+    return check
+
+
 def _checked_shards(directory: Path, allow_partial: bool) -> tuple[dict, list[Path]]:
     """The manifest and shard paths of one dataset directory, after the completeness and
     integrity checks (`learn.shard_check`)."""
@@ -290,7 +335,7 @@ def _checked_shards(directory: Path, allow_partial: bool) -> tuple[dict, list[Pa
     if not allow_partial and not manifest.get("complete", False):
         raise InputError("dataset is incomplete (generation was interrupted; rerun the same "
                          "`dataset generate` command to finish it)", Location(str(directory)))
-    check = check_dataset(directory, manifest)
+    check = check_shards(directory, manifest)
     check.raise_if_damaged()
     if check.unchecked:
         log.warning("%s", check.unchecked_note())

@@ -125,7 +125,7 @@ def _shard_ok(path: Path, cfg: GenerateConfig, index: int, info: dict | None) ->
     none is recorded) and of this configuration; a shard to redo is logged with the reason."""
     if not path.is_file():
         return False
-    problem = shard_check.shard_problem(path, info)
+    problem = ds.shard_problem(path, info)
     if problem is not None:
         log.warning("redoing %s: %s", path.name, problem)
         return False

@@ -70,7 +70,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
     manifest = ds.read_manifest(src)
     if not manifest.get("complete", False):
         raise InputError("dataset is incomplete: finish its generation first", Location(str(src)))
-    shard_check.check_dataset(src, manifest).raise_if_damaged()
+    ds.check_shards(src, manifest).raise_if_damaged()
     old = source_config(manifest, src / ds.MANIFEST)
     new = GenerateConfig(old.scenes, old.seed, old.n_boxes,
                          old.image_size if image_size is None else image_size,
@@ -90,7 +90,7 @@ def reencode(src: Path, out: Path, image_size: int | None = None,
         if path.name != ds.shard_name(k):
             raise InputError(f"expected {ds.shard_name(k)}", Location(str(path)))
         target = out / path.name
-        if target.is_file() and shard_check.structure_problem(target) is None:
+        if target.is_file() and ds.shard_problem(target, None) is None:
             try:
                 have = ds.read_shard(target, with_images=False)
                 if "item_clearance" in have and have["meta_dict"] == {

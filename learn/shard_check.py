@@ -1,15 +1,15 @@
-"""Shard integrity: what a dataset's manifest records about each finished shard, and the check
-made against it before a dataset is shown, loaded (training, evaluation, re-encoding) or
-resumed.
+"""Shard integrity: what a dataset's manifest records about each finished shard, the checks
+made against it, and their report.
 
 When a shard has been renamed into place, `record` gives its size and SHA-256, which the
-generator stores in the manifest's entry for the shard. `check_dataset` then finds, for every
-shard the manifest lists and every shard a complete dataset must have (`n_shards` of them), what
-is wrong with it: missing, another size, another checksum. A shard with no recorded checksum (a
-dataset made before checksums were recorded, or one put together by hand) is checked for its
-structure instead: the zip opens, every member decompresses with a good CRC, and the arrays
-have the expected types and lengths (`learn.dataset.read_shard`). Nothing here raises on a
-damaged file: the damage is reported, so that a resume can relabel exactly those shards.
+generator stores in the manifest's entry for the shard. `learn.dataset.check_shards` uses
+`checksum_problem` on every shard the manifest lists and every shard a complete dataset must
+have, before a dataset is shown, loaded (training, evaluation, re-encoding) or resumed. A shard
+with no recorded checksum (a dataset made before checksums were recorded, or one put together
+by hand) is checked for its structure instead: `zip_problem` (the zip opens, every member
+decompresses with a good CRC), then `learn.dataset.read_shard` (the arrays' types and lengths).
+Nothing here raises on a damaged file: damage is reported (`ShardCheck`), so that a resume can
+relabel exactly those shards.
 """
 
 from __future__ import annotations
@@ -44,11 +44,25 @@ def record(path: Path) -> dict:
     return {"bytes": path.stat().st_size, "sha256": file_sha256(path)}
 
 
-def structure_problem(path: Path) -> str | None:
-    """What is wrong with a shard's structure (None when its zip opens, every member
-    decompresses with a good CRC and its arrays are well-formed)."""
-    from learn.dataset import read_shard
+def has_checksum(info: object) -> bool:
+    """Whether a manifest entry records a shard's checksum."""
+    return isinstance(info, dict) and isinstance(info.get("sha256"), str)
 
+
+def checksum_problem(path: Path, info: dict) -> str | None:
+    """How an existing shard differs from its manifest entry (None: same size and SHA-256)."""
+    size = Path(path).stat().st_size
+    want = info.get("bytes")
+    if isinstance(want, int) and size != want:
+        return f"{size} bytes, {want} when it was written"
+    if file_sha256(path) != info["sha256"]:
+        return "its SHA-256 differs from the one recorded when it was written"
+    return None
+
+
+def zip_problem(path: Path) -> str | None:
+    """What is wrong with a shard as a zip file (None when it opens and every member
+    decompresses with a good CRC)."""
     try:
         zf = zipfile.ZipFile(path)
     except (OSError, EOFError, ValueError, zipfile.BadZipFile) as exc:
@@ -60,26 +74,6 @@ def structure_problem(path: Path) -> str | None:
         return f"a member does not decompress ({exc})"
     if bad is not None:
         return f"member {bad} fails its CRC check"
-    try:
-        read_shard(path, with_images=False)
-    except InputError as exc:
-        return exc.message
-    return None
-
-
-def shard_problem(path: Path, info: dict | None) -> str | None:
-    """What is wrong with one shard, given the manifest's entry for it (None: nothing)."""
-    path = Path(path)
-    if not path.is_file():
-        return "missing"
-    if not isinstance(info, dict) or not isinstance(info.get("sha256"), str):
-        return structure_problem(path)
-    size = path.stat().st_size
-    want = info.get("bytes")
-    if isinstance(want, int) and size != want:
-        return f"{size} bytes, {want} when it was written"
-    if file_sha256(path) != info["sha256"]:
-        return "its SHA-256 differs from the one recorded when it was written"
     return None
 
 
@@ -120,33 +114,3 @@ class ShardCheck:
                 "manifest (made before checksums were recorded): checked that each opens and "
                 "its arrays load instead; rerunning the `dataset generate` command that made "
                 "the dataset records them")
-
-
-def expected_shards(directory: Path, manifest: dict) -> list[str]:
-    """The shard names to check: those the manifest lists, all `n_shards` of a complete
-    dataset, and any shard file in the directory."""
-    from learn.dataset import shard_name, shard_paths
-
-    shards = manifest.get("shards")
-    names = set(shards) if isinstance(shards, dict) else set()
-    n = manifest.get("n_shards")
-    if manifest.get("complete") and isinstance(n, int) and n >= 0:
-        names |= {shard_name(k) for k in range(n)}
-    names |= {p.name for p in shard_paths(directory)}
-    return sorted(n for n in names if isinstance(n, str) and SHARD_NAME.fullmatch(n))
-
-
-def check_dataset(directory: Path, manifest: dict) -> ShardCheck:
-    """Check every shard of a dataset directory against its manifest (see the module doc)."""
-    directory = Path(directory)
-    shards = manifest.get("shards")
-    shards = shards if isinstance(shards, dict) else {}
-    check = ShardCheck(directory)
-    for name in expected_shards(directory, manifest):
-        info = shards.get(name)
-        problem = shard_problem(directory / name, info)
-        if problem is not None:
-            check.damaged.append(Damage(name, problem))
-        elif not (isinstance(info, dict) and isinstance(info.get("sha256"), str)):
-            check.unchecked.append(name)
-    return check

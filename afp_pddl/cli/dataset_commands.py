@@ -275,10 +275,9 @@ def write_samples(directory: Path, out: Path, n: int) -> list[Path]:
 def _check_shards(directory: Path) -> None:
     """InputError naming every damaged or missing shard; a note on stderr when the shards have
     no checksums to check (`learn.shard_check`)."""
-    from learn.dataset import read_manifest
-    from learn.shard_check import check_dataset
+    from learn.dataset import check_shards, read_manifest
 
-    check = check_dataset(directory, read_manifest(directory))
+    check = check_shards(directory, read_manifest(directory))
     check.raise_if_damaged()
     note = check.unchecked_note()
     if note:
