@@ -10,7 +10,8 @@ or node limit) or OUTPUT_ERROR (the plan is printed, an output could not be writ
 
 `verify DOMAIN PROBLEM PLAN` checks a plan file from any planner: symbolically, then
 geometrically; it reports the first infeasible step and why. It exits OK if feasible, NO_PLAN
-if infeasible, BAD_INPUT for bad input.
+if infeasible, BAD_INPUT for bad input, OUTPUT_ERROR if feasible but `--trajectory` could not
+be written.
 """
 
 from __future__ import annotations
@@ -148,6 +149,7 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
 
 def _render(run, out: str, render_steps) -> None:
+    """`--render`: the pictures of the verified plan's steps, each path reported on stderr."""
     for path in render_steps(run, out):
         print(f"wrote {path}", file=sys.stderr)
 
