@@ -4,14 +4,17 @@ and `afp-pddl verify`.
 `tamp_plan_command` runs the TAMP search for ``plan`` (`plan_command` sends it the problems
 with a scene: the sidecar `PROBLEM.scene.yaml` or `--scene`): the plan that the motion planner
 verified goes to stdout in IPC format, the statistics table to stderr, and `--out`,
-`--trajectory`, `--stats`, `--render` and `--animate` write files (`afp_pddl.tamp.pictures`:
-without a plan, `--render` draws the start and the most frequent failing step). It exits OK,
-NO_PLAN, BAD_INPUT or TIME_LIMIT (time or node limit).
+`--trajectory`, `--stats`, `--render` and `--animate` write files (checked before the search,
+written after the plan is printed: `afp_pddl.cli.outputs`; `afp_pddl.tamp.pictures`: without a
+plan, `--render` draws the start and the most frequent failing step). It exits OK, NO_PLAN,
+BAD_INPUT, TIME_LIMIT (time or node limit) or OUTPUT_ERROR (the plan is printed, an output
+could not be written).
 
 `verify DOMAIN PROBLEM PLAN` checks a plan file from any planner: symbolically, then
 geometrically; it reports the first infeasible step and why (`--render`: a picture of each
-step, the infeasible one with what collided tinted). It exits OK if feasible, NO_PLAN
-if infeasible, BAD_INPUT for bad input.
+step, the infeasible one with what collided tinted). It exits OK if feasible, NO_PLAN if
+infeasible, BAD_INPUT for bad input, OUTPUT_ERROR if feasible but an output could not be
+written.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import math
 import sys
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.outputs import OutputWriter, check_outputs
 from afp_pddl.errors import InputError, Location
 from afp_pddl.tamp.search import TampConfig
 
@@ -73,7 +77,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the problem's scene; report the first infeasible step and why. Exit "
                     "codes: 0 feasible, 1 infeasible (also a step that is no action of the "
                     "problem: unknown action or wrong arguments, as in validate), 2 bad input "
-                    "(unreadable or malformed files).")
+                    "(unreadable or malformed files), 4 feasible but --trajectory could not be "
+                    "written (checked before; missing directories are created).")
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
     v.add_argument("plan", metavar="PLAN", help="the plan file, or - for stdin")
@@ -142,18 +147,18 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                     failure_memory=args.failure_memory, thresholds=thresholds,
                     feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
     print(run.stats_table(), file=sys.stderr)
-    if args.stats:
-        write_json(args.stats, run.stats_dict())
+    if run.solved:  # the plan first: no output error can lose it
+        sys.stdout.write(run.plan_text())
+        sys.stdout.flush()
+    outputs = OutputWriter()
+    outputs.write("--stats", args.stats, lambda: write_json(args.stats, run.stats_dict()))
     status = run.result.status
     if run.solved:
-        sys.stdout.write(run.plan_text())
-        if args.out:
-            write_plan(args.out, run.result.plan)
-        if args.trajectory:
-            write_json(args.trajectory, run.trajectory_json())
-        sys.stdout.flush()   # the plan is out before the pictures spend the time limit
-        _pictures(run.problem.bridge, run.result.plan, run.verified, args, run)
-        return ExitCode.OK
+        outputs.write("--out", args.out, lambda: write_plan(args.out, run.result.plan))
+        outputs.write("--trajectory", args.trajectory,
+                      lambda: write_json(args.trajectory, run.trajectory_json()))
+        _pictures(run.problem.bridge, run.result.plan, run.verified, args, run, outputs)
+        return outputs.exit_code(ExitCode.OK)
     if status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
         print(f"{status.value} reached: no geometrically feasible plan found yet",
               file=sys.stderr)
@@ -163,8 +168,8 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
         print("no plan: every task plan is geometrically infeasible"
               + (f" ({why})" if why else ""), file=sys.stderr)
         code = ExitCode.NO_PLAN
-    _pictures(run.problem.bridge, run.result.plan, run.verified, args, run)
-    return code
+    _pictures(run.problem.bridge, run.result.plan, run.verified, args, run, outputs)
+    return outputs.exit_code(code)
 
 
 def verify_command(args: argparse.Namespace) -> int:
@@ -174,6 +179,7 @@ def verify_command(args: argparse.Namespace) -> int:
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
     check_animation_path(args.animate)
+    check_outputs(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     log_files(tp)
     steps = read_plan_arg(args.plan)
@@ -197,15 +203,16 @@ def verify_command(args: argparse.Namespace) -> int:
             print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
         return ExitCode.NO_PLAN
     assert v is not None  # a symbolically valid plan is checked geometrically
-    _pictures(tp.bridge, ops, v.result, args)
+    outputs = OutputWriter()
+    _pictures(tp.bridge, ops, v.result, args, outputs=outputs)
     if v.ok:
         if not args.json:
             print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
                   f"({v.motion_calls} action checks, {v.time:.2f} s)")
-        if args.trajectory:
-            from geometry.trajectory import to_json
-            write_json(args.trajectory, to_json(check.verified))
-        return ExitCode.OK
+        from geometry.trajectory import to_json
+        outputs.write("--trajectory", args.trajectory,
+                      lambda: write_json(args.trajectory, to_json(check.verified)))
+        return outputs.exit_code(ExitCode.OK)
     k = v.failed_index
     if not args.json:
         print(f"{args.plan}: infeasible at step {k + 1} {ops[k].label}: {v.reason}"
@@ -213,14 +220,21 @@ def verify_command(args: argparse.Namespace) -> int:
     return ExitCode.NO_PLAN
 
 
-def _pictures(bridge, plan, result, args: argparse.Namespace, run=None) -> None:
-    """Write what --render and --animate ask for; say on stderr what was written."""
-    if args.render or args.animate:
-        from afp_pddl.tamp.pictures import write_pictures
+def _pictures(bridge, plan, result, args: argparse.Namespace, run=None,
+              outputs: OutputWriter | None = None) -> None:
+    """Write what --render and --animate ask for through `outputs` (a failure is reported,
+    the command goes on); say on stderr what was written."""
+    if not (args.render or args.animate):
+        return
+    from afp_pddl.tamp.pictures import write_pictures
 
+    def write() -> None:
         for line in write_pictures(bridge, plan, result, render=args.render,
                                    animate=args.animate, run=run):
             print(line, file=sys.stderr)
+
+    option, path = ("--render", args.render) if args.render else ("--animate", args.animate)
+    (outputs or OutputWriter()).write(option, path, write, directory=bool(args.render))
 
 
 def _verdict_json(plan: str, ops, check) -> dict:
