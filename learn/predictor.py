@@ -15,10 +15,17 @@ latents, and a miss costs two encodings (in the same batch).
 Inputs are quantised exactly as the stored training data (`learn.labels.to_uint8`, then / 255),
 so a prediction for a scene equals the prediction for the same scene read from a data set.
 
-Key: the configuration is the geometry that the images are made of (table, surfaces, and each
-placed box's size and pose), rounded to `resolution` (1e-6 m / rad by default); the box of
-interest by name and size; its pose rounded the same way. Names of surfaces and of other boxes
-do not matter to the images, so they are not part of the key.
+Key: the configuration is the geometry that the images are made of: the static part (table and
+surfaces rounded to `resolution`, 1e-6 m / rad by default, sorted so their order and names do
+not matter; each box's name and rounded size) and the movable part, a `geometry.state.BoxState`
+(where each box stands; the held box is not in the views, so its grasp is no part of the key).
+A planner passes the state it already holds (the PDDL bridge makes one per symbolic state), so
+a lookup hashes that value instead of rebuilding a key from the scene; without one, the state
+is read from `scene.placements`. Then the box of interest by name and size, and its pose
+rounded like the surfaces.
+
+The scene views (the first five channels) depend on the configuration only, so a batch of cache
+misses in one scene draws them once and only the masks per item.
 """
 
 from __future__ import annotations
@@ -32,10 +39,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from geometry.encoding import encode
+from geometry.encoding import N_VIEWS, encode, object_masks, scene_views
 from geometry.errors import InputError, Location
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
+from geometry.state import BoxState
 from learn import checkpoint
 from learn.labels import to_uint8
 from learn.mirror import (
@@ -89,18 +97,22 @@ def _q(values, resolution: float) -> tuple[int, ...]:
     return tuple(round(float(v) / resolution) for v in values)
 
 
-def configuration_key(scene: Scene, resolution: float = 1e-6) -> tuple:
-    """What the scene views depend on, rounded: every surface and every placed box as geometry.
-
-    Order-independent (sorted), so two scenes listing the same solids in another order share a
-    key, and names other than the boxes' do not matter.
-    """
+def static_key(scene: Scene, resolution: float = 1e-6) -> tuple:
+    """What the views take from the static model, rounded: every surface as geometry (sorted,
+    so neither their order nor their names matter) and each box's name and size."""
     surfaces = sorted(_q((*s.center, *s.size, s.yaw), resolution) for s in scene.all_surfaces())
-    boxes = sorted(
-        _q((*scene.box(name).size, *pose.position, pose.yaw), resolution)
-        for name, pose in scene.placements.items()
-    )
+    boxes = sorted((b.name, _q(b.size, resolution)) for b in scene.boxes)
     return (tuple(surfaces), tuple(boxes))
+
+
+def configuration_key(scene: Scene, state: BoxState | None = None,
+                      resolution: float = 1e-6) -> tuple:
+    """The key of what the scene views show: `static_key(scene)` and the standing boxes of
+    `state` (None: `BoxState.of_scene(scene)`, the boxes as the scene places them). `state`
+    must be the one that `scene` shows (`Scene.with_state`)."""
+    if state is None:
+        state = BoxState.of_scene(scene)
+    return (static_key(scene, resolution), state.placements)
 
 
 class AfpPredictor:
@@ -133,6 +145,7 @@ class AfpPredictor:
         self.resolution = resolution
         self.cache_size = cache_size
         self._cache: OrderedDict[tuple, torch.Tensor] = OrderedDict()
+        self._static: dict[tuple, tuple] = {}
         self._hits = 0
         self._misses = 0
         # action index in the *model's* one-hot order, which the checkpoint pins by name
@@ -151,12 +164,25 @@ class AfpPredictor:
         self._cache.clear()
         self._hits = self._misses = 0
 
-    def key(self, scene: Scene, box: str, pose: Pose, config_key: tuple | None = None) -> tuple:
+    def key(self, scene: Scene, box: str, pose: Pose, config_key: tuple | None = None,
+            state: BoxState | None = None) -> tuple:
         """The cache key of (scene configuration, box, pose); `config_key` may pass a
-        precomputed `configuration_key(scene)`."""
+        precomputed `self.configuration(scene, state)`."""
         r = self.resolution
-        conf = configuration_key(scene, r) if config_key is None else config_key
+        conf = self.configuration(scene, state) if config_key is None else config_key
         return (conf, box, _q(scene.box(box).size, r), _q((*pose.position, pose.yaw), r))
+
+    def configuration(self, scene: Scene, state: BoxState | None = None) -> tuple:
+        """`configuration_key(scene, state)`, its static part computed once per static model."""
+        static = (scene.table, scene.surfaces, scene.boxes)
+        sk = self._static.get(static)
+        if sk is None:
+            if len(self._static) > 64:
+                self._static.clear()
+            sk = self._static[static] = static_key(scene, self.resolution)
+        if state is None:
+            state = BoxState.of_scene(scene)
+        return (sk, state.placements)
 
     def _remember(self, key: tuple, latent: torch.Tensor) -> None:
         if self.cache_size == 0:
@@ -174,11 +200,24 @@ class AfpPredictor:
         return to_uint8(encode(scene, box, pose, self.config.image_size,
                                self.config.local_extent)).astype(np.float32) / 255
 
-    def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> torch.Tensor:
-        """Latents of (box, pose) items in `scene`, from the cache where possible; the misses
-        are encoded in one batch. (N, code_dim), or (N, 2, code_dim) with `mirror` (the
-        scene's, then its mirror image's)."""
-        conf = configuration_key(scene, self.resolution)
+    def batch_images(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> np.ndarray:
+        """float32 (N, C, H, W): `images` of every item, the scene views drawn once (they do
+        not depend on the item; `encode` draws the same views and masks)."""
+        size, local = self.config.image_size, self.config.local_extent
+        if local > 0:
+            return np.stack([self.images(scene, box, pose) for box, pose in items])
+        x = np.empty((len(items), 2 * N_VIEWS, size, size), np.float32)
+        x[:, :N_VIEWS] = scene_views(scene, size)
+        for i, (box, pose) in enumerate(items):
+            x[i, N_VIEWS:] = object_masks(scene, box, pose, size)
+        return to_uint8(x).astype(np.float32) / 255
+
+    def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]],
+                state: BoxState | None = None) -> torch.Tensor:
+        """Latents of (box, pose) items in `scene` (which shows `state`, if given), from the
+        cache where possible; the misses are encoded in one batch. (N, code_dim), or
+        (N, 2, code_dim) with `mirror` (the scene's, then its mirror image's)."""
+        conf = self.configuration(scene, state)
         keys = [self.key(scene, box, pose, conf) for box, pose in items]
         found: dict[tuple, torch.Tensor] = {}
         todo: dict[tuple, tuple[str, Pose]] = {}
@@ -194,38 +233,44 @@ class AfpPredictor:
         self._misses += len(todo)  # distinct configurations that had to be encoded
         self._hits += len(keys) - len(todo)
         if todo:
-            x = np.stack([self.images(scene, box, pose) for box, pose in todo.values()])
-            # poses as the datasets store them (float32), so training and planning agree
-            poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in todo.values()], np.float32)
-            clear = None
-            if self.config.clearance_dim > 0:
-                from geometry.clearance import hand_clearance  # PyBullet only when needed
-
-                clear = np.stack([hand_clearance(scene, box, pose)
-                                  for box, pose in todo.values()])
-            if self.mirror:
-                x = np.concatenate([x, mirror_images(x)])
-                poses = np.concatenate([poses, mirror_poses(poses)])
-                if clear is not None:
-                    clear = np.concatenate([clear, mirror_clearance(clear)])
-            with self._torch_threads(), torch.no_grad():
-                z = self.model.encode(torch.from_numpy(x).to(self.device),
-                                      torch.from_numpy(poses).to(self.device),
-                                      None if clear is None else
-                                      torch.from_numpy(clear).to(self.device))
-            if self.mirror:
-                z = torch.stack([z[:len(todo)], z[len(todo):]], dim=1)
+            z = self._encode(scene, list(todo.values()))
             for k, latent in zip(todo, z, strict=False):
                 found[k] = latent
                 self._remember(k, latent)
         return torch.stack([found[k] for k in keys])
 
-    def predict(self, scene: Scene, queries: Sequence[Query]) -> np.ndarray:
+    def _encode(self, scene: Scene, items: list[tuple[str, Pose]]) -> torch.Tensor:
+        """The encoder on `items` in one batch (with their mirror images under `mirror`)."""
+        x = self.batch_images(scene, items)
+        # poses as the datasets store them (float32), so training and planning agree
+        poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in items], np.float32)
+        clear = None
+        if self.config.clearance_dim > 0:
+            from geometry.clearance import hand_clearance  # PyBullet only when needed
+
+            clear = np.stack([hand_clearance(scene, box, pose) for box, pose in items])
+        if self.mirror:
+            x = np.concatenate([x, mirror_images(x)])
+            poses = np.concatenate([poses, mirror_poses(poses)])
+            if clear is not None:
+                clear = np.concatenate([clear, mirror_clearance(clear)])
+        with self._torch_threads(), torch.no_grad():
+            z = self.model.encode(torch.from_numpy(x).to(self.device),
+                                  torch.from_numpy(poses).to(self.device),
+                                  None if clear is None else
+                                  torch.from_numpy(clear).to(self.device))
+        if self.mirror:
+            z = torch.stack([z[:len(items)], z[len(items):]], dim=1)
+        return z
+
+    def predict(self, scene: Scene, queries: Sequence[Query],
+                state: BoxState | None = None) -> np.ndarray:
         """Feasibility probabilities, float64 (N,), one per (box_name, pose, kind, grasp).
 
         A pick asks about `box_name` standing at `pose` in `scene` (it is in
         `scene.placements`); a place asks about putting the held box (absent from
-        `scene.placements`) at the target `pose`. Unknown boxes raise InputError.
+        `scene.placements`) at the target `pose`. Unknown boxes raise InputError. `state`:
+        the `BoxState` that `scene` shows, if the caller has it (the cache is keyed on it).
         """
         if not queries:
             return np.zeros(0, dtype=np.float64)
@@ -238,7 +283,7 @@ class AfpPredictor:
                                  Location(scene.source), key=box) from None
             items.append((box, pose))
             actions.append(self._action_of[(ActionKind(kind), GraspType(grasp))])
-        z = self.latents(scene, items)
+        z = self.latents(scene, items, state)
         a = torch.tensor(actions, dtype=torch.long, device=self.device)
         with self._torch_threads(), torch.no_grad():
             if self.mirror:

@@ -264,3 +264,58 @@ def test_clearance_model_predictions_cached_uncached_and_reference():
                 z = 0.5 * (z + zm[[0, 1, 2, 3, 5, 4, 6, 7, 8, 9, 11, 10]])
         want = torch.sigmoid(z[:6].double()).numpy()
         np.testing.assert_allclose(got, want, rtol=1e-5, atol=1e-6)
+
+
+def test_the_cache_is_keyed_on_the_box_state_and_predictions_are_unchanged(model):
+    """Passing the `BoxState` that a scene shows keys the cache on it: the predictions are
+    bit-identical to those keyed on the scene alone and to uncached ones, the held box's grasp
+    is no part of the key (the views do not show the held box), and another static model with
+    the same state is another configuration."""
+    from geometry.grasps import nominal_grasp
+    from geometry.state import BoxState, Held
+
+    scene, picks, place_scene, places = queries(make_scene())
+    by_state, by_scene = AfpPredictor(model), AfpPredictor(model)
+    uncached = AfpPredictor(model, cache_size=0)
+    box_a = scene.box("a")
+    for sc, q in ((scene, picks), (place_scene, places)):
+        for grasp in (GraspType.TOP_X, GraspType.FRONT):
+            held = None if sc is scene else Held("a", nominal_grasp(box_a, Pose(0, 0, 0), grasp))
+            state = BoxState.of_scene(sc, held)
+            got = by_state.predict(sc, q, state)
+            assert np.array_equal(got, by_scene.predict(sc, q))
+            assert np.array_equal(got, uncached.predict(sc, q))
+    assert by_state.cache_info().misses == 2  # one (state, box, pose) per query group
+    assert np.array_equal(by_state.batch_images(scene, [("a", picks[0][1]), ("b", places[0][1])]),
+                          np.stack([by_state.images(scene, "a", picks[0][1]),
+                                    by_state.images(scene, "b", places[0][1])]))
+    lower = dataclasses.replace(scene, surfaces=(
+        dataclasses.replace(scene.surfaces[0], center=(0.55, 0.3, 0.25)), scene.surfaces[1]))
+    state = BoxState.of_scene(scene)
+    assert configuration_key(lower, state) != configuration_key(scene, state)
+    by_state.predict(lower, picks[:1], state)
+    assert by_state.cache_info().misses == 3
+
+
+def test_planner_predictions_keyed_on_bridge_states_equal_uncached_ones(model, tmp_path):
+    """On a bundled problem, the planner's AFP-Net predictor (cache keyed on the bridge's
+    `BoxState`) gives, state after state along a plan, exactly the probabilities of an uncached
+    predictor that sees only the scene."""
+    from afp_pddl.tamp.predictors import AfpNetPredictor
+    from afp_pddl.tamp.solve import load_problem
+
+    tp = load_problem("domains/pick-place/domain.pddl", "domains/pick-place/reorder-2.pddl")
+    planner = AfpNetPredictor(tp.bridge, str(checkpoint.save(model, tmp_path / "m.pt")))
+    plain = AfpPredictor(model, cache_size=0)
+    state, seen = tp.task.init, 0
+    for _ in range(4):
+        ops = list(tp.task.applicable(state))
+        steps = [(i, tp.bridge.step(op)) for i, op in enumerate(ops)]
+        q = [(s.box, s.pose, s.kind, s.grasp) for _, s in steps if s is not None]
+        want = plain.predict(tp.bridge.scene_for(state), q)
+        for _ in range(2):  # the second time from the cache
+            got = planner.predict(state, ops)
+            assert np.array_equal(got[[i for i, s in steps if s is not None]], want)
+        seen += len(q)
+        state = tp.task.apply(state, ops[0])
+    assert seen > 8 and planner.model.cache_info().hits > 0

@@ -120,7 +120,8 @@ gains (threads spin-waiting for a core); see bench/RESULTS.md."""
 
 
 class AfpNetPredictor:
-    """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per scene/box/pose)."""
+    """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per geometric state, box
+    and pose: the bridge's `BoxState` of the node keys the cache)."""
 
     name = "afpnet"
 
@@ -139,7 +140,8 @@ class AfpNetPredictor:
         self.stats.calls += 1
         self.stats.queries += len(ops)
         out = np.ones(len(ops))
-        scene = self.bridge.scene_for(state)
+        geo = self.bridge.state(state)
+        scene = self.bridge.scene_for(geo)
         queries, where = [], []
         for i, op in enumerate(ops):
             step = self.bridge.step(op)
@@ -148,7 +150,7 @@ class AfpNetPredictor:
             queries.append((step.box, step.pose, step.kind, step.grasp))
             where.append(i)
         if queries:
-            out[where] = self.model.predict(scene, queries)
+            out[where] = self.model.predict(scene, queries, geo)
         self.stats.time += time.perf_counter() - t0
         return out
 
