@@ -86,11 +86,13 @@ SEARCHES: dict[str, dict] = {
     "weight": {"thresholds": (0.0,), "failure_memory": False, "feasibility_weight": 0.1},
     "thresholds": {"failure_memory": False},
     "memory": {"thresholds": (0.0,)},
+    "eager": {"lazy": False},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
 ties), `weight` a cost of 0.1 * -log p per action, `thresholds` and `memory` one mechanism
-each; `w=X` is the paper's search with a cost of X * -log p."""
+each, `eager` the default predicting every child at its parent's expansion (not lazily);
+`w=X` is the paper's search with a cost of X * -log p."""
 
 
 def search_kwargs(name: str) -> dict:

@@ -221,3 +221,32 @@ def test_thresholds_first_plan_with_believed_actions_and_stay_complete():
 def test_bad_thresholds_are_refused(bad):
     with pytest.raises(ValueError):
         TampConfig(thresholds=bad)
+
+
+class LabelPredictor(NonePredictor):
+    """A deterministic p per operator label (a hash), counting the operators it is asked about."""
+
+    def predict(self, state, ops):
+        self.stats.queries += len(ops)
+        return np.array([(sum(map(ord, op.label)) % 97 + 1) / 98 for op in ops])
+
+
+@pytest.mark.parametrize("name,rule", [("reorder-2", "front"), ("swap-2", "rear"),
+                                       ("unpack-2", "top-")])
+def test_lazy_prediction_keeps_the_search_and_asks_fewer_predictions(name, rule):
+    """Predicting a node's children only when the queue reaches their cost gives the same
+    plans, rejected plans and expansions as predicting them all at the expansion (p only
+    orders children of equal cost, so the search asks as soon as it would compare them), with
+    fewer predictions; with thresholds too."""
+    task = _task(name)
+    for thresholds in ((0.0,), (0.5, 0.05, 0.0)):
+        got = []
+        for lazy in (False, True):
+            ver, pred = ScriptedVerifier(lambda lab: rule in lab), LabelPredictor()
+            res = plan_tamp(task, pred, ver, TampConfig(seed=4, thresholds=thresholds,
+                                                        lazy=lazy))
+            got.append((res.status, [op.label for op in res.plan or []], ver.calls,
+                        res.stats.expanded_nodes, pred.stats.queries))
+        (eager, lazy_) = got
+        assert eager[:4] == lazy_[:4] and eager[0] is SearchStatus.SOLVED
+        assert lazy_[4] < eager[4]

@@ -34,6 +34,16 @@ nothing; with the oracle (p in {0, 1}) they give the checked-feasible actions fi
 the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
 probability of being feasible (the actions taken as independent).
 
+Lazy prediction (`TampConfig.lazy`, the planner's default with AFP-Net): an expansion queues
+its children in groups of equal cost, unpredicted, each group keyed before every node of that
+cost (p <= 1); when the queue reaches a group, its children are predicted in one batch and
+queued or deferred as an eager expansion would have done. p only orders nodes of equal cost, so
+the search predicts a group just before it needs to compare the group's p with anything, and
+the children of a cost the search never reaches (the detours behind a goal-directed place, the
+picks of a box already at its goal) are never predicted. The order of the expansions is that of
+the eager search, except where a state is reached by two paths whose children are placed in the
+other order (a state has one live node at a time).
+
 Failures (`FailureModel`, `afp_pddl.tamp.failures`): a verified failure is evidence about
 other nodes with the same step in the same geometry; the model lowers their p (never to 0),
 so with thresholds they wait for the last level instead of being verified again.
@@ -126,6 +136,7 @@ class TampConfig:
     node_limit: int | None = None
     feasibility_weight: float = 0.0  # cost per unit of -log p of the plan (0: p breaks ties)
     thresholds: tuple[float, ...] = (0.0,)  # p thresholds, lowered in turn; (0.0,): the paper's
+    lazy: bool = False  # predict a node's children when the queue reaches them, not at once
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -223,6 +234,17 @@ class _Edge:
     p: float
 
 
+@dataclass
+class _Pending:
+    """Children of one node with the same cost, queued before their p is known (`lazy`): the
+    ops, their successor states and the tie-break draws they were given when generated."""
+
+    parent: TampNode
+    ops: list[Operator] = field(default_factory=list)
+    succs: list[int] = field(default_factory=list)
+    draws: list[float] = field(default_factory=list)
+
+
 class _Search:
     """One run of the search (see the module docstring); `run()` gives the result."""
 
@@ -260,11 +282,16 @@ class _Search:
         base = 0.0 if parent is None else parent.risk
         return base - math.log(min(1.0, max(p, P_FLOOR)))
 
-    def key(self, depth: int, state: int, p: float, risk: float) -> tuple:
+    def cost(self, depth: int, state: int, risk: float) -> float:
         cfg = self.cfg
-        cost = (cfg.w_depth * depth + cfg.w_goal * self.task.unsatisfied_goals(state)
+        return (cfg.w_depth * depth + cfg.w_goal * self.task.unsatisfied_goals(state)
                 + cfg.feasibility_weight * risk)
-        return (cost, -p, -depth, self.rng.random())
+
+    def key(self, depth: int, state: int, p: float, risk: float,
+            draw: float | None = None) -> tuple:
+        """The queue key (cost, -p, -depth, draw); `draw` None: a new seeded draw."""
+        return (self.cost(depth, state, risk), -p, -depth,
+                self.rng.random() if draw is None else draw)
 
     def add(self, parent: TampNode | None, op: Operator | None, state: int, p: float,
             k: tuple) -> None:
@@ -317,15 +344,34 @@ class _Search:
         ops = list(self.task.applicable(node.state))
         if not ops:
             return
+        succs = [self.task.apply(node.state, op) for op in ops]
+        draws = [self.rng.random() for _ in ops]
+        if not self.cfg.lazy:
+            self.place_children(node, ops, succs, draws)
+            return
+        groups: dict[float, _Pending] = {}
+        depth = node.depth + 1
+        for op, succ, draw in zip(ops, succs, draws, strict=True):
+            g = groups.setdefault(self.cost(depth, succ, self.risk_of(node, 1.0)),
+                                  _Pending(node))
+            g.ops.append(op)
+            g.succs.append(succ)
+            g.draws.append(draw)
+        for cost, g in groups.items():
+            # before every node of that cost (p <= 1, draws >= 0): popped in time to order them
+            heapq.heappush(self.heap, ((cost, -1.0, -depth, -1.0), next(self.counter), g))
+
+    def place_children(self, node: TampNode, ops: list[Operator], succs: list[int],
+                       draws: list[float]) -> None:
+        """Predict p for children of `node` (one batch) and queue or defer each."""
         t0 = time.perf_counter()
         probs = self.predictor.predict(node.state, ops)
         if self.failures is not None:
             probs = self.failures.adjust(node.state, ops, probs)
         self.stats.time_prediction += time.perf_counter() - t0
         self.stats.predictions += len(ops)
-        for op, p in zip(ops, probs, strict=True):
-            succ = self.task.apply(node.state, op)
-            k = self.key(node.depth + 1, succ, float(p), self.risk_of(node, float(p)))
+        for op, succ, draw, p in zip(ops, succs, draws, probs, strict=True):
+            k = self.key(node.depth + 1, succ, float(p), self.risk_of(node, float(p)), draw)
             edge = _Edge(k, node, op, float(p))
             if edge.p < self.tau:
                 self.deferred.append(edge)
@@ -415,6 +461,10 @@ class _Search:
                     self.lower_threshold()
                 continue
             node = heapq.heappop(self.heap)[2]
+            if isinstance(node, _Pending):
+                if not node.parent.pruned:
+                    self.place_children(node.parent, node.ops, node.succs, node.draws)
+                continue
             if node.pruned or node.expanded or self.defer_if_suspect(node):
                 continue
             if self.deadline is not None and time.perf_counter() > self.deadline:

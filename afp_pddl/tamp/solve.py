@@ -128,12 +128,14 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           node_limit: int | None = None, model: str | None = None,
           budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect", w_depth: float = 1.0,
           w_goal: float = 3.0, feasibility_weight: float | None = None,
-          thresholds: Sequence[float] | None = None, failure_memory: bool = True) -> TampRun:
+          thresholds: Sequence[float] | None = None, failure_memory: bool = True,
+          lazy: bool | None = None) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
     (`default_feasibility_weight`, `default_thresholds`). `failure_memory`: each rejected plan
-    lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `deadline` is an
+    lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `lazy`: predict
+    a node's children when the queue reaches them (None: `default_lazy`). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -141,12 +143,15 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         feasibility_weight = default_feasibility_weight(predictor)
     if thresholds is None:
         thresholds = default_thresholds(predictor)
+    if lazy is None:
+        lazy = default_lazy(predictor)
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
     verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      deadline=deadline, node_limit=node_limit,
-                     feasibility_weight=feasibility_weight, thresholds=tuple(thresholds))
+                     feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
+                     lazy=lazy)
     memory = FailureMemory(tp.bridge) if failure_memory else None
     try:
         result = plan_tamp(tp.task, pred, verifier, cfg, failures=memory)
@@ -166,6 +171,12 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
 def default_feasibility_weight(predictor: str) -> float:
     """0 for every predictor: the thresholds act on p (see `afp_pddl.tamp.search`)."""
     return 0.0
+
+
+def default_lazy(predictor: str) -> bool:
+    """Lazy prediction for AFP-Net, whose predictions are most of its search's time; `none`
+    predicts nothing and the oracle's checks keep the order they were measured with."""
+    return predictor == "afpnet"
 
 
 def default_thresholds(predictor: str) -> tuple[float, ...]:
