@@ -42,7 +42,7 @@ from geometry.robot import (
     PALM_BEHIND_TCP,
     PALM_HALF_THICKNESS,
 )
-from geometry.scene import Pose, Scene
+from geometry.scene import Box, Pose, Scene
 
 LOW, HIGH = -0.05, 0.10
 """Clip range (m): below LOW the hand is deep in something, above HIGH it is free."""
@@ -90,8 +90,9 @@ MIRROR_ORDER: tuple[int, ...] = tuple(
 """Column order that turns the features of a scene into those of its mirror image (y -> -y)."""
 
 
-def _solids(scene: Scene, skip: str) -> np.ndarray:
-    """(O, 7): centre, half sizes and yaw of every solid but the box `skip`."""
+def _solids(scene: Scene, skip: str | None) -> np.ndarray:
+    """(O, 7): centre, half sizes and yaw of every solid but the box `skip`: the surfaces, then
+    the placed boxes in `scene.placements` order."""
     rows = [(*s.center, *(0.5 * np.asarray(s.size)), s.yaw) for s in scene.all_surfaces()]
     rows += [(*pose.position, *(0.5 * np.asarray(scene.box(n).size)), pose.yaw)
              for n, pose in scene.placements.items() if n != skip]
@@ -165,3 +166,54 @@ def hand_clearance(scene: Scene, box_name: str, pose: Pose) -> np.ndarray:
     elif rows:
         out[rows] = HIGH
     return np.clip(out, LOW, HIGH).astype(np.float32).reshape(-1)
+
+
+HandCache = dict[tuple[Box, Pose], tuple[tuple[int, ...], np.ndarray]]
+"""Hand cuboids by (box, pose), as `hand_clearances` keeps them between calls."""
+
+
+def hand_clearances(scene: Scene, items: list[tuple[str, Pose]],
+                    hands: HandCache | None = None) -> np.ndarray:
+    """float32 (N, N_CLEARANCE): `hand_clearance(scene, box, pose)` of every (box, pose) item,
+    equal to it value for value, from one separation of all the hands against all the solids
+    (each item's own box left out). The hand cuboids of a (box, pose) do not depend on the rest
+    of the scene, so a caller that asks about the same box at the same pose in many scenes (a
+    planner) passes a dict `hands` that keeps them."""
+    out = np.full((len(items), len(GRASP_ORDER), N_PER_GRASP), LOW)
+    names = list(scene.placements)
+    solids = _solids(scene, None)
+    first_box = len(solids) - len(names)
+    cuboids = [_hand_cuboids(scene.box(box), pose, hands) for box, pose in items]
+    if any(len(rows) for rows, _ in cuboids):
+        gaps = separation(np.concatenate([p for _, p in cuboids]), solids)
+        at = 0
+        for i, ((box, _), (rows, p)) in enumerate(zip(items, cuboids, strict=True)):
+            gap = gaps[at:at + len(p)]
+            at += len(p)
+            if not rows:
+                continue
+            if box in names:  # the box itself is no obstacle
+                gap = np.delete(gap, first_box + names.index(box), axis=1)
+            g = gap.min(1).reshape(len(rows), -1)
+            for k in range(N_PER_GRASP):
+                out[i, list(rows), k] = g[:, k == _WHICH].min(1)
+    return np.clip(out, LOW, HIGH).astype(np.float32).reshape(len(items), -1)
+
+
+def _hand_cuboids(box: Box, pose: Pose, hands: HandCache | None
+                  ) -> tuple[tuple[int, ...], np.ndarray]:
+    """The grasp types (indices into `GRASP_ORDER`) that can take `box` at `pose`, and the world
+    cuboids of the hand at their nominal grasps, len(_PARTS) rows per type."""
+    hit = None if hands is None else hands.get((box, pose))
+    if hit is None:
+        rows, parts = [], []
+        for gi, gt in enumerate(GRASP_ORDER):
+            if graspable(box, pose, gt):
+                rows.append(gi)
+                parts.append(upright(_PARTS, nominal_grasp(box, pose, gt).hand_matrix(pose)))
+        hit = (tuple(rows), np.concatenate(parts) if parts else np.zeros((0, 7)))
+        if hands is not None:
+            if len(hands) >= 16384:
+                hands.clear()
+            hands[(box, pose)] = hit
+    return hit

@@ -146,6 +146,7 @@ class AfpPredictor:
         self.cache_size = cache_size
         self._cache: OrderedDict[tuple, torch.Tensor] = OrderedDict()
         self._static: dict[tuple, tuple] = {}
+        self._hands: dict = {}  # hand cuboids by (box, pose), for the clearances
         self._hits = 0
         self._misses = 0
         # action index in the *model's* one-hot order, which the checkpoint pins by name
@@ -246,9 +247,9 @@ class AfpPredictor:
         poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in items], np.float32)
         clear = None
         if self.config.clearance_dim > 0:
-            from geometry.clearance import hand_clearance  # PyBullet only when needed
+            from geometry.clearance import hand_clearances
 
-            clear = np.stack([hand_clearance(scene, box, pose) for box, pose in items])
+            clear = hand_clearances(scene, items, self._hands)
         if self.mirror:
             x = np.concatenate([x, mirror_images(x)])
             poses = np.concatenate([poses, mirror_poses(poses)])

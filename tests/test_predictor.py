@@ -319,3 +319,18 @@ def test_planner_predictions_keyed_on_bridge_states_equal_uncached_ones(model, t
         seen += len(q)
         state = tp.task.apply(state, ops[0])
     assert seen > 8 and planner.model.cache_info().hits > 0
+
+
+def test_batched_hand_clearances_equal_one_by_one():
+    """`hand_clearances` (one separation for all items, hand cuboids kept by (box, pose)) gives
+    exactly `hand_clearance` of each item, picks (the box placed) and places (it is not)."""
+    from geometry.clearance import hand_clearance, hand_clearances
+
+    scene, picks, place_scene, places = queries(make_scene())
+    hands: dict = {}
+    for sc, items in ((scene, [("a", picks[0][1]), ("b", scene.placements["b"])]),
+                      (place_scene, [("a", places[0][1]), ("a", Pose(0.5, 0.05, 0.06, 0.4))])):
+        want = np.stack([hand_clearance(sc, b, p) for b, p in items])
+        for _ in range(2):  # the second time with the kept hand cuboids
+            assert np.array_equal(hand_clearances(sc, items, hands), want)
+    assert len(hands) == 4
