@@ -147,6 +147,8 @@ class AfpPredictor:
         self._cache: OrderedDict[tuple, torch.Tensor] = OrderedDict()
         self._static: dict[tuple, tuple] = {}
         self._hands: dict = {}  # hand cuboids by (box, pose), for the clearances
+        self._views: dict[tuple, np.ndarray] = {}   # quantised scene views by configuration
+        self._masks: dict[tuple, np.ndarray] = {}   # quantised masks by (box, size, pose)
         self._hits = 0
         self._misses = 0
         # action index in the *model's* one-hot order, which the checkpoint pins by name
@@ -163,6 +165,8 @@ class AfpPredictor:
 
     def clear_cache(self) -> None:
         self._cache.clear()
+        self._views.clear()
+        self._masks.clear()
         self._hits = self._misses = 0
 
     def key(self, scene: Scene, box: str, pose: Pose, config_key: tuple | None = None,
@@ -201,17 +205,30 @@ class AfpPredictor:
         return to_uint8(encode(scene, box, pose, self.config.image_size,
                                self.config.local_extent)).astype(np.float32) / 255
 
-    def batch_images(self, scene: Scene, items: Sequence[tuple[str, Pose]]) -> np.ndarray:
-        """float32 (N, C, H, W): `images` of every item, the scene views drawn once (they do
-        not depend on the item; `encode` draws the same views and masks)."""
+    def batch_images(self, scene: Scene, items: Sequence[tuple[str, Pose]],
+                     conf: tuple | None = None) -> np.ndarray:
+        """float32 (N, C, H, W): `images` of every item, the same values (`encode` draws the
+        same views and masks, and the quantisation acts value by value). The scene views do
+        not depend on the item and the masks depend only on the item, so both are kept
+        (quantised) between calls: the views by `conf`, the configuration key, if given."""
         size, local = self.config.image_size, self.config.local_extent
         if local > 0:
             return np.stack([self.images(scene, box, pose) for box, pose in items])
-        x = np.empty((len(items), 2 * N_VIEWS, size, size), np.float32)
-        x[:, :N_VIEWS] = scene_views(scene, size)
+        x = np.empty((len(items), 2 * N_VIEWS, size, size), np.uint8)
+        views = None if conf is None else self._views.get(conf)
+        if views is None:
+            views = to_uint8(scene_views(scene, size))
+            if conf is not None:
+                _bounded_put(self._views, conf, views, 64)
+        x[:, :N_VIEWS] = views
         for i, (box, pose) in enumerate(items):
-            x[i, N_VIEWS:] = object_masks(scene, box, pose, size)
-        return to_uint8(x).astype(np.float32) / 255
+            mk = (box, scene.box(box).size, pose)
+            masks = self._masks.get(mk)
+            if masks is None:
+                masks = _bounded_put(self._masks, mk,
+                                     to_uint8(object_masks(scene, box, pose, size)), 2048)
+            x[i, N_VIEWS:] = masks
+        return x.astype(np.float32) / 255
 
     def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]],
                 state: BoxState | None = None) -> torch.Tensor:
@@ -234,15 +251,17 @@ class AfpPredictor:
         self._misses += len(todo)  # distinct configurations that had to be encoded
         self._hits += len(keys) - len(todo)
         if todo:
-            z = self._encode(scene, list(todo.values()))
+            z = self._encode(scene, list(todo.values()), conf)
             for k, latent in zip(todo, z, strict=False):
                 found[k] = latent
                 self._remember(k, latent)
         return torch.stack([found[k] for k in keys])
 
-    def _encode(self, scene: Scene, items: list[tuple[str, Pose]]) -> torch.Tensor:
-        """The encoder on `items` in one batch (with their mirror images under `mirror`)."""
-        x = self.batch_images(scene, items)
+    def _encode(self, scene: Scene, items: list[tuple[str, Pose]],
+                conf: tuple | None = None) -> torch.Tensor:
+        """The encoder on `items` in one batch (with their mirror images under `mirror`);
+        `conf`: the configuration key of `scene`, if known."""
+        x = self.batch_images(scene, items, conf)
         # poses as the datasets store them (float32), so training and planning agree
         poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in items], np.float32)
         clear = None
@@ -310,6 +329,14 @@ class AfpPredictor:
 
     def _torch_threads(self):
         return _Threads(self.threads)
+
+
+def _bounded_put(cache: dict, key, value, limit: int):
+    """Put `value` in `cache` (emptied first when it holds `limit` entries); return `value`."""
+    if len(cache) >= limit:
+        cache.clear()
+    cache[key] = value
+    return value
 
 
 class _Threads:

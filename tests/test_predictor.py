@@ -286,9 +286,12 @@ def test_the_cache_is_keyed_on_the_box_state_and_predictions_are_unchanged(model
             assert np.array_equal(got, by_scene.predict(sc, q))
             assert np.array_equal(got, uncached.predict(sc, q))
     assert by_state.cache_info().misses == 2  # one (state, box, pose) per query group
-    assert np.array_equal(by_state.batch_images(scene, [("a", picks[0][1]), ("b", places[0][1])]),
-                          np.stack([by_state.images(scene, "a", picks[0][1]),
-                                    by_state.images(scene, "b", places[0][1])]))
+    one_by_one = np.stack([by_state.images(scene, "a", picks[0][1]),
+                           by_state.images(scene, "b", places[0][1])])
+    conf = by_state.configuration(scene)
+    for _ in range(2):  # the second time from the kept views and masks
+        assert np.array_equal(by_state.batch_images(
+            scene, [("a", picks[0][1]), ("b", places[0][1])], conf), one_by_one)
     lower = dataclasses.replace(scene, surfaces=(
         dataclasses.replace(scene.surfaces[0], center=(0.55, 0.3, 0.25)), scene.surfaces[1]))
     state = BoxState.of_scene(scene)
