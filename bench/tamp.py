@@ -87,11 +87,13 @@ SEARCHES: dict[str, dict] = {
     "thresholds": {"failure_memory": False},
     "memory": {"thresholds": (0.0,)},
     "eager": {"lazy": False},
+    "nomirror": {"mirror": False},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
 ties), `weight` a cost of 0.1 * -log p per action, `thresholds` and `memory` one mechanism
-each, `eager` the default predicting every child at its parent's expansion (not lazily);
+each, `eager` the default predicting every child at its parent's expansion (not lazily),
+`nomirror` the default without AFP-Net's mirror averaging (one encoder pass, not two);
 `w=X` is the paper's search with a cost of X * -log p."""
 
 

@@ -126,13 +126,15 @@ class AfpNetPredictor:
     name = "afpnet"
 
     def __init__(self, bridge: Bridge, model: str | None = None, *,
-                 threads: int | None = PLANNER_THREADS):
+                 threads: int | None = PLANNER_THREADS, mirror: bool | None = None):
+        """`mirror`: mirror averaging (None: as the checkpoint recommends)."""
         try:
             from learn.predictor import AfpPredictor
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
-        self.model = AfpPredictor(model, threads=threads)  # None or a packaged name: resolved there
+        # None or a packaged name: resolved there
+        self.model = AfpPredictor(model, threads=threads, mirror=mirror)
         self.stats = PredictorStats()
 
     def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
@@ -159,8 +161,10 @@ PREDICTORS = ("none", "oracle", "afpnet")
 
 
 def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings | None = None,
-                   model: str | None = None) -> FeasibilityPredictor:
-    """The predictor `name`; the oracle checks with `motion` (seed, budget, planner)."""
+                   model: str | None = None, mirror: bool | None = None
+                   ) -> FeasibilityPredictor:
+    """The predictor `name`; the oracle checks with `motion` (seed, budget, planner); AFP-Net
+    averages with the mirror image as `mirror` says (None: as its checkpoint recommends)."""
     if name == "none":
         return NonePredictor()
     if bridge is None:
@@ -168,5 +172,5 @@ def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings |
     if name == "oracle":
         return OraclePredictor(bridge, motion)
     if name == "afpnet":
-        return AfpNetPredictor(bridge, model)
+        return AfpNetPredictor(bridge, model, mirror=mirror)
     raise InputError(f"unknown predictor {name!r}; expected one of {', '.join(PREDICTORS)}")

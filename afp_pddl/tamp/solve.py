@@ -129,13 +129,14 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect", w_depth: float = 1.0,
           w_goal: float = 3.0, feasibility_weight: float | None = None,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
-          lazy: bool | None = None) -> TampRun:
+          lazy: bool | None = None, mirror: bool | None = None) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
     (`default_feasibility_weight`, `default_thresholds`). `failure_memory`: each rejected plan
     lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `lazy`: predict
-    a node's children when the queue reaches them (None: `default_lazy`). `deadline` is an
+    a node's children when the queue reaches them (None: `default_lazy`). `mirror`: AFP-Net's
+    mirror averaging (None: as the checkpoint recommends). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -146,7 +147,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     if lazy is None:
         lazy = default_lazy(predictor)
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
-    pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
+    pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
     verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      deadline=deadline, node_limit=node_limit,
