@@ -121,18 +121,21 @@ gains (threads spin-waiting for a core); see bench/RESULTS.md."""
 
 
 class AfpNetPredictor:
-    """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per scene/box/pose)."""
+    """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per geometric state, box
+    and pose: the bridge's `BoxState` of the node keys the cache)."""
 
     name = "afpnet"
 
     def __init__(self, bridge: Bridge, model: str | None = None, *,
-                 threads: int | None = PLANNER_THREADS):
+                 threads: int | None = PLANNER_THREADS, mirror: bool | None = None):
+        """`mirror`: mirror averaging (None: as the checkpoint recommends)."""
         try:
             from learn.predictor import AfpPredictor
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
-        self.model = AfpPredictor(model, threads=threads)  # None or a packaged name: resolved there
+        # None or a packaged name: resolved there
+        self.model = AfpPredictor(model, threads=threads, mirror=mirror)
         self.stats = PredictorStats()
 
     def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
@@ -140,7 +143,8 @@ class AfpNetPredictor:
         self.stats.calls += 1
         self.stats.queries += len(ops)
         out = np.ones(len(ops))
-        scene = self.bridge.scene_for(state)
+        geo = self.bridge.state(state)
+        scene = self.bridge.scene_for(geo)
         queries, where = [], []
         for i, op in enumerate(ops):
             step = self.bridge.step(op)
@@ -149,7 +153,7 @@ class AfpNetPredictor:
             queries.append((step.box, step.pose, step.kind, step.grasp))
             where.append(i)
         if queries:
-            out[where] = self.model.predict(scene, queries)
+            out[where] = self.model.predict(scene, queries, geo)
         self.stats.time += time.perf_counter() - t0
         return out
 
@@ -197,13 +201,15 @@ PREDICTORS = ("none", "oracle", "afpnet")
 
 
 def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings | None = None,
-                   model: str | None = None) -> FeasibilityPredictor:
+                   model: str | None = None, mirror: bool | None = None
+                   ) -> FeasibilityPredictor:
     """The feasibility predictor `name` (one of `PREDICTORS`) for the problem of `bridge`.
 
     `none` needs no bridge; `oracle` checks each action with the motion planner under `motion`
     (seed, OMPL budget, planner; the defaults when None); `afpnet` loads `model` (a checkpoint
-    path or a packaged name, "default" or "small"; None: the default weights). An unknown name,
-    or a geometric predictor without a bridge (the problem has no scene), is an InputError."""
+    path or a packaged name, "default" or "small"; None: the default weights) and averages with
+    the mirror image as `mirror` says (None: as its checkpoint recommends). An unknown name, or
+    a geometric predictor without a bridge (the problem has no scene), is an InputError."""
     if name == "none":
         return NonePredictor()
     if bridge is None:
@@ -211,5 +217,5 @@ def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings |
     if name == "oracle":
         return OraclePredictor(bridge, motion)
     if name == "afpnet":
-        return AfpNetPredictor(bridge, model)
+        return AfpNetPredictor(bridge, model, mirror=mirror)
     raise InputError(f"unknown predictor {name!r}; expected one of {', '.join(PREDICTORS)}")
