@@ -143,7 +143,7 @@ class AfpNetPredictor:
         self.stats.calls += 1
         self.stats.queries += len(ops)
         out = np.ones(len(ops))
-        geo = self.bridge.state(state)
+        geo = state if isinstance(state, BoxState) else self.bridge.state(state)
         scene = self.bridge.scene_for(geo)
         queries, where = [], []
         for i, op in enumerate(ops):
