@@ -39,7 +39,7 @@ Fact = tuple[str, ...]
 
 _TEXT = re.compile(r"\s*\(\s*([^\s()]+)((?:\s+[^\s()]+)*)\s*\)\s*")
 STATE_CACHE = 4096
-"""How many distinct atom sets `PddlReader.state` remembers."""
+"""How many distinct atom sets (and geometric states) `PddlReader.state` remembers."""
 POSE_TOL = 1e-6
 """How close (m, rad) a standing box must be to a named pose to count as standing there."""
 
@@ -102,6 +102,7 @@ class PddlReader:
                 for a in problem.init if isinstance(a, Atom)}
         self._static_true = {f for f in init if f not in self.task.fact_index}
         self._states: dict[frozenset[str], tuple[int, BoxState]] = {}
+        self._placement_problems: dict[BoxState, str] = {}   # "" when the boxes stand well
         self._ops: dict[Fact, list[Operator]] = {}
         for op in self.task.operators:
             self._ops.setdefault((op.name, *op.args), []).append(op)
@@ -136,11 +137,16 @@ class PddlReader:
                 symbolic |= 1 << i
         self._check_consistent(facts | self._static_true)
         geometric = self.bridge.state(symbolic)
-        problems = validate_placements(self.bridge.scene_for(geometric))
+        problems = self._placement_problems.get(geometric)
+        if problems is None:
+            problems = "; ".join(p.message for p in
+                                 validate_placements(self.bridge.scene_for(geometric)))
+            if len(self._placement_problems) >= STATE_CACHE:
+                self._placement_problems.clear()
+            self._placement_problems[geometric] = problems
         if problems:
             raise QueryError(ErrorCode.INCONSISTENT_STATE,
-                             "the boxes cannot stand where the atoms say: "
-                             + "; ".join(p.message for p in problems))
+                             f"the boxes cannot stand where the atoms say: {problems}")
         return symbolic, geometric
 
     def _atom(self, fact: Fact) -> Fact:
