@@ -163,8 +163,14 @@ class FeasibilityBridge:
         """The plans' scores and their order by log p, the most likely feasible first."""
         if isinstance(plans, str):
             raise QueryError(ErrorCode.BAD_REQUEST, "expected a list of plans, got one string")
-        return rank_plans(self._reader, self._predictor, [plan_facts(p) for p in plans],
-                          start=self._start(state), threshold=threshold)
+        facts = []
+        for i, plan in enumerate(plans):
+            try:
+                facts.append(plan_facts(plan))
+            except QueryError as exc:
+                raise QueryError(exc.code, f"plan {i}: {exc.message}") from None
+        return rank_plans(self._reader, self._predictor, facts, start=self._start(state),
+                          threshold=threshold)
 
     def repair(self, plan: object, *, state: Sequence[str] | None = None,
                threshold: float = DEFAULT_THRESHOLD) -> Repair:

@@ -82,7 +82,7 @@ class Service:
         try:
             try:
                 req = json.loads(line)
-            except (ValueError, UnicodeDecodeError) as exc:
+            except (ValueError, RecursionError) as exc:   # UnicodeDecodeError is a ValueError
                 raise QueryError(ErrorCode.BAD_JSON, f"the request is not JSON: {exc}") from None
             if not isinstance(req, dict):
                 raise QueryError(ErrorCode.BAD_REQUEST, "expected a JSON object with \"op\", "
