@@ -258,9 +258,9 @@ class PddlReader:
             self._check_object(fact, arg, param.types, ErrorCode.UNKNOWN_ACTION)
 
     def _why_not(self, op: Operator, state: int) -> str:
-        false = [self.task.fact_name(i) for i in bits((op.pre or 0) & ~state)]
-        true = [f"(not {self.task.fact_name(i)})" for i in bits((op.neg or 0) & state)]
-        return "false in this state: " + ", ".join(false + true)
+        false = [f"{self.task.fact_name(i)} is false" for i in bits((op.pre or 0) & ~state)]
+        true = [f"{self.task.fact_name(i)} holds" for i in bits((op.neg or 0) & state)]
+        return ", ".join(false + true)
 
     def _geometric_why_not(self, op: Operator, state: BoxState) -> str:
         step = self.bridge.step(op)
