@@ -48,3 +48,10 @@ def test_verify_json_from_stdin(monkeypatch, capsys):
     assert v["feasible"] is False and v["failed_step"] == 0
     assert v["step"] == "(pick red top-x a-low-1)" and v["reason"] == "grasp_collision"
     assert "green" in v["collision"] and v["symbolic_error"] is None
+
+
+def test_verify_json_of_a_step_that_is_no_action(monkeypatch, capsys):
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(b"(pick red sideways a-low-1)")))
+    assert main(["verify", *ARGS, "-", "--json"]) == 1
+    v = json.loads(capsys.readouterr().out)
+    assert v["feasible"] is False and "<stdin>:1:1:" in v["symbolic_error"]

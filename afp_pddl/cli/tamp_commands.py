@@ -161,7 +161,8 @@ def verify_command(args: argparse.Namespace) -> int:
     except InputError as exc:  # a step that is no action of the problem: an invalid plan
         if args.json:
             print(json.dumps({**_verdict_json(args.plan, [], None),
-                              "symbolic_error": exc.format(with_source=False)}))
+                              "symbolic_error": exc.format(with_source=False)},
+                             separators=(",", ":")))
         else:
             print(exc.format())
         return ExitCode.NO_PLAN
