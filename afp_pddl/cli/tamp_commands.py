@@ -187,10 +187,9 @@ def verify_command(args: argparse.Namespace) -> int:
         ops = plan_operators(tp, steps)
     except InputError as exc:  # a step that is no action of the problem: an invalid plan
         if args.json:
-            print(json.dumps({"plan": args.plan, "feasible": False,
-                              "symbolic_error": exc.format(), "failed_step": None,
-                              "step": None, "reason": None, "detail": "", "collision": None,
-                              "motion_calls": 0, "time": 0.0}, separators=(",", ":")))
+            print(json.dumps({**_verdict_json(args.plan, [], None),
+                              "symbolic_error": exc.format(with_source=False)},
+                             separators=(",", ":")))
         else:
             print(exc.format())
         return ExitCode.NO_PLAN
@@ -238,10 +237,12 @@ def _pictures(bridge, plan, result, args: argparse.Namespace, run=None,
 
 
 def _verdict_json(plan: str, ops, check) -> dict:
-    """`verify --json`: the verdict as one object (steps numbered from 0)."""
-    v = check.verdict
+    """`verify --json`: the verdict as one object (steps numbered from 0); `check` None for
+    a plan with a step that is no action of the problem."""
+    v = None if check is None else check.verdict
     k = None if v is None else v.failed_index
-    return {"plan": plan, "feasible": check.ok, "symbolic_error": check.symbolic_error,
+    return {"plan": plan, "feasible": check is not None and check.ok,
+            "symbolic_error": None if check is None else check.symbolic_error,
             "failed_step": k, "step": None if k is None else ops[k].label,
             "reason": None if v is None or v.reason is None else v.reason.value,
             "detail": "" if v is None else v.detail,
