@@ -38,16 +38,47 @@ class InputError(Exception):
         super().__init__(self.format(with_source=False))
 
     def format(self, with_source: bool = True) -> str:
-        """`file:line:col: message`, then the offending source line and a caret when available."""
+        """`file:line:col: message`, then the offending source line and a caret when available.
+
+        The message is cut to `MAX_MESSAGE` characters and the line to a window of
+        `SOURCE_WINDOW` around the caret, so that a huge name or line never floods stderr."""
         msg = self.message if self.key is None else f"{self.key}: {self.message}"
-        head = f"{self.location}: {msg}"
+        head = f"{self.location}: {shorten(msg, MAX_MESSAGE)}"
         if not with_source:
             return head
         src = _source_line(self.location)
         if src is None:
             return head
-        caret = " " * max((self.location.col or 1) - 1, 0) + "^"
-        return f"{head}\n    {src}\n    {caret}"
+        src, at = _window(src, max((self.location.col or 1) - 1, 0))
+        return f"{head}\n    {src}\n    {' ' * at}^"
+
+
+ECHO_CHARS = 80  # how much of a name or value a message echoes
+MAX_MESSAGE = 1000
+SOURCE_WINDOW = 100
+
+
+def shorten(text: str, limit: int = ECHO_CHARS) -> str:
+    """`text` cut to at most `limit` characters, keeping its start and end around an ellipsis."""
+    if len(text) <= limit:
+        return text
+    head = (limit - 1) * 2 // 3
+    tail = limit - 1 - head
+    return text[:head] + "…" + (text[-tail:] if tail else "")
+
+
+def _window(line: str, at: int) -> tuple[str, int]:
+    """At most `SOURCE_WINDOW` characters of `line` around index `at` (cut ends marked with an
+    ellipsis, characters that are not printable shown as '?'), and the index of `at` in it."""
+    start = max(0, min(at - SOURCE_WINDOW // 2, len(line) - SOURCE_WINDOW))
+    part = line[start:start + SOURCE_WINDOW]
+    part = "".join(c if c.isprintable() else "?" for c in part)
+    at -= start
+    if start > 0:
+        part, at = "…" + part, at + 1
+    if start + SOURCE_WINDOW < len(line):
+        part += "…"
+    return part, at
 
 
 class UnsupportedError(InputError):

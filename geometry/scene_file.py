@@ -17,6 +17,11 @@ placements:                          # where boxes stand when the scene is used 
                                      # or {surface, x, y, yaw} like an unnamed pose
 ```
 
+Values must be physically meaningful (`SIZE`, `POSITION`, `YAW`): every size (of a box, a
+surface or the table) from 0.001 to 5 m, every coordinate of a position (the table's and the
+surfaces' centres, poses' and placements' x, y, z) from -10 to 10 m (the robot's base is at the
+origin), every yaw from -2 pi to 2 pi; a number outside them, inf or nan is an error.
+
 Names must be unique across the table, surfaces, boxes and poses (`table` is the table's); the
 same key twice in one mapping is an error too. Every error is an `InputError` located at
 `file:line:col` with the key path (`boxes.b1.size[2]`) and what was expected. After the
@@ -27,8 +32,9 @@ Graspability (a side wider than the gripper) is not checked here: that is the gr
 Public API: `load_scene(path)`, `scene_from_text(text, source=None)`, `scene_from_dict(data,
 source=None)`, `save_scene(scene, path)` (a round trip gives an equal scene), `scene_to_text(
 scene)`, `validate_placements(scene) -> list[PlacementProblem]`, `color_label(rgba)`.
-The located-YAML reader below (`compose_located`, `LocatedNode`, `LocatedReader`: public) also
-reads `bridge.yaml` files (`afp_pddl.tamp.binding`), so its behaviour is shared: keep it stable.
+`LocatedReader` below (public) also reads `bridge.yaml` files (`afp_pddl.tamp.binding`), so
+its behaviour is shared: keep it stable. How bytes become YAML values (encoding, size, alias and
+nesting bounds) is `geometry.yaml_reader`'s.
 """
 
 from __future__ import annotations
@@ -40,8 +46,9 @@ from typing import Any, cast
 
 import yaml
 
-from geometry.errors import InputError, Location
+from geometry.errors import ECHO_CHARS, InputError, Location, shorten
 from geometry.scene import RGBA, Box, NamedPose, Pose, Scene, Surface
+from geometry.yaml_reader import LocatedNode, compose_located, from_python, load_located
 
 DEFAULT_TABLE_SIZE = (2.0, 2.0, 0.05)
 TOUCH_TOLERANCE = 1e-6  # m: solids may touch (a box on a shelf); deeper overlap is intersection
@@ -56,80 +63,22 @@ NAMED_COLORS: dict[str, RGBA] = {
 _SECTIONS = ("table", "surfaces", "boxes", "poses", "placements")
 
 
-# ----------------------------------------------------------------------------- located YAML
-
-
 @dataclass(frozen=True)
-class LocatedNode:
-    """A YAML value and where it was written (line/col 1-based; None for data built in code).
+class Bounds:
+    """The closed range a number of the file must lie in, and how to name it in an error."""
 
-    `value` is a dict of name -> (LocatedNode of the key, LocatedNode of the value) for a mapping,
-    a list of LocatedNode for a sequence, or a plain scalar.
-    """
-
-    value: Any
-    line: int | None = None
-    col: int | None = None
-    raw: str | None = None  # a scalar as written, so that a name like `yes` or `1` stays a name
+    low: float
+    high: float
+    what: str
+    unit: str = " m"
 
 
-def _mark(node: yaml.Node) -> tuple[int, int]:
-    return node.start_mark.line + 1, node.start_mark.column + 1
-
-
-def compose_located(text: str, source: str | None) -> LocatedNode | None:
-    loader = yaml.SafeLoader(text)
-    try:
-        root = loader.get_single_node()
-        return None if root is None else _from_yaml(loader, root, source)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        loc = Location(source, mark.line + 1, mark.column + 1) if mark else Location(source)
-        raise InputError(f"invalid YAML: {exc.problem or exc.context}", loc) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"invalid YAML: {exc}", Location(source)) from None
-    finally:
-        loader.dispose()
-
-
-def _from_yaml(loader: yaml.SafeLoader, node: yaml.Node, source: str | None) -> LocatedNode:
-    line, col = _mark(node)
-    if isinstance(node, yaml.MappingNode):
-        own = sum(1 for k, _ in node.value if k.tag != "tag:yaml.org,2002:merge")
-        loader.flatten_mapping(node)  # YAML merge keys (<<): merged entries first, then own
-        n_merged = len(node.value) - own
-        entries: dict[str, tuple[LocatedNode, LocatedNode]] = {}
-        merged: set[str] = set()
-        for i, (k, v) in enumerate(node.value):
-            kline, kcol = _mark(k)
-            if not isinstance(k, yaml.ScalarNode):
-                raise InputError("expected a name as a key", Location(source, kline, kcol))
-            if i < n_merged:  # merged entries: PyYAML orders them so that the last one wins
-                merged.add(k.value)
-                entries[k.value] = (LocatedNode(k.value, kline, kcol),
-                                    _from_yaml(loader, v, source))
-                continue
-            if k.value in merged:  # an own key overrides a merged one
-                merged.discard(k.value)
-                del entries[k.value]
-            if k.value in entries:
-                first = entries[k.value][0]
-                raise InputError(f"duplicate key {k.value!r} (first written at line {first.line})",
-                                 Location(source, kline, kcol))
-            entries[k.value] = (LocatedNode(k.value, kline, kcol), _from_yaml(loader, v, source))
-        return LocatedNode(entries, line, col)
-    if isinstance(node, yaml.SequenceNode):
-        return LocatedNode([_from_yaml(loader, v, source) for v in node.value], line, col)
-    return LocatedNode(loader.construct_object(node, deep=True), line, col, node.value)
-
-
-def _from_python(data: Any) -> LocatedNode:
-    if isinstance(data, dict):
-        return LocatedNode({str(k): (LocatedNode(str(k)), _from_python(v))
-                            for k, v in data.items()})
-    if isinstance(data, (list, tuple)):
-        return LocatedNode([_from_python(v) for v in data])
-    return LocatedNode(data)
+# What is physically meaningful for a tabletop arm (the Panda reaches about 0.85 m): every size
+# (box, surface or table side) from 1 mm to 5 m, every position coordinate (surface centres,
+# pose and placement x, y, z) within 10 m of the robot's base, every yaw within one turn.
+SIZE = Bounds(0.001, 5.0, "a size")
+POSITION = Bounds(-10.0, 10.0, "a position coordinate")
+YAW = Bounds(-2 * math.pi, 2 * math.pi, "a yaw in radians (one turn either way)", "")
 
 
 # ----------------------------------------------------------------------------- typed reading
@@ -142,7 +91,8 @@ class LocatedReader:
         self.source = source
 
     def error(self, node: LocatedNode, path: str, message: str) -> InputError:
-        return InputError(message, Location(self.source, node.line, node.col), key=path or None)
+        key = shorten(path, 2 * ECHO_CHARS) if path else None
+        return InputError(message, Location(self.source, node.line, node.col), key=key)
 
     def mapping(self, node: LocatedNode, path: str, allowed: tuple[str, ...] | None = None,
                 required: tuple[str, ...] = ()) -> dict[str, tuple[LocatedNode, LocatedNode]]:
@@ -164,26 +114,38 @@ class LocatedReader:
                 raise self.error(node, path, f"missing key {key!r}")
         return entries
 
-    def number(self, node: LocatedNode, path: str, *, positive: bool = False) -> float:
+    def number(self, node: LocatedNode, path: str, *, positive: bool = False,
+               bounds: Bounds | None = None) -> float:
+        """A finite number (an integer within float range too); `positive` and `bounds` narrow
+        what is accepted."""
         v = node.value
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        try:
+            ok = not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+        except OverflowError:  # an integer beyond float range
+            raise self.error(node, path, f"expected a finite number, got an integer of "
+                                         f"{len(str(abs(v)))} digits") from None
+        if not ok:
             raise self.error(node, path, f"expected a finite number, got {_describe(v)}")
         if positive and v <= 0:
             raise self.error(node, path, f"expected a positive number, got {v}")
+        if bounds is not None and not bounds.low <= v <= bounds.high:
+            raise self.error(node, path, f"expected {bounds.what} from {bounds.low:g} to "
+                                         f"{bounds.high:g}{bounds.unit}, got {float(v):g}")
         return float(v)
 
-    def vector(self, node: LocatedNode, path: str, n: int, *, positive: bool = False
-               ) -> tuple[float, ...]:
+    def vector(self, node: LocatedNode, path: str, n: int, *, positive: bool = False,
+               bounds: Bounds | None = None) -> tuple[float, ...]:
         if not isinstance(node.value, list) or len(node.value) != n:
             raise self.error(node, path, f"expected a list of {n} numbers, got "
                                          f"{_describe(node.value)}")
-        return tuple(self.number(v, f"{path}[{i}]", positive=positive)
+        return tuple(self.number(v, f"{path}[{i}]", positive=positive, bounds=bounds)
                      for i, v in enumerate(node.value))
 
-    def vector3(self, node: LocatedNode, path: str, *, positive: bool = False
-                ) -> tuple[float, float, float]:
+    def vector3(self, node: LocatedNode, path: str, *, positive: bool = False,
+                bounds: Bounds | None = None) -> tuple[float, float, float]:
         """`vector` of three numbers, typed as a 3-tuple."""
-        return cast(tuple[float, float, float], self.vector(node, path, 3, positive=positive))
+        return cast(tuple[float, float, float],
+                    self.vector(node, path, 3, positive=positive, bounds=bounds))
 
     def name(self, node: LocatedNode, path: str) -> str:
         text = _as_name(node)
@@ -232,8 +194,8 @@ def _describe(v: Any) -> str:
     if isinstance(v, bool):
         return f"{str(v).lower()} (a boolean)"
     if isinstance(v, str):
-        return repr(v)
-    return f"{v!r} ({type(v).__name__})"
+        return repr(shorten(v))
+    return f"{shorten(repr(v))} ({type(v).__name__})"
 
 
 # ----------------------------------------------------------------------------- building a Scene
@@ -264,9 +226,9 @@ def _parse(root: LocatedNode | None, source: str | None) -> Scene:
         f = r.mapping(node, path, ("center", "size", "yaw", "color"), ("center", "size"))
         surfaces.append(Surface(
             name=name,
-            center=r.vector3(f["center"][1], f"{path}.center"),
-            size=r.vector3(f["size"][1], f"{path}.size", positive=True),
-            yaw=r.number(f["yaw"][1], f"{path}.yaw") if "yaw" in f else 0.0,
+            center=r.vector3(f["center"][1], f"{path}.center", bounds=POSITION),
+            size=r.vector3(f["size"][1], f"{path}.size", positive=True, bounds=SIZE),
+            yaw=r.number(f["yaw"][1], f"{path}.yaw", bounds=YAW) if "yaw" in f else 0.0,
             **({"color": r.color(f["color"][1], f"{path}.color")} if "color" in f else {}),
         ))
     by_surface = {s.name: s for s in (table, *surfaces)}
@@ -277,7 +239,7 @@ def _parse(root: LocatedNode | None, source: str | None) -> Scene:
         claim(name, f"box {name!r}", knode, path)
         f = r.mapping(node, path, ("size", "color"), ("size",))
         boxes.append(Box(
-            name=name, size=r.vector3(f["size"][1], f"{path}.size", positive=True),
+            name=name, size=r.vector3(f["size"][1], f"{path}.size", positive=True, bounds=SIZE),
             **({"color": r.color(f["color"][1], f"{path}.color")} if "color" in f else {}),
         ))
     by_box = {b.name: b for b in boxes}
@@ -320,12 +282,14 @@ def _names(d: dict) -> str:
 
 def _table(r: LocatedReader, node: LocatedNode) -> Surface:
     f = r.mapping(node, "table", ("size", "center", "yaw", "color"))
-    size = (r.vector3(f["size"][1], "table.size", positive=True) if "size" in f
+    size = (r.vector3(f["size"][1], "table.size", positive=True, bounds=SIZE) if "size" in f
             else DEFAULT_TABLE_SIZE)
-    cx, cy = r.vector(f["center"][1], "table.center", 2) if "center" in f else (0.0, 0.0)
+    cx, cy = (r.vector(f["center"][1], "table.center", 2, bounds=POSITION) if "center" in f
+              else (0.0, 0.0))
     extra = {"color": r.color(f["color"][1], "table.color")} if "color" in f else {}
     return Surface(name="table", center=(cx, cy, -size[2] / 2.0), size=size,
-                   yaw=r.number(f["yaw"][1], "table.yaw") if "yaw" in f else 0.0, **extra)
+                   yaw=r.number(f["yaw"][1], "table.yaw", bounds=YAW) if "yaw" in f else 0.0,
+                   **extra)
 
 
 def _on_surface(r: LocatedReader, node: LocatedNode, path: str, by_surface: dict[str, Surface],
@@ -337,9 +301,10 @@ def _on_surface(r: LocatedReader, node: LocatedNode, path: str, by_surface: dict
     if sname not in by_surface:
         raise r.error(snode, f"{path}.surface",
                       f"unknown surface {sname!r}; expected one of {_names(by_surface)}")
-    pose = NamedPose(name=name, surface=sname, x=r.number(f["x"][1], f"{path}.x"),
-                     y=r.number(f["y"][1], f"{path}.y"),
-                     yaw=r.number(f["yaw"][1], f"{path}.yaw") if "yaw" in f else 0.0)
+    pose = NamedPose(name=name, surface=sname,
+                     x=r.number(f["x"][1], f"{path}.x", bounds=POSITION),
+                     y=r.number(f["y"][1], f"{path}.y", bounds=POSITION),
+                     yaw=r.number(f["yaw"][1], f"{path}.yaw", bounds=YAW) if "yaw" in f else 0.0)
     s = by_surface[sname]
     u, v = s.to_local(pose.x, pose.y)
     if abs(u) > s.size[0] / 2 + TOUCH_TOLERANCE or abs(v) > s.size[1] / 2 + TOUCH_TOLERANCE:
@@ -364,9 +329,8 @@ def _placement(r: LocatedReader, node: LocatedNode, path: str, scene: Scene, by_
         raise r.error(node, path, "expected a pose name, {x, y, z, yaw} (z: the box centre) or "
                                   f"{{surface, x, y, yaw}}, got {_describe(node.value)}")
     f = r.mapping(node, path, ("x", "y", "z", "yaw"), ("x", "y", "z"))
-    return Pose(r.number(f["x"][1], f"{path}.x"), r.number(f["y"][1], f"{path}.y"),
-                r.number(f["z"][1], f"{path}.z"),
-                r.number(f["yaw"][1], f"{path}.yaw") if "yaw" in f else 0.0)
+    x, y, z = (r.number(f[k][1], f"{path}.{k}", bounds=POSITION) for k in "xyz")
+    return Pose(x, y, z, r.number(f["yaw"][1], f"{path}.yaw", bounds=YAW) if "yaw" in f else 0.0)
 
 
 # ----------------------------------------------------------------------------- placement checks
@@ -486,13 +450,7 @@ def validate_placements(scene: Scene) -> list[PlacementProblem]:
 
 def load_scene(path: str | Path) -> Scene:
     """Read and validate a scene file; raises InputError located in the file on any problem."""
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read scene file: {exc.strerror or exc}", Location(source)) \
-            from None
-    return _parse(compose_located(text, source), source)
+    return _parse(load_located(path, "scene file"), str(path))
 
 
 def scene_from_text(text: str, source: str | None = None) -> Scene:
@@ -505,7 +463,7 @@ def scene_from_dict(data: dict, source: str | None = None) -> Scene:
 
     Errors carry the key path but no line numbers.
     """
-    return _parse(_from_python(data), source)
+    return _parse(from_python(data), source)
 
 
 def _flow(value: Any) -> str:

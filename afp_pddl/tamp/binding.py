@@ -25,6 +25,7 @@ from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl.ast import Action, Domain
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene_file import LocatedNode, LocatedReader, compose_located
+from geometry.yaml_reader import read_text
 
 
 @dataclass(frozen=True)
@@ -96,15 +97,9 @@ _ACTION_KEYS = ("kind", "object", "grasp", "pose")
 
 def load_binding(path: str | Path, domain: Domain) -> Binding:
     """Read and check a `bridge.yaml` against `domain`."""
-    path = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("bridge file not found (a domain's binding: bridge.yaml next to the "
-                         "domain file, or --bridge FILE)", Location(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read bridge file: {exc}", Location(path)) from None
-    return binding_from_text(text, domain, source=path)
+    text = read_text(path, "bridge file", missing="bridge file not found (a domain's binding: "
+                     "bridge.yaml next to the domain file, or --bridge FILE)")
+    return binding_from_text(text, domain, source=str(path))
 
 
 def binding_from_text(text: str, domain: Domain, source: str | None = None) -> Binding:
