@@ -7,15 +7,20 @@ Layout of the saved dict:
     config: AFPNetConfig.to_dict()
     state_dict: {name: tensor}
     meta: {...}                (plain types: what it was trained on, metrics, timings)
+    checksum: {"sha256": hex}  (`state_digest` of state_dict, written by `save`)
     train_state: {...}         (optional: optimizer, epoch, RNG, for `train --resume`)
 
 Every way a file can be wrong (missing, truncated, corrupt, not a checkpoint, another format
-version, a config this code cannot build, missing/unexpected/mis-shaped weights) raises
-`InputError` naming the file and what is wrong.
+version, a config this code cannot build, missing/unexpected/mis-shaped weights, a weight that
+is nan or infinite, weights whose bytes differ from their checksum) raises `InputError` naming
+the file and what is wrong. A torch file's zip records carry no check that torch verifies, so
+flipped bytes in a tensor would otherwise load silently; the checksum catches them. Files
+written before the checksum existed load without it, their weights still checked to be finite.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import tempfile
 from pathlib import Path
@@ -46,6 +51,7 @@ def save(model: AFPNet, path: str | Path, extra: dict | None = None,
         "state_dict": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
         "meta": dict(extra or {}),
     }
+    payload["checksum"] = {"sha256": state_digest(payload["state_dict"])}
     if train_state is not None:
         payload["train_state"] = train_state
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -91,7 +97,45 @@ def read(path: str | Path) -> dict:
         if not isinstance(payload.get(key), typ):
             raise InputError(f"missing or malformed {key!r} (expected a {typ.__name__})",
                              where, key=key)
+    check_weights(payload, where)
     return payload
+
+
+def state_digest(state_dict: dict) -> str:
+    """The sha256 (hex) of a state dict's tensors: names in sorted order, each with its dtype,
+    shape and raw bytes, so that any changed byte, shape or name changes it."""
+    h = hashlib.sha256()
+    for name in sorted(state_dict):
+        t = state_dict[name].detach().cpu().contiguous()
+        h.update(f"{name}\0{t.dtype}\0{tuple(t.shape)}\0".encode())
+        h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes())
+    return h.hexdigest()
+
+
+def check_weights(payload: dict, where: Location) -> None:
+    """InputError unless every weight is a tensor, every float weight is finite and the
+    tensors match the payload's checksum (when it has one: older files do not)."""
+    state = payload["state_dict"]
+    for name, t in state.items():
+        if not isinstance(t, torch.Tensor):
+            raise InputError(f"weight {name!r} is a {type(t).__name__}, not a tensor", where,
+                             key="state_dict")
+        if t.is_floating_point():
+            bad = int((~torch.isfinite(t)).sum())
+            if bad:
+                raise InputError(f"weight {name!r} has {bad} value(s) that are nan or "
+                                 "infinite: the file is corrupt", where, key="state_dict")
+    if "checksum" not in payload:
+        return
+    want = payload["checksum"]
+    if not isinstance(want, dict) or not isinstance(want.get("sha256"), str):
+        raise InputError("malformed checksum (expected {'sha256': hex digest})", where,
+                         key="checksum")
+    got = state_digest(state)
+    if got != want["sha256"]:
+        raise InputError(f"the weights do not match their checksum (sha256 {got[:16]}..., "
+                         f"the file says {want['sha256'][:16]}...): the file is corrupt",
+                         where, key="checksum")
 
 
 def build(payload: dict, path: str | Path) -> AFPNet:

@@ -124,8 +124,12 @@ def test_wrong_format(saved, tmp_path):
 
 
 def _tamper(path, tmp_path, name, fn):
+    """A copy of the checkpoint changed by `fn`, its checksum made to match again (a file that is
+    consistent but wrong, as another version of the code could write it)."""
     payload = torch.load(path, weights_only=True)
     fn(payload)
+    if isinstance(payload.get("state_dict"), dict) and "checksum" in payload:
+        payload["checksum"] = {"sha256": checkpoint.state_digest(payload["state_dict"])}
     out = tmp_path / name
     torch.save(payload, out)
     return out
