@@ -63,7 +63,7 @@ def read_text(path: str | Path, what: str, missing: str | None = None) -> str:
     source = str(path)
     try:
         with open(path, "rb") as f:
-            data = f.read(MAX_BYTES + 1)
+            data = f.read(MAX_BYTES + 1)  # never more: the file may be huge or endless
     except FileNotFoundError:
         raise InputError(missing or f"cannot read {what}: no such file",
                          Location(source)) from None
@@ -71,8 +71,12 @@ def read_text(path: str | Path, what: str, missing: str | None = None) -> str:
         raise InputError(f"cannot read {what}: {exc.strerror or exc}", Location(source)) \
             from None
     if len(data) > MAX_BYTES:
+        head = data[:MAX_BYTES]
+        line = head.count(b"\n") + 1
+        col = MAX_BYTES - (head.rfind(b"\n") + 1) + 1
         raise InputError(f"{what} is larger than {MAX_BYTES // (1024 * 1024)} MiB, the most "
-                         "this reader accepts", Location(source))
+                         "this reader accepts (here is its first byte beyond that)",
+                         Location(source, line, col))
     return decode(data, source, what)
 
 
@@ -325,14 +329,20 @@ class _Locator:
                              f"{shorten(str(exc), 120)}", self.where(node)) from None
 
     def entries(self, node: yaml.MappingNode) -> Entries:
-        """A mapping's entries: merged ones (`<<: *x`, the last merge key and the first of a
-        merged list winning) under its own, which may override them but not repeat each other."""
+        """A mapping's entries: merged ones (`<<: *x` or `<<: [*x, *y]`, the first of a list
+        winning) under its own, which may override them but not repeat each other."""
         merged: Entries = {}
         own: Entries = {}
+        merge_key: yaml.Node | None = None
         for k, v in node.value:
             if not isinstance(k, yaml.ScalarNode):
                 raise InputError("expected a name as a key", self.where(k))
             if k.tag == _MERGE_TAG:
+                if merge_key is not None:
+                    raise InputError("duplicate merge key << (first written at line "
+                                     f"{merge_key.start_mark.line + 1}); merge a list instead: "
+                                     "<<: [*a, *b]", self.where(k))
+                merge_key = k
                 for sub in self.merge_sources(v):
                     merged.update(self.entries(sub))
                 continue
