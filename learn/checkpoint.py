@@ -26,6 +26,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import torch
 
 from geometry.errors import InputError, Location
@@ -112,6 +113,18 @@ def state_digest(state_dict: dict) -> str:
     return h.hexdigest()
 
 
+def _non_finite(t: torch.Tensor) -> int:
+    """How many of float tensor `t`'s values are nan or infinite. Counted with numpy: a torch op
+    per tensor waits for torch's thread pool each time, which on a loaded machine made this
+    check alone take 0.4 s for the packaged weights (numpy: 5 ms)."""
+    t = t.detach().cpu().contiguous()
+    if t.dtype in (torch.float16, torch.float32, torch.float64):
+        return int(np.count_nonzero(~np.isfinite(t.numpy())))
+    if t.dtype == torch.bfloat16:  # all exponent bits set: nan or inf
+        return int(np.count_nonzero((t.view(torch.int16).numpy() & 0x7F80) == 0x7F80))
+    return int((~torch.isfinite(t)).sum())
+
+
 def check_weights(payload: dict, where: Location) -> None:
     """InputError unless every weight is a tensor, every float weight is finite and the
     tensors match the payload's checksum (when it has one: older files do not)."""
@@ -121,7 +134,7 @@ def check_weights(payload: dict, where: Location) -> None:
             raise InputError(f"weight {name!r} is a {type(t).__name__}, not a tensor", where,
                              key="state_dict")
         if t.is_floating_point():
-            bad = int((~torch.isfinite(t)).sum())
+            bad = _non_finite(t)
             if bad:
                 raise InputError(f"weight {name!r} has {bad} value(s) that are nan or "
                                  "infinite: the file is corrupt", where, key="state_dict")
