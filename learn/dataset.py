@@ -30,9 +30,11 @@ from __future__ import annotations
 
 import contextlib
 import json
+import logging
 import os
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -41,6 +43,16 @@ import numpy as np
 from geometry.errors import InputError, Location
 from learn.config import N_CLEARANCE
 from learn.labels import ShardPart
+from learn.shard_check import (
+    SHARD_NAME,
+    Damage,
+    ShardCheck,
+    checksum_problem,
+    has_checksum,
+    zip_problem,
+)
+
+log = logging.getLogger(__name__)
 
 FORMAT_VERSION = 1
 MANIFEST = "manifest.json"
@@ -66,6 +78,8 @@ OPTIONAL: dict[str, tuple[str, int]] = {
     "item_clearance": ("float32", 2),
 }
 """Members that datasets made before them lack (`dataset reencode` adds them)."""
+READ_ERRORS = (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError, zlib.error)
+"""What numpy and zipfile raise on a truncated, garbled or deflate-corrupt shard."""
 
 
 @dataclass
@@ -216,7 +230,7 @@ def read_shard(path: Path, with_images: bool = True) -> dict[str, np.ndarray]:
             data.update({name: z[name] for name in OPTIONAL if name in z.files})
     except FileNotFoundError:
         raise InputError("no such shard", loc) from None
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+    except READ_ERRORS as exc:
         raise InputError(f"not a readable dataset shard ({exc})", loc) from None
     data["images_shape"] = shape
     if dtype != np.uint8 or len(shape) != 4:
@@ -267,18 +281,64 @@ def read_manifest(directory: Path) -> dict:
     if not path.is_file():
         raise InputError("not a dataset directory (no manifest.json)", Location(str(directory)))
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        manifest = json.loads(path.read_text(encoding="utf-8"))
     except ValueError as exc:
         raise InputError(f"manifest is not valid JSON ({exc})", Location(str(path))) from None
+    if not isinstance(manifest, dict):
+        raise InputError("manifest is not a JSON object", Location(str(path)))
+    return manifest
+
+
+def shard_problem(path: Path, info: object) -> str | None:
+    """What is wrong with one shard, given the manifest's entry for it (None: nothing): missing,
+    or unlike its recorded size and SHA-256, or, with none recorded, a broken zip or arrays
+    (`learn.shard_check`)."""
+    path = Path(path)
+    if not path.is_file():
+        return "missing"
+    if isinstance(info, dict) and has_checksum(info):
+        return checksum_problem(path, info)
+    problem = zip_problem(path)
+    if problem is None:
+        try:
+            read_shard(path, with_images=False)
+        except InputError as exc:
+            problem = exc.message
+    return problem
+
+
+def check_shards(directory: Path, manifest: dict) -> ShardCheck:
+    """`shard_problem` of every shard the manifest lists, of all `n_shards` shards of a
+    complete dataset, and of every shard file in the directory."""
+    directory = Path(directory)
+    shards = manifest.get("shards")
+    shards = shards if isinstance(shards, dict) else {}
+    names = set(shards) | {p.name for p in shard_paths(directory)}
+    n = manifest.get("n_shards")
+    if manifest.get("complete") and isinstance(n, int) and n >= 0:
+        names |= {shard_name(k) for k in range(n)}
+    check = ShardCheck(directory)
+    for name in sorted(n for n in names if isinstance(n, str) and SHARD_NAME.fullmatch(n)):
+        problem = shard_problem(directory / name, shards.get(name))
+        if problem is not None:
+            check.damaged.append(Damage(name, problem))
+        elif not has_checksum(shards.get(name)):
+            check.unchecked.append(name)
+    return check
 
 
 def _checked_shards(directory: Path, allow_partial: bool) -> tuple[dict, list[Path]]:
-    """The manifest and shard paths of one dataset directory, after the completeness checks."""
+    """The manifest and shard paths of one dataset directory, after the completeness and
+    integrity checks (`learn.shard_check`)."""
     manifest = read_manifest(directory)
     paths = shard_paths(directory)
     if not allow_partial and not manifest.get("complete", False):
         raise InputError("dataset is incomplete (generation was interrupted; rerun the same "
                          "`dataset generate` command to finish it)", Location(str(directory)))
+    check = check_shards(directory, manifest)
+    check.raise_if_damaged()
+    if check.unchecked:
+        log.warning("%s", check.unchecked_note())
     expected = manifest.get("n_shards")
     if not allow_partial and expected is not None and len(paths) != expected:
         raise InputError(f"expected {expected} shards, found {len(paths)}",
@@ -389,7 +449,7 @@ def _read_images(paths: list[Path], shards: list[dict], shape: tuple) -> np.ndar
             try:
                 with np.load(path, allow_pickle=False) as z:
                     images[at:at + m] = z["images"]
-            except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+            except READ_ERRORS as exc:
                 raise InputError(f"not a readable dataset shard ({exc})",
                                  Location(str(path))) from None
         at += m
@@ -443,7 +503,7 @@ def read_label_arrays(path: Path) -> dict[str, np.ndarray]:
         with np.load(path, allow_pickle=False) as z:
             data = {n: z[n] for n in ("item", "action", "label", "reason", "reasons",
                                       "item_placement", "scene_seeds")}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError) as exc:
+    except READ_ERRORS as exc:
         raise InputError(f"not a readable dataset shard ({exc})", Location(str(path))) from None
     return data
 

@@ -14,6 +14,7 @@ import sys
 import time
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.outputs import OutputWriter
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl import load
 from afp_pddl.pddl.plan_io import read_plan, write_plan
@@ -27,8 +28,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     v = subparsers.add_parser(
         "validate", help="check a plan against a PDDL domain and problem",
         description="Replay a plan (IPC format) under the PDDL semantics. Exit codes: 0 valid, "
-                    "1 invalid (the first failing step and its unsatisfied precondition, or the "
-                    "goal atoms left unsatisfied, are printed), 2 bad input.")
+                    "1 invalid (the first failing step and its unsatisfied precondition, a step "
+                    "that names no action of the domain, or the goal atoms left unsatisfied, "
+                    "are printed; verify gives 1 for the same plans), 2 bad input (unreadable "
+                    "or malformed files).")
     v.add_argument("domain", metavar="DOMAIN", help="PDDL domain file")
     v.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
     v.add_argument("plan", metavar="PLAN", help="plan file: one (action arg ...) per line")
@@ -50,12 +53,12 @@ def classical_plan_command(args: argparse.Namespace) -> int:
                   time_limit=limit, node_limit=args.node_limit)
     print(result.stats_text(), file=sys.stderr)
     if result.status is SearchStatus.SOLVED:
-        text = result.plan_text()
-        sys.stdout.write(text)
-        if args.out:
-            write_plan(args.out, result.plan or [], result.cost,
-                       unit_cost=not result.task.has_costs)
-        return ExitCode.OK
+        sys.stdout.write(result.plan_text())
+        sys.stdout.flush()
+        outputs = OutputWriter()
+        outputs.write("--out", args.out, lambda: write_plan(
+            args.out, result.plan or [], result.cost, unit_cost=not result.task.has_costs))
+        return outputs.exit_code(ExitCode.OK)
     if result.status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
         print(f"{result.status.value} reached, no plan found", file=sys.stderr)
         return ExitCode.TIME_LIMIT

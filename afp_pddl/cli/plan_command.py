@@ -12,17 +12,22 @@ BAD_INPUT or TIME_LIMIT.
 from __future__ import annotations
 
 import argparse
+import sys
 
+from afp_pddl.cli.outputs import check_outputs
 from afp_pddl.cli.pddl_commands import classical_plan_command
 from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
+from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
 from afp_pddl.tamp.predictors import PREDICTORS
 from afp_pddl.tamp.search import DEFAULT_THRESHOLDS
 
 DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
-               "on stderr. Exit codes: 0 plan found, 1 no plan exists, 2 bad input, 3 time/node "
-               "limit reached.")
+               "on stderr. Output paths (--out, --stats, --trajectory, --render) are checked "
+               "before planning; their missing directories are created. Exit codes: 0 plan "
+               "found, 1 no plan exists, 2 bad input, 3 time/node limit reached, 4 plan found "
+               "and printed but an output could not be written.")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -37,8 +42,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def plan_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl plan``: TAMP when the problem has a scene, else classical."""
+    check_outputs(args)
     has_scene = args.scene is not None or default_scene_path(args.problem).exists()
     if args.symbolic or not has_scene:
+        if args.task_planner != "builtin":
+            raise InputError(f"--task-planner {args.task_planner} plans with the feasibility "
+                             "bridge: the problem needs a scene", Location(args.problem))
+        if not args.symbolic and args.bridge is not None:
+            print(f"note: no scene for {args.problem} (expected "
+                  f"{default_scene_path(args.problem)} or --scene): planning classically, "
+                  f"without geometry; --bridge {args.bridge} is not used", file=sys.stderr)
         return classical_plan_command(args)
     return tamp_plan_command(args)
 
@@ -77,8 +90,6 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "predictions, slightly less accurate)")
     group.add_argument("--stats", metavar="S.json", default=None,
                        help="write the statistics as JSON")
-    group.add_argument("--render", metavar="DIR", default=None,
-                       help="write a picture of the scene after each step")
     group.add_argument("--no-failure-memory", dest="failure_memory", action="store_false",
                        help="forget each rejected plan once its subtree is pruned (the paper's "
                             "search); by default its failing step is suspect wherever the same "
@@ -91,5 +102,11 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "paper's search, where p only orders the queue)")
     group.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
                        help="add W * -log p of each action to the search cost (default 0)")
+    group.add_argument("--strict", action="store_true",
+                       help="treat the scene warnings (a box no grasp type can hold, a box "
+                            "that cannot stand at a pose, a pose out of reach) as errors "
+                            "(exit 2)")
     group.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")
+    from afp_pddl.external.command import add_arguments as add_external_arguments
+    add_external_arguments(group)

@@ -25,18 +25,19 @@ import numpy as np
 
 from afp_pddl.errors import InputError
 from afp_pddl.planning.task import Operator
+from geometry.state import BoxState
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
     from geometry.motion import MotionSettings
-    from geometry.state import BoxState
 
 
 class FeasibilityPredictor(Protocol):
     name: str
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
-        """Probabilities in [0, 1], one per operator applicable in `state`."""
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
+        """Probabilities in [0, 1], one per operator applicable in `state` (a symbolic state
+        of the task, or the geometric state it maps to)."""
 
 
 @dataclass
@@ -55,7 +56,7 @@ class NonePredictor:
     def __init__(self) -> None:
         self.stats = PredictorStats()
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
         self.stats.calls += 1
         self.stats.queries += len(ops)
         return np.ones(len(ops))
@@ -81,11 +82,11 @@ class OraclePredictor:
     def close(self) -> None:
         self._world.close()
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
         t0 = time.perf_counter()
         self.stats.calls += 1
         self.stats.queries += len(ops)
-        config = self.bridge.state(state)
+        config = state if isinstance(state, BoxState) else self.bridge.state(state)
         out = np.ones(len(ops))
         for i, op in enumerate(ops):
             key = (config, op.index)
@@ -120,26 +121,30 @@ gains (threads spin-waiting for a core); see bench/RESULTS.md."""
 
 
 class AfpNetPredictor:
-    """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per scene/box/pose)."""
+    """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per geometric state, box
+    and pose: the bridge's `BoxState` of the node keys the cache)."""
 
     name = "afpnet"
 
     def __init__(self, bridge: Bridge, model: str | None = None, *,
-                 threads: int | None = PLANNER_THREADS):
+                 threads: int | None = PLANNER_THREADS, mirror: bool | None = None):
+        """`mirror`: mirror averaging (None: as the checkpoint recommends)."""
         try:
             from learn.predictor import AfpPredictor
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
-        self.model = AfpPredictor(model, threads=threads)  # None or a packaged name: resolved there
+        # None or a packaged name: resolved there
+        self.model = AfpPredictor(model, threads=threads, mirror=mirror)
         self.stats = PredictorStats()
 
-    def predict(self, state: int, ops: Sequence[Operator]) -> np.ndarray:
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
         t0 = time.perf_counter()
         self.stats.calls += 1
         self.stats.queries += len(ops)
         out = np.ones(len(ops))
-        scene = self.bridge.scene_for(state)
+        geo = state if isinstance(state, BoxState) else self.bridge.state(state)
+        scene = self.bridge.scene_for(geo)
         queries, where = [], []
         for i, op in enumerate(ops):
             step = self.bridge.step(op)
@@ -148,8 +153,47 @@ class AfpNetPredictor:
             queries.append((step.box, step.pose, step.kind, step.grasp))
             where.append(i)
         if queries:
-            out[where] = self.model.predict(scene, queries)
+            out[where] = self.model.predict(scene, queries, geo)
         self.stats.time += time.perf_counter() - t0
+        return out
+
+
+class CachedPredictor:
+    """Another predictor with a bounded cache of its answers, keyed by (geometric state,
+    operator): a prediction depends only on where the boxes stand and what the hand holds, so
+    a query asked again (the same state by another symbolic route, a plan scored twice) costs
+    a dictionary lookup. The misses of one call go to the inner predictor in one batch."""
+
+    def __init__(self, inner: FeasibilityPredictor, bridge: Bridge, maxsize: int = 1 << 16):
+        self.inner, self.bridge, self.maxsize = inner, bridge, maxsize
+        self.name = inner.name
+        self._cache: dict[tuple[BoxState, int], float] = {}
+
+    @property
+    def stats(self) -> PredictorStats | None:
+        return getattr(self.inner, "stats", None)
+
+    def close(self) -> None:
+        close = getattr(self.inner, "close", None)
+        if close is not None:
+            close()
+
+    def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
+        geo = state if isinstance(state, BoxState) else self.bridge.state(state)
+        out = np.empty(len(ops))
+        miss = []
+        for i, op in enumerate(ops):
+            p = self._cache.get((geo, op.index))
+            if p is None:
+                miss.append(i)
+            else:
+                out[i] = p
+        if miss:
+            if len(self._cache) + len(miss) > self.maxsize:
+                self._cache.clear()
+            fresh = self.inner.predict(geo, [ops[i] for i in miss])
+            for i, p in zip(miss, fresh, strict=True):
+                out[i] = self._cache[(geo, ops[i].index)] = float(p)
         return out
 
 
@@ -157,8 +201,15 @@ PREDICTORS = ("none", "oracle", "afpnet")
 
 
 def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings | None = None,
-                   model: str | None = None) -> FeasibilityPredictor:
-    """The predictor `name`; the oracle checks with `motion` (seed, budget, planner)."""
+                   model: str | None = None, mirror: bool | None = None
+                   ) -> FeasibilityPredictor:
+    """The feasibility predictor `name` (one of `PREDICTORS`) for the problem of `bridge`.
+
+    `none` needs no bridge; `oracle` checks each action with the motion planner under `motion`
+    (seed, OMPL budget, planner; the defaults when None); `afpnet` loads `model` (a checkpoint
+    path or a packaged name, "default" or "small"; None: the default weights) and averages with
+    the mirror image as `mirror` says (None: as its checkpoint recommends). An unknown name, or
+    a geometric predictor without a bridge (the problem has no scene), is an InputError."""
     if name == "none":
         return NonePredictor()
     if bridge is None:
@@ -166,5 +217,5 @@ def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings |
     if name == "oracle":
         return OraclePredictor(bridge, motion)
     if name == "afpnet":
-        return AfpNetPredictor(bridge, model)
+        return AfpNetPredictor(bridge, model, mirror=mirror)
     raise InputError(f"unknown predictor {name!r}; expected one of {', '.join(PREDICTORS)}")
