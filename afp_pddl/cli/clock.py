@@ -6,11 +6,16 @@ holds a command to its limit.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import signal
+import sys
 import threading
 import time
 from collections.abc import Iterator
+from typing import NoReturn
+
+from afp_pddl.planning.deadline import TimeLimitReached
 
 _IMPORTED = time.perf_counter()
 
@@ -35,10 +40,6 @@ def process_start() -> float:
     """The process's start time on the `time.perf_counter()` clock (where the kernel does not
     tell, the time this module was first imported, which the CLI does first)."""
     return _START
-
-
-class TimeLimitReached(Exception):
-    """The command's whole time limit is spent (raised by the alarm of `hard_limit`)."""
 
 
 GRACE = 0.05
@@ -68,3 +69,15 @@ def hard_limit(started: float, limit: float | None) -> Iterator[None]:
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0.0)
         signal.signal(signal.SIGALRM, before)
+
+
+def exit_now(code: int) -> NoReturn:
+    """End the process with ``code`` at once, with stdout, stderr and the logs flushed: a
+    command out of time skips freeing what it built object by object (seconds for a grounded
+    task of a million operators) and the interpreter's teardown. Only for a command run from
+    the shell, whose files are all written and closed."""
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)

@@ -14,7 +14,7 @@ import logging
 import sys
 import time
 
-from afp_pddl.cli.clock import TimeLimitReached, hard_limit, process_start
+from afp_pddl.cli.clock import TimeLimitReached, exit_now, hard_limit, process_start
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError
 
@@ -62,6 +62,8 @@ def main(argv: list[str] | None = None) -> int:
             return int(args.func(args))
     except TimeLimitReached as exc:
         print(f"time limit reached ({exc}): stopped", file=sys.stderr)
+        if argv is None:  # from the shell: exit before the partial work is freed
+            exit_now(ExitCode.TIME_LIMIT)
         return ExitCode.TIME_LIMIT
     except InputError as exc:
         if args.debug:

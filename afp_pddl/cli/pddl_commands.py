@@ -17,6 +17,7 @@ from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl import load
 from afp_pddl.pddl.plan_io import read_plan, write_plan
+from afp_pddl.planning.deadline import TimeLimitReached
 from afp_pddl.planning.planner import choose_search, plan
 from afp_pddl.planning.search import SearchStatus
 from afp_pddl.planning.validate import validate_plan
@@ -47,7 +48,7 @@ def classical_plan_command(args: argparse.Namespace) -> int:
     if limit is not None:  # what is left of the command's limit after its start-up
         limit = max(limit - (time.perf_counter() - args.started), 1e-3)
     result = plan(args.domain, args.problem, search=search, optimal=args.optimal,
-                  time_limit=limit, node_limit=args.node_limit)
+                  time_limit=limit, node_limit=args.node_limit, raise_time_limit=True)
     print(result.stats_text(), file=sys.stderr)
     if result.status is SearchStatus.SOLVED:
         text = result.plan_text()
@@ -56,7 +57,10 @@ def classical_plan_command(args: argparse.Namespace) -> int:
             write_plan(args.out, result.plan or [], result.cost,
                        unit_cost=not result.task.has_costs)
         return ExitCode.OK
-    if result.status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
+    if result.status is SearchStatus.TIME_LIMIT:
+        # raised with the task still referenced, so that the command line can exit at once
+        raise TimeLimitReached(f"{args.time_limit:g} s, no plan found")
+    if result.status is SearchStatus.NODE_LIMIT:
         print(f"{result.status.value} reached, no plan found", file=sys.stderr)
         return ExitCode.TIME_LIMIT
     print("no plan: the problem is unsolvable", file=sys.stderr)

@@ -24,6 +24,7 @@ from pathlib import Path
 from afp_pddl.pddl import load
 from afp_pddl.pddl.ast import Domain, Problem
 from afp_pddl.pddl.plan_io import format_plan
+from afp_pddl.planning.deadline import Deadline, TimeLimitReached
 from afp_pddl.planning.grounding import GroundingStats, ground, prune_irrelevant
 from afp_pddl.planning.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.planning.search import SearchResult, SearchStats, SearchStatus, astar, gbfs
@@ -38,16 +39,18 @@ class SearchConfig:
 
     description: str
     optimal: bool
-    run: Callable[[Task, float | None, int | None], SearchResult]
+    run: Callable[[Task, Deadline, int | None], SearchResult]
+    """(task, deadline, node limit) -> result; the heuristic's set-up raises
+    `TimeLimitReached` once the deadline has passed, the search returns TIME_LIMIT."""
 
 
-def _astar(h) -> Callable[[Task, float | None, int | None], SearchResult]:
-    return lambda task, tl, nl: astar(task, h(task), time_limit=tl, node_limit=nl)
+def _astar(h) -> Callable[[Task, Deadline, int | None], SearchResult]:
+    return lambda task, dl, nl: astar(task, h(task, dl), time_limit=dl.left(), node_limit=nl)
 
 
 def _gbfs(h, preferred: bool, lazy: bool):
-    return lambda task, tl, nl: gbfs(task, h(task), preferred=preferred, lazy=lazy,
-                                     time_limit=tl, node_limit=nl)
+    return lambda task, dl, nl: gbfs(task, h(task, dl), preferred=preferred, lazy=lazy,
+                                     time_limit=dl.left(), node_limit=nl)
 
 
 SEARCHES: dict[str, SearchConfig] = {
@@ -127,21 +130,38 @@ def choose_search(search: str | None, optimal: bool) -> str:
 
 def solve_task(task: Task, search: str = DEFAULT_SEARCH, *, time_limit: float | None = None,
                node_limit: int | None = None) -> SearchResult:
-    """Run one named search configuration on a grounded task."""
-    return SEARCHES[search].run(task, time_limit, node_limit)
+    """Run one named search configuration on a grounded task (a time limit counts the
+    heuristic's set-up too)."""
+    try:
+        return SEARCHES[search].run(task, Deadline.after(time_limit), node_limit)
+    except TimeLimitReached:
+        return SearchResult(SearchStatus.TIME_LIMIT)
 
 
 def plan_problem(domain: Domain, problem: Problem, *, search: str | None = None,
                  optimal: bool = False, time_limit: float | None = None,
-                 node_limit: int | None = None, parse_time: float = 0.0) -> PlanResult:
-    """Ground and solve an already parsed (and checked) problem."""
+                 node_limit: int | None = None, parse_time: float = 0.0,
+                 raise_time_limit: bool = False) -> PlanResult:
+    """Ground and solve an already parsed (and checked) problem; the time limit (counted
+    with ``parse_time`` already spent) holds in grounding, pruning and the heuristic's set-up
+    too. A limit reached before the search gives status TIME_LIMIT, or with
+    ``raise_time_limit`` raises `TimeLimitReached`, whose traceback still holds the partial
+    work: freeing millions of partial bindings takes seconds, which a command that exits at
+    its limit need not spend."""
     name = choose_search(search, optimal)
     start = time.perf_counter()
+    deadline = Deadline.after(None if time_limit is None else time_limit - parse_time, start)
     gstats = GroundingStats()
-    task = prune_irrelevant(ground(domain, problem, gstats))
+    try:
+        task = prune_irrelevant(ground(domain, problem, gstats, deadline), deadline)
+    except TimeLimitReached:
+        if raise_time_limit:
+            raise
+        empty = Task(problem.name, (), 0, (), ())
+        return PlanResult(SearchStatus.TIME_LIMIT, empty, name, parse_time=parse_time,
+                          ground_time=time.perf_counter() - start, grounding=gstats)
     ground_time = time.perf_counter() - start
-    remaining = None if time_limit is None else max(time_limit - parse_time - ground_time, 0.0)
-    result = solve_task(task, name, time_limit=remaining, node_limit=node_limit)
+    result = solve_task(task, name, time_limit=deadline.left(), node_limit=node_limit)
     log.info("%s: %s", name, result.stats.summary())
     return PlanResult(result.status, task, name, result.plan, result.cost,
                       result.solved and SEARCHES[name].optimal, parse_time, ground_time,
@@ -150,17 +170,19 @@ def plan_problem(domain: Domain, problem: Problem, *, search: str | None = None,
 
 def plan(domain_path: str | Path, problem_path: str | Path, *, search: str | None = None,
          optimal: bool = False, time_limit: float | None = None,
-         node_limit: int | None = None) -> PlanResult:
+         node_limit: int | None = None, raise_time_limit: bool = False) -> PlanResult:
     """Parse and check both files, ground, search; raises `PDDLError` for bad input.
 
     A time or node limit is reported in ``result.status`` (TIME_LIMIT / NODE_LIMIT), not
-    raised; the CLI turns TIME_LIMIT into exit code 3.
+    raised (unless ``raise_time_limit``, see `plan_problem`); the CLI turns TIME_LIMIT into
+    exit code 3. The time limit counts parsing, grounding, pruning and the heuristic's set-up.
     """
     start = time.perf_counter()
     domain, problem = load(domain_path, problem_path)
     parse_time = time.perf_counter() - start
     return plan_problem(domain, problem, search=search, optimal=optimal, time_limit=time_limit,
-                        node_limit=node_limit, parse_time=parse_time)
+                        node_limit=node_limit, parse_time=parse_time,
+                        raise_time_limit=raise_time_limit)
 
 
 def _num(x: float | None) -> str:

@@ -34,6 +34,8 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
+
 Fact = tuple[str, ...]
 
 
@@ -126,13 +128,16 @@ class Task:
         self._buckets = None  # type: ignore[assignment]  # built on first use (search only)
         self._always = ()
 
-    def prepare(self) -> None:
+    def prepare(self, deadline: Deadline = NO_DEADLINE) -> None:
         """Build any operator bitmasks still missing (see `Operator`); idempotent, cheap when
-        they exist."""
+        they exist. Raises `TimeLimitReached` once ``deadline`` has passed (what is built
+        stays built)."""
         if self.operators and self.operators[-1].pre is not None and \
                 self.operators[0].pre is not None:
             return
-        for op in self.operators:
+        for k, op in enumerate(self.operators):
+            if not k & 1023:
+                deadline.check()
             if op.pre is None:
                 op.pre = _mask(op.pre_facts)
                 op.neg = _mask(op.neg_facts)
@@ -140,22 +145,32 @@ class Task:
                 op.delete = _mask(op.del_facts)
 
     # -- successor generation ---------------------------------------------------------------
-    def _build_successor_index(self) -> None:
-        self.prepare()
-        """Index each operator under one of its positive precondition facts.
+    def build_successor_index(self, deadline: Deadline = NO_DEADLINE) -> None:
+        """Index each operator under one of its positive precondition facts (`applicable`
+        does it on first use; a search with a deadline calls it first, since it raises
+        `TimeLimitReached` once ``deadline`` has passed).
 
         The key is the precondition fact that occurs in the fewest operators' preconditions
         (usually the most specific one, e.g. ``(at truck1 l3)`` rather than ``(time-now t4)``),
         so a state visits only the buckets of its true facts, and each bucket is small.
         """
+        if self._buckets is not None:
+            return
+        self.prepare(deadline)
         freq = [0] * len(self.facts)
-        pres = [op.pre_facts or bit_list(op.pre) for op in self.operators]
-        for pre in pres:
+        pres = []
+        for op in self.operators:
+            if not op.index & 4095:
+                deadline.check()
+            pre = op.pre_facts or bit_list(op.pre)
+            pres.append(pre)
             for f in pre:
                 freq[f] += 1
         buckets: dict[int, list[Operator]] = {}
         always: list[Operator] = []
         for op, pre in zip(self.operators, pres, strict=False):
+            if not op.index & 4095:
+                deadline.check()
             if not pre:
                 always.append(op)
                 continue
@@ -167,7 +182,7 @@ class Task:
     def applicable(self, state: int) -> list[Operator]:
         """The operators applicable in ``state``, in increasing index order."""
         if self._buckets is None:
-            self._build_successor_index()
+            self.build_successor_index()
         result = [op for op in self._always if not state & op.neg]
         buckets = self._buckets
         s = state

@@ -30,6 +30,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 from afp_pddl.pddl.ast import Domain, Problem
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.grounding.build_task import EAGER_MASKS, build_task
 from afp_pddl.planning.grounding.conditions import MAX_DNF, ConditionGrounder
 from afp_pddl.planning.grounding.join_plans import clear_plan_cache
@@ -49,11 +50,13 @@ from afp_pddl.planning.task import Task
 log = logging.getLogger(__name__)
 
 
-def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None) -> Task:
+def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None,
+           deadline: Deadline = NO_DEADLINE) -> Task:
     """Ground ``problem`` of ``domain`` into a compact `Task` by relaxed reachability.
 
     Raises `PDDLError` for semantic problems found on the way (unknown type, missing function
-    value) and `PDDLUnsupportedError` for a condition whose DNF grows past `MAX_DNF`.
+    value), `PDDLUnsupportedError` for a condition whose DNF grows past `MAX_DNF`, and
+    `TimeLimitReached` once ``deadline`` has passed.
     """
     start = time.perf_counter()
     with _collector_paused():
@@ -65,9 +68,9 @@ def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None
         facts = initial_facts(problem, fluents)
         schemas = prepare_schemas(normals, facts, types, use_costs, values)
         conds = ConditionGrounder(fluents, facts.static, types)
-        model = Reachability(schemas, facts, conds, types, values)
+        model = Reachability(schemas, facts, conds, types, values, deadline)
         model.run()
-        task = build_task(model, problem, use_costs)
+        task = build_task(model, problem, use_costs, deadline)
     st = model.stats
     st.operators = len(task.operators)
     st.facts = len(task.facts)

@@ -14,6 +14,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 
 from afp_pddl.pddl.ast import Problem
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.grounding.instantiate import Candidate, action_cost
 from afp_pddl.planning.grounding.reachability import Reachability
 from afp_pddl.planning.task import CondEffect, Operator, Task
@@ -68,8 +69,10 @@ class _FactBits:
         return out
 
 
-def build_task(model: Reachability, problem: Problem, use_costs: bool) -> Task:
-    """The task of ``problem`` from its reachability ``model``."""
+def build_task(model: Reachability, problem: Problem, use_costs: bool,
+               deadline: Deadline = NO_DEADLINE) -> Task:
+    """The task of ``problem`` from its reachability ``model`` (the deadline is checked
+    between batches and every 1024 candidates)."""
     facts = tuple(sorted(model.facts.reached))
     fb = _FactBits(facts)
     ops: list[Operator] = []
@@ -77,10 +80,13 @@ def build_task(model: Reachability, problem: Problem, use_costs: bool) -> Task:
         one = fb.bit if fb.eager else fb.index
         values = model.values
         for sch, bindings, cols in model.strips:
+            deadline.check()
             sch.strips.build(bindings, cols, one, ops, Operator, sch.normal.name,
                              sch.fixed_cost, lambda b, sch=sch: action_cost(sch, b, values),
                              fb.eager)
-    for cand in model.candidates:
+    for k, cand in enumerate(model.candidates):
+        if not k & 1023:
+            deadline.check()
         if cand.enabled:
             _add_operators(cand, fb, ops)
     goal_dnf = model.conds.dnf(problem.goal, {}, True, problem.loc)

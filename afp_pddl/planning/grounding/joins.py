@@ -14,10 +14,14 @@ from collections.abc import Callable
 from itertools import product, starmap
 from operator import concat, itemgetter
 
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.grounding.join_plans import JoinPlanner, Plan, Step
 from afp_pddl.planning.grounding.relations import Relation
 from afp_pddl.planning.grounding.schemas import Schema
 from afp_pddl.planning.normalize import TypeTable
+
+_CHUNK = 8192
+"""The deadline is checked every `_CHUNK` partial or full bindings."""
 
 DELTA, LOOKUP, FILTERED, SCAN = "delta", "lookup", "filtered", "scan"
 """How a join step finds its candidate tuples (see `ready_step`)."""
@@ -87,9 +91,10 @@ def ready_step(sch: Schema, st: Step, relations: dict[str, Relation]) -> tuple:
 
 
 def join(sch: Schema, delta_atom: int | None, delta: dict[str, list], planner: JoinPlanner,
-         types: TypeTable) -> list[tuple[str, ...]]:
+         types: TypeTable, deadline: Deadline = NO_DEADLINE) -> list[tuple[str, ...]]:
     """Run one join plan of ``sch`` (the full join for ``delta_atom`` None, else the one whose
-    atom ``delta_atom`` matches the ``delta`` facts) and return the bindings not found before."""
+    atom ``delta_atom`` matches the ``delta`` facts) and return the bindings not found before;
+    raises `TimeLimitReached` once ``deadline`` has passed."""
     if sch.never:
         return []
     for rel in sch.join_relations:
@@ -105,14 +110,14 @@ def join(sch: Schema, delta_atom: int | None, delta: dict[str, list], planner: J
             return []
         if k == len(ready):  # first run of this step in this problem
             ready.append(ready_step(sch, st, planner.facts.relations))
-        parts = _extend(parts, st, ready[k], delta)
+        parts = _extend(parts, st, ready[k], delta, deadline)
         if parts is None:
             return []
-    return _complete(sch, plan, parts, delta_atom is None, types)
+    return _complete(sch, plan, parts, delta_atom is None, types, deadline)
 
 
-def _extend(parts: list[tuple], st: Step, prepared: tuple, delta: dict[str, list]
-            ) -> list[tuple] | None:
+def _extend(parts: list[tuple], st: Step, prepared: tuple, delta: dict[str, list],
+            deadline: Deadline) -> list[tuple] | None:
     """The partial bindings ``parts`` extended by the tuples matching step ``st`` (None when
     no tuple can match)."""
     kind, n_ex, p0, getter, plain, checks, data = prepared
@@ -141,7 +146,9 @@ def _extend(parts: list[tuple], st: Step, prepared: tuple, delta: dict[str, list
         return ext if parts == [()] else list(starmap(concat, product(parts, ext)))
     nxt: list[tuple] = []
     app = nxt.append
-    for part in parts:
+    for i, part in enumerate(parts):
+        if not i % _CHUNK:
+            deadline.check()
         if lookup is not None:
             cands = idx.get(lookup(part))
             if not cands:
@@ -164,12 +171,18 @@ def _extend(parts: list[tuple], st: Step, prepared: tuple, delta: dict[str, list
 
 
 def _complete(sch: Schema, plan: Plan, parts: list[tuple], first_round: bool,
-              types: TypeTable) -> list[tuple[str, ...]]:
+              types: TypeTable, deadline: Deadline) -> list[tuple[str, ...]]:
     """Full bindings in parameter order from the partial bindings the steps left, without
     those found by earlier joins."""
     if plan.unbound:
         objs = [_objects(types, sch.var_types[v]) for v in plan.unbound]
-        parts = [part + combo for part in parts for combo in itertools.product(*objs)]
+        combos = list(itertools.product(*objs))
+        step = max(1, _CHUNK // max(len(combos), 1))
+        full: list[tuple] = []
+        for at in range(0, len(parts), step):
+            deadline.check()
+            full += [part + combo for part in parts[at:at + step] for combo in combos]
+        parts = full
     if plan.final_filters:
         parts = [p for p in parts if filters_ok(p, plan.final_filters)]
     perm = plan.permutation
@@ -188,8 +201,12 @@ def _complete(sch: Schema, plan: Plan, parts: list[tuple], first_round: bool,
         # from all of these: they need not be remembered.
         return parts
     seen = sch.seen
-    found = [b for b in parts if b not in seen]
-    seen.update(found)
+    found: list[tuple[str, ...]] = []
+    for at in range(0, len(parts), _CHUNK):
+        deadline.check()
+        new = [b for b in parts[at:at + _CHUNK] if b not in seen]
+        seen.update(new)
+        found += new
     return found
 
 

@@ -6,11 +6,14 @@ last round. STRIPS-like schemas are instantiated a batch of bindings at a time
 (`strips_batches`): during the fixpoint only their add effects are marked reached, and the
 task's operators are built straight from the fact tuples. The other schemas' bindings become
 `Candidate`s (see `instantiate`), enabled and fired as their conditions are reached. Repeat
-until no new fact appears.
+until no new fact appears. The deadline is checked between joins and every `CHUNK` bindings
+(STRIPS-like batches are emitted `CHUNK` bindings at a time, so that no loop inside C runs long
+between two checks; the task's operators are built from the same chunks).
 """
 
 from __future__ import annotations
 
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.grounding.conditions import ConditionGrounder
 from afp_pddl.planning.grounding.instantiate import Candidate, instantiate, try_fire
 from afp_pddl.planning.grounding.join_plans import JoinPlanner
@@ -20,13 +23,18 @@ from afp_pddl.planning.grounding.schemas import Schema
 from afp_pddl.planning.grounding.stats import GroundingStats
 from afp_pddl.planning.normalize import TypeTable
 
+CHUNK = 8192
+"""Bindings emitted (and later built into operators) per STRIPS-like batch, at most; between
+two batches, and every this many other candidates, the deadline is checked."""
+
 
 class Reachability:
     """The reachability model of one problem: the facts reached, the enabled STRIPS-like
     batches and the candidates of the other schemas, in the order they were found."""
 
     def __init__(self, schemas: list[Schema], facts: FactBase, conds: ConditionGrounder,
-                 types: TypeTable, values: dict):
+                 types: TypeTable, values: dict, deadline: Deadline = NO_DEADLINE):
+        self.deadline = deadline
         self.schemas = schemas
         self.facts = facts
         self.conds = conds
@@ -56,7 +64,9 @@ class Reachability:
                     delta.setdefault(fact[0], []).append(fact[1:])
             facts.new = {}
             still = []
-            for cand in self.pending:
+            for k, cand in enumerate(self.pending):
+                if not k % CHUNK:
+                    self.deadline.check()
                 try_fire(cand, facts.reached, facts.new)
                 if not cand.enabled or not all(cand.fired):
                     still.append(cand)
@@ -67,7 +77,8 @@ class Reachability:
                         self._join(sch, i, delta)
 
     def _join(self, sch: Schema, delta_atom: int | None, delta: dict[str, list]) -> None:
-        found = join(sch, delta_atom, delta, self.planner, self.types)
+        self.deadline.check()
+        found = join(sch, delta_atom, delta, self.planner, self.types, self.deadline)
         if found:
             self._emit(sch, found)
 
@@ -76,11 +87,16 @@ class Reachability:
         self.stats.candidates += len(bindings)
         facts = self.facts
         if sch.strips is not None:
-            kept, cols = sch.strips.emit(bindings, facts.static, facts.reached, facts.new)
-            if kept:
-                self.strips.append((sch, kept, cols))
+            for at in range(0, len(bindings), CHUNK):
+                self.deadline.check()
+                kept, cols = sch.strips.emit(bindings[at:at + CHUNK], facts.static,
+                                             facts.reached, facts.new)
+                if kept:
+                    self.strips.append((sch, kept, cols))
             return
-        for b in bindings:
+        for k, b in enumerate(bindings):
+            if not k % CHUNK:
+                self.deadline.check()
             cand = instantiate(sch, b, self.conds, self.values)
             if cand is None:
                 continue

@@ -10,10 +10,14 @@ from collections.abc import Collection
 from itertools import compress
 from operator import attrgetter
 
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.task import Operator, Task, bits
 
+_CHECK = 4095
+"""The deadline is checked every `_CHECK` + 1 operators."""
 
-def prune_irrelevant(task: Task) -> Task:
+
+def prune_irrelevant(task: Task, deadline: Deadline = NO_DEADLINE) -> Task:
     """A copy of ``task`` without the operators that cannot help reach the goal (operators
     whose index stays the same are shared with ``task``, not copied).
 
@@ -25,10 +29,10 @@ def prune_irrelevant(task: Task) -> Task:
     no more costly (its effects only make needed facts "more" right), so solvability and the
     optimal cost are unchanged. Pyperplan prunes the same way; Fast Downward prunes by
     causal-graph relevance of whole variables, which keeps more (e.g. all of trucks' time
-    steps).
+    steps). Raises `TimeLimitReached` once ``deadline`` has passed.
     """
     if task.operators and task.operators[0].pre is None:
-        return _prune_irrelevant_sets(task)
+        return _prune_irrelevant_sets(task, deadline)
     need_pos = need_neg = 0
     for pos, neg in task.goals:
         need_pos |= pos
@@ -45,7 +49,9 @@ def prune_irrelevant(task: Task) -> Task:
     remaining: Collection[Operator] = ops[::-1]
     while remaining:
         rest = []
-        for op in remaining:
+        for k, op in enumerate(remaining):
+            if not k & _CHECK:
+                deadline.check()
             if op.cond:
                 add, delete = effects[op.index]
                 if not (add & need_pos or delete & need_neg):
@@ -63,8 +69,8 @@ def prune_irrelevant(task: Task) -> Task:
         if len(rest) == len(remaining):
             break
         remaining = rest
-    return Task(task.name, task.facts, task.init, task.goals, _renumbered(ops, relevant),
-                has_costs=task.has_costs)
+    return Task(task.name, task.facts, task.init, task.goals,
+                _renumbered(ops, relevant, deadline), has_costs=task.has_costs)
 
 
 def _ored_masks(masks) -> int:
@@ -74,13 +80,16 @@ def _ored_masks(masks) -> int:
     return out
 
 
-def _renumbered(ops: tuple[Operator, ...], keep: list[bool]) -> tuple[Operator, ...]:
+def _renumbered(ops: tuple[Operator, ...], keep: list[bool], deadline: Deadline
+                ) -> tuple[Operator, ...]:
     """The kept operators with indices 0..k-1. Those whose index does not change are shared
     with the input (all of them when nothing is dropped); the others are copies."""
     if all(keep):
         return ops
     out = []
-    for op, k in zip(ops, keep, strict=False):
+    for i, (op, k) in enumerate(zip(ops, keep, strict=False)):
+        if not i & _CHECK:
+            deadline.check()
         if not k:
             continue
         if op.index != len(out):
@@ -91,7 +100,7 @@ def _renumbered(ops: tuple[Operator, ...], keep: list[bool]) -> tuple[Operator, 
     return ops if len(out) == len(ops) else tuple(out)
 
 
-def _prune_irrelevant_sets(task: Task) -> Task:
+def _prune_irrelevant_sets(task: Task, deadline: Deadline = NO_DEADLINE) -> Task:
     """`prune_irrelevant` over fact sets, for huge tasks whose bitmasks are still deferred."""
     def facts(op: Operator, attr: str) -> tuple[int, ...]:
         mask = getattr(op, attr)
@@ -102,7 +111,9 @@ def _prune_irrelevant_sets(task: Task) -> Task:
         need_pos.update(bits(pos))
         need_neg.update(bits(neg))
     adds, dels = [], []
-    for op in task.operators:
+    for k, op in enumerate(task.operators):
+        if not k & _CHECK:
+            deadline.check()
         a, d = set(facts(op, "add")), set(facts(op, "delete"))
         for c in op.cond:
             a.update(bits(c.add))
@@ -114,6 +125,8 @@ def _prune_irrelevant_sets(task: Task) -> Task:
     while changed:
         changed = False
         for i, op in enumerate(task.operators):
+            if not i & _CHECK:
+                deadline.check()
             if relevant[i] or (need_pos.isdisjoint(adds[i]) and need_neg.isdisjoint(dels[i])):
                 continue
             relevant[i] = changed = True
@@ -124,7 +137,7 @@ def _prune_irrelevant_sets(task: Task) -> Task:
                 need_pos |= both
                 need_neg |= both
     return Task(task.name, task.facts, task.init, task.goals,
-                _renumbered(task.operators, relevant), has_costs=task.has_costs)
+                _renumbered(task.operators, relevant, deadline), has_costs=task.has_costs)
 
 
 _TUPLE_OF = {"pre": "pre_facts", "neg": "neg_facts", "add": "add_facts", "delete": "del_facts"}

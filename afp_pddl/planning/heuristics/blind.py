@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.task import Task
 
 
@@ -10,7 +11,8 @@ class BlindHeuristic:
 
     admissible = True
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, deadline: Deadline = NO_DEADLINE):
+        deadline.check()
         self.task = task
         self._min_cost = min((op.cost for op in task.operators), default=0)
 

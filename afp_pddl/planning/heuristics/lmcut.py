@@ -14,6 +14,7 @@ from __future__ import annotations
 import heapq
 import math
 
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.heuristics.relaxation import RelaxedTask
 from afp_pddl.planning.task import Task, bits
 
@@ -25,9 +26,9 @@ class LMCut:
 
     admissible = True
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, deadline: Deadline = NO_DEADLINE):
         self.task = task
-        self.relaxed = RelaxedTask.from_task(task)
+        self.relaxed = RelaxedTask.from_task(task, deadline)
         rt = self.relaxed
         # add lists per fact for the backward goal-zone search: achievers[f] = relaxed ops adding f
         self._achievers: list[list[int]] = [[] for _ in range(rt.n_facts)]

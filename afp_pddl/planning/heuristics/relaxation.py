@@ -12,6 +12,7 @@ import heapq
 import math
 from dataclasses import dataclass
 
+from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.task import Task, bit_list, bits
 
 INF = math.inf
@@ -36,8 +37,9 @@ class RelaxedTask:
     goals: list[tuple[int, ...]]
 
     @classmethod
-    def from_task(cls, task: Task) -> RelaxedTask:
-        task.prepare()
+    def from_task(cls, task: Task, deadline: Deadline = NO_DEADLINE) -> RelaxedTask:
+        """The relaxation of ``task``; raises `TimeLimitReached` once ``deadline`` passed."""
+        task.prepare(deadline)
         pre, pre_mask, add, cost, op_of = [], [], [], [], []
 
         def push(p: int, a: int, c: float, i: int) -> None:
@@ -50,6 +52,8 @@ class RelaxedTask:
             op_of.append(i)
 
         for op in task.operators:
+            if not op.index & 1023:
+                deadline.check()
             push(op.pre, op.add, op.cost, op.index)
             for c in op.cond:
                 push(op.pre | c.pre, c.add, op.cost, op.index)
@@ -57,6 +61,8 @@ class RelaxedTask:
         pre_of: list[list[int]] = [[] for _ in range(n)]
         no_pre = []
         for r, p in enumerate(pre):
+            if not r & 4095:
+                deadline.check()
             if not p:
                 no_pre.append(r)
             for f in p:
@@ -141,9 +147,9 @@ class HMax:
 
     admissible = True
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, deadline: Deadline = NO_DEADLINE):
         self.task = task
-        self.relaxed = RelaxedTask.from_task(task)
+        self.relaxed = RelaxedTask.from_task(task, deadline)
 
     def __call__(self, state: int) -> float:
         cost, _ = relaxed_costs(self.relaxed, state, use_max=True)
@@ -155,9 +161,9 @@ class HAdd:
 
     admissible = False
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, deadline: Deadline = NO_DEADLINE):
         self.task = task
-        self.relaxed = RelaxedTask.from_task(task)
+        self.relaxed = RelaxedTask.from_task(task, deadline)
 
     def __call__(self, state: int) -> float:
         return self.evaluate(state)[0]
@@ -172,9 +178,9 @@ class HFF:
 
     admissible = False
 
-    def __init__(self, task: Task):
+    def __init__(self, task: Task, deadline: Deadline = NO_DEADLINE):
         self.task = task
-        self.relaxed = RelaxedTask.from_task(task)
+        self.relaxed = RelaxedTask.from_task(task, deadline)
 
     def __call__(self, state: int) -> float:
         return self.evaluate(state)[0]

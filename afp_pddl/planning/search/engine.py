@@ -39,6 +39,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from afp_pddl.planning.deadline import Deadline, TimeLimitReached
 from afp_pddl.planning.task import Operator, Task
 
 log = logging.getLogger(__name__)
@@ -188,6 +189,10 @@ class BestFirstSearch:
         task = self.task
         start = time.perf_counter()
         deadline = None if self.time_limit is None else start + self.time_limit
+        try:  # the successor index of a huge task takes long to build: within the limit
+            task.build_successor_index(Deadline(deadline))
+        except TimeLimitReached:
+            return self._result(SearchStatus.TIME_LIMIT, None, start)
         root = Node(task.init, None, None, 0, 0)
         self.stats.generated += 1
         if self.duplicate_detection:
