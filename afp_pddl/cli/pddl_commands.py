@@ -10,6 +10,7 @@ plan is valid, NO_PLAN if not (saying why), BAD_INPUT for bad input.
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import time
 
@@ -44,6 +45,9 @@ def classical_plan_command(args: argparse.Namespace) -> int:
         raise InputError(str(exc), Location("--search")) from None
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
+    # The planner makes no reference cycles and the process ends after it; a collection
+    # after grounding walks every object of the task (seconds for a million operators).
+    gc.disable()
     limit = args.time_limit
     if limit is not None:  # what is left of the command's limit after its start-up
         limit = max(limit - (time.perf_counter() - args.started), 1e-3)

@@ -25,7 +25,12 @@ from afp_pddl.pddl import load
 from afp_pddl.pddl.ast import Domain, Problem
 from afp_pddl.pddl.plan_io import format_plan
 from afp_pddl.planning.deadline import Deadline, TimeLimitReached
-from afp_pddl.planning.grounding import GroundingStats, ground, prune_irrelevant
+from afp_pddl.planning.grounding import (
+    GroundingStats,
+    collector_paused,
+    ground,
+    prune_irrelevant,
+)
 from afp_pddl.planning.heuristics import HFF, BlindHeuristic, HAdd, HMax, LMCut
 from afp_pddl.planning.search import SearchResult, SearchStats, SearchStatus, astar, gbfs
 from afp_pddl.planning.task import Operator, Task
@@ -142,13 +147,22 @@ def plan_problem(domain: Domain, problem: Problem, *, search: str | None = None,
                  optimal: bool = False, time_limit: float | None = None,
                  node_limit: int | None = None, parse_time: float = 0.0,
                  raise_time_limit: bool = False) -> PlanResult:
-    """Ground and solve an already parsed (and checked) problem; the time limit (counted
+    """Ground and solve an already parsed (and checked) problem, the cyclic garbage
+    collector paused (see `collector_paused`); the time limit (counted
     with ``parse_time`` already spent) holds in grounding, pruning and the heuristic's set-up
     too. A limit reached before the search gives status TIME_LIMIT, or with
     ``raise_time_limit`` raises `TimeLimitReached`, whose traceback still holds the partial
     work: freeing millions of partial bindings takes seconds, which a command that exits at
     its limit need not spend."""
-    name = choose_search(search, optimal)
+    with collector_paused():
+        return _plan_problem(domain, problem, choose_search(search, optimal), time_limit,
+                             node_limit, parse_time, raise_time_limit)
+
+
+def _plan_problem(domain: Domain, problem: Problem, name: str, time_limit: float | None,
+                  node_limit: int | None, parse_time: float, raise_time_limit: bool
+                  ) -> PlanResult:
+    """`plan_problem` with the search configuration ``name`` chosen."""
     start = time.perf_counter()
     deadline = Deadline.after(None if time_limit is None else time_limit - parse_time, start)
     gstats = GroundingStats()

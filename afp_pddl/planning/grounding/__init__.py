@@ -59,7 +59,7 @@ def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None
     `TimeLimitReached` once ``deadline`` has passed.
     """
     start = time.perf_counter()
-    with _collector_paused():
+    with collector_paused():
         types = TypeTable(domain, problem)
         normals = [normalize_action(a) for a in domain.actions]
         fluents = {e.atom.predicate for na in normals for e in na.effects}
@@ -84,9 +84,11 @@ def ground(domain: Domain, problem: Problem, stats: GroundingStats | None = None
 
 
 @contextmanager
-def _collector_paused() -> Iterator[None]:
+def collector_paused() -> Iterator[None]:
     """Grounding allocates many small tuples and frees nothing: no cycles to find, so the
-    cyclic garbage collector stays off meanwhile."""
+    cyclic garbage collector stays off meanwhile (the planner keeps it off through pruning
+    and search too: once it is back on, its first collections walk every object made since,
+    seconds for a task of a million operators)."""
     gc_was_enabled = gc.isenabled()
     gc.disable()
     try:
@@ -102,5 +104,5 @@ def clear_caches() -> None:
     clear_plan_cache()
 
 
-__all__ = ["EAGER_MASKS", "MAX_DNF", "GroundingStats", "clear_caches", "ground",
-           "prune_irrelevant"]
+__all__ = ["EAGER_MASKS", "MAX_DNF", "GroundingStats", "clear_caches", "collector_paused",
+           "ground", "prune_irrelevant"]

@@ -20,7 +20,7 @@ from afp_pddl.planning.grounding.relations import Relation
 from afp_pddl.planning.grounding.schemas import Schema
 from afp_pddl.planning.normalize import TypeTable
 
-_CHUNK = 8192
+_CHUNK = 4096
 """The deadline is checked every `_CHUNK` partial or full bindings."""
 
 DELTA, LOOKUP, FILTERED, SCAN = "delta", "lookup", "filtered", "scan"
@@ -173,16 +173,26 @@ def _extend(parts: list[tuple], st: Step, prepared: tuple, delta: dict[str, list
 def _complete(sch: Schema, plan: Plan, parts: list[tuple], first_round: bool,
               types: TypeTable, deadline: Deadline) -> list[tuple[str, ...]]:
     """Full bindings in parameter order from the partial bindings the steps left, without
-    those found by earlier joins."""
+    those found by earlier joins (`_CHUNK` bindings at a time, the deadline checked between
+    chunks)."""
+    combos = None
     if plan.unbound:
         objs = [_objects(types, sch.var_types[v]) for v in plan.unbound]
         combos = list(itertools.product(*objs))
-        step = max(1, _CHUNK // max(len(combos), 1))
-        full: list[tuple] = []
-        for at in range(0, len(parts), step):
-            deadline.check()
-            full += [part + combo for part in parts[at:at + step] for combo in combos]
-        parts = full
+    step = max(1, _CHUNK // max(len(combos), 1)) if combos is not None else _CHUNK
+    found: list[tuple[str, ...]] = []
+    for at in range(0, len(parts), step):
+        deadline.check()
+        found += _completed(sch, plan, parts[at:at + step], combos, first_round)
+    return found
+
+
+def _completed(sch: Schema, plan: Plan, parts: list[tuple], combos: list[tuple] | None,
+               first_round: bool) -> list[tuple[str, ...]]:
+    """`_complete` for one chunk of partial bindings (``combos``: the tuples of objects of
+    the parameters in no core atom, None when there are none)."""
+    if combos is not None:
+        parts = [part + combo for part in parts for combo in combos]
     if plan.final_filters:
         parts = [p for p in parts if filters_ok(p, plan.final_filters)]
     perm = plan.permutation
@@ -201,12 +211,8 @@ def _complete(sch: Schema, plan: Plan, parts: list[tuple], first_round: bool,
         # from all of these: they need not be remembered.
         return parts
     seen = sch.seen
-    found: list[tuple[str, ...]] = []
-    for at in range(0, len(parts), _CHUNK):
-        deadline.check()
-        new = [b for b in parts[at:at + _CHUNK] if b not in seen]
-        seen.update(new)
-        found += new
+    found = [b for b in parts if b not in seen]
+    seen.update(found)
     return found
 
 

@@ -23,7 +23,7 @@ from afp_pddl.planning.grounding.schemas import Schema
 from afp_pddl.planning.grounding.stats import GroundingStats
 from afp_pddl.planning.normalize import TypeTable
 
-CHUNK = 8192
+CHUNK = 2048
 """Bindings emitted (and later built into operators) per STRIPS-like batch, at most; between
 two batches, and every this many other candidates, the deadline is checked."""
 
