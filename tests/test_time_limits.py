@@ -1,0 +1,94 @@
+"""Time limits hold in every pass of the classical planner, not only in its search loop: a
+problem whose grounding alone takes far longer than the limit stops at the limit."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from afp_pddl.pddl import load
+from afp_pddl.planning.deadline import Deadline, TimeLimitReached
+from afp_pddl.planning.grounding import ground, prune_irrelevant
+from afp_pddl.planning.heuristics import HFF
+from afp_pddl.planning.planner import plan, plan_problem
+from afp_pddl.planning.search import SearchStatus
+
+ROOT = Path(__file__).resolve().parents[1]
+LOGISTICS = ROOT / "benchmarks" / "pddl" / "logistics00" / "domain.pddl"
+
+
+def logistics_problem(cities: int, packages: int, planes: int) -> str:
+    """A logistics00 problem (IPC 2000's shape: an airport, a post office and a truck per
+    city) whose grounding grows with cities * (packages + planes)."""
+    objs, init, goal = [], [], []
+    for c in range(cities):
+        apt, pos, cit, tru = f"apt{c}", f"pos{c}", f"cit{c}", f"tru{c}"
+        objs += [apt, pos, cit, tru]
+        init += [f"(airport {apt})", f"(location {apt})", f"(location {pos})",
+                 f"(city {cit})", f"(truck {tru})", f"(at {tru} {pos})",
+                 f"(in-city {apt} {cit})", f"(in-city {pos} {cit})", f"(in-city {tru} {cit})"]
+    for a in range(planes):
+        objs.append(f"apn{a}")
+        init += [f"(airplane apn{a})", f"(at apn{a} apt{a % cities})"]
+    for p in range(packages):
+        objs.append(f"obj{p}")
+        init += [f"(package obj{p})", f"(at obj{p} pos{p % cities})"]
+        goal.append(f"(at obj{p} apt{(p * 7 + 3) % cities})")
+    return (f"(define (problem big) (:domain logistics) (:objects {' '.join(objs)})\n"
+            f"(:init {' '.join(init)})\n(:goal (and {' '.join(goal)})))\n")
+
+
+@pytest.fixture(scope="module")
+def big_problem(tmp_path_factory) -> Path:
+    """Grounds in seconds (about 50k operators; 3.5 s loaded), far past the limits below."""
+    path = tmp_path_factory.mktemp("big") / "logistics-big.pddl"
+    path.write_text(logistics_problem(cities=30, packages=100, planes=6))
+    return path
+
+
+def test_deadline_checks_and_leftover_time():
+    assert Deadline().left() is None and not Deadline().passed()
+    Deadline().check()
+    gone = Deadline.after(-1.0)
+    assert gone.passed() and gone.left() == 0.0
+    with pytest.raises(TimeLimitReached):
+        gone.check()
+    assert 9.0 < Deadline.after(10.0).left() <= 10.0
+
+
+def test_every_pass_raises_at_a_passed_deadline(big_problem):
+    domain, problem = load(LOGISTICS, big_problem)
+    with pytest.raises(TimeLimitReached):
+        ground(domain, problem, deadline=Deadline.after(0.0))
+    small_d, small_p = load(LOGISTICS, LOGISTICS.parent / "problogistics-4-0.pddl")
+    task = ground(small_d, small_p)
+    with pytest.raises(TimeLimitReached):
+        prune_irrelevant(task, Deadline.after(-1.0))
+    with pytest.raises(TimeLimitReached):
+        HFF(task, Deadline.after(-1.0))
+
+
+@pytest.mark.parametrize("limit", [0.5, 1.5])
+def test_plan_stops_at_its_limit_during_grounding(big_problem, limit):
+    t0 = time.perf_counter()
+    result = plan(LOGISTICS, big_problem, time_limit=limit)
+    wall = time.perf_counter() - t0
+    assert result.status is SearchStatus.TIME_LIMIT
+    # the checks come every few milliseconds; the rest is freeing the partial grounding
+    assert wall < limit * 1.1 + 0.3, wall
+
+
+def test_a_raised_limit_keeps_the_partial_work(big_problem):
+    domain, problem = load(LOGISTICS, big_problem)
+    with pytest.raises(TimeLimitReached):
+        plan_problem(domain, problem, time_limit=0.2, raise_time_limit=True)
+
+
+def test_a_generous_limit_changes_nothing():
+    domain = ROOT / "benchmarks" / "pddl" / "blocks" / "domain.pddl"
+    problem = domain.parent / "probBLOCKS-4-2.pddl"
+    a = plan(domain, problem, optimal=True)
+    b = plan(domain, problem, optimal=True, time_limit=60)
+    assert a.solved and b.solved and a.plan_text() == b.plan_text() and a.cost == 6
