@@ -9,15 +9,13 @@ command imports it too.
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
+from geometry.bullet import c_output_silenced, p, pybullet_data
 from geometry.encoding import CHANNEL_NAMES
 from geometry.robot import HOME_Q  # the pose shown when no q is given
 from geometry.robot import URDF as PANDA_URDF
@@ -27,27 +25,6 @@ _FINGER_JOINTS = (9, 10)
 _FINGER_OPEN = 0.04
 _SHELF_COLOR = (0.78, 0.74, 0.66, 1.0)  # shelves drawn lighter than the table unless coloured
 _POSE_MARK = (0.035, 0.035, 0.002)  # free named poses: thin yellow squares on their surface
-
-
-@contextlib.contextmanager
-def _stdout_to_devnull() -> Iterator[None]:
-    """Keep PyBullet's C-level banner off file descriptor 1 (CLI stdout stays clean)."""
-    with contextlib.suppress(AttributeError, ValueError):
-        sys.stdout.flush()
-    saved = os.dup(1)
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(null)
-
-
-with _stdout_to_devnull():
-    import pybullet as p
-    import pybullet_data
 
 
 def _quat(yaw: float) -> list[float]:
@@ -74,7 +51,7 @@ def render_scene(scene: Scene, out_png: str | Path,
     q = HOME_Q if robot_q is None else tuple(float(v) for v in robot_q)
     if len(q) != 7:
         raise ValueError(f"robot_q must have 7 joint values, got {len(q)}")
-    with _stdout_to_devnull():
+    with c_output_silenced():
         cid = p.connect(p.DIRECT)
     try:
         default = Surface.__dataclass_fields__["color"].default

@@ -19,48 +19,11 @@ Fingers stay fully open (0.04 m each, opening 0.08 m) while approaching and carr
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import os
-import sys
-from collections.abc import Iterator
 
 import numpy as np
 
-
-def _flush_c_stdio() -> None:
-    """Flush C's stdio buffers, so text printed by C code while fd 1 was redirected goes there."""
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None).fflush(None)
-
-
-@contextlib.contextmanager
-def stdout_silenced() -> Iterator[None]:
-    """Redirect file descriptor 1 to /dev/null (PyBullet prints its build banner from C)."""
-    try:
-        sys.stdout.flush()
-        fd = sys.stdout.fileno()
-    except (AttributeError, OSError, ValueError):  # stdout replaced (pytest capture, IDEs)
-        fd = 1
-    try:
-        saved = os.dup(fd)
-    except OSError:
-        yield
-        return
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, fd)
-        yield
-    finally:
-        _flush_c_stdio()
-        os.dup2(saved, fd)
-        os.close(saved)
-        os.close(devnull)
-
-
-with stdout_silenced():
-    import pybullet as p
-    import pybullet_data
+from geometry.bullet import p, pybullet_data
 
 URDF = "franka_panda/panda.urdf"
 DATA_PATH = pybullet_data.getDataPath()

@@ -45,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from geometry.bullet import c_output_silenced
 from geometry.grasps import Grasp, box_matrix, invert, matrix_pose, pose_matrix
 from geometry.robot import (
     FINGER_LINKS,
@@ -53,7 +54,6 @@ from geometry.robot import (
     TCP_LINK,
     Panda,
     p,
-    stdout_silenced,
 )
 from geometry.scene import Box, Pose, Scene, Surface
 from geometry.state import BoxState, Held
@@ -102,7 +102,7 @@ class World:
 
     def __init__(self, scene: Scene, *, tolerance: float = COLLISION_TOL, visual: bool = False):
         """`visual=True` also loads the Panda's visual meshes (for camera pictures)."""
-        with stdout_silenced():
+        with c_output_silenced():
             self.client = p.connect(p.DIRECT)
         # Bullet keeps contact points between queries while bodies move less than this; a small
         # value drops them at once, so each query's answer depends only on the configuration

@@ -57,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     # from the shell a command's time counts from its process's start; called from Python, from
     # this call
     args.started = process_start() if argv is None else time.perf_counter()
+    args.from_shell = argv is None  # then a command at its time limit ends the process
     try:
         with hard_limit(args.started, getattr(args, "time_limit", None)):
             return int(args.func(args))

@@ -45,14 +45,30 @@ def classical_plan_command(args: argparse.Namespace) -> int:
         raise InputError(str(exc), Location("--search")) from None
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
-    # The planner makes no reference cycles and the process ends after it; a collection
-    # after grounding walks every object of the task (seconds for a million operators).
+    # The planner makes no reference cycles; once the collector is back on, its first
+    # collections walk every object of the task (seconds for a million operators), so it
+    # stays off until the command is done, and for good when it exits at its time limit.
+    collector_was_on = gc.isenabled()
     gc.disable()
+    try:
+        return _classical_plan(args, search)
+    except TimeLimitReached:
+        if getattr(args, "from_shell", False):
+            collector_was_on = False  # the process exits at once
+        raise
+    finally:
+        if collector_was_on:
+            gc.enable()
+
+
+def _classical_plan(args: argparse.Namespace, search: str) -> int:
     limit = args.time_limit
+    start_up = time.perf_counter() - args.started  # process start to parsing
     if limit is not None:  # what is left of the command's limit after its start-up
-        limit = max(limit - (time.perf_counter() - args.started), 1e-3)
+        limit = max(limit - start_up, 1e-3)
     result = plan(args.domain, args.problem, search=search, optimal=args.optimal,
                   time_limit=limit, node_limit=args.node_limit, raise_time_limit=True)
+    print(f"start-up {start_up:.3f} s (process start to parsing)", file=sys.stderr)
     print(result.stats_text(), file=sys.stderr)
     if result.status is SearchStatus.SOLVED:
         text = result.plan_text()

@@ -96,6 +96,8 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                 node_limit=args.node_limit, model=args.model,
                 failure_memory=args.failure_memory, thresholds=thresholds,
                 feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
+    # process start (interpreter, imports, grounding, scene, weights) to the search's start
+    run.extra["start_up_s"] = round(run.search_started - args.started, 3)
     print(run.stats_table(), file=sys.stderr)
     if args.stats:
         write_json(args.stats, run.stats_dict())

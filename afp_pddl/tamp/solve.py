@@ -70,6 +70,8 @@ class TampRun:
     seed: int
     result: TampResult
     extra: dict = field(default_factory=dict)
+    search_started: float = 0.0
+    """When the search began (`time.perf_counter()`), the predictor and verifier ready."""
 
     @property
     def solved(self) -> bool:
@@ -148,6 +150,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                      deadline=deadline, node_limit=node_limit,
                      feasibility_weight=feasibility_weight, thresholds=tuple(thresholds))
     memory = FailureMemory(tp.bridge) if failure_memory else None
+    search_started = time.perf_counter()
     try:
         result = plan_tamp(tp.task, pred, verifier, cfg, failures=memory)
     finally:
@@ -160,7 +163,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
     if checks:
         extra["oracle_checks"] = checks
-    return TampRun(tp, predictor, seed, result, extra)
+    return TampRun(tp, predictor, seed, result, extra, search_started)
 
 
 def default_feasibility_weight(predictor: str) -> float:
