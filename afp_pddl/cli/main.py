@@ -22,6 +22,7 @@ COMMAND_MODULES = (  # in the order `afp-pddl --help` lists their commands
     "afp_pddl.cli.plan_command",
     "afp_pddl.cli.pddl_commands",
     "afp_pddl.cli.tamp_commands",
+    "afp_pddl.cli.recheck_command",
     "afp_pddl.cli.scene_commands",
     "afp_pddl.cli.dataset_commands",
     "afp_pddl.cli.learn_commands",
