@@ -46,7 +46,7 @@ checking collision densely between the solutions.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from ompl import base as ob
@@ -100,6 +100,21 @@ class MotionSettings:
     budget: float = DEFAULT_BUDGET
     planner: str = "rrtconnect"
     max_regrasps: int = 2
+    deadline: float | None = None
+    """An absolute `time.perf_counter()` time (a command's time limit): no check starts after
+    it and a check's OMPL time is capped by what is left before it; None: no limit."""
+
+    def passed(self) -> bool:
+        """Whether the deadline has passed."""
+        return self.deadline is not None and time.perf_counter() >= self.deadline
+
+    def capped(self) -> MotionSettings:
+        """These settings with the OMPL budget cut to the time left before the deadline (the
+        same settings where that is more than the budget, or without a deadline)."""
+        if self.deadline is None:
+            return self
+        left = self.deadline - time.perf_counter()
+        return self if left >= self.budget else replace(self, budget=max(left, 1e-3))
 
     def __post_init__(self) -> None:
         if not self.budget > 0:

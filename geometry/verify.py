@@ -102,6 +102,9 @@ class VerifyResult:
     n_planner_calls: int = 0     # plan_motion calls inside them (straight line, via, OMPL)
     time: float = 0.0
     start: PlanState | None = None
+    timed_out: bool = False
+    """The motion settings' deadline passed: `failed_step` is the step being checked then
+    (not proved infeasible: unchecked, or its budget cut short)."""
 
     @property
     def steps(self) -> list[Step]:
@@ -198,7 +201,7 @@ def _apply(world: World, step: Step, res: ActionResult) -> None:
 
 def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
            skip: tuple[Grasp, ...] = ()) -> ActionResult:
-    budget, planner = motion.budget, motion.planner
+    budget, planner = motion.capped().budget, motion.planner
     if step.kind == ActionKind.PICK:
         if world.held is not None:
             raise ValueError(f"pick of {step.box!r} while holding {world.held.name!r}")
@@ -227,6 +230,11 @@ def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: i
     i = 0
     while i < len(steps):
         step = steps[i]
+        if motion.passed():
+            out.timed_out = True
+            out.failed_step, out.reason = i, FailureReason.NO_PATH
+            out.detail = "time limit reached before this step was checked"
+            break
         res = _check(world, step, q, motion, step_seed(motion, first + i))
         out.n_motion_calls += 1
         out.n_planner_calls += res.n_motion_calls
@@ -239,6 +247,7 @@ def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: i
             results.append(StepResult(step, res, None))
             out.failed_step, out.reason, out.detail = i, res.reason, res.detail
             out.collision = res.collision
+            out.timed_out = motion.passed()  # its budget may have been cut short
             break
         _apply(world, step, res)
         assert res.q_end is not None      # a feasible step ends somewhere

@@ -20,6 +20,7 @@ import sys
 
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError, Location
+from afp_pddl.planning.deadline import TimeLimitReached
 from afp_pddl.tamp.search import TampConfig
 
 
@@ -42,11 +43,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "verify", help="check a plan file geometrically (from any planner)",
         description="Replay a plan (IPC format) symbolically, then with the motion planner in "
                     "the problem's scene; report the first infeasible step and why. Exit "
-                    "codes: 0 feasible, 1 infeasible, 2 bad input.")
+                    "codes: 0 feasible, 1 infeasible, 2 bad input, 3 time limit.")
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
     v.add_argument("plan", metavar="PLAN")
     add_geometry_arguments(v)
+    v.add_argument("--time-limit", type=float, metavar="S", default=None,
+                   help="give up after S seconds from the start of the command (exit code 3)")
     v.set_defaults(func=verify_command)
 
 
@@ -127,14 +130,22 @@ def verify_command(args: argparse.Namespace) -> int:
     from afp_pddl.pddl.plan_io import read_plan
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise InputError("--time-limit must be positive", Location("--time-limit"))
+    deadline = None if args.time_limit is None else args.started + args.time_limit
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     steps = read_plan(args.plan)
     ops = plan_operators(tp, steps)
-    check = verify_plan(tp, ops, seed=args.seed, **_budget_kw(args))
+    del steps  # the operators are all the check needs
+    check = verify_plan(tp, ops, seed=args.seed, deadline=deadline, **_budget_kw(args))
     if check.symbolic_error is not None:
         print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
         return ExitCode.NO_PLAN
     v = check.verdict
+    if v is not None and v.result is not None and v.result.timed_out:
+        done = v.result.failed_step or 0
+        raise TimeLimitReached(f"{args.time_limit:g} s; the first {done} pick and place steps "
+                               f"of {len(ops)} plan steps verified, no infeasible one")
     if v.ok:
         print(f"{args.plan}: feasible: {len(ops)} steps verified by the motion planner "
               f"({v.motion_calls} action checks, {v.time:.2f} s)")

@@ -91,8 +91,11 @@ class OraclePredictor:
             key = (config, op.index)
             p = self._cache.get(key)
             if p is None:
+                if self.motion.passed():
+                    break  # out of time: the rest stay unchecked (p = 1); the search stops
                 p = self._check(config, op)
-                self._cache[key] = p
+                if not self.motion.passed():  # else its budget may have been cut short
+                    self._cache[key] = p
             out[i] = p
         self.stats.time += time.perf_counter() - t0
         return out
@@ -109,7 +112,7 @@ class OraclePredictor:
         world.set_q(HOME_Q)
         self.stats.geometric_checks += 1
         res = check_action(world, step.kind, step.box, step.grasp, HOME_Q, target=step.pose,
-                           motion=self.motion)
+                           motion=self.motion.capped())
         return 1.0 if res.feasible else 0.0
 
 

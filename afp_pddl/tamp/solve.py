@@ -143,7 +143,12 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         feasibility_weight = default_feasibility_weight(predictor)
     if thresholds is None:
         thresholds = default_thresholds(predictor)
-    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    # the oracle's checks and the verifier's motion plans stop at the search's limit too
+    stop = deadline
+    if time_limit is not None:
+        at = time.perf_counter() + time_limit
+        stop = at if stop is None else min(stop, at)
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
     verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
@@ -195,8 +200,11 @@ class PlanCheck:
 
 
 def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
-                budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect") -> PlanCheck:
-    """Symbolic replay (each step applicable, goal reached), then the geometric check."""
+                budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect",
+                deadline: float | None = None) -> PlanCheck:
+    """Symbolic replay (each step applicable, goal reached), then the geometric check, which
+    stops at `deadline` (an absolute `time.perf_counter()` time; the verdict's result then
+    says `timed_out`)."""
     task = tp.task
     state = task.init
     for k, op in enumerate(plan):
@@ -205,7 +213,7 @@ def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
         state = task.apply(state, op)
     if not task.is_goal(state):
         return PlanCheck(list(plan), "the plan does not reach the goal", None)
-    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=deadline)
     with GeometricVerifier(tp.bridge, motion, cache=False) as v:
         return PlanCheck(list(plan), None, v.verify(plan))
 

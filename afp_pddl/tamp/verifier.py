@@ -50,7 +50,9 @@ class GeometricVerifier:
 
     def verify(self, plan: Sequence[Operator]) -> Verdict:
         geo = self.bridge.steps(plan)  # (plan index, step)
-        keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo]
+        # prefix keys (quadratic in the plan's length: only for the cache)
+        keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo] \
+            if self.use_cache else []
         # longest cached prefix of geometric steps, not ending with a pick
         prior: list[StepResult] = []
         start_at, state = 0, self._start
