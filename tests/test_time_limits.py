@@ -92,3 +92,29 @@ def test_a_generous_limit_changes_nothing():
     a = plan(domain, problem, optimal=True)
     b = plan(domain, problem, optimal=True, time_limit=60)
     assert a.solved and b.solved and a.plan_text() == b.plan_text() and a.cost == 6
+
+
+def test_verify_stops_at_its_limit_on_a_long_plan(tmp_path):
+    """A valid plan of 400k steps (a box moved back and forth, then the real plan): reading,
+    mapping and replaying it takes far longer than the limit, which holds from process
+    start."""
+    import subprocess
+    import sys
+
+    d = ROOT / "domains" / "pick-place"
+    loop = ["(pick red front a-low-1)", "(place red front a-low-2)",
+            "(pick red front a-low-2)", "(place red front a-low-1)"]
+    plan_file = tmp_path / "long.plan"
+    plan_file.write_text("\n".join(loop * 100_000 + [
+        "(pick red front a-low-1)", "(place red front b-up-1)",
+        "(pick green front a-up-1)", "(place green front b-low-1)"]) + "\n")
+    limit = 3.0
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "verify",
+                           str(d / "domain.pddl"), str(d / "reorder-2.pddl"), str(plan_file),
+                           "--time-limit", str(limit)], capture_output=True, text=True,
+                          cwd=ROOT, timeout=120)
+    wall = time.perf_counter() - t0
+    assert proc.returncode == 3, proc.stderr
+    assert "time limit reached" in proc.stderr and proc.stdout == ""
+    assert wall < limit * 1.1 + 0.2, wall  # 0.2 s: starting the process, before its clock

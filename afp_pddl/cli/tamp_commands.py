@@ -127,16 +127,15 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
 def verify_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl verify``."""
-    from afp_pddl.pddl.plan_io import read_plan
+    from afp_pddl.pddl.plan_io import iter_plan
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
     if args.time_limit is not None and not args.time_limit > 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
     deadline = None if args.time_limit is None else args.started + args.time_limit
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
-    steps = read_plan(args.plan)
-    ops = plan_operators(tp, steps)
-    del steps  # the operators are all the check needs
+    # streamed: the operators (shared with the task) are all the check keeps of the file
+    ops = plan_operators(tp, iter_plan(args.plan))
     check = verify_plan(tp, ops, seed=args.seed, deadline=deadline, **_budget_kw(args))
     if check.symbolic_error is not None:
         print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")

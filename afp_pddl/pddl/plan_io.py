@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import bisect
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
@@ -59,22 +59,24 @@ _NAME = r"[^\s();\[\]]+"
 _TOKEN = re.compile(r"\s+|;[^\n]*|\(|\)|\[[^\]\n]*\]|\d+(?:\.\d+)?\s*:|" + _NAME)
 
 
-def parse_plan(text: str | bytes, file: str | None = None) -> list[PlanStep]:
-    """Read the steps of a plan from its text (see the module docstring for what is accepted)."""
+def parse_plan(text: str | bytes, file: str | None = None, first_line: int = 1
+               ) -> list[PlanStep]:
+    """Read the steps of a plan from its text (see the module docstring for what is
+    accepted); locations count lines from ``first_line`` (the text's line in its file)."""
     if isinstance(text, bytes):
         if b"\x00" in text:
-            raise InputError("not a plan file: binary data", Location(file, 1, 1))
+            raise InputError("not a plan file: binary data", Location(file, first_line, 1))
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as exc:
-            line = text[:exc.start].count(b"\n") + 1
+            line = text[:exc.start].count(b"\n") + first_line
             raise InputError("not a plan file: invalid UTF-8", Location(file, line, 1)) from None
     steps: list[PlanStep] = []
     line_starts = [0] + [m.end() for m in re.finditer(r"\n", text)]
 
     def loc_of(pos: int) -> Location:
         i = bisect.bisect_right(line_starts, pos) - 1
-        return Location(file, i + 1, pos - line_starts[i] + 1)
+        return Location(file, i + first_line, pos - line_starts[i] + 1)
 
     pos = 0
     current: list[str] | None = None
@@ -117,11 +119,42 @@ def parse_plan(text: str | bytes, file: str | None = None) -> list[PlanStep]:
 
 def read_plan(path: str | Path) -> list[PlanStep]:
     """Read a plan file (missing/unreadable files raise `InputError`)."""
+    return list(iter_plan(path))
+
+
+_PLAIN_LINE = re.compile(r"[ \t]*\((" + _NAME + r"(?:[ \t]+" + _NAME + r")*)[ \t]*\)[ \t\r]*"
+                         r"(?:;[^\n]*)?\n?")
+_EMPTY_LINE = re.compile(r"[ \t\r]*(?:;[^\n]*)?\n?")
+
+
+def iter_plan(path: str | Path) -> Iterator[PlanStep]:
+    """The steps of a plan file, read a line at a time: a file of one ``(action arg ...)``
+    per line never sits in memory whole (a million-step plan is tens of megabytes of steps).
+    From the first line of any other shape on, the rest of the file goes to `parse_plan`, so
+    both accept exactly the same files and give the same steps and locations."""
+    file = str(path)
     try:
-        data = Path(path).read_bytes()
+        f = open(path, "rb")  # noqa: SIM115 - closed below; a generator cannot use `with` early
     except OSError as exc:
-        raise InputError(f"cannot read plan file: {exc.strerror}", Location(str(path))) from None
-    return parse_plan(data, str(path))
+        raise InputError(f"cannot read plan file: {exc.strerror}", Location(file)) from None
+    with f:
+        for number, raw in enumerate(f, 1):
+            try:
+                line = raw.decode("utf-8")
+            except UnicodeDecodeError:
+                line = ""
+            m = _PLAIN_LINE.fullmatch(line) if b"\x00" not in raw else None
+            if m is not None:
+                name, *args = m.group(1).lower().split()
+                yield PlanStep(name, tuple(args), Location(file, number, line.index("(") + 1))
+            elif not line or _EMPTY_LINE.fullmatch(line) is None:
+                try:
+                    rest = raw + f.read()
+                except OSError as exc:
+                    raise InputError(f"cannot read plan file: {exc.strerror}",
+                                     Location(file)) from None
+                yield from parse_plan(rest, file, number)
+                return
 
 
 def steps_of(ops: Sequence[_Step]) -> list[PlanStep]:
