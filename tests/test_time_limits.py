@@ -118,3 +118,30 @@ def test_verify_stops_at_its_limit_on_a_long_plan(tmp_path):
     assert proc.returncode == 3, proc.stderr
     assert "time limit reached" in proc.stderr and proc.stdout == ""
     assert wall < limit * 1.1 + 0.2, wall  # 0.2 s: starting the process, before its clock
+
+
+def test_the_oracle_and_the_verifier_stop_at_the_motion_deadline():
+    """Past the deadline the oracle checks nothing more (its answers so far stand, the rest
+    are 1 and not remembered) and the verifier starts no step: the search then stops at its
+    own limit instead of finishing a batch of checks."""
+    from afp_pddl.tamp.predictors import OraclePredictor
+    from afp_pddl.tamp.solve import load_problem
+    from afp_pddl.tamp.verifier import GeometricVerifier
+    from geometry.motion import MotionSettings
+
+    d = ROOT / "domains" / "pick-place"
+    tp = load_problem(d / "domain.pddl", d / "reorder-2.pddl")
+    ops = tp.task.applicable(tp.task.init)
+    assert len(ops) >= 4
+    late = MotionSettings(deadline=time.perf_counter() - 1.0)
+    assert late.passed() and late.capped().budget == pytest.approx(1e-3)
+    oracle = OraclePredictor(tp.bridge, late)
+    try:
+        assert list(oracle.predict(tp.task.init, ops)) == [1.0] * len(ops)
+        assert oracle.stats.geometric_checks == 0 and not oracle._cache
+    finally:
+        oracle.close()
+    with GeometricVerifier(tp.bridge, late, cache=False) as verifier:
+        verdict = verifier.verify([ops[0]])
+    assert not verdict.ok and verdict.result is not None and verdict.result.timed_out
+    assert verdict.motion_calls == 0 and verdict.failed_index == 0

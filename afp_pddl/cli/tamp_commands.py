@@ -115,7 +115,10 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
             for path in render_steps(run, args.render):
                 print(f"wrote {path}", file=sys.stderr)
         return ExitCode.OK
-    if status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
+    if status is SearchStatus.TIME_LIMIT:  # the command line then exits at once
+        raise TimeLimitReached(f"{args.time_limit:g} s, no geometrically feasible plan found "
+                               "yet")
+    if status is SearchStatus.NODE_LIMIT:
         print(f"{status.value} reached: no geometrically feasible plan found yet",
               file=sys.stderr)
         return ExitCode.TIME_LIMIT
