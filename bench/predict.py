@@ -95,7 +95,8 @@ def print_latency(model: AFPNet, cases: list, mirror: bool, args) -> None:
     """Time each row of `latency_rows` (`args.trials` times) and print the table."""
     cfg = model.config
     size = cfg.image_size
-    pred = AfpPredictor(model, cache_size=4 * len(cases) + 16, mirror=mirror)
+    pred = AfpPredictor(model, cache_size=4 * len(cases) + 16, mirror=mirror,
+                        threads=args.threads)
     rows = latency_rows(model, pred, cases)
     print(f"AFP-Net CPU latency: {count_parameters(model) / 1e6:.2f} M parameters, widths "
           f"{','.join(map(str, cfg.widths))}, blocks {','.join(map(str, cfg.blocks))}, "

@@ -103,15 +103,26 @@ def configuration_key(scene: Scene, resolution: float = 1e-6) -> tuple:
     return (tuple(surfaces), tuple(boxes))
 
 
+DEFAULT_THREADS = 1
+"""Torch threads for predictions unless the caller asks otherwise. A query is one box's
+actions (a few small images): on 2 busy cores (load 10) the median latency of 12 uncached
+actions was 83-107 ms with 1 thread, 107-145 ms with 2 (torch's default here) when OpenMP
+threads sleep while idle (``OMP_WAIT_POLICY=PASSIVE``, which `learn` sets when it is imported
+before torch), and 180-233 ms with 1 against 500-1100 ms with 2 (p90 2.2 s) when they spin
+(torch imported first, OpenMP's default). One thread is never the slow choice; a caller with
+idle cores and large batches may pass more."""
+
+
 class AfpPredictor:
     """AFP-Net inference with a bounded cache of latents (not thread-safe: one per thread)."""
 
     def __init__(self, model_or_path: AFPNet | str | Path | None = None, cache_size: int = 4096,
-                 threads: int | None = None, device: str = "cpu", resolution: float = 1e-6,
-                 mirror: bool | None = None):
+                 threads: int | None = DEFAULT_THREADS, device: str = "cpu",
+                 resolution: float = 1e-6, mirror: bool | None = None):
         """`model_or_path`: a model, a checkpoint path, a packaged name ("default", "small"),
         or None for `default_model_path()`.
-        `threads`: torch intra-op threads while predicting (None: leave torch's setting).
+        `threads`: torch intra-op threads while predicting (`DEFAULT_THREADS`; None: leave
+        torch's setting, one thread per core).
         `mirror`: average each logit with the mirrored scene's (None: yes when the checkpoint
         was trained with mirror augmentation)."""
         if cache_size < 0:
