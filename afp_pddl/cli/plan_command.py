@@ -12,6 +12,7 @@ BAD_INPUT or TIME_LIMIT.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from afp_pddl.cli.pddl_commands import classical_plan_command
 from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
@@ -39,6 +40,10 @@ def plan_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl plan``: TAMP when the problem has a scene, else classical."""
     has_scene = args.scene is not None or default_scene_path(args.problem).exists()
     if args.symbolic or not has_scene:
+        if not args.symbolic and args.bridge is not None:
+            print(f"note: no scene for {args.problem} (expected "
+                  f"{default_scene_path(args.problem)} or --scene): planning classically, "
+                  f"without geometry; --bridge {args.bridge} is not used", file=sys.stderr)
         return classical_plan_command(args)
     return tamp_plan_command(args)
 
@@ -91,5 +96,9 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "paper's search, where p only orders the queue)")
     group.add_argument("--feasibility-weight", type=float, default=None, metavar="W",
                        help="add W * -log p of each action to the search cost (default 0)")
+    group.add_argument("--strict", action="store_true",
+                       help="treat the scene warnings (a box no grasp type can hold, a box "
+                            "that cannot stand at a pose, a pose out of reach) as errors "
+                            "(exit 2)")
     group.add_argument("--symbolic", action="store_true",
                        help="ignore any scene: plan symbolically")
