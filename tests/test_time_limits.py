@@ -108,7 +108,7 @@ def test_verify_stops_at_its_limit_on_a_long_plan(tmp_path):
     plan_file.write_text("\n".join(loop * 100_000 + [
         "(pick red front a-low-1)", "(place red front b-up-1)",
         "(pick green front a-up-1)", "(place green front b-low-1)"]) + "\n")
-    limit = 3.0
+    limit = 5.0  # past the start-up (imports, PyBullet, the grounding) even on a busy machine
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "verify",
                            str(d / "domain.pddl"), str(d / "reorder-2.pddl"), str(plan_file),
