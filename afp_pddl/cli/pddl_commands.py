@@ -15,6 +15,7 @@ import sys
 import time
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.outputs import OutputWriter
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl import load
 from afp_pddl.pddl.plan_io import read_plan, write_plan
@@ -73,12 +74,12 @@ def _classical_plan(args: argparse.Namespace, search: str) -> int:
     print(f"start-up {start_up:.3f} s (process start to parsing)", file=sys.stderr)
     print(result.stats_text(), file=sys.stderr)
     if result.status is SearchStatus.SOLVED:
-        text = result.plan_text()
-        sys.stdout.write(text)
-        if args.out:
-            write_plan(args.out, result.plan or [], result.cost,
-                       unit_cost=not result.task.has_costs)
-        return ExitCode.OK
+        sys.stdout.write(result.plan_text())
+        sys.stdout.flush()
+        outputs = OutputWriter()
+        outputs.write("--out", args.out, lambda: write_plan(
+            args.out, result.plan or [], result.cost, unit_cost=not result.task.has_costs))
+        return outputs.exit_code(ExitCode.OK)
     if result.status is SearchStatus.TIME_LIMIT:
         # raised with the task still referenced, so that the command line can exit at once
         raise TimeLimitReached(f"{args.time_limit:g} s, no plan found")

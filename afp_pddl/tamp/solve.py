@@ -54,6 +54,13 @@ class TampProblem:
 def load_problem(domain_path: str | Path, problem_path: str | Path, *,
                  scene: str | Path | None = None, bridge: str | Path | None = None
                  ) -> TampProblem:
+    """Parse and check the domain and the problem, ground them, and build the bridge.
+
+    `scene` defaults to PROBLEM.scene.yaml beside the problem, `bridge` to bridge.yaml beside
+    the domain. Every error in the files (PDDL syntax or semantics, a bad binding, a scene
+    without geometry for some box or pose, an initial state that is not collision-free) is
+    an `InputError` located at `file:line:col`. The result carries the parsed files, the
+    grounded task, the bridge and the time this took."""
     t0 = time.perf_counter()
     domain, problem = load(domain_path, problem_path)
     task = ground(domain, problem)
@@ -130,12 +137,15 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           node_limit: int | None = None, model: str | None = None,
           budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect", w_depth: float = 1.0,
           w_goal: float = 3.0, feasibility_weight: float | None = None,
-          thresholds: Sequence[float] | None = None, failure_memory: bool = True) -> TampRun:
+          thresholds: Sequence[float] | None = None, failure_memory: bool = True,
+          lazy: bool | None = None, mirror: bool | None = None) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
     (`default_feasibility_weight`, `default_thresholds`). `failure_memory`: each rejected plan
-    lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `deadline` is an
+    lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `lazy`: predict
+    a node's children when the queue reaches them (None: `default_lazy`). `mirror`: AFP-Net's
+    mirror averaging (None: as the checkpoint recommends). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -143,17 +153,20 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         feasibility_weight = default_feasibility_weight(predictor)
     if thresholds is None:
         thresholds = default_thresholds(predictor)
+    if lazy is None:
+        lazy = default_lazy(predictor)
     # the oracle's checks and the verifier's motion plans stop at the search's limit too
     stop = deadline
     if time_limit is not None:
         at = time.perf_counter() + time_limit
         stop = at if stop is None else min(stop, at)
     motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
-    pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
+    pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
     verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      deadline=deadline, node_limit=node_limit,
-                     feasibility_weight=feasibility_weight, thresholds=tuple(thresholds))
+                     feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
+                     lazy=lazy)
     memory = FailureMemory(tp.bridge) if failure_memory else None
     search_started = time.perf_counter()
     try:
@@ -174,6 +187,12 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
 def default_feasibility_weight(predictor: str) -> float:
     """0 for every predictor: the thresholds act on p (see `afp_pddl.tamp.search`)."""
     return 0.0
+
+
+def default_lazy(predictor: str) -> bool:
+    """Lazy prediction for AFP-Net, whose predictions are most of its search's time; `none`
+    predicts nothing and the oracle's checks keep the order they were measured with."""
+    return predictor == "afpnet"
 
 
 def default_thresholds(predictor: str) -> tuple[float, ...]:
@@ -240,28 +259,8 @@ def plan_operators(tp: TampProblem, steps) -> list[Operator]:
 
 
 def render_steps(run: TampRun, out_dir: str | Path) -> list[Path]:
-    """A picture of the start and of the scene after each step of the verified plan."""
-    from geometry.render import render_scene
-    from geometry.robot import HOME_Q
-    from geometry.world import World
+    """Pictures of the run (`afp_pddl.tamp.pictures.render_run`): the start and each verified
+    step, or, without a plan, the start and the most frequent failing step."""
+    from afp_pddl.tamp.pictures import render_run
 
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    if run.verified is None:
-        return []
-    scene = run.problem.bridge.scene_for(run.problem.task.init)
-    paths = [render_scene(scene, out / "step-00-start.png", HOME_Q)]
-    with World(scene) as world:
-        for k, sr in enumerate(run.verified.step_results, 1):
-            state = sr.state
-            assert state is not None  # every step of a verified plan has its end state
-            placements = dict(state.placements)
-            if state.held is not None:
-                world.reset(scene.with_placements({}))
-                world.set_q(state.q)
-                world.attach_new(scene.box(state.held[0]), state.held[1])
-                placements[state.held[0]] = world.held_box_pose()
-            step = sr.step
-            name = f"step-{k:02d}-{step.kind.value}-{step.box}.png"
-            paths.append(render_scene(scene.with_placements(placements), out / name, state.q))
-    return paths
+    return render_run(run, out_dir)
