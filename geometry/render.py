@@ -15,16 +15,14 @@ matplotlib's Agg canvas, without pyplot's global state; the dataset `show` comma
 
 from __future__ import annotations
 
-import contextlib
 import math
-import os
-import sys
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from geometry.bullet import c_output_silenced, p, pybullet_data
 from geometry.encoding import CHANNEL_NAMES
 from geometry.grasps import invert, matrix_pose, pose_matrix
 from geometry.render_camera import Camera, scene_cameras
@@ -49,27 +47,6 @@ HIGHLIGHT: RGBA = (1.0, 0.1, 0.8, 1.0)
 TARGET: RGBA = (1.0, 0.1, 0.8, 1.0)
 """The colour of a target footprint (where a place was meant to put a box)."""
 VIEW_TITLES = ("oblique", "top (robot at the bottom)")
-
-
-@contextlib.contextmanager
-def _stdout_to_devnull() -> Iterator[None]:
-    """Keep PyBullet's C-level banner off file descriptor 1 (CLI stdout stays clean)."""
-    with contextlib.suppress(AttributeError, ValueError):
-        sys.stdout.flush()
-    saved = os.dup(1)
-    null = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 1)
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
-        os.close(null)
-
-
-with _stdout_to_devnull():
-    import pybullet as p
-    import pybullet_data
 
 
 @dataclass(frozen=True)
@@ -102,7 +79,7 @@ class SceneRenderer:
             raise ValueError(f"views of {view_width} x {view_height} px are too small to draw")
         self.scene = scene
         self.cameras: tuple[Camera, ...] = scene_cameras(scene, view_width, view_height)
-        with _stdout_to_devnull():
+        with c_output_silenced():
             self.cid = p.connect(p.DIRECT)
         self._parts: dict[str, tuple[int, int]] = {}     # name -> (body, link)
         self._colors: dict[tuple[int, int], list[float]] = {}

@@ -23,11 +23,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 
+from geometry.bullet import c_output_silenced, p
 from geometry.grasp_types import GRASP_ORDER, GraspType
 from geometry.grasps import graspable, nominal_grasp
-from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER, Panda, stdout_silenced
+from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER, Panda
 from geometry.scene import Box, NamedPose, Pose, Scene
 from geometry.scene_file import validate_placements
 
@@ -102,7 +102,7 @@ def out_of_reach(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER,
     (`misfits`: what `cannot_stand` found, when it was already computed)."""
     bad_fit = {(w.key, w.box) for w in (cannot_stand(scene) if misfits is None else misfits)}
     out = []
-    with stdout_silenced():
+    with c_output_silenced():
         client = p.connect(p.DIRECT)
     try:
         robot = Panda(client)  # the arm alone: IK needs no scene

@@ -14,7 +14,7 @@ import logging
 import sys
 import time
 
-from afp_pddl.cli.clock import TimeLimitReached, hard_limit, process_start
+from afp_pddl.cli.clock import TimeLimitReached, exit_now, hard_limit, process_start
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.errors import InputError
 
@@ -22,6 +22,7 @@ COMMAND_MODULES = (  # in the order `afp-pddl --help` lists their commands
     "afp_pddl.cli.plan_command",
     "afp_pddl.cli.pddl_commands",
     "afp_pddl.cli.tamp_commands",
+    "afp_pddl.cli.recheck_command",
     "afp_pddl.cli.serve_command",
     "afp_pddl.cli.plan_score_commands",
     "afp_pddl.cli.scene_commands",
@@ -59,11 +60,14 @@ def main(argv: list[str] | None = None) -> int:
     # from the shell a command's time counts from its process's start; called from Python, from
     # this call
     args.started = process_start() if argv is None else time.perf_counter()
+    args.from_shell = argv is None  # then a command at its time limit ends the process
     try:
         with hard_limit(args.started, getattr(args, "time_limit", None)):
             return int(args.func(args))
     except TimeLimitReached as exc:
         print(f"time limit reached ({exc}): stopped", file=sys.stderr)
+        if argv is None:  # from the shell: exit before the partial work is freed
+            exit_now(ExitCode.TIME_LIMIT)
         return ExitCode.TIME_LIMIT
     except InputError as exc:
         if args.debug:

@@ -10,6 +10,7 @@ plan is valid, NO_PLAN if not (saying why), BAD_INPUT for bad input.
 from __future__ import annotations
 
 import argparse
+import gc
 import sys
 import time
 
@@ -18,6 +19,7 @@ from afp_pddl.cli.outputs import OutputWriter
 from afp_pddl.errors import InputError, Location
 from afp_pddl.pddl import load
 from afp_pddl.pddl.plan_io import read_plan, write_plan
+from afp_pddl.planning.deadline import TimeLimitReached
 from afp_pddl.planning.planner import choose_search, plan
 from afp_pddl.planning.search import SearchStatus
 from afp_pddl.planning.validate import validate_plan
@@ -46,11 +48,30 @@ def classical_plan_command(args: argparse.Namespace) -> int:
         raise InputError(str(exc), Location("--search")) from None
     if args.time_limit is not None and args.time_limit <= 0:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
+    # The planner makes no reference cycles; once the collector is back on, its first
+    # collections walk every object of the task (seconds for a million operators), so it
+    # stays off until the command is done, and for good when it exits at its time limit.
+    collector_was_on = gc.isenabled()
+    gc.disable()
+    try:
+        return _classical_plan(args, search)
+    except TimeLimitReached:
+        if getattr(args, "from_shell", False):
+            collector_was_on = False  # the process exits at once
+        raise
+    finally:
+        if collector_was_on:
+            gc.enable()
+
+
+def _classical_plan(args: argparse.Namespace, search: str) -> int:
     limit = args.time_limit
+    start_up = time.perf_counter() - args.started  # process start to parsing
     if limit is not None:  # what is left of the command's limit after its start-up
-        limit = max(limit - (time.perf_counter() - args.started), 1e-3)
+        limit = max(limit - start_up, 1e-3)
     result = plan(args.domain, args.problem, search=search, optimal=args.optimal,
-                  time_limit=limit, node_limit=args.node_limit)
+                  time_limit=limit, node_limit=args.node_limit, raise_time_limit=True)
+    print(f"start-up {start_up:.3f} s (process start to parsing)", file=sys.stderr)
     print(result.stats_text(), file=sys.stderr)
     if result.status is SearchStatus.SOLVED:
         sys.stdout.write(result.plan_text())
@@ -59,7 +80,10 @@ def classical_plan_command(args: argparse.Namespace) -> int:
         outputs.write("--out", args.out, lambda: write_plan(
             args.out, result.plan or [], result.cost, unit_cost=not result.task.has_costs))
         return outputs.exit_code(ExitCode.OK)
-    if result.status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
+    if result.status is SearchStatus.TIME_LIMIT:
+        # raised with the task still referenced, so that the command line can exit at once
+        raise TimeLimitReached(f"{args.time_limit:g} s, no plan found")
+    if result.status is SearchStatus.NODE_LIMIT:
         print(f"{result.status.value} reached, no plan found", file=sys.stderr)
         return ExitCode.TIME_LIMIT
     print("no plan: the problem is unsolvable", file=sys.stderr)

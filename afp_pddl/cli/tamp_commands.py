@@ -28,6 +28,7 @@ import sys
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.cli.outputs import OutputWriter, check_outputs
 from afp_pddl.errors import InputError, Location
+from afp_pddl.planning.deadline import TimeLimitReached
 from afp_pddl.tamp.search import TampConfig
 
 log = logging.getLogger(__name__)
@@ -77,8 +78,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "the problem's scene; report the first infeasible step and why. Exit "
                     "codes: 0 feasible, 1 infeasible (also a step that is no action of the "
                     "problem: unknown action or wrong arguments, as in validate), 2 bad input "
-                    "(unreadable or malformed files), 4 feasible but --trajectory could not be "
-                    "written (checked before; missing directories are created).")
+                    "(unreadable or malformed files), 3 time limit, 4 feasible but --trajectory "
+                    "could not be written (checked before; missing directories are created).")
     v.add_argument("domain", metavar="DOMAIN")
     v.add_argument("problem", metavar="PROBLEM")
     v.add_argument("plan", metavar="PLAN", help="the plan file, or - for stdin")
@@ -86,6 +87,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="print the verdict as one JSON object (feasible, failed_step from 0, "
                         "step, reason, detail, collision, motion_calls, time)")
     add_geometry_arguments(v)
+    v.add_argument("--time-limit", type=float, metavar="S", default=None,
+                   help="give up after S seconds from the start of the command (exit code 3)")
     v.set_defaults(func=verify_command)
 
 
@@ -146,6 +149,8 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                     node_limit=args.node_limit, model=args.model,
                     failure_memory=args.failure_memory, thresholds=thresholds,
                     feasibility_weight=_feasibility_weight(args), **_budget_kw(args))
+    if run.search_started:  # process start (imports, grounding, scene, weights) to search
+        run.extra["start_up_s"] = round(run.search_started - args.started, 3)
     print(run.stats_table(), file=sys.stderr)
     if run.solved:  # the plan first: no output error can lose it
         sys.stdout.write(run.plan_text())
@@ -159,7 +164,10 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                       lambda: write_json(args.trajectory, run.trajectory_json()))
         _pictures(run.problem.bridge, run.result.plan, run.verified, args, run, outputs)
         return outputs.exit_code(ExitCode.OK)
-    if status in (SearchStatus.TIME_LIMIT, SearchStatus.NODE_LIMIT):
+    if status is SearchStatus.TIME_LIMIT:  # the command line then exits at once
+        raise TimeLimitReached(f"{args.time_limit:g} s, no geometrically feasible plan found "
+                               "yet")
+    if status is SearchStatus.NODE_LIMIT:
         print(f"{status.value} reached: no geometrically feasible plan found yet",
               file=sys.stderr)
         code = ExitCode.TIME_LIMIT
@@ -174,17 +182,21 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
 
 def verify_command(args: argparse.Namespace) -> int:
     """Handler of ``afp-pddl verify``."""
-    from afp_pddl.pddl.plan_io import read_plan_arg
     from afp_pddl.tamp.pictures import check_animation_path
     from afp_pddl.tamp.solve import load_problem, plan_operators, verify_plan, write_json
 
+    if args.time_limit is not None and not args.time_limit > 0:
+        raise InputError("--time-limit must be positive", Location("--time-limit"))
+    deadline = None if args.time_limit is None else args.started + args.time_limit
     check_animation_path(args.animate)
     check_outputs(args)
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     log_files(tp)
-    steps = read_plan_arg(args.plan)
+    # streamed: the operators (shared with the task) are all the check keeps of the file
     try:
-        ops = plan_operators(tp, steps)
+        ops = plan_operators(tp, _plan_steps(args.plan))
+    except _BadPlanFile as bad:  # the file itself is malformed: bad input
+        raise bad.error from None
     except InputError as exc:  # a step that is no action of the problem: an invalid plan
         if args.json:
             print(json.dumps({**_verdict_json(args.plan, [], None),
@@ -193,7 +205,7 @@ def verify_command(args: argparse.Namespace) -> int:
         else:
             print(exc.format())
         return ExitCode.NO_PLAN
-    check = verify_plan(tp, ops, seed=args.seed, **_budget_kw(args))
+    check = verify_plan(tp, ops, seed=args.seed, deadline=deadline, **_budget_kw(args))
     v = check.verdict
     if args.json:
         print(json.dumps(_verdict_json(args.plan, ops, check), separators=(",", ":")))
@@ -202,6 +214,10 @@ def verify_command(args: argparse.Namespace) -> int:
             print(f"{args.plan}: symbolically invalid: {check.symbolic_error}")
         return ExitCode.NO_PLAN
     assert v is not None  # a symbolically valid plan is checked geometrically
+    if v.result is not None and v.result.timed_out:
+        done = v.result.failed_step or 0
+        raise TimeLimitReached(f"{args.time_limit:g} s; the first {done} pick and place steps "
+                               f"of {len(ops)} plan steps verified, no infeasible one")
     outputs = OutputWriter()
     _pictures(tp.bridge, ops, v.result, args, outputs=outputs)
     if v.ok:
@@ -249,3 +265,28 @@ def _verdict_json(plan: str, ops, check) -> dict:
             "collision": None if v is None or v.collision is None else list(v.collision.names),
             "motion_calls": 0 if v is None else v.motion_calls,
             "time": 0.0 if v is None else round(v.time, 4)}
+
+
+class _BadPlanFile(Exception):
+    """A malformed plan file met while its steps stream into operators (kept apart from the
+    steps that are no action of the problem)."""
+
+    def __init__(self, error: InputError):
+        super().__init__(str(error))
+        self.error = error
+
+
+def _plan_steps(path: str):
+    """The steps of the plan file (``-``: standard input), a line at a time; its own errors
+    as `_BadPlanFile`."""
+    from afp_pddl.pddl.plan_io import iter_plan, read_plan_arg
+
+    steps = iter(read_plan_arg(path)) if path == "-" else iter_plan(path)
+    while True:
+        try:
+            step = next(steps)
+        except StopIteration:
+            return
+        except InputError as exc:
+            raise _BadPlanFile(exc) from None
+        yield step

@@ -77,6 +77,8 @@ class TampRun:
     seed: int
     result: TampResult
     extra: dict = field(default_factory=dict)
+    search_started: float = 0.0
+    """When the search began (`time.perf_counter()`), the predictor and verifier ready."""
 
     @property
     def solved(self) -> bool:
@@ -153,7 +155,12 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         thresholds = default_thresholds(predictor)
     if lazy is None:
         lazy = default_lazy(predictor)
-    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    # the oracle's checks and the verifier's motion plans stop at the search's limit too
+    stop = deadline
+    if time_limit is not None:
+        at = time.perf_counter() + time_limit
+        stop = at if stop is None else min(stop, at)
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
     verifier = GeometricVerifier(tp.bridge, motion)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
@@ -161,6 +168,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                      feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
                      lazy=lazy)
     memory = FailureMemory(tp.bridge) if failure_memory else None
+    search_started = time.perf_counter()
     try:
         result = plan_tamp(tp.task, pred, verifier, cfg, failures=memory)
     finally:
@@ -173,7 +181,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
     if checks:
         extra["oracle_checks"] = checks
-    return TampRun(tp, predictor, seed, result, extra)
+    return TampRun(tp, predictor, seed, result, extra, search_started)
 
 
 def default_feasibility_weight(predictor: str) -> float:
@@ -211,8 +219,11 @@ class PlanCheck:
 
 
 def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
-                budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect") -> PlanCheck:
-    """Symbolic replay (each step applicable, goal reached), then the geometric check."""
+                budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect",
+                deadline: float | None = None) -> PlanCheck:
+    """Symbolic replay (each step applicable, goal reached), then the geometric check, which
+    stops at `deadline` (an absolute `time.perf_counter()` time; the verdict's result then
+    says `timed_out`)."""
     task = tp.task
     state = task.init
     for k, op in enumerate(plan):
@@ -221,7 +232,7 @@ def verify_plan(tp: TampProblem, plan: Sequence[Operator], *, seed: int = 0,
         state = task.apply(state, op)
     if not task.is_goal(state):
         return PlanCheck(list(plan), "the plan does not reach the goal", None)
-    motion = MotionSettings(seed=seed, budget=budget, planner=planner)
+    motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=deadline)
     with GeometricVerifier(tp.bridge, motion, cache=False) as v:
         return PlanCheck(list(plan), None, v.verify(plan))
 

@@ -56,7 +56,9 @@ class GeometricVerifier:
         (`reason`, `detail`) and what collided; `result` holds every step's trajectory and
         end state; `motion_calls` counts only the steps checked in this call."""
         geo = self.bridge.steps(plan)  # (plan index, step)
-        keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo]
+        # prefix keys (quadratic in the plan's length: only for the cache)
+        keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo] \
+            if self.use_cache else []
         # longest cached prefix of geometric steps, not ending with a pick
         prior: list[StepResult] = []
         start_at, state = 0, self._start
