@@ -16,11 +16,11 @@ import sys
 
 from afp_pddl.cli.outputs import check_outputs
 from afp_pddl.cli.pddl_commands import classical_plan_command
+from afp_pddl.cli.problem_args import add_predictor_arguments, add_problem_files
 from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
 from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
-from afp_pddl.tamp.predictors import PREDICTORS
 from afp_pddl.tamp.search import DEFAULT_THRESHOLDS
 
 DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
@@ -58,8 +58,7 @@ def plan_command(args: argparse.Namespace) -> int:
 
 def add_common_arguments(parser: argparse.ArgumentParser) -> None:
     """DOMAIN PROBLEM --out --time-limit --node-limit: what both kinds of planning take."""
-    parser.add_argument("domain", metavar="DOMAIN", help="PDDL domain file")
-    parser.add_argument("problem", metavar="PROBLEM", help="PDDL problem file")
+    add_problem_files(parser)
     parser.add_argument("--out", metavar="PLAN", help="also write the plan to this file")
     parser.add_argument("--time-limit", type=float, metavar="S", default=None,
                         help="give up after S seconds (exit code 3)")
@@ -80,14 +79,7 @@ def add_classical_arguments(group: argparse._ArgumentGroup) -> None:
 def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
     """The scene, binding, predictor and output options of the TAMP search, and --symbolic."""
     add_geometry_arguments(group)
-    group.add_argument("--predictor", choices=PREDICTORS, default="none",
-                       help="feasibility predictor ordering the search: none (p = 1), oracle "
-                            "(the geometric check itself), afpnet (AFP-Net; default weights "
-                            "or --model)")
-    group.add_argument("--model", default=None,
-                       help="AFP-Net checkpoint for --predictor afpnet, or a packaged name: "
-                            "default, or small (one residual block per stage: faster "
-                            "predictions, slightly less accurate)")
+    add_predictor_arguments(group, default="none")
     group.add_argument("--stats", metavar="S.json", default=None,
                        help="write the statistics as JSON")
     group.add_argument("--no-failure-memory", dest="failure_memory", action="store_false",

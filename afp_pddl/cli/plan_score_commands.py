@@ -17,24 +17,17 @@ import math
 import sys
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.problem_args import add_predictor_arguments, add_problem_files, add_scene_files
 from afp_pddl.errors import InputError
 from afp_pddl.tamp.query_errors import ErrorCode, QueryError
 
 
 def _common(p: argparse.ArgumentParser) -> None:
     from afp_pddl.tamp.plan_scoring import DEFAULT_THRESHOLD
-    from afp_pddl.tamp.predictors import PREDICTORS
 
-    p.add_argument("domain", metavar="DOMAIN")
-    p.add_argument("problem", metavar="PROBLEM")
-    p.add_argument("--scene", metavar="S", default=None,
-                   help="scene file (default: PROBLEM.scene.yaml next to the problem)")
-    p.add_argument("--bridge", metavar="B", default=None,
-                   help="domain binding (default: bridge.yaml next to the domain)")
-    p.add_argument("--predictor", choices=PREDICTORS, default="afpnet",
-                   help="what predicts p (default afpnet)")
-    p.add_argument("--model", metavar="M", default=None,
-                   help="AFP-Net checkpoint or packaged name (default: the default weights)")
+    add_problem_files(p)
+    add_scene_files(p)
+    add_predictor_arguments(p, default="afpnet")
     p.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD,
                    help=f"report the first step with p below this ({DEFAULT_THRESHOLD})")
     p.add_argument("--json", action="store_true", help="print the result as JSON")

@@ -16,6 +16,7 @@ import math
 from pathlib import Path
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.problem_args import add_problem_files, add_scene_files
 from afp_pddl.errors import InputError, Location
 
 MAX_JOINT = 10.0
@@ -32,13 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "closest points, 1 cm / 1 degree resolution) and check that each box is "
                     "picked where it stands and released at one of the scene's poses. Exit "
                     "codes: 0 clean, 1 a defect (the first is printed), 2 bad input.")
-    r.add_argument("domain", metavar="DOMAIN")
-    r.add_argument("problem", metavar="PROBLEM")
+    add_problem_files(r)
     r.add_argument("trajectory", metavar="TRAJ.json")
-    r.add_argument("--scene", metavar="S", default=None,
-                   help="scene file (default: PROBLEM.scene.yaml next to the problem)")
-    r.add_argument("--bridge", metavar="B", default=None,
-                   help="domain binding (default: bridge.yaml next to the domain)")
+    add_scene_files(r)
     r.set_defaults(func=recheck_command)
 
 

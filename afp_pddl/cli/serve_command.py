@@ -18,6 +18,7 @@ import time
 from typing import IO
 
 from afp_pddl.cli.exit_codes import ExitCode
+from afp_pddl.cli.problem_args import add_predictor_arguments, add_problem_files, add_scene_files
 from afp_pddl.tamp.query_errors import ErrorCode
 
 log = logging.getLogger(__name__)
@@ -25,7 +26,6 @@ log = logging.getLogger(__name__)
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``serve`` to the ``afp-pddl`` command line."""
-    from afp_pddl.tamp.predictors import PREDICTORS
 
     s = subparsers.add_parser(
         "serve", help="answer feasibility requests as JSON lines on stdin/stdout",
@@ -33,16 +33,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "problem: one JSON request per line on stdin, one JSON response per line "
                     "on stdout (ops predict, score, rank, repair, verify, shutdown; see the "
                     "README). Exit codes: 0 after shutdown or end of input, 2 bad files.")
-    s.add_argument("domain", metavar="DOMAIN")
-    s.add_argument("problem", metavar="PROBLEM")
-    s.add_argument("--scene", metavar="S", default=None,
-                   help="scene file (default: PROBLEM.scene.yaml next to the problem)")
-    s.add_argument("--bridge", metavar="B", default=None,
-                   help="domain binding (default: bridge.yaml next to the domain)")
-    s.add_argument("--predictor", choices=PREDICTORS, default="afpnet",
-                   help="what predicts p (default afpnet)")
-    s.add_argument("--model", metavar="M", default=None,
-                   help="AFP-Net checkpoint or packaged name (default: the default weights)")
+    add_problem_files(s)
+    add_scene_files(s)
+    add_predictor_arguments(s, default="afpnet")
     s.set_defaults(func=serve_command)
 
 

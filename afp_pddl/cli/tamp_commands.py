@@ -27,6 +27,7 @@ import sys
 
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.cli.outputs import OutputWriter, check_outputs
+from afp_pddl.cli.problem_args import add_problem_files, add_scene_files
 from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.deadline import TimeLimitReached
 from afp_pddl.tamp.search import TampConfig
@@ -37,11 +38,7 @@ log = logging.getLogger(__name__)
 def add_geometry_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """--scene --bridge --seed --budget --trajectory --render --animate: what ``plan`` and
     ``verify`` share."""
-    p.add_argument("--scene", metavar="S", default=None,
-                   help="scene file (default: PROBLEM.scene.yaml next to the problem)")
-    p.add_argument("--bridge", metavar="B", default=None,
-                   help="domain binding (default: DOMAIN.bridge.yaml, else bridge.yaml, next "
-                        "to the domain file)")
+    add_scene_files(p)
     p.add_argument("--seed", type=int, default=0, help="seed of every random choice (0)")
     p.add_argument("--budget", type=float, default=None, metavar="S",
                    help="OMPL time per motion plan, seconds (default: geometry's)")
@@ -80,8 +77,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "problem: unknown action or wrong arguments, as in validate), 2 bad input "
                     "(unreadable or malformed files), 3 time limit, 4 feasible but --trajectory "
                     "could not be written (checked before; missing directories are created).")
-    v.add_argument("domain", metavar="DOMAIN")
-    v.add_argument("problem", metavar="PROBLEM")
+    add_problem_files(v)
     v.add_argument("plan", metavar="PLAN", help="the plan file, or - for stdin")
     v.add_argument("--json", action="store_true",
                    help="print the verdict as one JSON object (feasible, failed_step from 0, "
