@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from afp_pddl.planning.task import Operator
-from afp_pddl.tamp.predictors import FeasibilityPredictor
+from afp_pddl.tamp.predictors import FeasibilityPredictor, PredictorStats
 from afp_pddl.tamp.solve import TampProblem
 from geometry.grasp_types import ActionKind
 from geometry.state import BoxState
@@ -39,21 +39,12 @@ P_FLOOR = 1e-9
 
 
 @dataclass
-class PredictionStats:
-    """How often the predictor was asked, and for how long."""
-
-    calls: int = 0
-    queries: int = 0
-    time: float = 0.0
-
-
-@dataclass
 class PlanFeasibility:
     """Feasibility questions about plans of one problem (see the module docstring)."""
 
     problem: TampProblem
     predictor: FeasibilityPredictor
-    stats: PredictionStats = field(default_factory=PredictionStats)
+    stats: PredictorStats = field(default_factory=PredictorStats)
     blocked: set[tuple[BoxState, int]] = field(default_factory=set)
 
     def __post_init__(self) -> None:
