@@ -1,5 +1,6 @@
 """Classifier quality, in numpy only: F1, ROC-AUC (ties handled), TPR, TNR, confusion matrix,
-broken down per action kind and per grasp type; a printable table and an ROC curve PNG.
+broken down per action kind and per grasp type; calibration (ECE, MCE); a printable table, an
+ROC curve PNG and a reliability diagram PNG.
 
 Conventions: label 1 = feasible (the positive class), 0 = infeasible. TPR is the paper's
 "true-feasible rate" (recall of feasible actions), TNR its "true-infeasible rate". A metric that
@@ -188,6 +189,90 @@ def plot_roc(curves: dict[str, tuple[np.ndarray, np.ndarray]], path: str | Path,
     ax.set_title(title)
     ax.legend(loc="lower right", fontsize=8)
     ax.grid(alpha=0.3)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format="png")
+    return path
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """How far predicted probabilities are from observed frequencies, over equal-width bins of
+    the predicted probability of "feasible" (bin b holds p in [b/k, (b+1)/k), the last one
+    also p = 1).
+
+    `ece`: the expected calibration error, sum over bins of (share of actions in the bin) x
+    |fraction feasible - mean p|; `mce`: the largest such gap over non-empty bins. Per bin:
+    `count`, `mean_p` and `frac_pos` (NaN where a bin is empty)."""
+
+    ece: float
+    mce: float
+    edges: np.ndarray
+    count: np.ndarray
+    mean_p: np.ndarray
+    frac_pos: np.ndarray
+
+
+def calibration(probs, labels, n_bins: int = 15) -> Calibration:
+    """ECE and MCE of probabilities `probs` of the positive class against 0/1 `labels`, in
+    `n_bins` equal-width bins (15 by default, the usual choice). NaN without data; a
+    probability outside [0, 1] raises ValueError."""
+    if n_bins < 1:
+        raise ValueError("n_bins must be at least 1")
+    p, y = _as_arrays(probs, labels)
+    if p.size and not ((p >= 0.0) & (p <= 1.0)).all():
+        raise ValueError("probabilities must lie in [0, 1]")
+    edges = np.linspace(0.0, 1.0, n_bins + 1)
+    which = np.minimum((p * n_bins).astype(np.int64), n_bins - 1)
+    count = np.bincount(which, minlength=n_bins).astype(np.int64)
+    sum_p = np.bincount(which, weights=p, minlength=n_bins)
+    sum_y = np.bincount(which, weights=y.astype(np.float64), minlength=n_bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_p = np.where(count > 0, sum_p / np.maximum(count, 1), np.nan)
+        frac_pos = np.where(count > 0, sum_y / np.maximum(count, 1), np.nan)
+    if not p.size:
+        return Calibration(float("nan"), float("nan"), edges, count, mean_p, frac_pos)
+    # |sum_y - sum_p| / n per bin: the share of the bin times its gap, without a division
+    gap = np.abs(sum_y - sum_p)
+    filled = count > 0
+    ece = float(gap.sum() / p.size)
+    mce = float((gap[filled] / count[filled]).max())
+    return Calibration(min(ece, 1.0), min(mce, 1.0), edges, count, mean_p, frac_pos)
+
+
+def expected_calibration_error(probs, labels, n_bins: int = 15) -> float:
+    """`calibration(probs, labels, n_bins).ece`."""
+    return calibration(probs, labels, n_bins).ece
+
+
+def plot_reliability(curves: dict[str, Calibration], path: str | Path,
+                     title: str = "AFP-Net reliability") -> Path:
+    """Write a reliability diagram as PNG: for each named `Calibration`, the fraction of
+    feasible actions against the mean predicted p per non-empty bin (the diagonal is perfect
+    calibration), and below it how many actions fall in each bin (log scale)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(5, 6.5), dpi=100)
+    FigureCanvasAgg(fig)
+    ax, hist = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    ax.plot([0, 1], [0, 1], color="grey", linestyle=":", linewidth=1)
+    for name, c in curves.items():
+        ok = c.count > 0
+        ax.plot(c.mean_p[ok], c.frac_pos[ok], marker="o", markersize=3, linewidth=1.5,
+                label=f"{name} (ECE {c.ece:.3f})")
+        centers = 0.5 * (c.edges[:-1] + c.edges[1:])
+        hist.step(centers, np.maximum(c.count, 0.5), where="mid", linewidth=1)
+    ax.set_ylabel("fraction feasible")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.01)
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    ax.grid(alpha=0.3)
+    hist.set_yscale("log")
+    hist.set_xlabel("predicted p (feasible)")
+    hist.set_ylabel("actions")
+    hist.grid(alpha=0.3)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, format="png")

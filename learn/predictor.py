@@ -26,6 +26,10 @@ rounded like the surfaces.
 
 The scene views (the first five channels) depend on the configuration only, so a batch of cache
 misses in one scene draws them once and only the masks per item.
+
+Calibration: a checkpoint calibrated by `afp-pddl calibrate` holds a temperature T in its
+metadata (`learn.calibrate`), and every logit (after mirror averaging) is divided by it before
+the sigmoid; a checkpoint without one, or a model passed directly, predicts with T = 1.
 """
 
 from __future__ import annotations
@@ -45,6 +49,7 @@ from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
 from geometry.state import BoxState
 from learn import checkpoint
+from learn.calibrate import temperature_of
 from learn.labels import to_uint8
 from learn.mirror import (
     mirror_actions,
@@ -134,6 +139,8 @@ class AfpPredictor:
             self.model, self.meta = model_or_path, {}
         else:
             self.model, self.meta = checkpoint.load(model_or_path)
+        # p = sigmoid(logit / temperature); 1.0 for an uncalibrated checkpoint
+        self.temperature = temperature_of(self.meta, model_or_path)
         self.device = torch.device(device)
         self.model.to(self.device).eval()
         self.config = self.model.config
@@ -312,7 +319,7 @@ class AfpPredictor:
                 logits = 0.5 * (both[:len(a)] + both[len(a):])
             else:
                 logits = self.model.decode(z, a)
-        return torch.sigmoid(logits.double()).cpu().numpy()
+        return self._probabilities(logits)
 
     def predict_all(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
         """float64 (2, 6): every (kind, grasp) for one (box, pose), rows in the model's action
@@ -325,7 +332,15 @@ class AfpPredictor:
             else:
                 logits = self.model.decode_all(z)[0]
         n_g = len(self.config.grasp_order)
-        return torch.sigmoid(logits.double()).cpu().numpy().reshape(-1, n_g)
+        return self._probabilities(logits).reshape(-1, n_g)
+
+    def _probabilities(self, logits: torch.Tensor) -> np.ndarray:
+        """float64 sigmoid(logits / temperature); no division when the temperature is 1, so an
+        uncalibrated model's probabilities are exactly what they were."""
+        z = logits.double()
+        if self.temperature != 1.0:
+            z = z / self.temperature
+        return torch.sigmoid(z).cpu().numpy()
 
     def _torch_threads(self):
         return _Threads(self.threads)

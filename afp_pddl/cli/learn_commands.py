@@ -8,8 +8,12 @@ summary table goes to stdout.
 
 `evaluate --data DIR [--model M] [--out DIR]` prints the quality table (all actions, per action
 kind, per grasp type, per placement type of the place targets, and the share of each
-infeasibility reason that is caught) on stdout; with `--out` it also writes `metrics.json` and
-`roc.png`. Without `--model` it uses the packaged default weights.
+infeasibility reason that is caught) and the expected calibration error on stdout; with `--out`
+it also writes `metrics.json`, `roc.png` and `reliability.png`. Without `--model` it uses the
+packaged default weights. It applies the checkpoint's temperature, as the planner does.
+
+`calibrate --model M --data VAL --out M2` fits a temperature on validation data
+(`learn.calibrate`) and writes M with it in its metadata.
 """
 
 from __future__ import annotations
@@ -46,9 +50,10 @@ def _int_list(text: str) -> tuple[int, ...]:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``train`` and ``evaluate`` to the ``afp-pddl`` command line."""
+    """Add ``train``, ``evaluate`` and ``calibrate`` to the ``afp-pddl`` command line."""
     _add_train_parser(subparsers)
     _add_evaluate_parser(subparsers)
+    _add_calibrate_parser(subparsers)
 
 
 def _add_train_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -154,11 +159,37 @@ def _add_evaluate_parser(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--out", type=Path, metavar="DIR", help="write metrics.json and roc.png here")
     ev.add_argument("--threshold", type=float, default=0.5)
     ev.add_argument("--threads", type=int, metavar="N", help="torch threads (default: all)")
-    ev.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
-                    help="average each logit with the mirrored scene's, as the planner's "
-                         "predictor does (default: yes for a model trained with "
-                         "--augment-mirror)")
+    _add_mirror_argument(ev)
+    ev.add_argument("--calibration", action=argparse.BooleanOptionalAction, default=True,
+                    help="divide the logits by the checkpoint's temperature, as the planner's "
+                         "predictor does (default: yes, when it has one)")
     ev.set_defaults(func=run_evaluate)
+
+
+def _add_mirror_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
+                   help="average each logit with the mirrored scene's, as the planner's "
+                        "predictor does (default: yes for a model trained with "
+                        "--augment-mirror)")
+
+
+def _add_calibrate_parser(subparsers: argparse._SubParsersAction) -> None:
+    """``calibrate``: the model, the validation data and the calibrated checkpoint."""
+    ca = subparsers.add_parser(
+        "calibrate", help="fit a temperature to an AFP-Net model's probabilities",
+        description="Fit one temperature T (p = sigmoid(logit / T)) that minimises the "
+                    "negative log-likelihood of a validation dataset's labels, and write the "
+                    "model with T in its metadata; the planner's predictor and `evaluate` "
+                    "apply it. The weights are not changed.")
+    ca.add_argument("--model", metavar="M",
+                    help="checkpoint, or a packaged name (default: the default weights)")
+    ca.add_argument("--data", type=Path, required=True, metavar="DIR",
+                    help="validation dataset (not the test set, not the training data)")
+    ca.add_argument("--out", type=Path, required=True, metavar="MODEL",
+                    help="the calibrated checkpoint (may be --model itself)")
+    ca.add_argument("--threads", type=int, metavar="N", help="torch threads (default: all)")
+    _add_mirror_argument(ca)
+    ca.set_defaults(func=run_calibrate)
 
 
 def _small(manifest: dict) -> dict:
@@ -365,17 +396,31 @@ def _run_train(args: argparse.Namespace) -> int:
     return ExitCode.OK
 
 
-def run_evaluate(args: argparse.Namespace) -> int:
+@dataclass
+class _Logits:
+    """A model's logits on a dataset's labelled actions, as the planner's predictor computes
+    them (mirror averaging as asked), before any calibration."""
+
+    model_path: Path
+    model: Any
+    meta: dict
+    data: Any
+    actions: Any
+    mirror: bool
+    logits: np.ndarray
+    seconds: float
+
+
+def _model_logits(args: argparse.Namespace) -> _Logits:
+    """Load --model and --data (checked to fit each other) and compute the logits."""
     import torch
 
     from learn import checkpoint, dataset
     from learn.dataset import recorded_local_extent
-    from learn.metrics import breakdown, format_table, plot_roc, roc_curve
     from learn.mirror import recommended
     from learn.predictor import resolve_model
-    from learn.train import ActionSet, predict_logits, sigmoid
+    from learn.train import ActionSet, predict_logits
 
-    check_output("--out", args.out, directory=True)
     model_path = resolve_model(args.model)
     model, meta = checkpoint.load(model_path)
     data = dataset.load(args.data)
@@ -394,17 +439,41 @@ def run_evaluate(args: argparse.Namespace) -> int:
     try:
         t0 = time.perf_counter()
         mirror = recommended(meta) if args.mirror is None else args.mirror
-        probs = sigmoid(predict_logits(model, s, mirror=mirror))
+        logits = predict_logits(model, s, mirror=mirror)
         seconds = time.perf_counter() - t0
     finally:
         torch.set_num_threads(before)
+    return _Logits(model_path, model, meta, data, s, mirror, logits, seconds)
+
+
+def run_evaluate(args: argparse.Namespace) -> int:
+    from learn.calibrate import temperature_of
+    from learn.metrics import (
+        breakdown,
+        calibration,
+        format_table,
+        plot_reliability,
+        plot_roc,
+        roc_curve,
+    )
+    from learn.train import sigmoid
+
+    check_output("--out", args.out, directory=True)
+    ev = _model_logits(args)
+    model_path, meta, data, s, mirror, seconds = (ev.model_path, ev.meta, ev.data, ev.actions,
+                                                  ev.mirror, ev.seconds)
+    cfg = ev.model.config
+    temperature = temperature_of(meta, model_path) if args.calibration else 1.0
+    probs = sigmoid(ev.logits / temperature)
     rows = breakdown(probs, s.label, s.action, cfg.grasp_order, cfg.action_order,
                      args.threshold)
     rows.update(_placement_rows(data, s, probs, args.threshold))
+    cal = calibration(probs, s.label)
     print(f"model {model_path}  data {args.data}  threshold {args.threshold:g}  "
-          f"mirror {'on' if mirror else 'off'}  {len(s)} actions, {s.n_items()} images, "
-          f"{seconds:.1f} s")
+          f"mirror {'on' if mirror else 'off'}  temperature {temperature:.4g}  {len(s)} "
+          f"actions, {s.n_items()} images, {seconds:.1f} s")
     print(format_table(rows))
+    print(f"\ncalibration (15 bins): ECE {cal.ece:.4f}  MCE {cal.mce:.4f}")
     caught = _reason_recall(data, probs, args.threshold)
     if caught:
         print("\ninfeasible actions predicted infeasible, per reason:")
@@ -416,6 +485,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
         report = {
             "model": str(model_path), "data": str(args.data), "threshold": args.threshold,
             "mirror": mirror, "seconds": seconds, "rows": {k: m.to_dict() for k, m in rows.items()},
+            "temperature": temperature, **{k: None if math.isnan(v) else v
+                                           for k, v in (("ece", cal.ece), ("mce", cal.mce))},
             "reason_recall": {r: {"n": n, "tnr": v} for r, (n, v) in caught.items()},
             "model_meta": {k: v for k, v in meta.items() if k != "history"},
         }
@@ -433,7 +504,33 @@ def run_evaluate(args: argparse.Namespace) -> int:
             curves[f"{name} (AUC {auc:.3f})"] = (fpr, tpr)
         if curves:
             plot_roc(curves, args.out / "roc.png", title=f"AFP-Net ROC: {args.data.name}")
-        print(f"\nwrote {args.out / 'metrics.json'} and {args.out / 'roc.png'}", file=sys.stderr)
+        plot_reliability({f"T = {temperature:.3g}": cal}, args.out / "reliability.png",
+                         title=f"AFP-Net reliability: {args.data.name}")
+        print(f"\nwrote {args.out / 'metrics.json'}, {args.out / 'roc.png'} and "
+              f"{args.out / 'reliability.png'}", file=sys.stderr)
+    return ExitCode.OK
+
+
+def run_calibrate(args: argparse.Namespace) -> int:
+    """`afp-pddl calibrate`: fit T on the raw logits (any temperature the model has is
+    replaced), print it with the NLL, ECE and MCE before and after, write the checkpoint."""
+    from learn.calibrate import calibration_meta, fit_report, write_calibrated
+
+    check_output("--out", args.out)
+    ev = _model_logits(args)
+    try:
+        fit = fit_report(ev.logits, ev.actions.label)
+    except ValueError as exc:
+        raise InputError(str(exc), Location(str(args.data)), key="--data") from None
+    meta = calibration_meta(fit, str(args.data), _small(ev.data.manifest), ev.mirror)
+    write_calibrated(ev.model_path, args.out, meta)
+    print(f"model {ev.model_path}  data {args.data}  mirror {'on' if ev.mirror else 'off'}  "
+          f"{fit.n} actions, {ev.seconds:.1f} s")
+    print(f"temperature {fit.temperature:.4f}")
+    print(f"{'':8} {'NLL':>7} {'ECE':>7} {'MCE':>7}")
+    print(f"{'before':8} {fit.nll_before:7.4f} {fit.ece_before:7.4f} {fit.mce_before:7.4f}")
+    print(f"{'after':8} {fit.nll_after:7.4f} {fit.ece_after:7.4f} {fit.mce_after:7.4f}")
+    print(f"wrote {args.out}", file=sys.stderr)
     return ExitCode.OK
 
 
