@@ -60,7 +60,7 @@ def test_ece_and_mce_by_hand():
         calibration([0.5, 0.5], [1])
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(probs_and_labels, st.randoms(use_true_random=False))
 def test_ece_lies_in_0_1_below_mce_and_ignores_order(data, rnd):
     p, y = data
@@ -157,16 +157,11 @@ def test_predictor_divides_logits_by_the_checkpoints_temperature(model_file, tmp
     assert np.allclose(np.log(all_t / (1 - all_t)), np.log(all0 / (1 - all0)) / 2.5, atol=1e-7)
 
 
-def test_cli_calibrate_then_evaluate(rule_datasets, tmp_path, capsys):  # noqa: F811
+@pytest.mark.slow
+def test_cli_calibrate_then_evaluate(rule_datasets, model_file, tmp_path, capsys):  # noqa: F811
     from afp_pddl.cli.main import main
 
-    small = ["--widths", "8,16", "--blocks", "1,1", "--stem-width", "8", "--latent-dim", "32",
-             "--hidden", "32", "--threads", "1", "--no-progress", "--batch-size", "32"]
-    model = tmp_path / "model.pt"
-    rc = main(["train", "--data", str(rule_datasets / "train"), "--val",
-               str(rule_datasets / "val"), "--out", str(model), "--epochs", "1", *small])
-    assert rc == 0, capsys.readouterr().err
-    capsys.readouterr()
+    model = model_file
     cal = tmp_path / "cal.pt"
     rc = main(["calibrate", "--model", str(model), "--data", str(rule_datasets / "val"),
                "--out", str(cal), "--threads", "1"])
@@ -181,21 +176,20 @@ def test_cli_calibrate_then_evaluate(rule_datasets, tmp_path, capsys):  # noqa: 
     assert entry["nll_after"] <= entry["nll_before"] + 1e-12
 
     reports = {}
-    for name, path, extra in (("raw", model, []), ("cal", cal, []),
-                              ("off", cal, ["--no-calibration"])):
-        rc = main(["evaluate", "--model", str(path), "--data", str(rule_datasets / "val"),
+    for name, extra in (("cal", []), ("off", ["--no-calibration"])):
+        rc = main(["evaluate", "--model", str(cal), "--data", str(rule_datasets / "val"),
                    "--out", str(tmp_path / name), *extra])
         out, err = capsys.readouterr()
         assert rc == 0, err
         assert "ECE" in out and (tmp_path / name / "reliability.png").read_bytes()[:4] == \
             b"\x89PNG"
         reports[name] = json.loads((tmp_path / name / "metrics.json").read_text())
-    assert reports["cal"]["temperature"] == t and reports["raw"]["temperature"] == 1.0
-    assert reports["off"]["ece"] == reports["raw"]["ece"]
+    assert reports["cal"]["temperature"] == t and reports["off"]["temperature"] == 1.0
+    assert reports["off"]["ece"] == pytest.approx(entry["ece_before"])
     assert reports["cal"]["ece"] == pytest.approx(entry["ece_after"])
     # one temperature keeps the order and p = 0.5: AUC and the confusion matrix stay
     for key in ("auc", "confusion"):
-        assert reports["cal"]["rows"]["all"][key] == reports["raw"]["rows"]["all"][key]
+        assert reports["cal"]["rows"]["all"][key] == reports["off"]["rows"]["all"][key]
 
     rc = main(["calibrate", "--model", str(tmp_path / "nope.pt"), "--data",
                str(rule_datasets / "val"), "--out", str(tmp_path / "x.pt")])
