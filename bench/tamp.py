@@ -89,6 +89,11 @@ SEARCHES: dict[str, dict] = {
     "memory": {"thresholds": (0.0,)},
     "eager": {"lazy": False},
     "nomirror": {"mirror": False},
+    "ff": {"heuristic": "ff", "w_goal": 1.0},
+    "ff2": {"heuristic": "ff", "w_goal": 2.0},
+    "ff-depth": {"heuristic": "ff", "w_goal": 1.0, "depth_ties": True},
+    "ff2-depth": {"heuristic": "ff", "w_goal": 2.0, "depth_ties": True},
+    "goals-depth": {"depth_ties": True},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks

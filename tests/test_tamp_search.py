@@ -250,3 +250,58 @@ def test_lazy_prediction_keeps_the_search_and_asks_fewer_predictions(name, rule)
         (eager, lazy_) = got
         assert eager[:4] == lazy_[:4] and eager[0] is SearchStatus.SOLVED
         assert lazy_[4] < eager[4]
+
+
+BLOCKED = """(define (problem blocked-1)
+  (:domain pick-place)
+  (:objects red gray - box  p1 p2 p3 - pose)
+  (:init (handempty) (at red p1) (at gray p2))
+  (:goal (and (at red p2))))
+"""
+
+
+def test_relaxed_plan_length_sees_blockers_and_picks():
+    """The compiled h_FF counts the pick of a box that blocks a goal pose, which no goal atom
+    names, and counts a pick of a misplaced box as progress; the goal count sees neither."""
+    from afp_pddl.tamp.goal_distance import GoalCount, make_goal_distance
+
+    d, p = load(DOMAINS / "domain.pddl", DOMAINS / "reorder-2.pddl")
+    task = ground(d, p)
+    h = make_goal_distance("ff", task)
+    assert h(task.init) == 2 * GoalCount(task)(task.init) == 4
+    pick = next(op for op in task.applicable(task.init) if op.name == "pick")
+    assert h(task.apply(task.init, pick)) == 3
+    with pytest.raises(ValueError, match="unknown goal distance"):
+        make_goal_distance("lmcut", task)
+
+
+def test_relaxed_plan_length_counts_a_blocker(tmp_path):
+    problem = tmp_path / "blocked-1.pddl"
+    problem.write_text(BLOCKED)
+    task = ground(*load(DOMAINS / "domain.pddl", problem))
+    from afp_pddl.tamp.goal_distance import make_goal_distance
+
+    h = make_goal_distance("ff", task)
+    assert task.unsatisfied_goals(task.init) == 1
+    assert h(task.init) == 3  # pick gray (frees p2), pick red, place red at p2
+    res = plan_tamp(task, NonePredictor(), ScriptedVerifier(lambda lab: False),
+                    TampConfig(seed=0, heuristic="ff", w_goal=1.0))
+    assert res.solved and len(res.plan) == 4
+
+
+@pytest.mark.parametrize("depth_ties", [False, True])
+@pytest.mark.parametrize("name,rule", [("swap-2", "(place red top-x table-front)"),
+                                       ("reorder-2", "top-")])
+def test_relaxed_plan_cost_keeps_the_search_complete_and_lazy_exact(name, rule, depth_ties):
+    """With h_FF in the cost the search still finds a plan around verified failures, and lazy
+    prediction still gives the eager search's plans, rejected plans and expansions."""
+    task = _task(name)
+    got = []
+    for lazy in (False, True):
+        ver, pred = ScriptedVerifier(lambda lab: rule in lab), LabelPredictor()
+        res = plan_tamp(task, pred, ver, TampConfig(
+            seed=2, thresholds=(0.5, 0.05, 0.0), lazy=lazy, heuristic="ff", w_goal=1.0,
+            depth_ties=depth_ties))
+        assert res.solved and all(rule not in op.label for op in res.plan)
+        got.append(([op.label for op in res.plan], ver.calls, res.stats.expanded_nodes))
+    assert got[0] == got[1]

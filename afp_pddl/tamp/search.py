@@ -80,6 +80,7 @@ import numpy as np
 
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
+from afp_pddl.tamp.goal_distance import make_goal_distance
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.predictors import FeasibilityPredictor
@@ -137,6 +138,8 @@ class TampConfig:
     feasibility_weight: float = 0.0  # cost per unit of -log p of the plan (0: p breaks ties)
     thresholds: tuple[float, ...] = (0.0,)  # p thresholds, lowered in turn; (0.0,): the paper's
     lazy: bool = False  # predict a node's children when the queue reaches them, not at once
+    heuristic: str = "goals"  # the goal distance h of the cost (`goal_distance.HEURISTICS`)
+    depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -252,6 +255,7 @@ class _Search:
                  cfg: TampConfig, failures: FailureModel | None) -> None:
         self.task, self.predictor, self.verifier = task, predictor, verifier
         self.cfg, self.failures = cfg, failures
+        self.h = make_goal_distance(cfg.heuristic, task)
         self.rng = random.Random(cfg.seed)
         self.stats = TampStats()
         self.rejected: list[Verdict] = []
@@ -284,14 +288,20 @@ class _Search:
 
     def cost(self, depth: int, state: int, risk: float) -> float:
         cfg = self.cfg
-        return (cfg.w_depth * depth + cfg.w_goal * self.task.unsatisfied_goals(state)
+        return (cfg.w_depth * depth + cfg.w_goal * self.h(state)
                 + cfg.feasibility_weight * risk)
 
     def key(self, depth: int, state: int, p: float, risk: float,
             draw: float | None = None) -> tuple:
-        """The queue key (cost, -p, -depth, draw); `draw` None: a new seeded draw."""
-        return (self.cost(depth, state, risk), -p, -depth,
+        """The queue key (cost, -p, -depth, draw), or (cost, -depth, -p, draw) with
+        `depth_ties`; `draw` None: a new seeded draw."""
+        return (self.cost(depth, state, risk), *self.ties(depth, p),
                 self.rng.random() if draw is None else draw)
+
+    def ties(self, depth: int, p: float) -> tuple[float, float]:
+        """The key's tie-breaks after the cost: (-p, -depth), or (-depth, -p) with
+        `depth_ties`."""
+        return (-depth, -p) if self.cfg.depth_ties else (-p, -depth)
 
     def add(self, parent: TampNode | None, op: Operator | None, state: int, p: float,
             k: tuple) -> None:
@@ -358,8 +368,9 @@ class _Search:
             g.succs.append(succ)
             g.draws.append(draw)
         for cost, g in groups.items():
-            # before every node of that cost (p <= 1, draws >= 0): popped in time to order them
-            heapq.heappush(self.heap, ((cost, -1.0, -depth, -1.0), next(self.counter), g))
+            # before every child of the group (p <= 1, draws >= 0): popped in time to order them
+            heapq.heappush(self.heap, ((cost, *self.ties(depth, 1.0), -1.0),
+                                       next(self.counter), g))
 
     def place_children(self, node: TampNode, ops: list[Operator], succs: list[int],
                        draws: list[float]) -> None:

@@ -136,7 +136,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect", w_depth: float = 1.0,
           w_goal: float = 3.0, feasibility_weight: float | None = None,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
-          lazy: bool | None = None, mirror: bool | None = None) -> TampRun:
+          lazy: bool | None = None, mirror: bool | None = None, heuristic: str = "goals",
+          depth_ties: bool = False) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -159,7 +160,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      deadline=deadline, node_limit=node_limit,
                      feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
-                     lazy=lazy)
+                     lazy=lazy, heuristic=heuristic, depth_ties=depth_ties)
     memory = FailureMemory(tp.bridge) if failure_memory else None
     try:
         result = plan_tamp(tp.task, pred, verifier, cfg, failures=memory)
