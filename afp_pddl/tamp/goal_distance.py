@@ -49,7 +49,7 @@ class RelaxedPlanLength:
         self.task = task
         negated = 0
         for op in task.operators:
-            negated |= op.neg
+            negated |= op.neg or 0  # prepared: every mask is an int
             for c in op.cond:
                 negated |= c.neg
         for _pos, neg in task.goals:
@@ -89,9 +89,11 @@ class RelaxedPlanLength:
                 op_of.append(i)
 
         for op in task.operators:
-            push(op.pre | self._mask(op.neg), op.add | self._mask(op.delete), op.cost, op.index)
+            op_pre, op_neg = op.pre or 0, op.neg or 0
+            push(op_pre | self._mask(op_neg), (op.add or 0) | self._mask(op.delete or 0),
+                 op.cost, op.index)
             for c in op.cond:
-                push(op.pre | c.pre | self._mask(op.neg | c.neg),
+                push(op_pre | c.pre | self._mask(op_neg | c.neg),
                      c.add | self._mask(c.delete), op.cost, op.index)
         pre_of: list[list[int]] = [[] for _ in range(n_facts)]
         no_pre = []
@@ -128,7 +130,7 @@ class RelaxedPlanLength:
         make a pick of a misplaced box look like no progress)."""
         rt = self.relaxed
         cost, sup = relaxed_costs(rt, state, use_max=False)
-        best, goal = math.inf, ()
+        best, goal = math.inf, tuple[int, ...]()
         for g in rt.goals:
             v = sum(cost[f] for f in g)
             if v < best:
