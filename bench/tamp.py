@@ -89,6 +89,7 @@ SEARCHES: dict[str, dict] = {
     "memory": {"thresholds": (0.0,)},
     "eager": {"lazy": False},
     "nomirror": {"mirror": False},
+    "goals": {"heuristic": "goals", "w_goal": 3.0},
     "ff": {"heuristic": "ff", "w_goal": 1.0},
     "ff2": {"heuristic": "ff", "w_goal": 2.0},
     "ff-depth": {"heuristic": "ff", "w_goal": 1.0, "depth_ties": True},

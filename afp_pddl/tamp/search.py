@@ -2,18 +2,26 @@
 
 Each node is a symbolic state reached by one action sequence. Its priority is
 
-    (w_depth * depth + w_goal * unsatisfied goal atoms + w * risk,  -p,  -depth,  random)
+    (w_depth * depth + w_goal * h(state) + w * risk,  -p,  -depth,  random)
 
 smallest first: the cost of the paper, ties broken by the highest predicted feasibility p of the
 action that produced the node (predicted in one batch for all children of a node, Algorithm 2),
 then by the deeper node (among equally good options the search keeps going down one plan
 instead of widening: with the `none` predictor this keeps it from a breadth-first crawl), then
-by a seeded random draw (a reproducible exploration order for the baseline).
+by a seeded random draw (a reproducible exploration order for the baseline). `depth_ties`
+swaps the two tie-breaks: the deeper node first, p among nodes of equal depth.
 
-Defaults w_depth = 1, w_goal = 3: moving one box to its goal takes two steps (pick, place), so
-a goal-directed pick/place pair lowers the cost by 1, a pick alone raises it by 1 and a detour
-(placing elsewhere) by 2. Each box brought home strictly lowers the cost, which keeps the search
-going down towards a goal instead of widening over every sequence with as many detours.
+h is the goal distance `TampConfig.heuristic` (`afp_pddl.tamp.goal_distance`): "goals", the
+number of unsatisfied goal atoms, or "ff", the length of a delete-relaxed plan on the task with
+its negative preconditions compiled (it counts blockers and sees a pick of a misplaced box as
+progress). With "goals", w_depth = 1 and w_goal = 3: moving one box to its goal takes two steps
+(pick, place), so a goal-directed pick/place pair lowers the cost by 1, a pick alone raises it
+by 1 and a detour (placing elsewhere) by 2. The pick raises the cost as much as a detour's pick
+does, so the search reaches the goal-directed places only after every node of the pick's cost,
+however unrelated: with p deciding among them, a plateau. With "ff" each step towards the goal
+lowers h by one, so with w_goal = 2 each goal-directed step lowers the cost by 1 (a weighted
+A*, f = g + 2 h), a step that h sees as no progress (the first move of a swap cycle) raises it
+by 1 and a step away (picking a box that is home) by 3.
 
 At a goal node the whole plan goes to the verifier. If it fails at step k, the node reached by
 step k and all its descendants leave the queue (Algorithm 1, line 12), and the search goes on.

@@ -134,9 +134,9 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           time_limit: float | None = None, deadline: float | None = None,
           node_limit: int | None = None, model: str | None = None,
           budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect", w_depth: float = 1.0,
-          w_goal: float = 3.0, feasibility_weight: float | None = None,
+          w_goal: float | None = None, feasibility_weight: float | None = None,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
-          lazy: bool | None = None, mirror: bool | None = None, heuristic: str = "goals",
+          lazy: bool | None = None, mirror: bool | None = None, heuristic: str | None = None,
           depth_ties: bool = False) -> TampRun:
     """Plan `tp` with the named predictor.
 
@@ -144,7 +144,10 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     (`default_feasibility_weight`, `default_thresholds`). `failure_memory`: each rejected plan
     lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `lazy`: predict
     a node's children when the queue reaches them (None: `default_lazy`). `mirror`: AFP-Net's
-    mirror averaging (None: as the checkpoint recommends). `deadline` is an
+    mirror averaging (None: as the checkpoint recommends). `heuristic`: the goal distance of
+    the cost (`afp_pddl.tamp.goal_distance`; None: `default_heuristic`), weighted by `w_goal`
+    (None: `default_goal_weight` of that heuristic); `depth_ties`: among equal costs the deeper
+    node first, then the higher p. `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -154,6 +157,10 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         thresholds = default_thresholds(predictor)
     if lazy is None:
         lazy = default_lazy(predictor)
+    if heuristic is None:
+        heuristic = default_heuristic(predictor)
+    if w_goal is None:
+        w_goal = default_goal_weight(heuristic)
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
     verifier = GeometricVerifier(tp.bridge, motion)
@@ -169,7 +176,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         close = getattr(pred, "close", None)
         if close is not None:
             close()
-    extra: dict = {"feasibility_weight": feasibility_weight,
+    extra: dict = {"heuristic": f"{w_goal:g} * {heuristic}",
+                   "feasibility_weight": feasibility_weight,
                    "thresholds": ",".join(f"{t:g}" for t in cfg.thresholds)}
     checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
     if checks:
@@ -180,6 +188,17 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
 def default_feasibility_weight(predictor: str) -> float:
     """0 for every predictor: the thresholds act on p (see `afp_pddl.tamp.search`)."""
     return 0.0
+
+
+def default_heuristic(predictor: str) -> str:
+    """The goal distance of the cost, the same for every predictor."""
+    return "goals"
+
+
+def default_goal_weight(heuristic: str) -> float:
+    """w_goal for a goal distance: 3 per goal atom (a pick/place pair home lowers the cost by
+    1), 2 per relaxed-plan step (each step home lowers it by 1; see `afp_pddl.tamp.search`)."""
+    return 2.0 if heuristic == "ff" else 3.0
 
 
 def default_lazy(predictor: str) -> bool:
