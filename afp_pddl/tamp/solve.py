@@ -191,8 +191,11 @@ def default_feasibility_weight(predictor: str) -> float:
 
 
 def default_heuristic(predictor: str) -> str:
-    """The goal distance of the cost, the same for every predictor."""
-    return "goals"
+    """h_FF ("ff") for every predictor: with the goal count the search spends AFP-Net's first
+    threshold level on the plateau of equal-cost picks before any goal-directed place (see
+    `afp_pddl.tamp.search`), and one goal distance for all predictors keeps their comparison
+    one of the predictor alone."""
+    return "ff"
 
 
 def default_goal_weight(heuristic: str) -> float:
