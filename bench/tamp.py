@@ -101,7 +101,10 @@ SEARCHES: dict[str, dict] = {
 ties), `weight` a cost of 0.1 * -log p per action, `thresholds` and `memory` one mechanism
 each, `eager` the default predicting every child at its parent's expansion (not lazily),
 `nomirror` the default without AFP-Net's mirror averaging (one encoder pass, not two);
-`w=X` is the paper's search with a cost of X * -log p."""
+`w=X` is the paper's search with a cost of X * -log p. Goal distances of the cost
+(`afp_pddl.tamp.goal_distance`): `goals` is the goal count with weight 3 (the default before
+h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the same with the
+deeper node first among equal costs and p only among equal depths."""
 
 
 def search_kwargs(name: str) -> dict:
