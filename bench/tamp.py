@@ -89,13 +89,22 @@ SEARCHES: dict[str, dict] = {
     "memory": {"thresholds": (0.0,)},
     "eager": {"lazy": False},
     "nomirror": {"mirror": False},
+    "goals": {"heuristic": "goals", "w_goal": 3.0},
+    "ff": {"heuristic": "ff", "w_goal": 1.0},
+    "ff2": {"heuristic": "ff", "w_goal": 2.0},
+    "ff-depth": {"heuristic": "ff", "w_goal": 1.0, "depth_ties": True},
+    "ff2-depth": {"heuristic": "ff", "w_goal": 2.0, "depth_ties": True},
+    "goals-depth": {"depth_ties": True},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
 ties), `weight` a cost of 0.1 * -log p per action, `thresholds` and `memory` one mechanism
 each, `eager` the default predicting every child at its parent's expansion (not lazily),
 `nomirror` the default without AFP-Net's mirror averaging (one encoder pass, not two);
-`w=X` is the paper's search with a cost of X * -log p."""
+`w=X` is the paper's search with a cost of X * -log p. Goal distances of the cost
+(`afp_pddl.tamp.goal_distance`): `goals` is the goal count with weight 3 (the default before
+h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the same with the
+deeper node first among equal costs and p only among equal depths."""
 
 
 def search_kwargs(name: str) -> dict:

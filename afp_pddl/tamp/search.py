@@ -2,18 +2,26 @@
 
 Each node is a symbolic state reached by one action sequence. Its priority is
 
-    (w_depth * depth + w_goal * unsatisfied goal atoms + w * risk,  -p,  -depth,  random)
+    (w_depth * depth + w_goal * h(state) + w * risk,  -p,  -depth,  random)
 
 smallest first: the cost of the paper, ties broken by the highest predicted feasibility p of the
 action that produced the node (predicted in one batch for all children of a node, Algorithm 2),
 then by the deeper node (among equally good options the search keeps going down one plan
 instead of widening: with the `none` predictor this keeps it from a breadth-first crawl), then
-by a seeded random draw (a reproducible exploration order for the baseline).
+by a seeded random draw (a reproducible exploration order for the baseline). `depth_ties`
+swaps the two tie-breaks: the deeper node first, p among nodes of equal depth.
 
-Defaults w_depth = 1, w_goal = 3: moving one box to its goal takes two steps (pick, place), so
-a goal-directed pick/place pair lowers the cost by 1, a pick alone raises it by 1 and a detour
-(placing elsewhere) by 2. Each box brought home strictly lowers the cost, which keeps the search
-going down towards a goal instead of widening over every sequence with as many detours.
+h is the goal distance `TampConfig.heuristic` (`afp_pddl.tamp.goal_distance`): "goals", the
+number of unsatisfied goal atoms, or "ff", the length of a delete-relaxed plan on the task with
+its negative preconditions compiled (it counts blockers and sees a pick of a misplaced box as
+progress). With "goals", w_depth = 1 and w_goal = 3: moving one box to its goal takes two steps
+(pick, place), so a goal-directed pick/place pair lowers the cost by 1, a pick alone raises it
+by 1 and a detour (placing elsewhere) by 2. The pick raises the cost as much as a detour's pick
+does, so the search reaches the goal-directed places only after every node of the pick's cost,
+however unrelated: with p deciding among them, a plateau. With "ff" each step towards the goal
+lowers h by one, so with w_goal = 2 each goal-directed step lowers the cost by 1 (a weighted
+A*, f = g + 2 h), a step that h sees as no progress (the first move of a swap cycle) raises it
+by 1 and a step away (picking a box that is home) by 3.
 
 At a goal node the whole plan goes to the verifier. If it fails at step k, the node reached by
 step k and all its descendants leave the queue (Algorithm 1, line 12), and the search goes on.
@@ -80,6 +88,7 @@ import numpy as np
 
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
+from afp_pddl.tamp.goal_distance import make_goal_distance
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.predictors import FeasibilityPredictor
@@ -137,6 +146,8 @@ class TampConfig:
     feasibility_weight: float = 0.0  # cost per unit of -log p of the plan (0: p breaks ties)
     thresholds: tuple[float, ...] = (0.0,)  # p thresholds, lowered in turn; (0.0,): the paper's
     lazy: bool = False  # predict a node's children when the queue reaches them, not at once
+    heuristic: str = "goals"  # the goal distance h of the cost (`goal_distance.HEURISTICS`)
+    depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -252,6 +263,7 @@ class _Search:
                  cfg: TampConfig, failures: FailureModel | None) -> None:
         self.task, self.predictor, self.verifier = task, predictor, verifier
         self.cfg, self.failures = cfg, failures
+        self.h = make_goal_distance(cfg.heuristic, task)
         self.rng = random.Random(cfg.seed)
         self.stats = TampStats()
         self.rejected: list[Verdict] = []
@@ -284,14 +296,20 @@ class _Search:
 
     def cost(self, depth: int, state: int, risk: float) -> float:
         cfg = self.cfg
-        return (cfg.w_depth * depth + cfg.w_goal * self.task.unsatisfied_goals(state)
+        return (cfg.w_depth * depth + cfg.w_goal * self.h(state)
                 + cfg.feasibility_weight * risk)
 
     def key(self, depth: int, state: int, p: float, risk: float,
             draw: float | None = None) -> tuple:
-        """The queue key (cost, -p, -depth, draw); `draw` None: a new seeded draw."""
-        return (self.cost(depth, state, risk), -p, -depth,
+        """The queue key (cost, -p, -depth, draw), or (cost, -depth, -p, draw) with
+        `depth_ties`; `draw` None: a new seeded draw."""
+        return (self.cost(depth, state, risk), *self.ties(depth, p),
                 self.rng.random() if draw is None else draw)
+
+    def ties(self, depth: int, p: float) -> tuple[float, float]:
+        """The key's tie-breaks after the cost: (-p, -depth), or (-depth, -p) with
+        `depth_ties`."""
+        return (-depth, -p) if self.cfg.depth_ties else (-p, -depth)
 
     def add(self, parent: TampNode | None, op: Operator | None, state: int, p: float,
             k: tuple) -> None:
@@ -358,8 +376,9 @@ class _Search:
             g.succs.append(succ)
             g.draws.append(draw)
         for cost, g in groups.items():
-            # before every node of that cost (p <= 1, draws >= 0): popped in time to order them
-            heapq.heappush(self.heap, ((cost, -1.0, -depth, -1.0), next(self.counter), g))
+            # before every child of the group (p <= 1, draws >= 0): popped in time to order them
+            heapq.heappush(self.heap, ((cost, *self.ties(depth, 1.0), -1.0),
+                                       next(self.counter), g))
 
     def place_children(self, node: TampNode, ops: list[Operator], succs: list[int],
                        draws: list[float]) -> None:
