@@ -34,6 +34,7 @@ def test_process_pool_matches_inline(inline, tmp_path):
     assert _bytes(tmp_path) == _bytes(inline) and len(_bytes(inline)) == 2
 
 
+@pytest.mark.slow  # in .ci/run's slow subset
 def test_ray_backend_runs_tasks_and_tags_their_results():
     """The Ray backend on a local instance, with a cheap task (the labelling through Ray is
     `test_ray_matches_inline`, slow: Ray's start and its workers' imports take most of it)."""

@@ -285,6 +285,7 @@ def test_action_indices_follow_the_shared_order():
 
 # ---------------------------------------------------------------- the CLI, with the real checks
 
+@pytest.mark.slow  # in .ci/run's slow subset
 def test_cli_generate_and_show_end_to_end(tmp_path, capsys):
     from afp_pddl.cli.main import main
 

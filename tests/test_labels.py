@@ -112,6 +112,7 @@ def test_same_seed_same_labels_with_a_reused_world(labelled):
     assert first.reason == again.reason
 
 
+@pytest.mark.slow  # in .ci/run's slow subset
 def test_a_reset_world_labels_as_fresh_worlds(labelled):
     """One World reset from scene to scene (`reuse_world=True`) gives every label and every
     failure reason that a fresh World per scene gives, whatever it showed before."""
