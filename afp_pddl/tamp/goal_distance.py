@@ -57,7 +57,8 @@ class RelaxedPlanLength:
         self.negated = bit_list(negated)
         n = len(task.facts)
         self.comp = {f: n + j for j, f in enumerate(self.negated)}
-        self.relaxed = self._relax(task, n + len(self.negated))
+        self.relaxed = RelaxedTask.from_task(task, negated=self._mask,
+                                             n_facts=n + len(self.negated))
         self.add_of: list[list[int]] = [[] for _ in range(self.relaxed.n_facts)]
         for r, adds in enumerate(self.relaxed.add):
             for f in adds:
@@ -73,37 +74,6 @@ class RelaxedPlanLength:
                 out |= 1 << j
         return out
 
-    def _relax(self, task: Task, n_facts: int) -> RelaxedTask:
-        pre: list[tuple[int, ...]] = []
-        pre_mask: list[int] = []
-        add: list[tuple[int, ...]] = []
-        cost: list[float] = []
-        op_of: list[int] = []
-
-        def push(p: int, a: int, c: float, i: int) -> None:
-            if a:
-                pre.append(tuple(bit_list(p)))
-                pre_mask.append(p)
-                add.append(tuple(bit_list(a)))
-                cost.append(c)
-                op_of.append(i)
-
-        for op in task.operators:
-            op_pre, op_neg = op.pre or 0, op.neg or 0
-            push(op_pre | self._mask(op_neg), (op.add or 0) | self._mask(op.delete or 0),
-                 op.cost, op.index)
-            for c in op.cond:
-                push(op_pre | c.pre | self._mask(op_neg | c.neg),
-                     c.add | self._mask(c.delete), op.cost, op.index)
-        pre_of: list[list[int]] = [[] for _ in range(n_facts)]
-        no_pre = []
-        for r, p in enumerate(pre):
-            if not p:
-                no_pre.append(r)
-            for f in p:
-                pre_of[f].append(r)
-        goals = [tuple(bit_list(pos | self._mask(neg))) for pos, neg in task.goals]
-        return RelaxedTask(n_facts, pre, pre_mask, add, cost, op_of, pre_of, no_pre, goals)
 
     def compiled(self, state: int) -> int:
         """`state` with the "not f" facts of the negated facts it lacks."""

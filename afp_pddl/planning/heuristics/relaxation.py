@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
@@ -37,9 +38,17 @@ class RelaxedTask:
     goals: list[tuple[int, ...]]
 
     @classmethod
-    def from_task(cls, task: Task, deadline: Deadline = NO_DEADLINE) -> RelaxedTask:
-        """The relaxation of ``task``; raises `TimeLimitReached` once ``deadline`` passed."""
+    def from_task(cls, task: Task, deadline: Deadline = NO_DEADLINE, *,
+                  negated: Callable[[int], int] | None = None,
+                  n_facts: int | None = None) -> RelaxedTask:
+        """The relaxation of ``task``; raises `TimeLimitReached` once ``deadline`` passed.
+
+        ``negated`` compiles negative literals into positive facts: it maps a mask of facts to
+        the mask of their "not f" facts (numbered from ``len(task.facts)`` up to ``n_facts``),
+        which then join the preconditions and goals where f must be false and the adds where f
+        is deleted. Without it negative literals are dropped, as the delete relaxation does."""
         task.prepare(deadline)
+        neg = negated or (lambda _mask: 0)
         pre, pre_mask, add, cost, op_of = [], [], [], [], []
 
         def push(p: int, a: int, c: float, i: int) -> None:
@@ -54,10 +63,12 @@ class RelaxedTask:
         for op in task.operators:
             if not op.index & 1023:
                 deadline.check()
-            push(op.pre, op.add, op.cost, op.index)
+            op_pre, op_neg = op.pre or 0, op.neg or 0  # prepared: every mask is an int
+            push(op_pre | neg(op_neg), (op.add or 0) | neg(op.delete or 0), op.cost, op.index)
             for c in op.cond:
-                push(op.pre | c.pre, c.add, op.cost, op.index)
-        n = len(task.facts)
+                push(op_pre | c.pre | neg(op_neg | c.neg), c.add | neg(c.delete), op.cost,
+                     op.index)
+        n = len(task.facts) if n_facts is None else n_facts
         pre_of: list[list[int]] = [[] for _ in range(n)]
         no_pre = []
         for r, p in enumerate(pre):
@@ -67,7 +78,7 @@ class RelaxedTask:
                 no_pre.append(r)
             for f in p:
                 pre_of[f].append(r)
-        goals = [tuple(bit_list(pos)) for pos, _neg in task.goals]
+        goals = [tuple(bit_list(pos | neg(gneg))) for pos, gneg in task.goals]
         return cls(n, pre, pre_mask, add, cost, op_of, pre_of, no_pre, goals)
 
 
