@@ -16,10 +16,10 @@ mirrored scene.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
 
 import numpy as np
-import torch
 
 from geometry.encoding import CHANNEL_NAMES, channel_names
 from geometry.grasp_types import GRASP_ORDER, GraspType
@@ -42,6 +42,13 @@ def _mirror_channel_order(local: bool) -> list[int]:
     return order
 
 
+def _is_tensor(x) -> bool:
+    """Whether `x` is a torch tensor, without importing torch (if torch is not imported, no
+    tensor exists)."""
+    torch = sys.modules.get("torch")
+    return torch is not None and isinstance(x, torch.Tensor)
+
+
 MIRROR_CHANNELS = {len(CHANNEL_NAMES): _mirror_channel_order(False),
                    2 * len(CHANNEL_NAMES): _mirror_channel_order(True)}
 
@@ -50,7 +57,7 @@ def mirror_images(x):
     """The encoding of the y-mirrored scene: (..., C, H, W) numpy array or tensor, C = 10 or 20
     (with the local zoom)."""
     order = MIRROR_CHANNELS[x.shape[-3]]
-    if isinstance(x, torch.Tensor):
+    if _is_tensor(x):
         return x[..., order, :, :].flip(-1)
     return np.ascontiguousarray(x[..., order, :, ::-1])
 
@@ -62,7 +69,9 @@ def mirror_actions(actions, grasp_order: tuple[str, ...] = tuple(g.value for g i
     i, j = grasp_order.index(GraspType.LEFT.value), grasp_order.index(GraspType.RIGHT.value)
     swap[i], swap[j] = j, i
     swap_all = [k - k % n + swap[k % n] for k in range(2 * n)]
-    if isinstance(actions, torch.Tensor):
+    if _is_tensor(actions):
+        import torch
+
         return torch.tensor(swap_all, device=actions.device)[actions.long()]
     return np.asarray(swap_all)[np.asarray(actions, dtype=np.int64)]
 

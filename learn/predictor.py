@@ -34,22 +34,20 @@ the sigmoid; a checkpoint without one, or a model passed directly, predicts with
 
 from __future__ import annotations
 
-import os
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import torch
 
 from geometry.encoding import N_VIEWS, encode, object_masks, scene_views
 from geometry.errors import InputError, Location
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
 from geometry.state import BoxState
-from learn import checkpoint
 from learn.calibrate import temperature_of
+from learn.engines import NumpyEngine, TorchEngine
 from learn.labels import to_uint8
 from learn.mirror import (
     mirror_actions,
@@ -58,7 +56,6 @@ from learn.mirror import (
     mirror_poses,
     recommended,
 )
-from learn.model import AFPNet
 
 Query = tuple[str, Pose, ActionKind, GraspType]
 
@@ -121,48 +118,56 @@ def configuration_key(scene: Scene, state: BoxState | None = None,
 
 
 DEFAULT_THREADS = 1
-"""Torch threads for predictions unless the caller asks otherwise. A query is one box's
-actions (a few small images): on 2 busy cores (load 10) the median latency of 12 uncached
-actions was 83-107 ms with 1 thread, 107-145 ms with 2 (torch's default here) when OpenMP
-threads sleep while idle (``OMP_WAIT_POLICY=PASSIVE``, which `learn` sets when it is imported
-before torch), and 180-233 ms with 1 against 500-1100 ms with 2 (p90 2.2 s) when they spin
-(torch imported first, OpenMP's default). One thread is never the slow choice; a caller with
-idle cores and large batches may pass more."""
+"""Threads for predictions (numpy's BLAS, or torch's) unless the caller asks otherwise. A query
+is one box's actions (a few small images): with torch on 2 busy cores (load 10) the median
+latency of 12 uncached actions was 83-107 ms with 1 thread and 107-145 ms with 2, or 180-233
+against 500-1100 ms (p90 2.2 s) when idle OpenMP threads spin; numpy's OpenBLAS threads wait
+for each other the same way. One thread is never the slow choice; a caller with idle cores and
+large batches may pass more."""
 
 
 class AfpPredictor:
     """AFP-Net inference with a bounded cache of latents (not thread-safe: one per thread)."""
 
-    def __init__(self, model_or_path: AFPNet | str | Path | None = None, cache_size: int = 4096,
+    def __init__(self, model_or_path=None, cache_size: int = 4096,
                  threads: int | None = DEFAULT_THREADS, device: str = "cpu",
-                 resolution: float = 1e-6, mirror: bool | None = None):
-        """`model_or_path`: a model, a checkpoint path, a packaged name ("default", "small"),
-        or None for `default_model_path()`.
-        `threads`: torch intra-op threads while predicting (`DEFAULT_THREADS`; None: leave
-        torch's setting, one thread per core).
+                 resolution: float = 1e-6, mirror: bool | None = None,
+                 engine: str | None = None):
+        """`model_or_path`: an `AFPNet` (run by torch), a checkpoint path, a packaged name
+        ("default", "small"), or None for `default_model_path()`.
+        `threads`: BLAS (numpy) or intra-op (torch) threads while predicting
+        (`DEFAULT_THREADS`; None: leave the library's setting, one thread per core).
         `mirror`: average each logit with the mirrored scene's (None: yes when the checkpoint
-        was trained with mirror augmentation)."""
+        was trained with mirror augmentation).
+        `engine`: "numpy" or "torch" for a checkpoint (None: numpy on the CPU, which imports
+        no torch; torch for another `device`); a model object always runs in torch."""
         if cache_size < 0:
             raise ValueError("cache_size must be >= 0")
-        if not isinstance(model_or_path, AFPNet):
-            model_or_path = resolve_model(model_or_path)
-        if isinstance(model_or_path, AFPNet):
-            self.model, self.meta = model_or_path, {}
+        if engine not in (None, "numpy", "torch"):
+            raise ValueError(f"engine must be 'numpy' or 'torch', not {engine!r}")
+        if model_or_path is None or isinstance(model_or_path, (str, Path)):
+            path = resolve_model(model_or_path)
+            if engine == "numpy" or (engine is None and device == "cpu"):
+                if device != "cpu":
+                    raise ValueError("the numpy engine runs on the CPU only")
+                self.engine, self.meta = NumpyEngine.load(path, threads)
+            else:
+                self.engine, self.meta = TorchEngine.load(path, threads, device)
+            source: object = path
         else:
-            self.model, self.meta = checkpoint.load(model_or_path)
+            if engine == "numpy":
+                raise ValueError("a model object runs in torch; pass a checkpoint path for "
+                                 "the numpy engine")
+            self.engine, self.meta, source = TorchEngine(model_or_path, threads, device), {}, None
         # p = sigmoid(logit / temperature); 1.0 for an uncalibrated checkpoint
-        self.temperature = temperature_of(self.meta, model_or_path)
-        self.device = torch.device(device)
-        self.model.to(self.device).eval()
-        self.config = self.model.config
+        self.temperature = temperature_of(self.meta, str(source or "<model>"))
+        self.config = self.engine.config
         self.mirror = recommended(self.meta) if mirror is None else bool(mirror)
-        self._swap = torch.as_tensor(
-            mirror_actions(np.arange(self.config.n_actions), self.config.grasp_order),
-            device=self.device)
+        self._swap = mirror_actions(np.arange(self.config.n_actions), self.config.grasp_order)
         self.threads = threads
         self.resolution = resolution
         self.cache_size = cache_size
-        self._cache: OrderedDict[tuple, torch.Tensor] = OrderedDict()
+        self._cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
         self._static: dict[tuple, tuple] = {}
         self._hands: dict = {}  # hand cuboids by (box, pose), for the clearances
         self._views: dict[tuple, np.ndarray] = {}   # quantised scene views by configuration
@@ -207,7 +212,7 @@ class AfpPredictor:
             state = BoxState.of_scene(scene)
         return (sk, state.placements)
 
-    def _remember(self, key: tuple, latent: torch.Tensor) -> None:
+    def _remember(self, key: tuple, latent: np.ndarray) -> None:
         if self.cache_size == 0:
             return
         self._cache[key] = latent
@@ -249,13 +254,13 @@ class AfpPredictor:
         return x.astype(np.float32) / 255
 
     def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]],
-                state: BoxState | None = None) -> torch.Tensor:
+                state: BoxState | None = None) -> np.ndarray:
         """Latents of (box, pose) items in `scene` (which shows `state`, if given), from the
         cache where possible; the misses are encoded in one batch. (N, code_dim), or
         (N, 2, code_dim) with `mirror` (the scene's, then its mirror image's)."""
         conf = self.configuration(scene, state)
         keys = [self.key(scene, box, pose, conf) for box, pose in items]
-        found: dict[tuple, torch.Tensor] = {}
+        found: dict[tuple, np.ndarray] = {}
         todo: dict[tuple, tuple[str, Pose]] = {}
         for k, item in zip(keys, items, strict=True):
             if k in found or k in todo:
@@ -273,10 +278,10 @@ class AfpPredictor:
             for k, latent in zip(todo, z, strict=False):
                 found[k] = latent
                 self._remember(k, latent)
-        return torch.stack([found[k] for k in keys])
+        return np.stack([found[k] for k in keys])
 
     def _encode(self, scene: Scene, items: list[tuple[str, Pose]],
-                conf: tuple | None = None) -> torch.Tensor:
+                conf: tuple | None = None) -> np.ndarray:
         """The encoder on `items` in one batch (with their mirror images under `mirror`);
         `conf`: the configuration key of `scene`, if known."""
         x = self.batch_images(scene, items, conf)
@@ -292,13 +297,9 @@ class AfpPredictor:
             poses = np.concatenate([poses, mirror_poses(poses)])
             if clear is not None:
                 clear = np.concatenate([clear, mirror_clearance(clear)])
-        with self._torch_threads(), torch.no_grad():
-            z = self.model.encode(torch.from_numpy(x).to(self.device),
-                                  torch.from_numpy(poses).to(self.device),
-                                  None if clear is None else
-                                  torch.from_numpy(clear).to(self.device))
+        z = self.engine.encode(x, poses, clear)
         if self.mirror:
-            z = torch.stack([z[:len(items)], z[len(items):]], dim=1)
+            z = np.stack([z[:len(items)], z[len(items):]], axis=1)
         return z
 
     def predict(self, scene: Scene, queries: Sequence[Query],
@@ -322,39 +323,44 @@ class AfpPredictor:
             items.append((box, pose))
             actions.append(self._action_of[(ActionKind(kind), GraspType(grasp))])
         z = self.latents(scene, items, state)
-        a = torch.tensor(actions, dtype=torch.long, device=self.device)
-        with self._torch_threads(), torch.no_grad():
-            if self.mirror:
-                both = self.model.decode(torch.cat([z[:, 0], z[:, 1]]),
-                                         torch.cat([a, self._swap[a]]))
-                logits = 0.5 * (both[:len(a)] + both[len(a):])
-            else:
-                logits = self.model.decode(z, a)
+        a = np.asarray(actions, np.int64)
+        if self.mirror:
+            both = self.engine.decode(np.concatenate([z[:, 0], z[:, 1]]),
+                                      np.concatenate([a, self._swap[a]]))
+            logits = 0.5 * (both[:len(a)] + both[len(a):])
+        else:
+            logits = self.engine.decode(z, a)
         return self._probabilities(logits)
 
     def predict_all(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
         """float64 (2, 6): every (kind, grasp) for one (box, pose), rows in the model's action
         order, columns in its grasp order."""
         z = self.latents(scene, [(box, pose)])
-        with self._torch_threads(), torch.no_grad():
-            if self.mirror:
-                both = self.model.decode_all(z[0])
-                logits = 0.5 * (both[0] + both[1][self._swap])
-            else:
-                logits = self.model.decode_all(z)[0]
+        if self.mirror:
+            both = self.engine.decode_all(z[0])
+            logits = 0.5 * (both[0] + both[1][self._swap])
+        else:
+            logits = self.engine.decode_all(z)[0]
         n_g = len(self.config.grasp_order)
         return self._probabilities(logits).reshape(-1, n_g)
 
-    def _probabilities(self, logits: torch.Tensor) -> np.ndarray:
+    def _probabilities(self, logits: np.ndarray) -> np.ndarray:
         """float64 sigmoid(logits / temperature); no division when the temperature is 1, so an
         uncalibrated model's probabilities are exactly what they were."""
-        z = logits.double()
+        z = np.asarray(logits, np.float64)
         if self.temperature != 1.0:
             z = z / self.temperature
-        return torch.sigmoid(z).cpu().numpy()
+        return _sigmoid(z)
 
-    def _torch_threads(self):
-        return _Threads(self.threads)
+
+def _sigmoid(z: np.ndarray) -> np.ndarray:
+    """The logistic function, without overflow for large |z|."""
+    out = np.empty_like(z)
+    pos = z >= 0
+    out[pos] = 1.0 / (1.0 + np.exp(-z[pos]))
+    e = np.exp(z[~pos])
+    out[~pos] = e / (1.0 + e)
+    return out
 
 
 def _bounded_put(cache: dict, key, value, limit: int):
@@ -363,22 +369,3 @@ def _bounded_put(cache: dict, key, value, limit: int):
         cache.clear()
     cache[key] = value
     return value
-
-
-class _Threads:
-    """Set torch's intra-op thread count for a block and restore it afterwards."""
-
-    def __init__(self, n: int | None) -> None:
-        self.n = n
-        self.before = 0
-
-    def __enter__(self) -> None:
-        self.before = torch.get_num_threads()
-        if self.n:
-            want = max(1, min(self.n, os.cpu_count() or 1))
-            if want != self.before:
-                torch.set_num_threads(want)
-
-    def __exit__(self, *exc) -> None:
-        if torch.get_num_threads() != self.before:
-            torch.set_num_threads(self.before)

@@ -134,13 +134,15 @@ def test_predictor_divides_logits_by_the_checkpoints_temperature(model_file, tmp
     scene, picks, place_scene, places = queries(make_scene())
     net, _ = checkpoint.load(model_file)
     plain = AfpPredictor(net)
-    from_file = AfpPredictor(model_file)
+    from_file = AfpPredictor(model_file, engine="torch")
     assert from_file.temperature == 1.0
     p0 = plain.predict(scene, picks)
     # a checkpoint without a temperature predicts exactly as a bare model does
     assert np.array_equal(from_file.predict(scene, picks), p0)
     assert np.array_equal(from_file.predict_all(scene, "a", scene.placements["a"]),
                           plain.predict_all(scene, "a", scene.placements["a"]))
+    # and the default numpy engine as torch does, to float32 rounding
+    assert np.allclose(AfpPredictor(model_file).predict(scene, picks), p0, atol=1e-6)
 
     hot = write_calibrated(model_file, tmp_path / "hot.pt", {"method": "temperature",
                                                              "temperature": 2.5})

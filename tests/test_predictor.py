@@ -308,8 +308,9 @@ def test_planner_predictions_keyed_on_bridge_states_equal_uncached_ones(model, t
     from afp_pddl.tamp.solve import load_problem
 
     tp = load_problem("domains/pick-place/domain.pddl", "domains/pick-place/reorder-2.pddl")
-    planner = AfpNetPredictor(tp.bridge, str(checkpoint.save(model, tmp_path / "m.pt")))
-    plain = AfpPredictor(model, cache_size=0)
+    path = str(checkpoint.save(model, tmp_path / "m.pt"))
+    planner = AfpNetPredictor(tp.bridge, path)
+    plain = AfpPredictor(path, cache_size=0)
     state, seen = tp.task.init, 0
     for _ in range(4):
         ops = list(tp.task.applicable(state))

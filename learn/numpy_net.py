@@ -1,0 +1,238 @@
+"""AFP-Net inference in numpy: the same function as `learn.model.AFPNet` in eval mode, without
+torch.
+
+Why: `import torch` alone takes 3-4 s on a 2-core machine, more than a planner's whole search
+on a small problem, and the network is small (a 64x64 input, a ResNet of 16-128 channels). In
+numpy each convolution is one matrix product over image patches (im2col), in NHWC layout, with
+every batch norm folded into the convolution before it (eval mode: a per-channel scale and
+shift). The outputs agree with torch's to float32 rounding (a test compares them on the
+packaged weights).
+
+`NumpyAFPNet.from_state(config, state)` takes the `AFPNetConfig` and the state dict as numpy
+arrays (`learn.weights_reader.read_arrays` reads a checkpoint into them without torch).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from learn.config import CLEARANCE_PER_GRASP, N_CLEARANCE, AFPNetConfig
+
+CLEARANCE_SCALE = 10.0
+"""As `learn.model.CLEARANCE_SCALE` (clearances enter the network in decimetres)."""
+
+N_POSE_FEATURES = 10
+"""As `learn.model.N_POSE_FEATURES`: what `pose_features` gives per pose."""
+
+BN_EPS = 1e-5
+"""torch's BatchNorm2d default epsilon, which AFP-Net uses."""
+
+Array = np.ndarray
+
+
+@dataclass(frozen=True)
+class Conv:
+    """A convolution with its batch norm folded in: weights (k*k*C_in, C_out) in the patch
+    order of `_patches`, a bias (C_out,), the kernel size, stride and padding."""
+
+    weight: Array
+    bias: Array
+    k: int
+    stride: int
+    pad: int
+
+    def __call__(self, x: Array) -> Array:
+        """(B, H, W, C_in) -> (B, H', W', C_out)."""
+        cols = _patches(x, self.k, self.stride, self.pad)
+        b, h, w, _ = cols.shape
+        y = cols.reshape(b * h * w, -1) @ self.weight
+        y += self.bias
+        return y.reshape(b, h, w, -1)
+
+
+@dataclass(frozen=True)
+class Dense:
+    """A linear layer: y = x @ weight + bias, weight stored (in, out)."""
+
+    weight: Array
+    bias: Array
+
+    def __call__(self, x: Array) -> Array:
+        return x @ self.weight + self.bias
+
+
+@dataclass(frozen=True)
+class Block:
+    """A BasicBlock: two folded convolutions and a shortcut (None: the identity)."""
+
+    conv1: Conv
+    conv2: Conv
+    shortcut: Conv | None
+
+    def __call__(self, x: Array) -> Array:
+        y = _relu(self.conv1(x))
+        y = self.conv2(y)
+        y += x if self.shortcut is None else self.shortcut(x)
+        return _relu(y)
+
+
+def _relu(x: Array) -> Array:
+    return np.maximum(x, 0.0, out=x)
+
+
+def _patches(x: Array, k: int, stride: int, pad: int) -> Array:
+    """(B, H, W, C) -> (B, H', W', k*k*C): the k x k patches at each output position, zero
+    padded, row-major over the kernel and then the channels."""
+    if pad:
+        x = np.pad(x, ((0, 0), (pad, pad), (pad, pad), (0, 0)))
+    b, h, w, c = x.shape
+    ho, wo = (h - k) // stride + 1, (w - k) // stride + 1
+    sb, sh, sw, sc = x.strides
+    view = np.lib.stride_tricks.as_strided(
+        x, (b, ho, wo, k, k, c), (sb, sh * stride, sw * stride, sh, sw, sc), writeable=False)
+    return view.reshape(b, ho, wo, k * k * c)
+
+
+def _max_pool(x: Array, k: int = 3, stride: int = 2, pad: int = 1) -> Array:
+    """torch's MaxPool2d(k, stride, pad) on (B, H, W, C): padding never wins the max. The
+    max of k*k strided slices (one ufunc each) is several times faster than a max over the
+    window axes of a strided view."""
+    x = np.pad(x, ((0, 0), (pad, pad), (pad, pad), (0, 0)), constant_values=-np.inf)
+    ho, wo = (x.shape[1] - k) // stride + 1, (x.shape[2] - k) // stride + 1
+    out = None
+    for dy in range(k):
+        for dx in range(k):
+            part = x[:, dy:dy + stride * (ho - 1) + 1:stride, dx:dx + stride * (wo - 1) + 1:stride]
+            out = part.copy() if out is None else np.maximum(out, part, out=out)
+    return out
+
+
+def _fold(state: dict[str, Array], conv: str, bn: str, stride: int, pad: int) -> Conv:
+    """Conv `conv` (no bias) followed by batch norm `bn`, as one `Conv`."""
+    w = state[f"{conv}.weight"].astype(np.float64)  # (C_out, C_in, k, k)
+    gamma, beta = state[f"{bn}.weight"], state[f"{bn}.bias"]
+    mean, var = state[f"{bn}.running_mean"], state[f"{bn}.running_var"]
+    scale = gamma.astype(np.float64) / np.sqrt(var.astype(np.float64) + BN_EPS)
+    c_out, c_in, k, _ = w.shape
+    folded = (w * scale[:, None, None, None]).transpose(2, 3, 1, 0).reshape(k * k * c_in, c_out)
+    bias = beta - mean * scale
+    return Conv(np.ascontiguousarray(folded, np.float32), bias.astype(np.float32), k, stride,
+                pad)
+
+
+def _dense(state: dict[str, Array], name: str) -> Dense:
+    return Dense(np.ascontiguousarray(state[f"{name}.weight"].T, np.float32),
+                 state[f"{name}.bias"].astype(np.float32))
+
+
+def pose_features(poses: Array) -> Array:
+    """`learn.model.pose_features` in numpy: (B, 4) x, y, z, yaw -> (B, 10) float32."""
+    p = np.asarray(poses, np.float32)
+    x, y, z, yaw = p[:, 0], p[:, 1], p[:, 2], p[:, 3]
+    bearing = np.arctan2(y, x)
+    return np.stack([x, y, z, np.hypot(x, y), np.cos(bearing), np.sin(bearing),
+                     np.cos(2 * yaw), np.sin(2 * yaw), np.cos(4 * yaw), np.sin(4 * yaw)],
+                    axis=1).astype(np.float32)
+
+
+class NumpyAFPNet:
+    """`AFPNet.encode`, `decode` and `decode_all` (eval mode) on numpy arrays."""
+
+    def __init__(self, config: AFPNetConfig, stem: Conv, blocks: list[Block], fc: Dense,
+                 pose: Dense | None, clearance: Dense | None, action: Dense,
+                 head: list[Dense]) -> None:
+        self.config = config
+        self.stem, self.blocks, self.fc = stem, blocks, fc
+        self.pose, self.clearance, self.action, self.head = pose, clearance, action, head
+
+    @classmethod
+    def from_state(cls, config: AFPNetConfig, state: dict[str, Array]) -> NumpyAFPNet:
+        """The network of `config` with the weights of a state dict (names as `AFPNet`'s);
+        KeyError for a missing weight (`learn.weights_reader` checks names and shapes
+        first)."""
+        c = config
+        stem = _fold(state, "encoder.stem.0", "encoder.stem.1", 2, c.stem_kernel // 2)
+        blocks, i, width = [], 0, c.stem_width
+        for s, (out, n) in enumerate(zip(c.widths, c.blocks, strict=True)):
+            for j in range(n):
+                stride = 2 if (s > 0 and j == 0) else 1
+                p = f"encoder.stages.{i}"
+                short = (_fold(state, f"{p}.shortcut.0", f"{p}.shortcut.1", stride, 0)
+                         if stride != 1 or width != out else None)
+                blocks.append(Block(_fold(state, f"{p}.conv1", f"{p}.bn1", stride, 1),
+                                    _fold(state, f"{p}.conv2", f"{p}.bn2", 1, 1), short))
+                i, width = i + 1, out
+        n_head = len(c.hidden_dims) + 1
+        head = [_dense(state, f"head.{3 * k + 1}") for k in range(n_head)]
+        return cls(c, stem, blocks, _dense(state, "encoder.fc"),
+                   _dense(state, "pose_encoder.0") if c.pose_dim > 0 else None,
+                   _dense(state, "clearance_encoder.0") if c.clearance_dim > 0 else None,
+                   _dense(state, "action_encoder.0"), head)
+
+    def encode_images(self, images: Array) -> Array:
+        """(B, C, H, W) float32 in [0, 1] -> (B, latent_dim): the image encoder."""
+        c = self.config
+        x = np.asarray(images, np.float32)
+        if c.coord_channels:
+            b, _, h, w = x.shape
+            grid = np.stack(np.meshgrid(np.linspace(-1, 1, h, dtype=np.float32),
+                                        np.linspace(-1, 1, w, dtype=np.float32),
+                                        indexing="ij"))
+            x = np.concatenate([x, np.broadcast_to(grid, (b, 2, h, w))], axis=1)
+        x = _relu(self.stem(np.ascontiguousarray(x.transpose(0, 2, 3, 1))))
+        if c.stem_pool:
+            x = _max_pool(x)
+        for block in self.blocks:
+            x = block(x)
+        flat = x.transpose(0, 3, 1, 2).reshape(x.shape[0], -1)  # torch flattens C, H, W
+        return _relu(self.fc(flat))
+
+    def encode(self, images: Array, poses: Array | None = None,
+               clearance: Array | None = None) -> Array:
+        """`AFPNet.encode`: (B, C, H, W) images, (B, 4) poses, (B, 24) clearances ->
+        (B, code_dim) float32 latents; ValueError for inputs of the wrong shape."""
+        c = self.config
+        expected = (c.in_channels, c.image_size, c.image_size)
+        if images.ndim != 4 or tuple(images.shape[1:]) != expected:
+            raise ValueError(f"images must be (B, {expected}), got {tuple(images.shape)}")
+        b = images.shape[0]
+        parts = [self.encode_images(images)]
+        if self.pose is not None:
+            if poses is None or tuple(poses.shape) != (b, 4):
+                got = None if poses is None else tuple(poses.shape)
+                raise ValueError(f"this model needs the ({b}, 4) box poses, got {got}")
+            parts.append(_relu(self.pose(pose_features(poses))))
+        if self.clearance is not None:
+            if clearance is None or tuple(clearance.shape) != (b, N_CLEARANCE):
+                got = None if clearance is None else tuple(clearance.shape)
+                raise ValueError(f"this model needs the ({b}, {N_CLEARANCE}) hand clearances, "
+                                 f"got {got}")
+            scaled = np.asarray(clearance, np.float32) * np.float32(CLEARANCE_SCALE)
+            parts += [_relu(self.clearance(scaled)), scaled]
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
+
+    def decode(self, latent: Array, actions: Array) -> Array:
+        """`AFPNet.decode` for (B,) integer action indices: (B, code_dim) -> (B,) logits."""
+        a = np.asarray(actions, np.int64)
+        if a.shape != (latent.shape[0],):
+            raise ValueError(f"{latent.shape[0]} latents need {latent.shape[0]} actions, got "
+                             f"{a.shape}")
+        # a one-hot times the action layer's weight is that weight's row
+        parts = [latent, _relu(self.action.weight[a] + self.action.bias)]
+        if self.clearance is not None:
+            grasp = a % len(self.config.grasp_order)
+            raw = latent[:, -N_CLEARANCE:].reshape(len(a), -1, CLEARANCE_PER_GRASP)
+            own = raw[np.arange(len(a)), grasp]
+            parts += [own, (own > 0).astype(np.float32)]
+        x = np.concatenate(parts, axis=1)
+        for layer in self.head[:-1]:
+            x = _relu(layer(x))
+        return self.head[-1](x)[:, 0]
+
+    def decode_all(self, latent: Array) -> Array:
+        """(B, code_dim) -> (B, 12) logits: every action for every latent in one pass."""
+        b, n = latent.shape[0], self.config.n_actions
+        actions = np.tile(np.arange(n), b)
+        return self.decode(np.repeat(latent, n, axis=0), actions).reshape(b, n)
