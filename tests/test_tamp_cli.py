@@ -180,7 +180,7 @@ def test_boxes_colliding_in_initial_state(tmp_path, capsys):
 
 
 def test_time_limit_counts_the_whole_command(tmp_path):
-    """`--time-limit` holds for the whole command, start-up (torch, the weights) included:
+    """`--time-limit` holds for the whole command, start-up (imports, the weights) included:
     a problem that takes far longer stops with exit 3 within the limit and a small grace."""
     limit = 5.0
     t0 = time.perf_counter()

@@ -145,3 +145,36 @@ def test_the_oracle_and_the_verifier_stop_at_the_motion_deadline():
         verdict = verifier.verify([ops[0]])
     assert not verdict.ok and verdict.result is not None and verdict.result.timed_out
     assert verdict.motion_calls == 0 and verdict.failed_index == 0
+
+
+def test_a_limit_shorter_than_start_up_stops_the_process_while_it_starts(tmp_path):
+    """From the shell, the limit holds from the process's start: a limit that ends while the
+    command is still importing and parsing stops it there, with exit 3 and one line."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "p.plan"
+    proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "plan",
+                           str(ROOT / "benchmarks" / "tamp" / "pick-place" / "domain.pddl"),
+                           str(ROOT / "benchmarks" / "tamp" / "pick-place" / "unpack-10.pddl"),
+                           "--time-limit=0.02", "--out", str(out)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 3, proc.stderr
+    assert proc.stderr.strip() == "time limit reached (0.02 s): stopped"
+    assert proc.stdout == "" and not out.exists()
+
+
+@pytest.mark.parametrize("words, limit", [
+    (["plan", "d", "p", "--time-limit", "2.5"], 2.5),
+    (["plan", "d", "p", "--time-limit=1"], 1.0),
+    (["plan", "d", "p"], None),
+    (["plan", "d", "p", "--time-limit", "-1"], None),    # the parser reports it
+    (["plan", "d", "p", "--time-limit", "nan"], None),
+    (["plan", "d", "p", "--time-limit", "inf"], None),
+    (["plan", "d", "p", "--time-limit"], None),
+    (["plan", "--", "--time-limit", "3"], None),          # after --: file names
+])
+def test_the_early_alarm_reads_the_limit_as_the_parser_will(words, limit):
+    from afp_pddl.cli.main import shell_time_limit
+
+    assert shell_time_limit(words) == limit

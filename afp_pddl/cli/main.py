@@ -46,7 +46,41 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run one command; return its exit code (an `ExitCode`)."""
+    """Run one command; return its exit code (an `ExitCode`).
+
+    From the shell, a command's time limit counts from its process's start and holds for the
+    whole process: an alarm armed before anything else is imported (`--time-limit` read
+    ahead of the parser) stops a command that is still starting up, loading or parsing."""
+    limit = shell_time_limit(sys.argv[1:]) if argv is None else None
+    if limit is None:
+        return _run(argv, armed=False)
+    try:
+        with hard_limit(process_start(), limit):
+            return _run(argv, armed=True)
+    except TimeLimitReached as exc:
+        print(f"time limit reached ({exc}): stopped", file=sys.stderr)
+        exit_now(ExitCode.TIME_LIMIT)
+
+
+def shell_time_limit(words: list[str]) -> float | None:
+    """The positive finite value of a `--time-limit L` or `--time-limit=L` among `words`, or
+    None (absent or not a positive number: the parser then reports a bad one)."""
+    for i, w in enumerate(words):
+        if w == "--":
+            break
+        text = (words[i + 1] if w == "--time-limit" and i + 1 < len(words)
+                else w.partition("=")[2] if w.startswith("--time-limit=") else None)
+        if text is not None:
+            try:
+                value = float(text)
+            except ValueError:
+                return None
+            return value if 0 < value < float("inf") else None
+    return None
+
+
+def _run(argv: list[str] | None, armed: bool) -> int:
+    """`main` after the early alarm; `armed`: that alarm is already running."""
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(
@@ -61,8 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     # this call
     args.started = process_start() if argv is None else time.perf_counter()
     args.from_shell = argv is None  # then a command at its time limit ends the process
+    limit = None if armed else getattr(args, "time_limit", None)
     try:
-        with hard_limit(args.started, getattr(args, "time_limit", None)):
+        with hard_limit(args.started, limit):
             return int(args.func(args))
     except TimeLimitReached as exc:
         print(f"time limit reached ({exc}): stopped", file=sys.stderr)
