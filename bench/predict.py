@@ -1,6 +1,6 @@
 """AFP-Net prediction latency on CPU and training throughput; prints a table on stdout.
 
-    python -m bench.predict [--model M] [--threads N] [--trials 200] [--scenes 20]
+    python -m bench.predict [--model M] [--engine numpy,torch] [--threads N] [--trials 200]
 
 Uncached: one (scene, box) query with an empty cache = the inputs (the ten exact views of
 `geometry.encoding.encode` and, for a model that takes them, the hand clearances of
@@ -27,6 +27,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 import argparse
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -70,6 +71,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--train-steps", type=int, default=30)
     ap.add_argument("--actions-per-image", type=float, default=4.5)
+    ap.add_argument("--engine", default="numpy,torch",
+                    help="comma-separated engines to time (learn.engines: numpy, torch)")
     ap.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None,
                     help="mirror averaging (default: as the checkpoint recommends, i.e. on for "
                          "a model trained with --augment-mirror; off without --model)")
@@ -85,22 +88,31 @@ def main() -> None:
     scenes = [sample_scene(args.seed * 1000 + i) for i in range(args.scenes)]
     cases = [(s, name, s.placements[name]) for s in scenes for name in sorted(s.placements)]
     torch.set_num_threads(args.threads)
-    print_latency(model, cases, mirror, args)
+    path = args.model
+    if path is None:  # the engines read a checkpoint file
+        import tempfile
+
+        path = checkpoint.save(model, Path(tempfile.mkdtemp()) / "random.pt")
+    for engine in args.engine.split(","):
+        print_latency(model, path, engine, cases, mirror, args)
+        print()
     if args.train_steps < 1:  # latency only
         return
     print_training_throughput(cfg, args)
 
 
-def print_latency(model: AFPNet, cases: list, mirror: bool, args) -> None:
-    """Time each row of `latency_rows` (`args.trials` times) and print the table."""
+def print_latency(model: AFPNet, path, engine: str, cases: list, mirror: bool, args) -> None:
+    """Time each row of `latency_rows` (`args.trials` times) with the predictor of `path`
+    run by `engine` and print the table."""
     cfg = model.config
     size = cfg.image_size
-    pred = AfpPredictor(model, cache_size=4 * len(cases) + 16, mirror=mirror,
-                        threads=args.threads)
-    rows = latency_rows(model, pred, cases)
+    pred = AfpPredictor(path, cache_size=4 * len(cases) + 16, mirror=mirror,
+                        threads=args.threads, engine=engine)
+    rows = latency_rows(pred, cases)
     print(f"AFP-Net CPU latency: {count_parameters(model) / 1e6:.2f} M parameters, widths "
           f"{','.join(map(str, cfg.widths))}, blocks {','.join(map(str, cfg.blocks))}, "
-          f"{size}x{size}, torch {torch.__version__}, {args.threads} thread(s), "
+          f"{size}x{size}, engine {engine} (torch {torch.__version__}, numpy "
+          f"{np.__version__}), {args.threads} thread(s), "
           f"{len(cases)} (scene, box) cases, {args.trials} trials, mirror averaging "
           f"{'on' if mirror else 'off'}")
     print(f"{'what':<50} {'median ms':>10} {'p90 ms':>8} {'paper ms':>9} {'goal ms':>8}")
@@ -115,10 +127,10 @@ def print_latency(model: AFPNet, cases: list, mirror: bool, args) -> None:
           f"{info.misses} misses")
 
 
-def latency_rows(model: AFPNet, pred: AfpPredictor, cases: list) -> list[tuple]:
+def latency_rows(pred: AfpPredictor, cases: list) -> list[tuple]:
     """(name, timed call, setup before timing or None, paper ms, goal ms) per table row; the
     calls go round the (scene, box, pose) cases."""
-    cfg = model.config
+    cfg = pred.config
     size = cfg.image_size
     it = iter(range(10 ** 9))
 
@@ -131,23 +143,21 @@ def latency_rows(model: AFPNet, pred: AfpPredictor, cases: list) -> list[tuple]:
         s, box, pose = cases[next(it) % len(cases)]
         encode(s, box, pose, size, cfg.local_extent)
 
-    x1 = torch.from_numpy(pred.images(*cases[0]))[None]
+    x1 = pred.images(*cases[0])[None]
     p0 = cases[0][2]
-    p1 = (torch.tensor([[p0.x, p0.y, p0.z, p0.yaw]], dtype=torch.float32)
-          if cfg.pose_dim > 0 else None)
+    p1 = np.array([[p0.x, p0.y, p0.z, p0.yaw]], np.float32)
     c1 = None
     if cfg.clearance_dim > 0:
         from geometry.clearance import hand_clearance
 
-        c1 = torch.from_numpy(hand_clearance(*cases[0]))[None]
+        c1 = hand_clearance(*cases[0])[None]
 
         def clearance_only():
             s, box, pose = cases[next(it) % len(cases)]
             hand_clearance(s, box, pose)
 
     def encoder_only():
-        with torch.no_grad():
-            model.encode(x1, p1, c1)
+        pred.engine.encode(x1, p1, c1)
 
     def fill_cache():
         for s, box, pose in cases:
@@ -161,8 +171,7 @@ def latency_rows(model: AFPNet, pred: AfpPredictor, cases: list) -> list[tuple]:
     z1 = z1.reshape(-1, z1.shape[-1])  # both latents with mirror averaging
 
     def decoder_only():
-        with torch.no_grad():
-            model.decode_all(z1)
+        pred.engine.decode_all(z1)
 
     return [
         ("uncached: inputs + encoder + decoder, 12 actions", uncached, None, "50", "10"),

@@ -1,5 +1,6 @@
-"""Start-up: commands that use no learned predictor never import torch, no command prints
-PyBullet's build banner, and `plan --stats` reports the start-up time."""
+"""Start-up: planning, serving and scoring never import torch (AFP-Net runs in numpy; only
+training and evaluation need torch), no command prints PyBullet's build banner, and
+`plan --stats` reports the start-up time."""
 
 from __future__ import annotations
 
@@ -48,6 +49,20 @@ def test_commands_without_a_learned_predictor_never_import_torch(tmp_path):
     assert "start-up" in proc.stderr  # the classical statistics
     start_up = json.loads(stats.read_text())["start_up_s"]
     assert 0 < start_up < 300
+
+
+def test_planning_and_scoring_with_afpnet_never_import_torch(tmp_path):
+    plan_file = tmp_path / "swap-2.plan"
+    commands = [
+        ["plan", str(TAMP / "domain.pddl"), str(TAMP / "swap-2.pddl"), "--predictor", "afpnet",
+         "--out", str(plan_file)],
+        ["score", str(TAMP / "domain.pddl"), str(TAMP / "swap-2.pddl"), str(plan_file)],
+    ]
+    proc = _run(RUNNER, json.dumps(commands))
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out["codes"] == [0, 0]
+    assert not out["torch"]
 
 
 def test_no_banner_from_the_shell():

@@ -1,0 +1,136 @@
+"""AFP-Net in numpy (the predictor's default engine) computes what torch computes, reads only
+what a checkpoint may hold, and checks the weights as `learn.checkpoint` does."""
+
+from __future__ import annotations
+
+import io
+import pickle
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from geometry.errors import InputError
+from learn import checkpoint
+from learn.model import AFPNet, AFPNetConfig
+from learn.numpy_net import NumpyAFPNet, pose_features
+from learn.predictor import PACKAGED, AfpPredictor, default_model_path
+from learn.scene_sampler import sample_scene
+from learn.weights_reader import digest, read_arrays
+
+ALL = [(k, g) for k in ("pick", "place") for g in
+       ("top_x", "top_y", "front", "rear", "left", "right")]
+
+
+@pytest.mark.parametrize("cfg", [
+    AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 2), latent_dim=24,
+                 action_dim=8, hidden_dims=(16,), pose_dim=4, clearance_dim=6),
+    AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=24,
+                 action_dim=8, hidden_dims=(16, 8), stem_pool=False, coord_channels=True),
+])
+def test_numpy_network_equals_torch_in_eval_mode(cfg, tmp_path):
+    torch.manual_seed(0)
+    model = AFPNet(cfg)
+    model.train()
+    with torch.no_grad():  # batch-norm statistics that are not the identity
+        model.encode(torch.rand(32, cfg.in_channels, 32, 32), torch.rand(32, 4),
+                     torch.rand(32, 24) * 0.1)
+    model.eval()
+    weights = read_arrays(checkpoint.save(model, tmp_path / "m.pt"))
+    net = NumpyAFPNet.from_state(weights.config, weights.state)
+    rng = np.random.default_rng(1)
+    x = rng.random((5, cfg.in_channels, 32, 32), dtype=np.float32)
+    poses = rng.uniform(-1, 1, (5, 4)).astype(np.float32)
+    clear = rng.uniform(-0.05, 0.1, (5, 24)).astype(np.float32)
+    with torch.no_grad():
+        want_z = model.encode(torch.from_numpy(x), torch.from_numpy(poses),
+                              torch.from_numpy(clear)).numpy()
+        want = model.decode_all(torch.from_numpy(want_z)).numpy()
+    z = net.encode(x, poses, clear)
+    assert np.allclose(z, want_z, atol=1e-5)
+    assert np.allclose(net.decode_all(z), want, atol=1e-5)
+    assert np.allclose(net.decode(z, np.arange(5) % 12), want[np.arange(5), np.arange(5) % 12],
+                       atol=1e-5)
+
+
+def test_pose_features_equal_torch():
+    from learn.model import pose_features as torch_features
+
+    poses = np.random.default_rng(2).uniform(-2, 2, (50, 4)).astype(np.float32)
+    assert np.allclose(pose_features(poses), torch_features(torch.from_numpy(poses)).numpy(),
+                       atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["default", "small"])
+def test_packaged_weights_predict_the_same_in_both_engines(name):
+    numpy_pred, torch_pred = AfpPredictor(name), AfpPredictor(name, engine="torch")
+    assert numpy_pred.engine.name == "numpy" and torch_pred.engine.name == "torch"
+    for seed in range(3):
+        scene = sample_scene(seed)
+        for box, pose in sorted(scene.placements.items())[:2]:
+            q = [(box, pose, k, g) for k, g in ALL]
+            assert np.abs(numpy_pred.predict(scene, q) - torch_pred.predict(scene, q)).max() < 1e-5
+
+
+def test_the_digest_is_the_checkpoints():
+    path = default_model_path()
+    weights = read_arrays(path)
+    payload = checkpoint.read(path)
+    assert payload["checksum"]["sha256"] == checkpoint.state_digest(payload["state_dict"])
+    dtypes = {k: str(v.dtype) for k, v in payload["state_dict"].items()}
+    assert digest({k: v.numpy() for k, v in payload["state_dict"].items()}, dtypes) == \
+        payload["checksum"]["sha256"]
+    assert set(weights.state) == set(payload["state_dict"])
+    assert PACKAGED["default"] == path
+
+
+class _Boom:
+    def __reduce__(self):
+        return (print, ("this must never run",))
+
+
+def test_a_pickle_that_asks_for_anything_else_is_refused_without_running_it(tmp_path, capsys):
+    bad = tmp_path / "evil.pt"
+    with zipfile.ZipFile(bad, "w") as z:
+        z.writestr("evil/data.pkl", pickle.dumps({"format": "afp-net", "x": _Boom()}))
+    with pytest.raises(InputError) as info:
+        read_arrays(bad)
+    assert "refusing to load builtins.print" in str(info.value) and str(bad) in str(info.value)
+    assert "never run" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("content, fragment", [
+    (b"", "not a readable AFP-Net checkpoint"),
+    (b"PK\x03\x04 truncated", "not a readable AFP-Net checkpoint"),
+    (None, "not an AFP-Net checkpoint"),
+])
+def test_bad_files_name_what_is_wrong(tmp_path, content, fragment):
+    path = tmp_path / "bad.pt"
+    if content is None:
+        buf = io.BytesIO()
+        torch.save({"weights": torch.zeros(2)}, buf)
+        content = buf.getvalue()
+    path.write_bytes(content)
+    with pytest.raises(InputError) as info:
+        read_arrays(path)
+    assert fragment in str(info.value) and str(path) in str(info.value)
+
+
+def test_a_weight_of_the_wrong_shape_or_missing_is_named(tmp_path):
+    torch.manual_seed(0)
+    cfg = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1),
+                       latent_dim=24, action_dim=8, hidden_dims=(16,))
+    model = AFPNet(cfg)
+    path = checkpoint.save(model, tmp_path / "m.pt")
+    payload = torch.load(path, weights_only=True)
+    payload["state_dict"]["encoder.fc.bias"] = torch.zeros(7)
+    del payload["checksum"]
+    torch.save(payload, tmp_path / "shape.pt")
+    with pytest.raises(InputError, match="'encoder.fc.bias' has shape \\(7,\\)"):
+        read_arrays(tmp_path / "shape.pt")
+    del payload["state_dict"]["head.1.weight"]
+    torch.save(payload, tmp_path / "missing.pt")
+    with pytest.raises(InputError, match="missing weights 'head.1.weight'"):
+        read_arrays(Path(tmp_path / "missing.pt"))
