@@ -1,6 +1,7 @@
 """Classifier quality on the benchmark problems' own actions, for one or more checkpoints.
 
-    python -m bench.tamp_classifier --models old.pt,new.pt [--per-problem 600] [--seed 0]
+    python -m bench.tamp_classifier --models old.pt,new.pt [--problems bundled|all|a,b]
+        [--per-problem 600] [--seed 0]
 
 The random test scenes of `afp-pddl evaluate` are not the scenes that the planner meets: the
 Reorder, Unpack and Swap problems have cupboards and tightly packed trays. This script collects
@@ -9,6 +10,8 @@ states) asks about, draws up to `--per-problem` distinct ones per problem (seede
 with the real geometric check (the `oracle` predictor: `check_pick` / `check_place` from the
 home configuration), and prints AUC, F1, TPR and TNR at 0.5 of every model on them, per problem
 and over all. Mirror averaging follows each checkpoint's recommendation, as in the planner.
+`--problems` takes the names of the benchmark set (`benchmarks/tamp/set.yaml`, as `bench.tamp`
+does): `bundled` (the six of domains/pick-place, the default), `all`, or a comma list.
 """
 
 from __future__ import annotations
@@ -21,8 +24,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-DOMAINS = ROOT / "domains" / "pick-place"
-PROBLEMS = ("reorder-2", "unpack-2", "swap-2", "reorder-5", "unpack-5", "swap-5")
 
 
 class Recorder:
@@ -47,19 +48,22 @@ class Recorder:
         return np.ones(len(ops))
 
 
-def collect(problem: str, seed: int, node_limit: int) -> tuple[object, list[tuple[int, object]]]:
-    """The problem and the distinct (state, operator) pairs a `none` search asks about."""
+def collect(entry, seed: int, node_limit: int) -> tuple[object, list[tuple[int, object]]]:
+    """The problem of a benchmark-set entry and the distinct (state, operator) pairs a `none`
+    search asks about."""
+    from afp_pddl.tamp.failures import FailureMemory
     from afp_pddl.tamp.search import TampConfig, plan_tamp
     from afp_pddl.tamp.solve import load_problem
     from afp_pddl.tamp.verifier import GeometricVerifier
     from geometry.motion import MotionSettings
 
-    tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / f"{problem}.pddl")
+    tp = load_problem(ROOT / entry.domain, ROOT / entry.problem,
+                      bridge=None if entry.bridge is None else ROOT / entry.bridge)
     rec = Recorder(tp.bridge)
     verifier = GeometricVerifier(tp.bridge, MotionSettings(seed=seed))
     try:
         plan_tamp(tp.task, rec, verifier, TampConfig(seed=seed, node_limit=node_limit),
-                  failure_key=lambda state, op: (tp.bridge.state(state), op.index))
+                  failures=FailureMemory(tp.bridge))
     finally:
         verifier.close()
     return tp, list(rec.asked.values())
@@ -72,7 +76,7 @@ def main() -> int:
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--models", required=True, help="comma-separated checkpoints")
-    ap.add_argument("--problems", default=",".join(PROBLEMS))
+    ap.add_argument("--problems", default="bundled")
     ap.add_argument("--per-problem", type=int, default=600)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--node-limit", type=int, default=3000)
@@ -82,8 +86,11 @@ def main() -> int:
     labels: dict[str, np.ndarray] = {}
     probs: dict[tuple[str, str], np.ndarray] = {}
     t0 = time.perf_counter()
-    for problem in args.problems.split(","):
-        tp, asked = collect(problem, args.seed, args.node_limit)
+    from bench.tamp import load_set, select
+
+    for entry in select(load_set(), args.problems):
+        problem = entry.name
+        tp, asked = collect(entry, args.seed, args.node_limit)
         rng = np.random.default_rng([args.seed, len(asked)])
         pick = rng.permutation(len(asked))[:args.per_problem]
         sample = [asked[i] for i in sorted(pick)]

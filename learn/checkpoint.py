@@ -31,9 +31,14 @@ import torch
 
 from geometry.errors import InputError, Location
 from learn.model import AFPNet, AFPNetConfig
-
-FORMAT = "afp-net"
-VERSION = 1
+from learn.weights_reader import (
+    FORMAT,
+    VERSION,
+    check_checksum,
+    check_names,
+    check_payload,
+    file_location,
+)
 
 
 def save(model: AFPNet, path: str | Path, extra: dict | None = None,
@@ -72,10 +77,7 @@ def save(model: AFPNet, path: str | Path, extra: dict | None = None,
 def read(path: str | Path) -> dict:
     """The validated raw dict of a checkpoint (config, state_dict, meta, maybe train_state)."""
     path = Path(path)
-    where = Location(str(path))
-    if not path.is_file():
-        raise InputError("checkpoint file not found" if not path.exists()
-                         else "checkpoint path is not a file", where)
+    where = file_location(path)
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     # torch raises RuntimeError, UnpicklingError, EOFError, ValueError, ... for bad files
@@ -84,20 +86,7 @@ def read(path: str | Path) -> dict:
         raise InputError(
             f"not a readable AFP-Net checkpoint (truncated, corrupt or not a torch file): "
             f"{reason}", where) from None
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        got = (f"a {type(payload).__name__}" if not isinstance(payload, dict)
-               else f"a dict with keys {sorted(map(str, payload))[:6]}")
-        raise InputError(
-            f"not an AFP-Net checkpoint: expected a dict with format={FORMAT!r}, got {got}",
-            where, key="format")
-    if payload.get("version") != VERSION:
-        raise InputError(
-            f"unsupported checkpoint version {payload.get('version')!r}; this code reads "
-            f"version {VERSION}", where, key="version")
-    for key, typ in (("config", dict), ("state_dict", dict), ("meta", dict)):
-        if not isinstance(payload.get(key), typ):
-            raise InputError(f"missing or malformed {key!r} (expected a {typ.__name__})",
-                             where, key=key)
+    check_payload(payload, where)
     check_weights(payload, where)
     return payload
 
@@ -138,17 +127,7 @@ def check_weights(payload: dict, where: Location) -> None:
             if bad:
                 raise InputError(f"weight {name!r} has {bad} value(s) that are nan or "
                                  "infinite: the file is corrupt", where, key="state_dict")
-    if "checksum" not in payload:
-        return
-    want = payload["checksum"]
-    if not isinstance(want, dict) or not isinstance(want.get("sha256"), str):
-        raise InputError("malformed checksum (expected {'sha256': hex digest})", where,
-                         key="checksum")
-    got = state_digest(state)
-    if got != want["sha256"]:
-        raise InputError(f"the weights do not match their checksum (sha256 {got[:16]}..., "
-                         f"the file says {want['sha256'][:16]}...): the file is corrupt",
-                         where, key="checksum")
+    check_checksum(payload, lambda: state_digest(state), where)
 
 
 def build(payload: dict, path: str | Path) -> AFPNet:
@@ -160,25 +139,10 @@ def build(payload: dict, path: str | Path) -> AFPNet:
     except (TypeError, ValueError) as exc:
         raise InputError(f"invalid network config: {exc}", where, key="config") from None
     model = AFPNet(cfg)
-    expected = model.state_dict()
-    given = payload["state_dict"]
-    missing = [k for k in expected if k not in given]
-    unexpected = [k for k in given if k not in expected]
-    if missing or unexpected:
-        parts = []
-        if missing:
-            parts.append(f"missing weights {_names(missing)}")
-        if unexpected:
-            parts.append(f"unexpected weights {_names(unexpected)}")
-        raise InputError("weights do not match the config: " + "; ".join(parts), where,
-                         key="state_dict")
-    for k, ref in expected.items():
+    given = payload["state_dict"]  # tensors: `read` checked them
+    check_names(cfg, {k: tuple(t.shape) for k, t in given.items()}, where)
+    for k, ref in model.state_dict().items():
         t = given[k]
-        if not isinstance(t, torch.Tensor) or tuple(t.shape) != tuple(ref.shape):
-            got = tuple(t.shape) if isinstance(t, torch.Tensor) else type(t).__name__
-            raise InputError(
-                f"weight {k!r} has shape {got}, the config needs {tuple(ref.shape)}", where,
-                key="state_dict")
         if not (t.dtype == ref.dtype or (t.is_floating_point() and ref.is_floating_point())):
             raise InputError(f"weight {k!r} has dtype {t.dtype}, expected {ref.dtype}", where,
                              key="state_dict")
@@ -224,6 +188,3 @@ def flush_subnormal_tensors(tensors) -> int:
     return n
 
 
-def _names(keys: list[str], limit: int = 4) -> str:
-    shown = ", ".join(repr(k) for k in keys[:limit])
-    return shown + (f" and {len(keys) - limit} more" if len(keys) > limit else "")

@@ -18,6 +18,7 @@ import io
 import pickle
 import zipfile
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -104,14 +105,20 @@ class _Unpickler(pickle.Unpickler):
         return arr
 
 
-def read_arrays(path: str | Path) -> Weights:
-    """The checked config, weights and metadata of a checkpoint; InputError naming the file
-    and what is wrong otherwise."""
-    path = Path(path)
+def file_location(path: Path) -> Location:
+    """The location of checkpoint `path` for messages; InputError if it is not a file."""
     where = Location(str(path))
     if not path.is_file():
         raise InputError("checkpoint file not found" if not path.exists()
                          else "checkpoint path is not a file", where)
+    return where
+
+
+def read_arrays(path: str | Path) -> Weights:
+    """The checked config, weights and metadata of a checkpoint; InputError naming the file
+    and what is wrong otherwise."""
+    path = Path(path)
+    where = file_location(path)
     try:
         with zipfile.ZipFile(path) as archive:
             pkl = [n for n in archive.namelist() if n.endswith("/data.pkl") or n == "data.pkl"]
@@ -131,7 +138,7 @@ def read_arrays(path: str | Path) -> Weights:
         raise InputError(
             f"not a readable AFP-Net checkpoint (truncated, corrupt or not a torch file): "
             f"{reason}", where) from None
-    _check_payload(payload, where)
+    check_payload(payload, where)
     try:
         config = AFPNetConfig.from_dict(payload["config"])
     except (TypeError, ValueError) as exc:
@@ -144,11 +151,13 @@ def read_arrays(path: str | Path) -> Weights:
                              key="state_dict")
         dtypes[name] = unpickler.torch_dtypes[id(arr)]
     _check_weights(payload, dtypes, where)
-    _check_names(config, state, where)
+    check_names(config, {k: tuple(v.shape) for k, v in state.items()}, where)
     return Weights(config, {k: _flush_subnormal(v) for k, v in state.items()}, payload["meta"])
 
 
-def _check_payload(payload: Any, where: Location) -> None:
+def check_payload(payload: Any, where: Location) -> None:
+    """InputError unless `payload` is a dict of this format and version with a config, a
+    state dict and metadata (shared with `learn.checkpoint.read`)."""
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         got = (f"a {type(payload).__name__}" if not isinstance(payload, dict)
                else f"a dict with keys {sorted(map(str, payload))[:6]}")
@@ -183,13 +192,19 @@ def _check_weights(payload: dict, dtypes: dict[str, str], where: Location) -> No
             if bad:
                 raise InputError(f"weight {name!r} has {bad} value(s) that are nan or "
                                  "infinite: the file is corrupt", where, key="state_dict")
+    check_checksum(payload, lambda: digest(state, dtypes), where)
+
+
+def check_checksum(payload: dict, compute: Callable[[], str], where: Location) -> None:
+    """InputError unless the payload's checksum (if it has one: older files do not) equals
+    `compute()`, the digest of its weights (shared with `learn.checkpoint`)."""
     if "checksum" not in payload:
         return
     want = payload["checksum"]
     if not isinstance(want, dict) or not isinstance(want.get("sha256"), str):
         raise InputError("malformed checksum (expected {'sha256': hex digest})", where,
                          key="checksum")
-    got = digest(state, dtypes)
+    got = compute()
     if got != want["sha256"]:
         raise InputError(f"the weights do not match their checksum (sha256 {got[:16]}..., "
                          f"the file says {want['sha256'][:16]}...): the file is corrupt",
@@ -239,10 +254,12 @@ def expected_shapes(c: AFPNetConfig) -> dict[str, tuple[int, ...]]:
     return shapes
 
 
-def _check_names(c: AFPNetConfig, state: dict[str, np.ndarray], where: Location) -> None:
+def check_names(c: AFPNetConfig, shapes: dict[str, tuple[int, ...]], where: Location) -> None:
+    """InputError unless the weights' names and `shapes` are those of `AFPNet(c)` (shared
+    with `learn.checkpoint.build`)."""
     expected = expected_shapes(c)
-    missing = [k for k in expected if k not in state]
-    unexpected = [k for k in state if k not in expected]
+    missing = [k for k in expected if k not in shapes]
+    unexpected = [k for k in shapes if k not in expected]
     if missing or unexpected:
         parts = []
         if missing:
@@ -252,8 +269,8 @@ def _check_names(c: AFPNetConfig, state: dict[str, np.ndarray], where: Location)
         raise InputError("weights do not match the config: " + "; ".join(parts), where,
                          key="state_dict")
     for k, shape in expected.items():
-        if tuple(state[k].shape) != shape:
-            raise InputError(f"weight {k!r} has shape {tuple(state[k].shape)}, the config "
+        if tuple(shapes[k]) != shape:
+            raise InputError(f"weight {k!r} has shape {tuple(shapes[k])}, the config "
                              f"needs {shape}", where, key="state_dict")
 
 

@@ -55,6 +55,19 @@ def test_numpy_network_equals_torch_in_eval_mode(cfg, tmp_path):
                        atol=1e-5)
 
 
+@pytest.mark.parametrize("cfg", [
+    AFPNetConfig(),
+    AFPNetConfig(blocks=(2, 2, 2, 2), pose_dim=32, clearance_dim=32),
+    AFPNetConfig(stem_pool=False, image_size=32, coord_channels=True, hidden_dims=(8,)),
+    AFPNetConfig(local_extent=0.2, in_channels=20, widths=(8, 16, 32), blocks=(1, 2, 1)),
+])
+def test_expected_shapes_are_the_torch_models(cfg):
+    from learn.weights_reader import expected_shapes
+
+    want = {k: tuple(v.shape) for k, v in AFPNet(cfg).state_dict().items()}
+    assert expected_shapes(cfg) == want
+
+
 def test_pose_features_equal_torch():
     from learn.model import pose_features as torch_features
 
