@@ -168,6 +168,8 @@ class AfpPredictor:
         self.resolution = resolution
         self.cache_size = cache_size
         self._cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
+        self._decoded: OrderedDict[tuple, np.ndarray] = OrderedDict()  # all_logits rows
+        self.decoder_passes = 0
         self._static: dict[tuple, tuple] = {}
         self._hands: dict = {}  # hand cuboids by (box, pose), for the clearances
         self._views: dict[tuple, np.ndarray] = {}   # quantised scene views by configuration
@@ -188,6 +190,7 @@ class AfpPredictor:
 
     def clear_cache(self) -> None:
         self._cache.clear()
+        self._decoded.clear()
         self._views.clear()
         self._masks.clear()
         self._hits = self._misses = 0
@@ -259,7 +262,12 @@ class AfpPredictor:
         cache where possible; the misses are encoded in one batch. (N, code_dim), or
         (N, 2, code_dim) with `mirror` (the scene's, then its mirror image's)."""
         conf = self.configuration(scene, state)
-        keys = [self.key(scene, box, pose, conf) for box, pose in items]
+        return self._latents(scene, [self.key(scene, b, p, conf) for b, p in items], items,
+                             conf)
+
+    def _latents(self, scene: Scene, keys: list[tuple], items: Sequence[tuple[str, Pose]],
+                 conf: tuple) -> np.ndarray:
+        """`latents` of `items` whose cache keys are `keys`."""
         found: dict[tuple, np.ndarray] = {}
         todo: dict[tuple, tuple[str, Pose]] = {}
         for k, item in zip(keys, items, strict=True):
@@ -322,27 +330,52 @@ class AfpPredictor:
                                  Location(scene.source), key=box) from None
             items.append((box, pose))
             actions.append(self._action_of[(ActionKind(kind), GraspType(grasp))])
-        z = self.latents(scene, items, state)
-        a = np.asarray(actions, np.int64)
-        if self.mirror:
-            both = self.engine.decode(np.concatenate([z[:, 0], z[:, 1]]),
-                                      np.concatenate([a, self._swap[a]]))
-            logits = 0.5 * (both[:len(a)] + both[len(a):])
-        else:
-            logits = self.engine.decode(z, a)
-        return self._probabilities(logits)
+        logits = self.all_logits(scene, items, state)
+        return self._probabilities(logits[np.arange(len(actions)), actions])
 
     def predict_all(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
         """float64 (2, 6): every (kind, grasp) for one (box, pose), rows in the model's action
         order, columns in its grasp order."""
-        z = self.latents(scene, [(box, pose)])
-        if self.mirror:
-            both = self.engine.decode_all(z[0])
-            logits = 0.5 * (both[0] + both[1][self._swap])
-        else:
-            logits = self.engine.decode_all(z)[0]
         n_g = len(self.config.grasp_order)
-        return self._probabilities(logits).reshape(-1, n_g)
+        return self._probabilities(self.all_logits(scene, [(box, pose)])[0]).reshape(-1, n_g)
+
+    def all_logits(self, scene: Scene, items: Sequence[tuple[str, Pose]],
+                   state: BoxState | None = None) -> np.ndarray:
+        """float32 (N, 12): the logits of all 12 actions (the model's action order; mirror
+        averaged under `mirror`) of each (box, pose) item. The decoder scores all actions of
+        the distinct items not decoded before in one pass (`decode_all`) and the rows are
+        kept with the latents, so a later query of any grasp of the same (configuration,
+        box, pose) is a lookup: the planner asks about a pick's six grasps, or a place's,
+        across calls, and the decoder runs once per (box, pose)."""
+        conf = self.configuration(scene, state)
+        keys = [self.key(scene, b, p, conf) for b, p in items]
+        latents = self._latents(scene, keys, items, conf)  # counts hits and misses
+        rows: dict[tuple, np.ndarray] = {}
+        todo: dict[tuple, int] = {}
+        for i, k in enumerate(keys):
+            if k in rows or k in todo:
+                continue
+            hit = self._decoded.get(k)
+            if hit is None:
+                todo[k] = i
+            else:
+                self._decoded.move_to_end(k)
+                rows[k] = hit
+        if todo:
+            z = latents[list(todo.values())]
+            if self.mirror:
+                both = self.engine.decode_all(np.concatenate([z[:, 0], z[:, 1]]))
+                fresh = 0.5 * (both[:len(todo)] + both[len(todo):][:, self._swap])
+            else:
+                fresh = self.engine.decode_all(z)
+            self.decoder_passes += 1
+            for k, row in zip(todo, fresh, strict=True):
+                rows[k] = row
+                if self.cache_size:
+                    self._decoded[k] = row
+            while len(self._decoded) > self.cache_size:
+                self._decoded.popitem(last=False)
+        return np.stack([rows[k] for k in keys])
 
     def _probabilities(self, logits: np.ndarray) -> np.ndarray:
         """float64 sigmoid(logits / temperature); no division when the temperature is 1, so an

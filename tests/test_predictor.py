@@ -163,7 +163,8 @@ def test_errors_and_default_path(model, tmp_path, monkeypatch):
     p = AfpPredictor(None, threads=1)
     before = torch.get_num_threads()
     q = [("a", scene.placements["a"], ActionKind.PICK, GraspType.TOP_Y)]
-    np.testing.assert_array_equal(p.predict(scene, q), pred.predict(scene, q))
+    # the file runs in numpy, the model object in torch: equal to float32 rounding
+    np.testing.assert_allclose(p.predict(scene, q), pred.predict(scene, q), atol=1e-6)
     assert torch.get_num_threads() == before
 
 
