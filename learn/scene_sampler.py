@@ -100,16 +100,27 @@ class SamplerConfig:
     cupboard_top: float = 0.80                          # highest top of a stacked shelf
     # UNDER placements also on a lower surface (a cupboard's lower shelf), not only the table
     under_on_surfaces: bool = False
+    # RANDOM poses on the table uniform over the ring's area rather than in radius (False: the
+    # paper's), so a wide ring is not crowded towards the base
+    table_area_uniform: bool = False
 
 
 DEFAULT_CONFIG = SamplerConfig()
 
 # Named scene distributions that `dataset generate --layout` offers. "paper" is the paper's
 # (and every dataset made before layouts existed); "cupboards" adds stacked shelves and boxes
-# under them on lower shelves, as in the Reorder and Unpack benchmark scenes.
+# under them on lower shelves, as in the Reorder and Unpack benchmark scenes; "reach" puts boxes
+# on the table from the edge of the base's keep-out (0.2 m) to 1.2 m, well past the Panda's
+# ~0.85 m reach, uniformly over the ring's area (the 2 m table keeps them inside the pictured
+# workspace, so beyond ~1 m only towards its corners), with at most 2 shelves reaching out to
+# 0.85 m, so that the ring the arm cannot reach is labelled rather than extrapolated into.
+REACH_TABLE_RADIUS = (0.20, 1.20)
+REACH_SURFACE_RADIUS = (0.38, 0.85)
 LAYOUTS: dict[str, SamplerConfig] = {
     "paper": DEFAULT_CONFIG,
     "cupboards": SamplerConfig(cupboard_share=0.6, under_on_surfaces=True),
+    "reach": SamplerConfig(table_radius=REACH_TABLE_RADIUS, table_area_uniform=True,
+                           surface_radius=REACH_SURFACE_RADIUS, max_surfaces=2),
 }
 DEFAULT_LAYOUT = "paper"
 
@@ -248,7 +259,12 @@ def _try_random(rng, scene: Scene, box: Box, cfg: SamplerConfig) -> tuple[Pose, 
     support = scene.all_surfaces()[int(rng.integers(len(scene.all_surfaces())))]
     yaw = float(rng.uniform(-math.pi, math.pi))
     if support.name == scene.table.name:
-        r, th = _uniform(rng, cfg.table_radius), float(rng.uniform(-math.pi, math.pi))
+        if cfg.table_area_uniform:
+            lo, hi = cfg.table_radius
+            r = math.sqrt(float(rng.uniform(lo * lo, hi * hi)))
+        else:
+            r = _uniform(rng, cfg.table_radius)
+        th = float(rng.uniform(-math.pi, math.pi))
         x, y = r * math.cos(th), r * math.sin(th)
         return Pose(x, y, support.top + box.size[2] / 2.0, yaw), support
     u = float(rng.uniform(-support.size[0] / 2.0, support.size[0] / 2.0))

@@ -65,8 +65,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                           "default 0: the paper's 10 channels)")
     gen.add_argument("--layout", default="paper", metavar="NAME",
                      help="scene distribution (learn.scene_sampler.LAYOUTS): paper, the paper's "
-                          "random scenes (default), or cupboards, with stacked shelves and "
-                          "boxes under them on lower shelves")
+                          "random scenes (default); cupboards, with stacked shelves and "
+                          "boxes under them on lower shelves; or reach, with boxes from the "
+                          "robot's base out to 1.2 m, beyond the arm's reach")
     gen.add_argument("--chunk", type=int, default=2, metavar="C",
                      help="scenes per task (default 2)")
     gen.set_defaults(func=run_generate)
