@@ -158,22 +158,30 @@ def test_predictor_divides_logits_by_the_checkpoints_temperature(model_file, tmp
 
 
 @pytest.mark.slow
-def test_cli_calibrate_then_evaluate(rule_datasets, model_file, tmp_path, capsys):  # noqa: F811
+@pytest.mark.parametrize("method", ["platt", "temperature"])
+def test_cli_calibrate_then_evaluate(rule_datasets, model_file, tmp_path, capsys,  # noqa: F811
+                                     method):
     from afp_pddl.cli.main import main
+    from learn.calibrate import calibration_of
 
     model = model_file
     cal = tmp_path / "cal.pt"
     rc = main(["calibrate", "--model", str(model), "--data", str(rule_datasets / "val"),
-               "--out", str(cal), "--threads", "1"])
+               "--out", str(cal), "--threads", "1", "--method", method])
     out, err = capsys.readouterr()
     assert rc == 0, err
     _, meta = checkpoint.load(cal)
     entry = meta["calibration"]
-    t = entry["temperature"]
-    assert f"temperature {t:.4f}" in out
+    fitted = calibration_of(meta, cal)
+    assert entry["method"] == fitted.method == method
+    if method == "temperature":
+        assert f"temperature {entry['temperature']:.4f}" in out
+    else:
+        assert f"platt a {entry['a']:.4f}  b {entry['b']:.4f}" in out
+        assert all(type(entry[k]) is float for k in ("a", "b", "val_nll"))
     assert entry["fitted_on"] == str(rule_datasets / "val") and entry["mirror"] is False
     assert entry["data_manifest"]["counts"]["scenes"] == 4
-    assert entry["nll_after"] <= entry["nll_before"] + 1e-12
+    assert entry["val_nll"] == entry["nll_after"] <= entry["nll_before"] + 1e-12
 
     reports = {}
     for name, extra in (("cal", []), ("off", ["--no-calibration"])):
@@ -183,13 +191,18 @@ def test_cli_calibrate_then_evaluate(rule_datasets, model_file, tmp_path, capsys
         assert rc == 0, err
         assert "ECE" in out and (tmp_path / name / "reliability.png").read_bytes()[:4] == \
             b"\x89PNG"
+        assert f"calibration {fitted.describe() if name == 'cal' else 'none'}" in out
         reports[name] = json.loads((tmp_path / name / "metrics.json").read_text())
-    assert reports["cal"]["temperature"] == t and reports["off"]["temperature"] == 1.0
+    assert reports["cal"]["calibration"] == fitted.to_dict()
+    assert reports["off"]["calibration"] == {"method": "none"}
     assert reports["off"]["ece"] == pytest.approx(entry["ece_before"])
     assert reports["cal"]["ece"] == pytest.approx(entry["ece_after"])
-    # one temperature keeps the order and p = 0.5: AUC and the confusion matrix stay
-    for key in ("auc", "confusion"):
-        assert reports["cal"]["rows"]["all"][key] == reports["off"]["rows"]["all"][key]
+    # both keep the order (AUC); one temperature also keeps p = 0.5 (the confusion matrix)
+    assert reports["cal"]["rows"]["all"]["auc"] == reports["off"]["rows"]["all"]["auc"]
+    if method == "temperature":
+        assert reports["cal"]["temperature"] == entry["temperature"]
+        assert reports["cal"]["rows"]["all"]["confusion"] == \
+            reports["off"]["rows"]["all"]["confusion"]
 
     rc = main(["calibrate", "--model", str(tmp_path / "nope.pt"), "--data",
                str(rule_datasets / "val"), "--out", str(tmp_path / "x.pt")])

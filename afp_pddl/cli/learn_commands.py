@@ -10,10 +10,12 @@ summary table goes to stdout.
 kind, per grasp type, per placement type of the place targets, and the share of each
 infeasibility reason that is caught) and the expected calibration error on stdout; with `--out`
 it also writes `metrics.json`, `roc.png` and `reliability.png`. Without `--model` it uses the
-packaged default weights. It applies the checkpoint's temperature, as the planner does.
+packaged default weights. It applies the checkpoint's calibration (Platt or temperature), as the
+planner does.
 
-`calibrate --model M --data VAL --out M2` fits a temperature on validation data
-(`learn.calibrate`) and writes M with it in its metadata.
+`calibrate --model M --data VAL --out M2 [--method platt|temperature]` fits a calibration on
+validation data (`learn.calibrate`; Platt scaling by default) and writes M with it in its
+metadata.
 """
 
 from __future__ import annotations
@@ -161,8 +163,9 @@ def _add_evaluate_parser(subparsers: argparse._SubParsersAction) -> None:
     ev.add_argument("--threads", type=int, metavar="N", help="torch threads (default: all)")
     _add_mirror_argument(ev)
     ev.add_argument("--calibration", action=argparse.BooleanOptionalAction, default=True,
-                    help="divide the logits by the checkpoint's temperature, as the planner's "
-                         "predictor does (default: yes, when it has one)")
+                    help="apply the checkpoint's calibration (Platt or temperature) to the "
+                         "logits, as the planner's predictor does (default: yes, when it has "
+                         "one)")
     ev.set_defaults(func=run_evaluate)
 
 
@@ -176,17 +179,21 @@ def _add_mirror_argument(p: argparse.ArgumentParser) -> None:
 def _add_calibrate_parser(subparsers: argparse._SubParsersAction) -> None:
     """``calibrate``: the model, the validation data and the calibrated checkpoint."""
     ca = subparsers.add_parser(
-        "calibrate", help="fit a temperature to an AFP-Net model's probabilities",
-        description="Fit one temperature T (p = sigmoid(logit / T)) that minimises the "
-                    "negative log-likelihood of a validation dataset's labels, and write the "
-                    "model with T in its metadata; the planner's predictor and `evaluate` "
-                    "apply it. The weights are not changed.")
+        "calibrate", help="fit a calibration to an AFP-Net model's probabilities",
+        description="Fit Platt scaling (p = sigmoid(a logit + b)) or one temperature T "
+                    "(p = sigmoid(logit / T)) that minimises the negative log-likelihood of a "
+                    "validation dataset's labels, and write the model with it in its "
+                    "metadata; the planner's predictor and `evaluate` apply it. The weights "
+                    "are not changed.")
     ca.add_argument("--model", metavar="M",
                     help="checkpoint, or a packaged name (default: the default weights)")
     ca.add_argument("--data", type=Path, required=True, metavar="DIR",
                     help="validation dataset (not the test set, not the training data)")
     ca.add_argument("--out", type=Path, required=True, metavar="MODEL",
                     help="the calibrated checkpoint (may be --model itself)")
+    ca.add_argument("--method", choices=("platt", "temperature"), default="platt",
+                    help="platt: a scale and an offset (default; corrects a bias towards one "
+                         "class too); temperature: a scale only")
     ca.add_argument("--threads", type=int, metavar="N", help="torch threads (default: all)")
     _add_mirror_argument(ca)
     ca.set_defaults(func=run_calibrate)
@@ -447,7 +454,7 @@ def _model_logits(args: argparse.Namespace) -> _Logits:
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
-    from learn.calibrate import temperature_of
+    from learn.calibrate import NO_CALIBRATION, calibration_of
     from learn.metrics import (
         breakdown,
         calibration,
@@ -456,21 +463,20 @@ def run_evaluate(args: argparse.Namespace) -> int:
         plot_roc,
         roc_curve,
     )
-    from learn.train import sigmoid
 
     check_output("--out", args.out, directory=True)
     ev = _model_logits(args)
     model_path, meta, data, s, mirror, seconds = (ev.model_path, ev.meta, ev.data, ev.actions,
                                                   ev.mirror, ev.seconds)
     cfg = ev.model.config
-    temperature = temperature_of(meta, model_path) if args.calibration else 1.0
-    probs = sigmoid(ev.logits / temperature)
+    calib = calibration_of(meta, model_path) if args.calibration else NO_CALIBRATION
+    probs = calib.probabilities(ev.logits)
     rows = breakdown(probs, s.label, s.action, cfg.grasp_order, cfg.action_order,
                      args.threshold)
     rows.update(_placement_rows(data, s, probs, args.threshold))
     cal = calibration(probs, s.label)
     print(f"model {model_path}  data {args.data}  threshold {args.threshold:g}  "
-          f"mirror {'on' if mirror else 'off'}  temperature {temperature:.4g}  {len(s)} "
+          f"mirror {'on' if mirror else 'off'}  calibration {calib.describe()}  {len(s)} "
           f"actions, {s.n_items()} images, {seconds:.1f} s")
     print(format_table(rows))
     print(f"\ncalibration (15 bins): ECE {cal.ece:.4f}  MCE {cal.mce:.4f}")
@@ -485,7 +491,9 @@ def run_evaluate(args: argparse.Namespace) -> int:
         report = {
             "model": str(model_path), "data": str(args.data), "threshold": args.threshold,
             "mirror": mirror, "seconds": seconds, "rows": {k: m.to_dict() for k, m in rows.items()},
-            "temperature": temperature, **{k: None if math.isnan(v) else v
+            "calibration": calib.to_dict(),
+            "temperature": calib.temperature if calib.method != "platt" else None,
+            **{k: None if math.isnan(v) else v
                                            for k, v in (("ece", cal.ece), ("mce", cal.mce))},
             "reason_recall": {r: {"n": n, "tnr": v} for r, (n, v) in caught.items()},
             "model_meta": {k: v for k, v in meta.items() if k != "history"},
@@ -504,7 +512,8 @@ def run_evaluate(args: argparse.Namespace) -> int:
             curves[f"{name} (AUC {auc:.3f})"] = (fpr, tpr)
         if curves:
             plot_roc(curves, args.out / "roc.png", title=f"AFP-Net ROC: {args.data.name}")
-        plot_reliability({f"T = {temperature:.3g}": cal}, args.out / "reliability.png",
+        plot_reliability({f"calibration {calib.describe()}": cal},
+                         args.out / "reliability.png",
                          title=f"AFP-Net reliability: {args.data.name}")
         print(f"\nwrote {args.out / 'metrics.json'}, {args.out / 'roc.png'} and "
               f"{args.out / 'reliability.png'}", file=sys.stderr)
@@ -512,21 +521,23 @@ def run_evaluate(args: argparse.Namespace) -> int:
 
 
 def run_calibrate(args: argparse.Namespace) -> int:
-    """`afp-pddl calibrate`: fit T on the raw logits (any temperature the model has is
-    replaced), print it with the NLL, ECE and MCE before and after, write the checkpoint."""
+    """`afp-pddl calibrate`: fit `--method` on the raw logits (any calibration the model has
+    is replaced), print it with the NLL, ECE and MCE before and after, write the checkpoint."""
     from learn.calibrate import calibration_meta, fit_report, write_calibrated
 
     check_output("--out", args.out)
     ev = _model_logits(args)
     try:
-        fit = fit_report(ev.logits, ev.actions.label)
+        fit = fit_report(ev.logits, ev.actions.label, args.method)
     except ValueError as exc:
         raise InputError(str(exc), Location(str(args.data)), key="--data") from None
     meta = calibration_meta(fit, str(args.data), _small(ev.data.manifest), ev.mirror)
     write_calibrated(ev.model_path, args.out, meta)
     print(f"model {ev.model_path}  data {args.data}  mirror {'on' if ev.mirror else 'off'}  "
           f"{fit.n} actions, {ev.seconds:.1f} s")
-    print(f"temperature {fit.temperature:.4f}")
+    c = fit.calibration
+    print(f"temperature {c.temperature:.4f}" if c.method == "temperature" else
+          f"platt a {c.a:.4f}  b {c.b:.4f}  (p = sigmoid(a logit + b))")
     print(f"{'':8} {'NLL':>7} {'ECE':>7} {'MCE':>7}")
     print(f"{'before':8} {fit.nll_before:7.4f} {fit.ece_before:7.4f} {fit.mce_before:7.4f}")
     print(f"{'after':8} {fit.nll_after:7.4f} {fit.ece_after:7.4f} {fit.mce_after:7.4f}")
