@@ -138,3 +138,19 @@ def test_the_calibration_api_imports_no_torch():
             "assert 'torch' not in sys.modules, 'torch imported'")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_packaged_default_weights_carry_the_calibration_their_manifest_records():
+    from learn import checkpoint
+    from learn.predictor import DEFAULT_WEIGHTS, AfpPredictor
+
+    _, meta = checkpoint.load(DEFAULT_WEIGHTS)
+    man = json.loads((DEFAULT_WEIGHTS.parent / "manifest.json").read_text())["calibration"]
+    cal = calibration_of(meta, DEFAULT_WEIGHTS)
+    assert cal == Calibration.platt(man["a"], man["b"]) and cal.a > 0
+    assert meta["calibration"]["mirror"] is True
+    # fitted on the validation seed (2), not on the test seed (3) its figures are measured on
+    assert meta["calibration"]["data_manifest"]["config"]["seed"] == 2
+    assert meta["calibration"]["n"] == man["val"]["n"]
+    # the predictor of today (temperature only) still loads them, with no temperature
+    assert AfpPredictor("default", threads=1).temperature == 1.0
