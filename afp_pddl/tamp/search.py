@@ -163,8 +163,11 @@ class TampConfig:
 
 LEVEL_EXPANSIONS = 100
 """A threshold level that has expanded this many nodes (or as many as all levels before it,
-if more) without reaching a goal gives way to the next: its queue stays, the next level only
-admits more, so nothing is lost by moving on early."""
+if more) since it began or last reached a goal gives way to the next: its queue stays, the next
+level only admits more, so nothing is lost by moving on early. The count restarts at each goal
+(a goal is progress: its verdict teaches the failure memory), and only there: a level whose
+few goals were all rejected early would otherwise have to exhaust its whole space, which can be
+many times the search that the next level needs."""
 
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
@@ -279,7 +282,7 @@ class _Search:
         self.deferred: list[_Edge] = []                # children below the threshold
         self.level = 0
         self.level_start = 0                           # expansions when the level began
-        self.goal_in_level = False
+        self.last_goal = 0                 # expansions when the level last reached a goal
         self.found: TampNode | None = None
         self.verdict_ok: Verdict | None = None
 
@@ -403,7 +406,7 @@ class _Search:
         if self.level + 1 >= len(self.cfg.thresholds):
             return False
         self.level += 1
-        self.level_start, self.goal_in_level = self.stats.expanded_nodes, False
+        self.level_start = self.last_goal = self.stats.expanded_nodes
         keep = []
         for edge in self.deferred:
             if edge.parent.pruned:
@@ -413,7 +416,8 @@ class _Search:
             else:
                 keep.append(edge)
         self.deferred = keep
-        log.info("threshold lowered to %g: %d paths in the queue", self.tau, len(self.heap))
+        log.info("threshold lowered to %g after %d expansions: %d paths in the queue",
+                 self.tau, self.stats.expanded_nodes, len(self.heap))
         return True
 
     # -- the loop ---------------------------------------------------------------------------
@@ -433,8 +437,9 @@ class _Search:
         k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
         self.failed_steps.append(plan[k])
         path = node.path()
-        log.info("task plan %d infeasible at step %d %s (p %.3f): %s %s",
+        log.info("task plan %d infeasible at step %d %s (p %.3f, %d expanded): %s %s",
                  st.infeasible_task_plans, k + 1, plan[k].label, path[k + 1].p,
+                 st.expanded_nodes,
                  verdict.reason, verdict.detail)
         if self.failures is not None:
             self.failures.record(path[k].state, plan[k], verdict)
@@ -442,11 +447,11 @@ class _Search:
         return False
 
     def level_spent(self) -> bool:
-        """The current level has expanded its share without reaching a goal."""
-        if (self.goal_in_level or not self.deferred
+        """The current level has expanded its share since it began or last reached a goal."""
+        if (not self.deferred
                 or self.level + 1 >= len(self.cfg.thresholds)):
             return False
-        done = self.stats.expanded_nodes - self.level_start
+        done = self.stats.expanded_nodes - self.last_goal
         return done >= max(LEVEL_EXPANSIONS, self.level_start)
 
     def defer_if_suspect(self, node: TampNode) -> bool:
@@ -490,7 +495,7 @@ class _Search:
                 status = SearchStatus.TIME_LIMIT
                 break
             if task.is_goal(node.state):
-                self.goal_in_level = True
+                self.last_goal = self.stats.expanded_nodes
                 if self.verify(node):
                     status = SearchStatus.SOLVED
                     break
