@@ -11,7 +11,7 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
 from afp_pddl.planning.task import Task, bit_list, bits
@@ -36,6 +36,21 @@ class RelaxedTask:
     pre_of: list[list[int]]
     no_pre: list[int]
     goals: list[tuple[int, ...]]
+    pre_len: list[int] = field(init=False, repr=False)
+    fire_order: list[int] = field(init=False, repr=False)
+    positive_costs: bool = field(init=False, repr=False)
+    int_costs: list[int] | None = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        """What `relaxed_costs` precomputes: the precondition counts, the operators with
+        preconditions in the order a Dijkstra over the state's facts (lowest fact first)
+        completes them, and whether every cost is positive (the condition of that shortcut)."""
+        self.pre_len = [len(p) for p in self.pre]
+        self.fire_order = sorted((r for r, p in enumerate(self.pre) if p),
+                                 key=lambda r: (self.pre[r][-1], r))
+        self.positive_costs = all(c > 0 for c in self.cost)
+        whole = self.positive_costs and all(float(c).is_integer() for c in self.cost)
+        self.int_costs = [int(c) for c in self.cost] if whole else None
 
     @classmethod
     def from_task(cls, task: Task, deadline: Deadline = NO_DEADLINE, *,
@@ -88,14 +103,152 @@ def relaxed_costs(rt: RelaxedTask, state: int, use_max: bool, costs: list[float]
 
     ``costs`` overrides the relaxed operators' costs (LM-cut uses it). Stops when every goal
     fact is settled; unsettled facts may keep an over-estimate (or inf).
+
+    With the task's own costs, all positive, and a goal fact false in ``state``, the facts true
+    in ``state`` are settled in bulk (`_settle_state`) instead of one heap entry each: the
+    Dijkstra pops them first anyway (cost 0, nothing else costs 0), so the result, supporters
+    included, is the same; most facts of a pick-and-place state are true "not f" facts, each
+    a precondition of many places.
     """
+    if costs is None and rt.positive_costs:
+        return _settle_state(rt, state, use_max)
+    return _dijkstra(rt, state, use_max, costs)
+
+
+def _settle_state(rt: RelaxedTask, state: int, use_max: bool) -> tuple[list[float], list[int]]:
+    """`relaxed_costs` with positive costs: the state's facts cost 0, each operator's counter
+    starts at its preconditions false in ``state``, and the operators whose preconditions all
+    hold fire in the order in which the Dijkstra would have completed them (by their highest
+    precondition fact, then by number), before the search over the other facts begins."""
+    n = rt.n_facts
+    goal_fact = bytearray(n)
+    for g in rt.goals:
+        for f in g:
+            goal_fact[f] = 1
+    pending = sum(1 for f in range(n) if goal_fact[f] and not state >> f & 1)
+    if not pending:  # a goal state: the Dijkstra stops among the state's facts
+        return _dijkstra(rt, state, use_max, None)
+    packed = not use_max and rt.int_costs is not None
+    op_cost, add = (rt.int_costs if packed else rt.cost), rt.add
+    cost: list = [INF] * n
+    sup = [-1] * n
+    for f in bits(state):
+        cost[f] = 0
+    heap: list[tuple[float, int]] = []
+    push = heapq.heappush
+    for r in rt.no_pre:
+        v = op_cost[r]
+        for a in add[r]:
+            if v < cost[a]:
+                cost[a] = v
+                sup[a] = r
+                push(heap, (v, a))
+    off = ~state
+    scale = _PACK if packed else 1  # `_propagate_packed`'s numbers: counter * _PACK + 0
+    counter = [(m & off).bit_count() * scale for m in rt.pre_mask]
+    for r in rt.fire_order:
+        if counter[r]:
+            continue
+        v = op_cost[r]
+        for a in add[r]:
+            if v < cost[a]:
+                cost[a] = v
+                sup[a] = r
+                push(heap, (v, a))
+    if not packed:
+        _propagate(rt, heap, cost, sup, counter, goal_fact, pending, use_max, op_cost)
+        return cost, sup
+    _propagate_packed(rt, heap, cost, sup, counter, goal_fact, pending, op_cost)
+    if any(c >= _PACK_LIMIT for c in cost if c != INF):
+        return _dijkstra(rt, state, use_max, None)
+    return [float(c) for c in cost], sup
+
+
+_PACK = 1 << 62
+"""The weight of one unsettled precondition in `_propagate_packed`'s per-operator number."""
+_PACK_LIMIT = 1 << 48
+"""Fact costs below this keep an operator's summed precondition costs below `_PACK` (with at
+most 2^14 preconditions); a larger one sends the state back to the plain Dijkstra."""
+
+
+def _propagate_packed(rt: RelaxedTask, heap: list[tuple[float, int]], cost: list,
+                      sup: list[int], counter: list[int], goal_fact: bytearray, pending: int,
+                      op_cost: list[int]) -> None:
+    """`_propagate` for h_add with integer costs: an operator's unsettled preconditions and
+    the sum of its settled ones' costs are one exact integer, counter * `_PACK` + sum, so a
+    settled precondition is one addition and an operator is complete when the number drops
+    below `_PACK` (then it is the sum). Fewer list operations per (fact, operator) pair, which
+    is where h_add spends its time. `counter` holds these numbers (updated in place)."""
+    x = counter
+    pre_of, add = rt.pre_of, rt.add
+    pop, push = heapq.heappop, heapq.heappush
+    while heap:
+        c, f = pop(heap)
+        if c > cost[f]:
+            continue
+        if goal_fact[f]:
+            goal_fact[f] = 0
+            pending -= 1
+            if not pending:
+                break
+        d = c - _PACK
+        for r in pre_of[f]:
+            v = x[r] + d
+            x[r] = v
+            if v >= _PACK:
+                continue
+            v += op_cost[r]
+            for a in add[r]:
+                if v < cost[a]:
+                    cost[a] = v
+                    sup[a] = r
+                    push(heap, (v, a))
+
+
+def _propagate(rt: RelaxedTask, heap: list[tuple[float, int]], cost: list[float],
+               sup: list[int], counter: list[int], goal_fact: bytearray, pending: int,
+               use_max: bool, op_cost: list[float]) -> None:
+    """The Dijkstra's loop from `heap` until every goal fact is settled (see
+    `relaxed_costs`); `counter[r]`: preconditions of r not yet settled."""
+    acc = [0.0] * len(rt.pre)
+    pre_of, add = rt.pre_of, rt.add
+    pop, push = heapq.heappop, heapq.heappush
+    while heap:
+        c, f = pop(heap)
+        if c > cost[f]:
+            continue
+        if goal_fact[f]:
+            goal_fact[f] = 0
+            pending -= 1
+            if not pending:
+                break
+        for r in pre_of[f]:
+            counter[r] -= 1
+            if use_max:
+                if counter[r]:
+                    continue
+                v = c + op_cost[r]
+            else:
+                acc[r] += c
+                if counter[r]:
+                    continue
+                v = acc[r] + op_cost[r]
+            for a in add[r]:
+                if v < cost[a]:
+                    cost[a] = v
+                    sup[a] = r
+                    push(heap, (v, a))
+
+
+def _dijkstra(rt: RelaxedTask, state: int, use_max: bool, costs: list[float] | None
+              ) -> tuple[list[float], list[int]]:
+    """`relaxed_costs` one heap entry per fact of ``state`` (any costs)."""
     n = rt.n_facts
     op_cost = rt.cost if costs is None else costs
     cost = [INF] * n
     sup = [-1] * n
-    counter = [len(p) for p in rt.pre]
-    acc = [0.0] * len(rt.pre)
-    pre_of, add = rt.pre_of, rt.add
+    counter = list(rt.pre_len)
+    add = rt.add
     goal_fact = bytearray(n)
     for g in rt.goals:
         for f in g:
@@ -113,33 +266,7 @@ def relaxed_costs(rt: RelaxedTask, state: int, use_max: bool, costs: list[float]
                 sup[a] = r
                 heapq.heappush(heap, (v, a))
     heapq.heapify(heap)
-    pop, push = heapq.heappop, heapq.heappush
-    while heap:
-        c, f = pop(heap)
-        if c > cost[f]:
-            continue
-        if goal_fact[f]:
-            goal_fact[f] = 0
-            pending -= 1
-            if not pending:
-                break
-        for r in pre_of[f]:
-            if use_max:
-                counter[r] -= 1
-                if counter[r]:
-                    continue
-                v = c + op_cost[r]
-            else:
-                acc[r] += c
-                counter[r] -= 1
-                if counter[r]:
-                    continue
-                v = acc[r] + op_cost[r]
-            for a in add[r]:
-                if v < cost[a]:
-                    cost[a] = v
-                    sup[a] = r
-                    push(heap, (v, a))
+    _propagate(rt, heap, cost, sup, counter, goal_fact, pending, use_max, op_cost)
     return cost, sup
 
 
