@@ -217,6 +217,19 @@ def test_thresholds_first_plan_with_believed_actions_and_stay_complete():
     assert res.stats.failure_reasons == {"no_ik": res.stats.infeasible_task_plans}
 
 
+def test_a_level_whose_goals_were_rejected_gives_way_to_the_next():
+    """The first level (top grasps only) reaches goals early, all rejected (every one picks
+    red from above), then has thousands of states left without a goal: it gives way once it
+    has expanded its share since its last goal, and the next level solves it."""
+    task = _task("swap-5")
+    ver = ScriptedVerifier(lambda lab: "pick red top" in lab)
+    res = plan_tamp(task, FavourPredictor("top-"), ver,
+                    TampConfig(seed=0, thresholds=(0.5, 0.0), heuristic="ff", w_goal=2.0,
+                               node_limit=2000))
+    assert res.solved and res.stats.threshold == 0.0
+    assert not any("pick red top" in op.label for op in res.plan)
+
+
 @pytest.mark.parametrize("bad", [(), (0.5,), (0.1, 0.5, 0.0), (1.5, 0.0)])
 def test_bad_thresholds_are_refused(bad):
     with pytest.raises(ValueError):
