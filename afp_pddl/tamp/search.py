@@ -148,6 +148,7 @@ class TampConfig:
     lazy: bool = False  # predict a node's children when the queue reaches them, not at once
     heuristic: str = "goals"  # the goal distance h of the cost (`goal_distance.HEURISTICS`)
     depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
+    local_levels: bool = False  # a rejected plan lowers the threshold of its failing step's node
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -223,6 +224,7 @@ class TampNode:
     children: list[TampNode] = field(default_factory=list)
     pruned: bool = False
     expanded: bool = False
+    level: int = 0  # this node's own threshold level (`TampConfig.local_levels`)
 
     def path(self) -> list[TampNode]:
         """Root first: `path()[k]` is the node reached by step k (the root is [0])."""
@@ -290,6 +292,11 @@ class _Search:
     def tau(self) -> float:
         return self.cfg.thresholds[self.level]
 
+    def tau_of(self, node: TampNode) -> float:
+        """The threshold for the children of `node`: the search's, or the node's own if a
+        rejected plan has lowered it further."""
+        return self.cfg.thresholds[max(self.level, node.level)]
+
     # -- nodes ------------------------------------------------------------------------------
     def risk_of(self, parent: TampNode | None, p: float) -> float:
         if not self.cfg.feasibility_weight:
@@ -349,8 +356,8 @@ class _Search:
             self.readmit_waiting(state, queue)
 
     def readmit_waiting(self, state: int, queue: list[_Edge]) -> None:
-        admitted = [w for w in queue if w.p >= self.tau]
-        self.deferred.extend(w for w in queue if w.p < self.tau)
+        admitted = [w for w in queue if w.p >= self.tau_of(w.parent)]
+        self.deferred.extend(w for w in queue if w.p < self.tau_of(w.parent))
         if not admitted:
             return
         admitted.sort(key=lambda w: w.key)
@@ -395,7 +402,7 @@ class _Search:
         for op, succ, draw, p in zip(ops, succs, draws, probs, strict=True):
             k = self.key(node.depth + 1, succ, float(p), self.risk_of(node, float(p)), draw)
             edge = _Edge(k, node, op, float(p))
-            if edge.p < self.tau:
+            if edge.p < self.tau_of(node):
                 self.deferred.append(edge)
                 self.stats.deferred_nodes += 1
             else:
@@ -444,7 +451,25 @@ class _Search:
         if self.failures is not None:
             self.failures.record(path[k].state, plan[k], verdict)
         self.prune(path[k + 1])
+        if self.cfg.local_levels:
+            self.lower_local(path[k])
         return False
+
+    def lower_local(self, node: TampNode) -> None:
+        """A plan failed at a step taken from `node`: the node's own threshold drops one level
+        below the search's and its deferred children that reach it join the queue (behind
+        the believed ones of equal cost, which p still orders first)."""
+        level = max(self.level, node.level) + 1
+        if level >= len(self.cfg.thresholds):
+            return
+        node.level = level
+        tau, keep = self.cfg.thresholds[level], []
+        for edge in self.deferred:
+            if edge.parent is node and edge.p >= tau:
+                self.admit(edge)
+            else:
+                keep.append(edge)
+        self.deferred = keep
 
     def level_spent(self) -> bool:
         """The current level has expanded its share since it began or last reached a goal."""
@@ -467,7 +492,7 @@ class _Search:
             if k < 0 or child.op is None:
                 continue
             p = float(self.failures.adjust(path[k].state, [child.op], np.array([child.p]))[0])
-            if p < child.p and p < self.tau:
+            if p < child.p and p < self.tau_of(path[k]):
                 self.prune(child)
                 key = self.key(child.depth, child.state, p, self.risk_of(path[k], p))
                 self.deferred.append(_Edge(key, path[k], child.op, p))

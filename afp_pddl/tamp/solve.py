@@ -139,7 +139,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           w_goal: float | None = None, feasibility_weight: float | None = None,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
           lazy: bool | None = None, mirror: bool | None = None, heuristic: str | None = None,
-          depth_ties: bool = False) -> TampRun:
+          depth_ties: bool = False, local_levels: bool = False) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -149,7 +149,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     mirror averaging (None: as the checkpoint recommends). `heuristic`: the goal distance of
     the cost (`afp_pddl.tamp.goal_distance`; None: `default_heuristic`), weighted by `w_goal`
     (None: `default_goal_weight` of that heuristic); `depth_ties`: among equal costs the deeper
-    node first, then the higher p. `deadline` is an
+    node first, then the higher p; `local_levels`: a rejected plan lowers the threshold of the
+    node its failing step was taken from (`TampConfig.local_levels`). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -174,7 +175,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      deadline=deadline, node_limit=node_limit,
                      feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
-                     lazy=lazy, heuristic=heuristic, depth_ties=depth_ties)
+                     lazy=lazy, heuristic=heuristic, depth_ties=depth_ties,
+                     local_levels=local_levels)
     memory = FailureMemory(tp.bridge) if failure_memory else None
     search_started = time.perf_counter()
     try:
