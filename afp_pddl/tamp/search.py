@@ -36,7 +36,17 @@ action: the search stays complete. This acts on the predictor where a cost term 
 cost rewards diving to the goal, so a doomed place one step after a pick (the grasp is chosen at
 the pick, the doom shows at the place) is always tried before a same-length plan that picks
 with another grasp, however low its p. With the `none` predictor (p = 1) thresholds change
-nothing; with the oracle (p in {0, 1}) they give the checked-feasible actions first.
+nothing; with the oracle (p in {0, 1}) they give the checked-feasible actions first. A level
+also gives way once it has expanded `LEVEL_EXPANSIONS` nodes (or as many as all levels before
+it) since it began or last reached a goal: a level whose few goals were rejected early would
+otherwise exhaust its whole space before the next one opens.
+
+Local levels (`TampConfig.local_levels`): a rejected plan is evidence against the predictor
+at the node its failing step was taken from (the step it believed in failed), so that node's
+own threshold drops one level below the search's, and its deferred children that reach the
+new threshold join the queue at once. They still sort behind the believed children of equal
+cost. This reaches a false negative of the predictor (the one grasp that works, predicted
+infeasible) where the search met it, without waiting for the search-wide level to fall.
 
 `feasibility_weight` w (0 by default) adds w * -log(max(p, P_FLOOR)) per action to the cost:
 the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
