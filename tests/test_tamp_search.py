@@ -230,6 +230,38 @@ def test_a_level_whose_goals_were_rejected_gives_way_to_the_next():
     assert not any("pick red top" in op.label for op in res.plan)
 
 
+class DoubtPredictor(NonePredictor):
+    """p = 0.01 for labels containing `word` (a false negative when those are the feasible
+    ones), 0.9 for the others."""
+
+    def __init__(self, word):
+        super().__init__()
+        self.word = word
+
+    def predict(self, state, ops):
+        return np.array([0.01 if self.word in op.label else 0.9 for op in ops])
+
+
+def test_local_levels_reach_a_false_negative_where_the_search_met_it():
+    """Red can only be picked from the front, which the predictor calls infeasible: with local
+    levels each rejected pick of red lowers the threshold of the node it was taken from, so
+    the front pick joins the queue there, and the plan is found with the search-wide threshold
+    still at its first level; without, the search first exhausts its levels elsewhere."""
+    task = _task("reorder-2")
+    got = {}
+    for local in (False, True):
+        ver = ScriptedVerifier(lambda lab: "pick red" in lab and "front" not in lab)
+        got[local] = plan_tamp(task, DoubtPredictor("pick red front"), ver,
+                               TampConfig(seed=0, thresholds=(0.5, 0.05, 0.0), heuristic="ff",
+                                          w_goal=2.0, local_levels=local))
+    local, plain = got[True], got[False]
+    assert local.solved and plain.solved
+    assert any("pick red front" in op.label for op in local.plan)
+    assert local.stats.threshold == 0.5 and plain.stats.threshold == 0.0
+    assert local.stats.infeasible_task_plans < plain.stats.infeasible_task_plans
+    assert local.stats.expanded_nodes < plain.stats.expanded_nodes
+
+
 @pytest.mark.parametrize("bad", [(), (0.5,), (0.1, 0.5, 0.0), (1.5, 0.0)])
 def test_bad_thresholds_are_refused(bad):
     with pytest.raises(ValueError):
