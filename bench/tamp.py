@@ -95,7 +95,7 @@ SEARCHES: dict[str, dict] = {
     "ff-depth": {"heuristic": "ff", "w_goal": 1.0, "depth_ties": True},
     "ff2-depth": {"heuristic": "ff", "w_goal": 2.0, "depth_ties": True},
     "goals-depth": {"depth_ties": True},
-    "local": {"local_levels": True},
+    "global": {"local_levels": False},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
@@ -105,8 +105,8 @@ each, `eager` the default predicting every child at its parent's expansion (not 
 `w=X` is the paper's search with a cost of X * -log p. Goal distances of the cost
 (`afp_pddl.tamp.goal_distance`): `goals` is the goal count with weight 3 (the default before
 h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the same with the
-deeper node first among equal costs and p only among equal depths. `local`: the default with
-a rejected plan lowering the threshold of its failing step's node by one level."""
+deeper node first among equal costs and p only among equal depths. `global`: the default
+without local levels (a rejected plan lowers no node's own threshold)."""
 
 
 def search_kwargs(name: str) -> dict:

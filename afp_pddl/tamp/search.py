@@ -44,9 +44,10 @@ otherwise exhaust its whole space before the next one opens.
 Local levels (`TampConfig.local_levels`): a rejected plan is evidence against the predictor
 at the node its failing step was taken from (the step it believed in failed), so that node's
 own threshold drops one level below the search's, and its deferred children that reach the
-new threshold join the queue at once. They still sort behind the believed children of equal
-cost. This reaches a false negative of the predictor (the one grasp that works, predicted
-infeasible) where the search met it, without waiting for the search-wide level to fall.
+new threshold, at no more than the failed child's cost, join the queue at once. They still
+sort behind the believed children of equal cost. This reaches a false negative of the
+predictor (the one grasp that works, predicted infeasible) where the search met it, without
+waiting for the search-wide level to fall.
 
 `feasibility_weight` w (0 by default) adds w * -log(max(p, P_FLOOR)) per action to the cost:
 the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
@@ -462,20 +463,22 @@ class _Search:
             self.failures.record(path[k].state, plan[k], verdict)
         self.prune(path[k + 1])
         if self.cfg.local_levels:
-            self.lower_local(path[k])
+            child = path[k + 1]
+            self.lower_local(path[k], self.cost(child.depth, child.state, child.risk))
         return False
 
-    def lower_local(self, node: TampNode) -> None:
-        """A plan failed at a step taken from `node`: the node's own threshold drops one level
-        below the search's and its deferred children that reach it join the queue (behind
-        the believed ones of equal cost, which p still orders first)."""
+    def lower_local(self, node: TampNode, max_cost: float) -> None:
+        """A plan failed at a step taken from `node`, a child of cost `max_cost`: the node's own
+        threshold drops one level below the search's, and its deferred children that reach it
+        at no more than that cost (the other ways to make the same progress from there) join
+        the queue, behind the believed ones of equal cost, which p still orders first."""
         level = max(self.level, node.level) + 1
         if level >= len(self.cfg.thresholds):
             return
         node.level = level
         tau, keep = self.cfg.thresholds[level], []
         for edge in self.deferred:
-            if edge.parent is node and edge.p >= tau:
+            if edge.parent is node and edge.p >= tau and edge.key[0] <= max_cost + 1e-9:
                 self.admit(edge)
             else:
                 keep.append(edge)

@@ -139,7 +139,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           w_goal: float | None = None, feasibility_weight: float | None = None,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
           lazy: bool | None = None, mirror: bool | None = None, heuristic: str | None = None,
-          depth_ties: bool = False, local_levels: bool = False) -> TampRun:
+          depth_ties: bool = False, local_levels: bool | None = None) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -150,7 +150,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     the cost (`afp_pddl.tamp.goal_distance`; None: `default_heuristic`), weighted by `w_goal`
     (None: `default_goal_weight` of that heuristic); `depth_ties`: among equal costs the deeper
     node first, then the higher p; `local_levels`: a rejected plan lowers the threshold of the
-    node its failing step was taken from (`TampConfig.local_levels`). `deadline` is an
+    node its failing step was taken from (`TampConfig.local_levels`; None:
+    `default_local_levels`). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -164,6 +165,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         heuristic = default_heuristic(predictor)
     if w_goal is None:
         w_goal = default_goal_weight(heuristic)
+    if local_levels is None:
+        local_levels = default_local_levels(predictor)
     # the oracle's checks and the verifier's motion plans stop at the search's limit too
     stop = deadline
     if time_limit is not None:
@@ -188,7 +191,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
             close()
     extra: dict = {"heuristic": f"{w_goal:g} * {heuristic}",
                    "feasibility_weight": feasibility_weight,
-                   "thresholds": ",".join(f"{t:g}" for t in cfg.thresholds)}
+                   "thresholds": ",".join(f"{t:g}" for t in cfg.thresholds),
+                   "local_levels": local_levels}
     checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
     if checks:
         extra["oracle_checks"] = checks
@@ -218,6 +222,13 @@ def default_lazy(predictor: str) -> bool:
     """Lazy prediction for AFP-Net, whose predictions are most of its search's time; `none`
     predicts nothing and the oracle's checks keep the order they were measured with."""
     return predictor == "afpnet"
+
+
+def default_local_levels(predictor: str) -> bool:
+    """Local threshold levels wherever there are thresholds (not for `none`): a rejected plan
+    lowers the threshold of the node its failing step was taken from, which reaches a
+    predictor's false negative where the search met it (see `afp_pddl.tamp.search`)."""
+    return predictor != "none"
 
 
 def default_thresholds(predictor: str) -> tuple[float, ...]:
