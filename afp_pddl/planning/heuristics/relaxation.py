@@ -40,6 +40,7 @@ class RelaxedTask:
     fire_order: list[int] = field(init=False, repr=False)
     positive_costs: bool = field(init=False, repr=False)
     int_costs: list[int] | None = field(init=False, repr=False)
+    last_counts: dict[int, tuple[int, list[int]]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         """What `relaxed_costs` precomputes: the precondition counts, the operators with
@@ -51,6 +52,7 @@ class RelaxedTask:
         self.positive_costs = all(c > 0 for c in self.cost)
         whole = self.positive_costs and all(float(c).is_integer() for c in self.cost)
         self.int_costs = [int(c) for c in self.cost] if whole else None
+        self.last_counts = {}
 
     @classmethod
     def from_task(cls, task: Task, deadline: Deadline = NO_DEADLINE, *,
@@ -143,9 +145,8 @@ def _settle_state(rt: RelaxedTask, state: int, use_max: bool) -> tuple[list[floa
                 cost[a] = v
                 sup[a] = r
                 push(heap, (v, a))
-    off = ~state
     scale = _PACK if packed else 1  # `_propagate_packed`'s numbers: counter * _PACK + 0
-    counter = [(m & off).bit_count() * scale for m in rt.pre_mask]
+    counter = _open_counts(rt, state, scale)
     for r in rt.fire_order:
         if counter[r]:
             continue
@@ -162,6 +163,31 @@ def _settle_state(rt: RelaxedTask, state: int, use_max: bool) -> tuple[list[floa
     if any(c >= _PACK_LIMIT for c in cost if c != INF):
         return _dijkstra(rt, state, use_max, None)
     return [float(c) for c in cost], sup
+
+
+_DIFF_LIMIT = 32
+"""At most this many facts of difference from the previous state: its counts are adjusted."""
+
+
+def _open_counts(rt: RelaxedTask, state: int, scale: int) -> list[int]:
+    """Each operator's preconditions false in `state`, times `scale`. The states a search
+    evaluates one after another are mostly siblings, a few facts apart, so the counts of the
+    previous state (kept per `scale`) are adjusted fact by fact instead of recounted over
+    every operator's precondition mask."""
+    last = rt.last_counts.get(scale)
+    diff = state ^ last[0] if last is not None else -1
+    if last is not None and diff.bit_count() <= _DIFF_LIMIT:
+        counter = list(last[1])
+        pre_of = rt.pre_of
+        for f in bits(diff):
+            d = -scale if state >> f & 1 else scale
+            for r in pre_of[f]:
+                counter[r] += d
+    else:
+        off = ~state
+        counter = [(m & off).bit_count() * scale for m in rt.pre_mask]
+    rt.last_counts[scale] = (state, list(counter))
+    return counter
 
 
 _PACK = 1 << 62
