@@ -36,7 +36,18 @@ action: the search stays complete. This acts on the predictor where a cost term 
 cost rewards diving to the goal, so a doomed place one step after a pick (the grasp is chosen at
 the pick, the doom shows at the place) is always tried before a same-length plan that picks
 with another grasp, however low its p. With the `none` predictor (p = 1) thresholds change
-nothing; with the oracle (p in {0, 1}) they give the checked-feasible actions first.
+nothing; with the oracle (p in {0, 1}) they give the checked-feasible actions first. A level
+also gives way once it has expanded `LEVEL_EXPANSIONS` nodes (or as many as all levels before
+it) since it began or last reached a goal: a level whose few goals were rejected early would
+otherwise exhaust its whole space before the next one opens.
+
+Local levels (`TampConfig.local_levels`): a rejected plan is evidence against the predictor
+at the node its failing step was taken from (the step it believed in failed), so that node's
+own threshold drops one level below the search's, and its deferred children that reach the
+new threshold, at no more than the failed child's cost, join the queue at once. They still
+sort behind the believed children of equal cost. This reaches a false negative of the
+predictor (the one grasp that works, predicted infeasible) where the search met it, without
+waiting for the search-wide level to fall.
 
 `feasibility_weight` w (0 by default) adds w * -log(max(p, P_FLOOR)) per action to the cost:
 the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
@@ -148,6 +159,7 @@ class TampConfig:
     lazy: bool = False  # predict a node's children when the queue reaches them, not at once
     heuristic: str = "goals"  # the goal distance h of the cost (`goal_distance.HEURISTICS`)
     depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
+    local_levels: bool = False  # a rejected plan lowers the threshold of its failing step's node
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -163,8 +175,11 @@ class TampConfig:
 
 LEVEL_EXPANSIONS = 100
 """A threshold level that has expanded this many nodes (or as many as all levels before it,
-if more) without reaching a goal gives way to the next: its queue stays, the next level only
-admits more, so nothing is lost by moving on early."""
+if more) since it began or last reached a goal gives way to the next: its queue stays, the next
+level only admits more, so nothing is lost by moving on early. The count restarts at each goal
+(a goal is progress: its verdict teaches the failure memory), and only there: a level whose
+few goals were all rejected early would otherwise have to exhaust its whole space, which can be
+many times the search that the next level needs."""
 
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
@@ -220,6 +235,7 @@ class TampNode:
     children: list[TampNode] = field(default_factory=list)
     pruned: bool = False
     expanded: bool = False
+    level: int = 0  # this node's own threshold level (`TampConfig.local_levels`)
 
     def path(self) -> list[TampNode]:
         """Root first: `path()[k]` is the node reached by step k (the root is [0])."""
@@ -279,13 +295,18 @@ class _Search:
         self.deferred: list[_Edge] = []                # children below the threshold
         self.level = 0
         self.level_start = 0                           # expansions when the level began
-        self.goal_in_level = False
+        self.last_goal = 0                 # expansions when the level last reached a goal
         self.found: TampNode | None = None
         self.verdict_ok: Verdict | None = None
 
     @property
     def tau(self) -> float:
         return self.cfg.thresholds[self.level]
+
+    def tau_of(self, node: TampNode) -> float:
+        """The threshold for the children of `node`: the search's, or the node's own if a
+        rejected plan has lowered it further."""
+        return self.cfg.thresholds[max(self.level, node.level)]
 
     # -- nodes ------------------------------------------------------------------------------
     def risk_of(self, parent: TampNode | None, p: float) -> float:
@@ -346,8 +367,8 @@ class _Search:
             self.readmit_waiting(state, queue)
 
     def readmit_waiting(self, state: int, queue: list[_Edge]) -> None:
-        admitted = [w for w in queue if w.p >= self.tau]
-        self.deferred.extend(w for w in queue if w.p < self.tau)
+        admitted = [w for w in queue if w.p >= self.tau_of(w.parent)]
+        self.deferred.extend(w for w in queue if w.p < self.tau_of(w.parent))
         if not admitted:
             return
         admitted.sort(key=lambda w: w.key)
@@ -392,7 +413,7 @@ class _Search:
         for op, succ, draw, p in zip(ops, succs, draws, probs, strict=True):
             k = self.key(node.depth + 1, succ, float(p), self.risk_of(node, float(p)), draw)
             edge = _Edge(k, node, op, float(p))
-            if edge.p < self.tau:
+            if edge.p < self.tau_of(node):
                 self.deferred.append(edge)
                 self.stats.deferred_nodes += 1
             else:
@@ -403,7 +424,7 @@ class _Search:
         if self.level + 1 >= len(self.cfg.thresholds):
             return False
         self.level += 1
-        self.level_start, self.goal_in_level = self.stats.expanded_nodes, False
+        self.level_start = self.last_goal = self.stats.expanded_nodes
         keep = []
         for edge in self.deferred:
             if edge.parent.pruned:
@@ -413,7 +434,8 @@ class _Search:
             else:
                 keep.append(edge)
         self.deferred = keep
-        log.info("threshold lowered to %g: %d paths in the queue", self.tau, len(self.heap))
+        log.info("threshold lowered to %g after %d expansions: %d paths in the queue",
+                 self.tau, self.stats.expanded_nodes, len(self.heap))
         return True
 
     # -- the loop ---------------------------------------------------------------------------
@@ -433,20 +455,41 @@ class _Search:
         k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
         self.failed_steps.append(plan[k])
         path = node.path()
-        log.info("task plan %d infeasible at step %d %s (p %.3f): %s %s",
+        log.info("task plan %d infeasible at step %d %s (p %.3f, %d expanded): %s %s",
                  st.infeasible_task_plans, k + 1, plan[k].label, path[k + 1].p,
+                 st.expanded_nodes,
                  verdict.reason, verdict.detail)
         if self.failures is not None:
             self.failures.record(path[k].state, plan[k], verdict)
         self.prune(path[k + 1])
+        if self.cfg.local_levels:
+            child = path[k + 1]
+            self.lower_local(path[k], self.cost(child.depth, child.state, child.risk))
         return False
 
+    def lower_local(self, node: TampNode, max_cost: float) -> None:
+        """A plan failed at a step taken from `node`, a child of cost `max_cost`: the node's own
+        threshold drops one level below the search's, and its deferred children that reach it
+        at no more than that cost (the other ways to make the same progress from there) join
+        the queue, behind the believed ones of equal cost, which p still orders first."""
+        level = max(self.level, node.level) + 1
+        if level >= len(self.cfg.thresholds):
+            return
+        node.level = level
+        tau, keep = self.cfg.thresholds[level], []
+        for edge in self.deferred:
+            if edge.parent is node and edge.p >= tau and edge.key[0] <= max_cost + 1e-9:
+                self.admit(edge)
+            else:
+                keep.append(edge)
+        self.deferred = keep
+
     def level_spent(self) -> bool:
-        """The current level has expanded its share without reaching a goal."""
-        if (self.goal_in_level or not self.deferred
+        """The current level has expanded its share since it began or last reached a goal."""
+        if (not self.deferred
                 or self.level + 1 >= len(self.cfg.thresholds)):
             return False
-        done = self.stats.expanded_nodes - self.level_start
+        done = self.stats.expanded_nodes - self.last_goal
         return done >= max(LEVEL_EXPANSIONS, self.level_start)
 
     def defer_if_suspect(self, node: TampNode) -> bool:
@@ -462,7 +505,7 @@ class _Search:
             if k < 0 or child.op is None:
                 continue
             p = float(self.failures.adjust(path[k].state, [child.op], np.array([child.p]))[0])
-            if p < child.p and p < self.tau:
+            if p < child.p and p < self.tau_of(path[k]):
                 self.prune(child)
                 key = self.key(child.depth, child.state, p, self.risk_of(path[k], p))
                 self.deferred.append(_Edge(key, path[k], child.op, p))
@@ -490,7 +533,7 @@ class _Search:
                 status = SearchStatus.TIME_LIMIT
                 break
             if task.is_goal(node.state):
-                self.goal_in_level = True
+                self.last_goal = self.stats.expanded_nodes
                 if self.verify(node):
                     status = SearchStatus.SOLVED
                     break
