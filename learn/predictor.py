@@ -27,9 +27,10 @@ rounded like the surfaces.
 The scene views (the first five channels) depend on the configuration only, so a batch of cache
 misses in one scene draws them once and only the masks per item.
 
-Calibration: a checkpoint calibrated by `afp-pddl calibrate` holds a temperature T in its
-metadata (`learn.calibrate`), and every logit (after mirror averaging) is divided by it before
-the sigmoid; a checkpoint without one, or a model passed directly, predicts with T = 1.
+Calibration: a checkpoint calibrated by `afp-pddl calibrate` holds its map from logits to
+probabilities in its metadata (`learn.calibrate.calibration_of`: Platt's sigmoid(a z + b), or
+an older temperature), applied to every logit after mirror averaging; a checkpoint without one,
+or a model passed directly, predicts the plain sigmoid.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ from geometry.errors import InputError, Location
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
 from geometry.state import BoxState
-from learn.calibrate import temperature_of
+from learn.calibrate import calibration_of
 from learn.engines import NumpyEngine, TorchEngine
 from learn.labels import to_uint8
 from learn.mirror import (
@@ -159,8 +160,8 @@ class AfpPredictor:
                 raise ValueError("a model object runs in torch; pass a checkpoint path for "
                                  "the numpy engine")
             self.engine, self.meta, source = TorchEngine(model_or_path, threads, device), {}, None
-        # p = sigmoid(logit / temperature); 1.0 for an uncalibrated checkpoint
-        self.temperature = temperature_of(self.meta, str(source or "<model>"))
+        # the checkpoint's map from logits to probabilities (identity: uncalibrated)
+        self.calibration = calibration_of(self.meta, str(source or "<model>"))
         self.config = self.engine.config
         self.mirror = recommended(self.meta) if mirror is None else bool(mirror)
         self._swap = mirror_actions(np.arange(self.config.n_actions), self.config.grasp_order)
@@ -377,23 +378,16 @@ class AfpPredictor:
                 self._decoded.popitem(last=False)
         return np.stack([rows[k] for k in keys])
 
+    @property
+    def temperature(self) -> float:
+        """The temperature of a temperature calibration (1.0 for any other)."""
+        cal = self.calibration
+        return cal.temperature if cal.method == "temperature" else 1.0
+
     def _probabilities(self, logits: np.ndarray) -> np.ndarray:
-        """float64 sigmoid(logits / temperature); no division when the temperature is 1, so an
-        uncalibrated model's probabilities are exactly what they were."""
-        z = np.asarray(logits, np.float64)
-        if self.temperature != 1.0:
-            z = z / self.temperature
-        return _sigmoid(z)
-
-
-def _sigmoid(z: np.ndarray) -> np.ndarray:
-    """The logistic function, without overflow for large |z|."""
-    out = np.empty_like(z)
-    pos = z >= 0
-    out[pos] = 1.0 / (1.0 + np.exp(-z[pos]))
-    e = np.exp(z[~pos])
-    out[~pos] = e / (1.0 + e)
-    return out
+        """float64 probabilities of the logits under the checkpoint's calibration (exactly
+        the plain sigmoid for an uncalibrated one)."""
+        return self.calibration.probabilities(logits)
 
 
 def _bounded_put(cache: dict, key, value, limit: int):
