@@ -216,13 +216,15 @@ class AfpPredictor:
             state = BoxState.of_scene(scene)
         return (sk, state.placements)
 
-    def _remember(self, key: tuple, latent: np.ndarray) -> None:
+    def _remember(self, cache: OrderedDict, key: tuple, value: np.ndarray) -> None:
+        """Put `value` in the LRU `cache` (the latents' or the decoded rows'), bounded by
+        `cache_size`."""
         if self.cache_size == 0:
             return
-        self._cache[key] = latent
-        self._cache.move_to_end(key)
-        while len(self._cache) > self.cache_size:
-            self._cache.popitem(last=False)
+        cache[key] = value
+        cache.move_to_end(key)
+        while len(cache) > self.cache_size:
+            cache.popitem(last=False)
 
     # -- prediction ------------------------------------------------------------------------
 
@@ -286,7 +288,7 @@ class AfpPredictor:
             z = self._encode(scene, list(todo.values()), conf)
             for k, latent in zip(todo, z, strict=False):
                 found[k] = latent
-                self._remember(k, latent)
+                self._remember(self._cache, k, latent)
         return np.stack([found[k] for k in keys])
 
     def _encode(self, scene: Scene, items: list[tuple[str, Pose]],
@@ -350,20 +352,21 @@ class AfpPredictor:
         across calls, and the decoder runs once per (box, pose)."""
         conf = self.configuration(scene, state)
         keys = [self.key(scene, b, p, conf) for b, p in items]
-        latents = self._latents(scene, keys, items, conf)  # counts hits and misses
         rows: dict[tuple, np.ndarray] = {}
-        todo: dict[tuple, int] = {}
+        rest: list[int] = []  # the queries whose rows are not kept: their latents are needed
         for i, k in enumerate(keys):
-            if k in rows or k in todo:
-                continue
-            hit = self._decoded.get(k)
-            if hit is None:
-                todo[k] = i
-            else:
+            if k not in rows:
+                hit = self._decoded.get(k)
+                if hit is None:
+                    rest.append(i)
+                    continue
                 self._decoded.move_to_end(k)
                 rows[k] = hit
-        if todo:
-            z = latents[list(todo.values())]
+            self._hits += 1
+        if rest:
+            todo = {keys[i]: i for i in rest}  # distinct, in order
+            z = self._latents(scene, list(todo), [items[i] for i in todo.values()], conf)
+            self._hits += len(rest) - len(todo)  # repeats of a key in this call
             if self.mirror:
                 both = self.engine.decode_all(np.concatenate([z[:, 0], z[:, 1]]))
                 fresh = 0.5 * (both[:len(todo)] + both[len(todo):][:, self._swap])
@@ -372,10 +375,7 @@ class AfpPredictor:
             self.decoder_passes += 1
             for k, row in zip(todo, fresh, strict=True):
                 rows[k] = row
-                if self.cache_size:
-                    self._decoded[k] = row
-            while len(self._decoded) > self.cache_size:
-                self._decoded.popitem(last=False)
+                self._remember(self._decoded, k, row)
         return np.stack([rows[k] for k in keys])
 
     @property
