@@ -47,10 +47,9 @@ def nll(logits, labels, temperature: float = 1.0) -> float:
     return float(np.mean(np.logaddexp(0.0, z) - y * z))
 
 
-def fit_temperature(logits, labels, tol: float = 1e-5) -> float:
-    """The T in exp(LOG_T_BOUNDS) that minimises `nll(logits, labels, T)`: golden-section
-    search on log T to a bracket narrower than `tol`. ValueError without both classes (with
-    one class only the NLL falls towards T -> 0 or T -> inf, and no T is meaningful)."""
+def _fit_data(logits, labels, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """Flat float64 logits and 0/1 labels to fit `what` on; ValueError for mismatched sizes,
+    non-finite logits or a single class."""
     z = np.asarray(logits, dtype=np.float64).ravel()
     y = np.asarray(labels).ravel()
     if z.shape != y.shape:
@@ -58,8 +57,15 @@ def fit_temperature(logits, labels, tol: float = 1e-5) -> float:
     if not np.isfinite(z).all():
         raise ValueError("logits must be finite")
     if not (np.any(y == 1) and np.any(y == 0)):
-        raise ValueError("fitting a temperature needs both feasible and infeasible examples")
-    y = y.astype(np.float64)
+        raise ValueError(f"fitting {what} needs both feasible and infeasible examples")
+    return z, y.astype(np.float64)
+
+
+def fit_temperature(logits, labels, tol: float = 1e-5) -> float:
+    """The T in exp(LOG_T_BOUNDS) that minimises `nll(logits, labels, T)`: golden-section
+    search on log T to a bracket narrower than `tol`. ValueError without both classes (with
+    one class only the NLL falls towards T -> 0 or T -> inf, and no T is meaningful)."""
+    z, y = _fit_data(logits, labels, "a temperature")
     inv_phi = (math.sqrt(5.0) - 1.0) / 2.0
     a, b = LOG_T_BOUNDS
     c, d = b - inv_phi * (b - a), a + inv_phi * (b - a)
@@ -88,18 +94,10 @@ def fit_platt(logits, labels, tol: float = 1e-12, max_iter: int = 100) -> tuple[
     labels (the NLL then falls towards a -> inf: no finite minimum, or one beyond
     `PLATT_LIMIT`), or where the fitted a is not positive (logits that do not rank feasible
     above infeasible)."""
-    z = np.asarray(logits, dtype=np.float64).ravel()
-    y = np.asarray(labels).ravel()
-    if z.shape != y.shape:
-        raise ValueError(f"{z.size} logits but {y.size} labels")
-    if not np.isfinite(z).all():
-        raise ValueError("logits must be finite")
-    if not (np.any(y == 1) and np.any(y == 0)):
-        raise ValueError("fitting a calibration needs both feasible and infeasible examples")
+    z, y = _fit_data(logits, labels, "a calibration")
     if z[y == 0].max() < z[y == 1].min():
         raise ValueError("no finite Platt fit: the logits separate the labels (every "
                          "feasible action above every infeasible one)")
-    y = y.astype(np.float64)
     w = np.array([1.0, 0.0])
     f = nll(z, y)
     for _ in range(max_iter):
