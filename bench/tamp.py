@@ -96,6 +96,7 @@ SEARCHES: dict[str, dict] = {
     "ff2-depth": {"heuristic": "ff", "w_goal": 2.0, "depth_ties": True},
     "goals-depth": {"depth_ties": True},
     "global": {"local_levels": False},
+    "noprecheck": {"precheck": False},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
@@ -106,7 +107,9 @@ each, `eager` the default predicting every child at its parent's expansion (not 
 (`afp_pddl.tamp.goal_distance`): `goals` is the goal count with weight 3 (the default before
 h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the same with the
 deeper node first among equal costs and p only among equal depths. `global`: the default
-without local levels (a rejected plan lowers no node's own threshold)."""
+without local levels (a rejected plan lowers no node's own threshold). `noprecheck`: the
+default with the verifier planning every step's motion at once, without first checking the
+local parts of the whole plan."""
 
 
 def search_kwargs(name: str) -> dict:

@@ -189,8 +189,12 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
                rng: np.random.Generator | None = None, seed: int = 0,
                budget: float = DEFAULT_BUDGET, n_candidates: int = 6, max_plans: int = 2,
                planner: str = "rrtconnect", skip: tuple[Grasp, ...] = (), ik_tries: int = 3,
-               max_no_ik: int = 3) -> ActionResult:
-    """Can the empty hand pick the standing `box` with `grasp_type`, starting at q_start?"""
+               max_no_ik: int = 3, transit: bool = True) -> ActionResult:
+    """Can the empty hand pick the standing `box` with `grasp_type`, starting at q_start?
+
+    `transit=False`: the first candidate whose local parts pass wins, without planning the
+    transit to it (the trajectory starts at the pre-grasp); it draws the same random numbers
+    as the full check up to its first transit."""
     t0 = time.perf_counter()
     if world.held is not None:
         raise ValueError(f"check_pick with a full hand (holding {world.held.name!r})")
@@ -228,6 +232,10 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
         if found is None:
             continue
         g, approach, lift_path = found
+        if not transit:
+            segs = [Segment("approach", approach), Segment("lift", lift_path, box, g)]
+            return ActionResult(True, None, "", _join(segs), lift_path[-1], g, 0,
+                                time.perf_counter() - t0, segs, None, tried)
         if n_motion >= max_plans or plan_time >= budget:
             break
         m = plan_motion(world, q_start, approach[0], seed=seed + 7919 * n_motion,
@@ -286,11 +294,12 @@ def _approach_and_lift(world: World, box: str, pose: Pose, g: Grasp, q_grasp: np
 def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_start, *,
                 rng: np.random.Generator | None = None, seed: int = 0,
                 budget: float = DEFAULT_BUDGET, n_candidates: int = 3, max_plans: int = 2,
-                planner: str = "rrtconnect") -> ActionResult:
+                planner: str = "rrtconnect", transit: bool = True) -> ActionResult:
     """Can the hand holding `box` with `held_grasp` put it down at `target_pose`?
 
     If the world does not hold `box` yet, it is attached temporarily (the box must be
-    standing in the world) and put back where it was afterwards.
+    standing in the world) and put back where it was afterwards. `transit=False`: the local
+    parts only, as in `check_pick` (the trajectory starts at the pre-place pose).
     """
     t0 = time.perf_counter()
     q_start = np.asarray(q_start, float)
@@ -303,14 +312,14 @@ def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_
         raise ValueError(f"check_place of {box!r} while holding {world.held.name!r}")
     try:
         return _place(world, box, held_grasp, target_pose, q_start, _rng(rng, seed), seed,
-                      budget, n_candidates, max_plans, planner, t0)
+                      budget, n_candidates, max_plans, planner, t0, transit)
     finally:
         if restore is not None:
             world.detach(restore)
 
 
 def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, max_plans,
-           planner, t0) -> ActionResult:
+           planner, t0, transit=True) -> ActionResult:
     pos, quat = grasp.hand_pose(target)
     pos = pos + np.array([0.0, 0.0, PLACE_CLEARANCE])
     up = pos + np.array([0.0, 0.0, LIFT])
@@ -348,6 +357,10 @@ def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, 
             else:
                 fail.note("no_ik", f"retreat from {box}: {ret.reason} inverse kinematics")
             continue
+        if not transit:
+            segs = [Segment("descend", descend, box, grasp), Segment("retreat", ret.path)]
+            return ActionResult(True, None, "", _join(segs), ret.path[-1], grasp, 0,
+                                time.perf_counter() - t0, segs, None, k + 1)
         if n_motion >= max_plans or plan_time >= budget:
             break
         m = plan_motion(world, q_start, descend[0], seed=seed + 7919 * n_motion,

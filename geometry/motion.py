@@ -103,6 +103,10 @@ class MotionSettings:
     deadline: float | None = None
     """An absolute `time.perf_counter()` time (a command's time limit): no check starts after
     it and a check's OMPL time is capped by what is left before it; None: no limit."""
+    transits: bool = True
+    """False: an action check does its local parts only (IK, the grasp or place pose, the
+    straight approach, lift, descent and retreat) and takes the transit or transfer before
+    them as given, unplanned: the cheap pre-check of a plan (`geometry.verify`)."""
 
     def passed(self) -> bool:
         """Whether the deadline has passed."""

@@ -11,6 +11,13 @@ checked in this call, the pick is retried with other grasp candidates of the sam
 else is re-sampled; the step indices and the reason reported are those of the place if all
 retries fail.
 
+Local parts only (`MotionSettings.transits` False): each step checks IK at the grasp or place
+pose and the straight approach, lift, descent and retreat, and takes the transit or transfer
+before them as given. Such a pass draws the same random numbers as the full replay up to each
+step's first transit, so it reaches the states that the full replay reaches while the full
+replay's transits succeed at their first grasp candidate: a cheap pre-check of a plan
+(`afp_pddl.tamp.verifier`).
+
 Every `StepResult` carries the state after it (arm configuration, what the hand holds, where
 the boxes stand), so a caller that caches a verified prefix can continue with
 `verify(scene, rest, start=result.step_results[k].state)` and make the result of the whole plan
@@ -211,7 +218,7 @@ def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
         if np.linalg.norm(np.subtract(at.position, step.pose.position)) > POSE_TOL:
             raise ValueError(f"pick of {step.box!r} at {step.pose}, but it stands at {at}")
         return check_pick(world, step.box, step.grasp, q, seed=seed, budget=budget,
-                          planner=planner, skip=skip)
+                          planner=planner, skip=skip, transit=motion.transits)
     if world.held is None or world.held.name != step.box:
         what = world.held.name if world.held is not None else "nothing"
         raise ValueError(f"place of {step.box!r} while holding {what}")
@@ -219,7 +226,7 @@ def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
         raise ValueError(f"place of {step.box!r} with {step.grasp}, but it is held with "
                          f"{world.held.grasp.type.value}")
     return check_place(world, step.box, world.held.grasp, step.pose, q, seed=seed,
-                       budget=budget, planner=planner)
+                       budget=budget, planner=planner, transit=motion.transits)
 
 
 def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: int,

@@ -1,7 +1,8 @@
 """Verifying the task plans of an external planner, and the run that comes out of it.
 
 `PlanChecker` sends candidate plans to the geometric verifier (one PyBullet world, verified
-prefixes reused, as in the TAMP search), keeps every rejected plan's verdict and failing step,
+prefixes reused, the local parts of a plan checked before its motions: as in the TAMP search),
+keeps every rejected plan's verdict and failing step,
 and remembers each failing prefix: a later candidate that starts with the same steps up to and
 including a step that failed is pruned without a motion plan, as the TAMP search prunes the
 subtree under a failed node. `result` gives the `TampResult` (status, plan, verdict, the
@@ -36,7 +37,7 @@ class PlanChecker:
     pruned: int = 0
 
     def __post_init__(self) -> None:
-        self._verifier = GeometricVerifier(self.problem.bridge, self.motion)
+        self._verifier = GeometricVerifier(self.problem.bridge, self.motion, precheck=True)
         self._failed_prefixes: set[tuple[int, ...]] = set()
         self._seen: set[tuple[int, ...]] = set()
         self.started = time.perf_counter()
@@ -68,10 +69,12 @@ class PlanChecker:
         st.motion_planning_calls += verdict.motion_calls
         st.infeasible_motion_plans += verdict.infeasible_motions
         st.time_motion += verdict.time
+        st.local_checks += verdict.local_checks
         if verdict.ok:
             self.found = (list(plan), verdict)
             return verdict
         st.infeasible_task_plans += 1
+        st.prechecked_task_plans += int(verdict.prechecked)
         k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
         self.rejected.append(verdict)
         self.failed_steps.append(plan[k])

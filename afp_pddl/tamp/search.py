@@ -125,6 +125,8 @@ class Verdict:
     infeasible_motions: int = 0      # of which infeasible
     time: float = 0.0
     result: VerifyResult | None = None
+    local_checks: int = 0            # steps whose local parts the pre-check checked
+    prechecked: bool = False         # rejected by the pre-check, before any motion planning
 
 
 class PlanVerifier(Protocol):
@@ -190,6 +192,8 @@ class TampStats:
     """The paper's Table I columns, plus where the time went and why plans failed."""
 
     infeasible_task_plans: int = 0
+    prechecked_task_plans: int = 0   # of which rejected by the pre-check, no motion planned
+    local_checks: int = 0            # steps checked by the pre-check (local parts only)
     motion_planning_calls: int = 0
     infeasible_motion_plans: int = 0
     expanded_nodes: int = 0
@@ -447,17 +451,19 @@ class _Search:
         st.time_motion += verdict.time
         st.motion_planning_calls += verdict.motion_calls
         st.infeasible_motion_plans += verdict.infeasible_motions
+        st.local_checks += verdict.local_checks
         if verdict.ok:
             self.found, self.verdict_ok = node, verdict
             return True
         st.infeasible_task_plans += 1
+        st.prechecked_task_plans += int(verdict.prechecked)
         self.rejected.append(verdict)
         k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
         self.failed_steps.append(plan[k])
         path = node.path()
-        log.info("task plan %d infeasible at step %d %s (p %.3f, %d expanded): %s %s",
+        log.info("task plan %d infeasible at step %d %s (p %.3f, %d expanded%s): %s %s",
                  st.infeasible_task_plans, k + 1, plan[k].label, path[k + 1].p,
-                 st.expanded_nodes,
+                 st.expanded_nodes, ", pre-check" if verdict.prechecked else "",
                  verdict.reason, verdict.detail)
         if self.failures is not None:
             self.failures.record(path[k].state, plan[k], verdict)

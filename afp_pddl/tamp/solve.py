@@ -108,6 +108,8 @@ class TampRun:
             ("predictor", self.predictor),
             ("plan length", "-" if s.plan_length is None else str(s.plan_length)),
             ("infeasible task plans", str(s.infeasible_task_plans)),
+            ("  of which by the pre-check", str(s.prechecked_task_plans)),
+            ("pre-checked steps", str(s.local_checks)),
             ("motion-planning calls", str(s.motion_planning_calls)),
             ("infeasible motion plans", str(s.infeasible_motion_plans)),
             ("expanded nodes", str(s.expanded_nodes)),
@@ -139,7 +141,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           w_goal: float | None = None, feasibility_weight: float | None = None,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
           lazy: bool | None = None, mirror: bool | None = None, heuristic: str | None = None,
-          depth_ties: bool = False, local_levels: bool | None = None) -> TampRun:
+          depth_ties: bool = False, local_levels: bool | None = None,
+          precheck: bool = True) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -151,7 +154,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     (None: `default_goal_weight` of that heuristic); `depth_ties`: among equal costs the deeper
     node first, then the higher p; `local_levels`: a rejected plan lowers the threshold of the
     node its failing step was taken from (`TampConfig.local_levels`; None:
-    `default_local_levels`). `deadline` is an
+    `default_local_levels`); `precheck`: the verifier checks the local parts of a plan's
+    steps before planning any motion (`geometry.verify`). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -174,7 +178,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         stop = at if stop is None else min(stop, at)
     motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
-    verifier = GeometricVerifier(tp.bridge, motion)
+    verifier = GeometricVerifier(tp.bridge, motion, precheck=precheck)
     cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                      deadline=deadline, node_limit=node_limit,
                      feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
@@ -192,7 +196,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     extra: dict = {"heuristic": f"{w_goal:g} * {heuristic}",
                    "feasibility_weight": feasibility_weight,
                    "thresholds": ",".join(f"{t:g}" for t in cfg.thresholds),
-                   "local_levels": local_levels}
+                   "local_levels": local_levels, "precheck": precheck}
     checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
     if checks:
         extra["oracle_checks"] = checks
