@@ -46,6 +46,7 @@ checking collision densely between the solutions.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -299,14 +300,19 @@ def free_segment_collision(world: World, qa, qb, margin: float = CLEARANCE, *,
     return None
 
 
-def free_path_collision(world: World, path, margin: float = CLEARANCE) -> Collision | None:
+def free_path_collision(world: World, path, margin: float = CLEARANCE,
+                        checked: Sequence[bool] = ()) -> Collision | None:
     """`free_segment_collision` along a piecewise-linear motion: path[0] and path[-1] are its
-    ends, every other waypoint keeps `margin`."""
+    ends, every other waypoint keeps `margin`. `checked[i]` True: segment i was already
+    checked exactly so (same ends, margin and end flags; `shortcut` says which) and is
+    skipped."""
     path = [np.asarray(q, float) for q in path]
     if len(path) == 1:
         return world.collision(path[0])
     last = len(path) - 2
     for i in range(len(path) - 1):
+        if i < len(checked) and checked[i]:
+            continue
         c = free_segment_collision(world, path[i], path[i + 1], margin, a_end=(i == 0),
                                    b_end=(i == last), check_a=(i == 0))
         if c is not None:
@@ -326,13 +332,15 @@ def path_collision(world: World, path, max_step: float = MAX_STEP) -> Collision 
 
 
 def shortcut(world: World, path: list[np.ndarray],
-             margin: float = CLEARANCE) -> list[np.ndarray]:
+             margin: float = CLEARANCE) -> tuple[list[np.ndarray], list[bool]]:
     """Greedy, deterministic shortcutting: from each kept state jump to the farthest later state
     that a clearance-checked straight line reaches (`free_segment_collision`; path[0] and
     path[-1] are the motion's ends). (OMPL's own simplifier spends most of a planning call on
-    B-spline smoothing; this costs a few hundred checks.)"""
+    B-spline smoothing; this costs a few hundred checks.) Also says, per segment of the
+    result, whether it was checked so (a jump) or is one of the path's own (not checked):
+    the re-check of the result (`free_path_collision(..., checked=...)`) skips the jumps."""
     last = len(path) - 1
-    out = [path[0]]
+    out, checked = [path[0]], []
     i = 0
     while i < last:
         j = last
@@ -340,9 +348,12 @@ def shortcut(world: World, path: list[np.ndarray],
                                                    a_end=(i == 0), b_end=(j == last),
                                                    check_a=False) is not None:
             j -= 1
+        # a jump is checked as the re-check would check it; its start keeps `margin` if the
+        # segment before it (a jump here, or a path segment in the re-check) ends clear
+        checked.append(j > i + 1)
         out.append(path[j])
         i = j
-    return out
+    return out, checked
 
 
 def _lifted(q: np.ndarray, d_shoulder: float, d_elbow: float) -> np.ndarray:
@@ -373,7 +384,10 @@ def _ompl_seed(seed: int) -> int:
 
 
 def _solve_ompl(world: World, q_start, q_goal, seed: int, max_checks: int, planner: str,
-                simplify: bool, step: float, deadline: float) -> list[np.ndarray] | None:
+                simplify: bool, step: float, deadline: float
+                ) -> tuple[list[np.ndarray], list[bool]] | None:
+    """OMPL's path q_start -> q_goal (shortcut if `simplify`) and which of its segments are
+    checked exactly already (`shortcut`), or None within the budget."""
     space = ob.RealVectorStateSpace(7)
     bounds = ob.RealVectorBounds(7)
     for i in range(7):
@@ -418,8 +432,8 @@ def _solve_ompl(world: World, q_start, q_goal, seed: int, max_checks: int, plann
     path = ss.getSolutionPath()
     states = [np.array([s[i] for i in range(7)]) for s in path.getStates()]
     if simplify:
-        states = shortcut(world, states)
-    return states
+        return shortcut(world, states)
+    return states, []
 
 
 def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
@@ -452,13 +466,14 @@ def plan_motion(world: World, q_start, q_goal, *, seed: int = 0,
         if left <= 0:
             break
         calls += 1
-        path = _solve_ompl(world, q_start, q_goal, seed, left, planner, simplify, step,
-                           deadline)
-        if path is None:
+        found = _solve_ompl(world, q_start, q_goal, seed, left, planner, simplify, step,
+                            deadline)
+        if found is None:
             return MotionResult(None, "timeout", None, time.perf_counter() - t0,
                                 world.n_checks - n0, calls)
+        path, checked = found
         path[0], path[-1] = q_start, q_goal
-        c = free_path_collision(world, path)
+        c = free_path_collision(world, path, checked=checked)
         if c is None:
             return MotionResult(path, "planned", None, time.perf_counter() - t0,
                                 world.n_checks - n0, calls)
