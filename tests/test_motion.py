@@ -13,7 +13,10 @@ import pytest
 from geometry.motion import (
     MAX_STEP,
     PLANNERS,
+    _solve_ompl,
     cartesian_path,
+    free_path_collision,
+    free_segment_collision,
     interpolate,
     path_collision,
     plan_motion,
@@ -59,6 +62,22 @@ def test_planners_find_a_path_around_the_wall(world, planner):
     assert m.ok and m.status == "planned", m.status
     assert np.array_equal(m.path[0], Q_LEFT) and np.array_equal(m.path[-1], Q_RIGHT)
     assert path_collision(world, m.path, MAX_STEP / 2) is None
+
+
+def test_planned_path_keeps_the_clearance_everywhere(world):
+    """The re-check after the shortcut skips the segments the shortcut checked: every one of
+    those does pass the exact check, and the whole result passes it unskipped."""
+    path, checked = _solve_ompl(world, Q_LEFT, Q_RIGHT, 3, 80_000, "rrtconnect", True, 0.02,
+                                float("inf"))
+    assert len(checked) == len(path) - 1 and any(checked)
+    last = len(path) - 2
+    for i, done in enumerate(checked):
+        if done:
+            assert free_segment_collision(world, path[i], path[i + 1], a_end=(i == 0),
+                                          b_end=(i == last), check_a=(i == 0)) is None
+    m = plan_motion(world, Q_LEFT, Q_RIGHT, seed=3, budget=2.0)
+    assert m.ok and m.status == "planned"
+    assert free_path_collision(world, m.path) is None
 
 
 def test_invalid_goal_and_unknown_planner(world):
