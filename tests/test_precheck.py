@@ -112,3 +112,11 @@ def _plan_of(tp, verdict):
         ops.append(op)
         state = task.apply(state, op)
     return ops
+
+
+def test_plan_command_takes_no_precheck():
+    from afp_pddl.cli.main import build_parser
+
+    args = ["plan", str(DOMAIN), str(ROOT / "domains/pick-place/reorder-2.pddl")]
+    assert build_parser().parse_args(args).precheck is True
+    assert build_parser().parse_args([*args, "--no-precheck"]).precheck is False

@@ -86,6 +86,11 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                        help="forget each rejected plan once its subtree is pruned (the paper's "
                             "search); by default its failing step is suspect wherever the same "
                             "action meets the same geometry")
+    group.add_argument("--no-precheck", dest="precheck", action="store_false",
+                       help="verify each task plan step by step with its motions (the paper's "
+                            "verifier); by default the local parts of every step (IK, approach, "
+                            "lift, descent, retreat) are checked for the whole plan first, and "
+                            "a plan that fails there is rejected without motion planning")
     default = ",".join(f"{t:g}" for t in DEFAULT_THRESHOLDS)
     group.add_argument("--thresholds", default=None, metavar="T1,T2,...,0",
                        help="first plan only with actions predicted feasible with p >= T1, "

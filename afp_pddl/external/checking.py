@@ -31,13 +31,17 @@ class PlanChecker:
 
     problem: TampProblem
     motion: MotionSettings
+    precheck: bool = True
+    """The verifier checks the local parts of a plan's steps before any motion
+    (`afp_pddl.tamp.verifier`)."""
     stats: TampStats = field(default_factory=TampStats)
     rejected: list[Verdict] = field(default_factory=list)
     failed_steps: list[Operator] = field(default_factory=list)
     pruned: int = 0
 
     def __post_init__(self) -> None:
-        self._verifier = GeometricVerifier(self.problem.bridge, self.motion, precheck=True)
+        self._verifier = GeometricVerifier(self.problem.bridge, self.motion,
+                                           precheck=self.precheck)
         self._failed_prefixes: set[tuple[int, ...]] = set()
         self._seen: set[tuple[int, ...]] = set()
         self.started = time.perf_counter()

@@ -40,7 +40,7 @@ def run_external(args: argparse.Namespace, tp: TampProblem, deadline: float | No
                  feasibility_weight: float | None) -> TampRun:
     """Plan `tp` with `args.task_planner` (see the module docstring)."""
     common = dict(predictor=args.predictor, model=args.model, seed=args.seed, deadline=deadline,
-                  **budget)
+                  precheck=args.precheck, **budget)
     if args.task_planner == "kstar":
         from afp_pddl.external.kstar_topk import KstarConfig, plan_kstar
 

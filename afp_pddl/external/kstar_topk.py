@@ -131,12 +131,15 @@ def _raise_for(proc: subprocess.CompletedProcess, domain: str | Path, got_plans:
 
 def plan_kstar(tp: TampProblem, *, predictor: str = "afpnet", model: str | None = None,
                seed: int = 0, budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect",
-               deadline: float | None = None, config: KstarConfig = KstarConfig()) -> TampRun:
-    """K*'s top-k plans of `tp`, ranked by `predictor` and verified (see the module doc)."""
+               deadline: float | None = None, config: KstarConfig = KstarConfig(),
+               precheck: bool = True) -> TampRun:
+    """K*'s top-k plans of `tp`, ranked by `predictor` and verified (see the module doc;
+    `precheck`: as `PlanChecker`'s)."""
     require("kstar_planner", "the K* top-k planner")
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
-    run = _KstarRun(tp, config, PlanFeasibility(tp, pred), PlanChecker(tp, motion), deadline)
+    run = _KstarRun(tp, config, PlanFeasibility(tp, pred), PlanChecker(tp, motion, precheck),
+                    deadline)
     try:
         with tempfile.TemporaryDirectory(prefix="afp-kstar-files-") as tmp:
             files = one_grasp_files(tp, tmp) if config.skeletons else None

@@ -140,9 +140,10 @@ class _FeasibilityHeuristic:
 
 def plan_pyperplan(tp: TampProblem, *, predictor: str = "afpnet", model: str | None = None,
                    seed: int = 0, budget: float = DEFAULT_BUDGET, planner: str = "rrtconnect",
-                   deadline: float | None = None, config: PyperplanConfig = PyperplanConfig()
-                   ) -> TampRun:
-    """pyperplan on `tp` with `predictor` as filter, repaired and verified (see module doc)."""
+                   deadline: float | None = None, config: PyperplanConfig = PyperplanConfig(),
+                   precheck: bool = True) -> TampRun:
+    """pyperplan on `tp` with `predictor` as filter, repaired and verified (see module doc;
+    `precheck`: as `PlanChecker`'s)."""
     require("pyperplan", "pyperplan")
     from pyperplan import planner as pp
 
@@ -154,7 +155,7 @@ def plan_pyperplan(tp: TampProblem, *, predictor: str = "afpnet", model: str | N
     motion = MotionSettings(seed=seed, budget=budget, planner=planner)
     pred = make_predictor(predictor, tp.bridge, motion=motion, model=model)
     feas = PlanFeasibility(tp, pred)
-    checker = PlanChecker(tp, motion)
+    checker = PlanChecker(tp, motion, precheck)
     filtered = _FilteredTask(task, _Translation(feas), deadline, config.node_limit)
     heuristic = _FeasibilityHeuristic(pp.HEURISTICS[config.heuristic](task), filtered,
                                       config.feasibility_weight)
