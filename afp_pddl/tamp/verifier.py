@@ -57,6 +57,12 @@ class GeometricVerifier:
         # the states that the pre-check reached (local parts only), apart from the verified
         self._local_cache: dict[tuple[int, ...], tuple[PlanState, list[StepResult]]] = {}
 
+    @property
+    def world(self) -> World:
+        """The PyBullet world the plans are replayed in (its `n_checks` counts the collision
+        checks)."""
+        return self._world
+
     def close(self) -> None:
         self._world.close()
 
