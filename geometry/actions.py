@@ -35,6 +35,7 @@ Both checks leave the world's boxes as they found them (a temporary attach is un
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -111,6 +112,10 @@ class ActionResult:
     segments: list[Segment] = field(default_factory=list)
     collision: Collision | None = None
     n_candidates_tried: int = 0
+    resume: LocalSearch | None = None
+    """A check of the local parts only (`transit=False`): its candidate search, suspended at
+    the candidate it returned, which the full check of the same step continues
+    (`check_pick(..., resume=...)`) instead of repeating the local parts."""
 
 
 class _Failure:
@@ -125,6 +130,52 @@ class _Failure:
         reason = FailureReason(reason)
         if self.reason is None or _RANK[reason] > _RANK[self.reason]:
             self.reason, self.detail, self.collision = reason, detail, collision
+
+
+class LocalSearch:
+    """The candidates of one pick or place check whose local parts pass, in the order the check
+    tries them, with the furthest failure of the others (`fail`) and the candidates tried.
+
+    A check of the local parts only stops at the first candidate and keeps the search
+    suspended there; the full check of the same step, from the same arm configuration and with
+    the same candidates to skip, takes it up (`resume`): it plans the motion to that candidate
+    first and, if the motion fails, draws the next candidates exactly as a check from scratch
+    would, so the result is the same and the local parts are not computed twice."""
+
+    def __init__(self, q_start: np.ndarray, key: tuple, skip: tuple[Grasp, ...] = ()) -> None:
+        """`key`: what else the check depends on (the candidates to skip, the held grasp and
+        target), compared by `matches`."""
+        self.q_start, self.key, self.skip = q_start, key, skip
+        self.fail = _Failure()
+        self.tried = 0
+        self._gen: Iterator[tuple] = iter(())
+        self._held: tuple | None = None
+
+    def start(self, gen: Iterator[tuple]) -> LocalSearch:
+        self._gen = gen
+        return self
+
+    def __iter__(self) -> LocalSearch:
+        return self
+
+    def __next__(self) -> tuple:
+        if self._held is not None:
+            item, self._held = self._held, None
+            return item
+        return next(self._gen)
+
+    def hold(self, item: tuple) -> LocalSearch:
+        """Suspend at `item`: the next iteration gives it again."""
+        self._held = item
+        return self
+
+    def matches(self, q_start: np.ndarray, key: tuple) -> bool:
+        """Whether a check from `q_start` with `key` is the one this search belongs to."""
+        return np.array_equal(self.q_start, q_start) and self.key == key
+
+
+def _grasp_key(g: Grasp) -> tuple:
+    return (g.type, g.params, g.box_T_hand.tobytes())
 
 
 def _join(segments: list[Segment]) -> list[np.ndarray]:
@@ -189,12 +240,14 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
                rng: np.random.Generator | None = None, seed: int = 0,
                budget: float = DEFAULT_BUDGET, n_candidates: int = 6, max_plans: int = 2,
                planner: str = "rrtconnect", skip: tuple[Grasp, ...] = (), ik_tries: int = 3,
-               max_no_ik: int = 3, transit: bool = True) -> ActionResult:
+               max_no_ik: int = 3, transit: bool = True,
+               resume: LocalSearch | None = None) -> ActionResult:
     """Can the empty hand pick the standing `box` with `grasp_type`, starting at q_start?
 
     `transit=False`: the first candidate whose local parts pass wins, without planning the
     transit to it (the trajectory starts at the pre-grasp); it draws the same random numbers
-    as the full check up to its first transit."""
+    as the full check up to its first transit, and its `resume` lets the full check of the
+    same step go on from there (used only if it is from the same q_start and `skip`)."""
     t0 = time.perf_counter()
     if world.held is not None:
         raise ValueError(f"check_pick with a full hand (holding {world.held.name!r})")
@@ -206,36 +259,23 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
         return ActionResult(False, FailureReason.NOT_GRASPABLE,
                             f"{box}: side {w:.3f} m wide for {grasp_type.value}, the gripper "
                             f"takes at most {MAX_GRASP_WIDTH:.3f} m", time=time.perf_counter() - t0)
-    rng = _rng(rng, seed)
-    fail = _Failure()
+    key = ("pick", box, grasp_type, pose, tuple(_grasp_key(g) for g in skip))
+    if resume is not None and resume.matches(q_start, key):
+        search = resume
+    else:
+        search = LocalSearch(q_start, key, skip)
+        search.start(_pick_candidates(search, world, box, pose, grasp_type, _rng(rng, seed),
+                                      n_candidates, ik_tries, max_no_ik))
+    fail = search.fail
     n_motion = 0
     plan_time = 0.0
-    tried = n_no_ik = 0
-    near: list[np.ndarray] = []
-    for g in grasp_candidates(bdef, pose, grasp_type, rng, n_candidates):
-        if any(g.type == s.type and g.params == s.params for s in skip):
-            continue
-        tried += 1
-        pos, quat = g.hand_pose(pose)
-        q_grasp, c = _free_ik(world, pos, quat, rng, [q_start, *near], ik_tries)
-        if q_grasp is None and c is None:
-            n_no_ik += 1
-            fail.note("no_ik", f"no IK solution for the {grasp_type.value} grasp of {box}")
-            if n_no_ik >= max_no_ik and tried == n_no_ik:
-                break   # the first candidates are all out of reach: so are the others
-            continue
-        if q_grasp is None:
-            fail.note("grasp_collision", f"at the grasp: {c}", c)
-            continue
-        near = [q_grasp]   # later candidates of this type are close: seed their IK here
-        found = _approach_and_lift(world, box, pose, g, q_grasp, pos, quat, rng, fail)
-        if found is None:
-            continue
-        g, approach, lift_path = found
+    for item in search:
+        g, approach, lift_path = item
         if not transit:
             segs = [Segment("approach", approach), Segment("lift", lift_path, box, g)]
             return ActionResult(True, None, "", _join(segs), lift_path[-1], g, 0,
-                                time.perf_counter() - t0, segs, None, tried)
+                                time.perf_counter() - t0, segs, None, search.tried,
+                                resume=search.hold(item))
         if n_motion >= max_plans or plan_time >= budget:
             break
         m = plan_motion(world, q_start, approach[0], seed=seed + 7919 * n_motion,
@@ -250,12 +290,41 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
         segs = [Segment("transit", m.path), Segment("approach", approach),
                 Segment("lift", lift_path, box, g)]
         return ActionResult(True, None, "", _join(segs), lift_path[-1], g, n_motion,
-                            time.perf_counter() - t0, segs, None, tried)
+                            time.perf_counter() - t0, segs, None, search.tried)
     if fail.reason is None:
         fail.note("no_ik", f"no grasp candidate left for {box} ({grasp_type.value})")
     return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
                         time=time.perf_counter() - t0, collision=fail.collision,
-                        n_candidates_tried=tried)
+                        n_candidates_tried=search.tried)
+
+
+def _pick_candidates(search: LocalSearch, world: World, box: str, pose: Pose,
+                     grasp_type: GraspType, rng: np.random.Generator, n_candidates: int,
+                     ik_tries: int, max_no_ik: int) -> Iterator[tuple]:
+    """`check_pick`'s grasp candidates whose local parts pass (IK at the grasp, approach,
+    lift), as (grasp, approach, lift path); the others' reasons go to `search.fail`."""
+    fail, q_start, bdef = search.fail, search.q_start, world.box_def(box)
+    n_no_ik = 0
+    near: list[np.ndarray] = []
+    for g in grasp_candidates(bdef, pose, grasp_type, rng, n_candidates):
+        if any(g.type == s.type and g.params == s.params for s in search.skip):
+            continue
+        search.tried += 1
+        pos, quat = g.hand_pose(pose)
+        q_grasp, c = _free_ik(world, pos, quat, rng, [q_start, *near], ik_tries)
+        if q_grasp is None and c is None:
+            n_no_ik += 1
+            fail.note("no_ik", f"no IK solution for the {grasp_type.value} grasp of {box}")
+            if n_no_ik >= max_no_ik and search.tried == n_no_ik:
+                return   # the first candidates are all out of reach: so are the others
+            continue
+        if q_grasp is None:
+            fail.note("grasp_collision", f"at the grasp: {c}", c)
+            continue
+        near = [q_grasp]   # later candidates of this type are close: seed their IK here
+        found = _approach_and_lift(world, box, pose, g, q_grasp, pos, quat, rng, fail)
+        if found is not None:
+            yield found
 
 
 def _approach_and_lift(world: World, box: str, pose: Pose, g: Grasp, q_grasp: np.ndarray,
@@ -294,12 +363,14 @@ def _approach_and_lift(world: World, box: str, pose: Pose, g: Grasp, q_grasp: np
 def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_start, *,
                 rng: np.random.Generator | None = None, seed: int = 0,
                 budget: float = DEFAULT_BUDGET, n_candidates: int = 3, max_plans: int = 2,
-                planner: str = "rrtconnect", transit: bool = True) -> ActionResult:
+                planner: str = "rrtconnect", transit: bool = True,
+                resume: LocalSearch | None = None) -> ActionResult:
     """Can the hand holding `box` with `held_grasp` put it down at `target_pose`?
 
     If the world does not hold `box` yet, it is attached temporarily (the box must be
-    standing in the world) and put back where it was afterwards. `transit=False`: the local
-    parts only, as in `check_pick` (the trajectory starts at the pre-place pose).
+    standing in the world) and put back where it was afterwards. `transit=False` and
+    `resume`: the local parts only and going on from them, as in `check_pick` (the trajectory
+    of a local check starts at the pre-place pose).
     """
     t0 = time.perf_counter()
     q_start = np.asarray(q_start, float)
@@ -311,32 +382,76 @@ def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_
     elif world.held.name != box:
         raise ValueError(f"check_place of {box!r} while holding {world.held.name!r}")
     try:
-        return _place(world, box, held_grasp, target_pose, q_start, _rng(rng, seed), seed,
-                      budget, n_candidates, max_plans, planner, t0, transit)
+        key = ("place", box, _grasp_key(held_grasp), target_pose)
+        if resume is not None and resume.matches(q_start, key):
+            search = resume
+        else:
+            search = LocalSearch(q_start, key)
+            search.start(_place_candidates(search, world, box, held_grasp, target_pose,
+                                           _rng(rng, seed), n_candidates))
+        return _place(world, box, held_grasp, q_start, search, seed, budget, max_plans,
+                      planner, t0, transit)
     finally:
         if restore is not None:
             world.detach(restore)
 
 
-def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, max_plans,
-           planner, t0, transit=True) -> ActionResult:
+def _place(world: World, box: str, grasp: Grasp, q_start: np.ndarray, search: LocalSearch,
+           seed: int, budget: float, max_plans: int, planner: str, t0: float,
+           transit: bool) -> ActionResult:
+    fail = search.fail
+    n_motion, plan_time = 0, 0.0
+    for item in search:
+        k, descend, retreat = item
+        if not transit:
+            segs = [Segment("descend", descend, box, grasp), Segment("retreat", retreat)]
+            return ActionResult(True, None, "", _join(segs), retreat[-1], grasp, 0,
+                                time.perf_counter() - t0, segs, None, k + 1,
+                                resume=search.hold(item))
+        if n_motion >= max_plans or plan_time >= budget:
+            break
+        m = plan_motion(world, q_start, descend[0], seed=seed + 7919 * n_motion,
+                        budget=budget - plan_time, planner=planner)
+        n_motion += 1
+        plan_time += m.n_checks / CHECKS_PER_SECOND
+        if m.path is None:
+            what = f": {m.collision}" if m.collision is not None else ""
+            fail.note("no_path", f"transfer of {box}: {m.status}{what}", m.collision)
+            continue
+        segs = [Segment("transfer", m.path, box, grasp), Segment("descend", descend, box, grasp),
+                Segment("retreat", retreat)]
+        return ActionResult(True, None, "", _join(segs), retreat[-1], grasp, n_motion,
+                            time.perf_counter() - t0, segs, None, k + 1)
+    if fail.reason is None:
+        fail.note("no_ik", f"no IK solution to place {box}")
+    return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
+                        time=time.perf_counter() - t0, collision=fail.collision,
+                        n_candidates_tried=search.tried)
+
+
+def _place_candidates(search: LocalSearch, world: World, box: str, grasp: Grasp,
+                      target: Pose, rng: np.random.Generator, n_candidates: int
+                      ) -> Iterator[tuple]:
+    """`check_place`'s arm configurations at the place pose whose local parts pass (IK, the
+    descent with the box, the retreat without it), as (index, descent, retreat); the others'
+    reasons go to `search.fail`."""
+    fail = search.fail
     pos, quat = grasp.hand_pose(target)
     pos = pos + np.array([0.0, 0.0, PLACE_CLEARANCE])
     up = pos + np.array([0.0, 0.0, LIFT])
     back_pos = pos - PREGRASP_DISTANCE * grasp.approach(target)
-    fail = _Failure()
-    n_motion, plan_time = 0, 0.0
-    seeds = [q_start]
+    seeds = [search.q_start]
     ik_tries = 3
+    search.tried = n_candidates   # what a failed place reports, as before
     for k in range(n_candidates):
         q_place, c = _free_ik(world, pos, quat, rng, seeds, ik_tries)
         seeds = []   # later attempts start from random configurations: other arm postures
         if q_place is None and c is None:
             fail.note("no_ik", f"no IK solution to place {box} ({grasp.type.value})")
-            break
+            return
         if q_place is None:
             fail.note("grasp_collision", f"at the place pose: {c}", c)
-            break
+            return
         down = cartesian_path(world, q_place, pos, up, quat, rng=rng)
         if down.path is None:
             if down.reason == "collision":
@@ -357,26 +472,4 @@ def _place(world, box, grasp, target, q_start, rng, seed, budget, n_candidates, 
             else:
                 fail.note("no_ik", f"retreat from {box}: {ret.reason} inverse kinematics")
             continue
-        if not transit:
-            segs = [Segment("descend", descend, box, grasp), Segment("retreat", ret.path)]
-            return ActionResult(True, None, "", _join(segs), ret.path[-1], grasp, 0,
-                                time.perf_counter() - t0, segs, None, k + 1)
-        if n_motion >= max_plans or plan_time >= budget:
-            break
-        m = plan_motion(world, q_start, descend[0], seed=seed + 7919 * n_motion,
-                        budget=budget - plan_time, planner=planner)
-        n_motion += 1
-        plan_time += m.n_checks / CHECKS_PER_SECOND
-        if m.path is None:
-            what = f": {m.collision}" if m.collision is not None else ""
-            fail.note("no_path", f"transfer of {box}: {m.status}{what}", m.collision)
-            continue
-        segs = [Segment("transfer", m.path, box, grasp), Segment("descend", descend, box, grasp),
-                Segment("retreat", ret.path)]
-        return ActionResult(True, None, "", _join(segs), ret.path[-1], grasp, n_motion,
-                            time.perf_counter() - t0, segs, None, k + 1)
-    if fail.reason is None:
-        fail.note("no_ik", f"no IK solution to place {box}")
-    return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
-                        time=time.perf_counter() - t0, collision=fail.collision,
-                        n_candidates_tried=n_candidates)
+        yield k, descend, ret.path

@@ -31,7 +31,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from geometry.actions import ActionResult, FailureReason, Segment, check_pick, check_place
+from geometry.actions import (
+    ActionResult,
+    FailureReason,
+    LocalSearch,
+    Segment,
+    check_pick,
+    check_place,
+)
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.grasps import Grasp
 from geometry.motion import DEFAULT_MOTION, MotionSettings
@@ -112,6 +119,10 @@ class VerifyResult:
     timed_out: bool = False
     """The motion settings' deadline passed: `failed_step` is the step being checked then
     (not proved infeasible: unchecked, or its budget cut short)."""
+    resumes: dict[tuple[int, int], LocalSearch] = field(default_factory=dict)
+    """A replay of the local parts only: each check's suspended candidate search, by (step
+    index, retry), for a full replay of the same plan to go on from (`verify(...,
+    resume=...)`); empty otherwise."""
 
     @property
     def steps(self) -> list[Step]:
@@ -154,7 +165,8 @@ def _load(world: World, scene: Scene, state: PlanState) -> None:
 def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
            held: Held | None = None, motion: MotionSettings = DEFAULT_MOTION,
            start: PlanState | None = None, world: World | None = None,
-           first_index: int = 0) -> VerifyResult:
+           first_index: int = 0,
+           resume: dict[tuple[int, int], LocalSearch] | None = None) -> VerifyResult:
     """Replay `steps` in order; see the module docstring.
 
     `world` may be an existing World to reuse (it is reset to the scene; building one costs
@@ -163,7 +175,9 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
     it, the step's index and the regrasp (`step_seed`), so results are deterministic; continuing
     a plan from the state after its step k with `start=..., first_index=k + 1` draws exactly
     what a replay of the whole plan would draw (failed_step and the step indices in the result
-    stay relative to `steps`).
+    stay relative to `steps`). `resume`: the `resumes` of a replay of the local parts of the
+    same steps from the same start; each check that starts where that replay's did goes on
+    from its candidate search instead of computing the local parts again (the same result).
     """
     t0 = time.perf_counter()
     state = start if start is not None else _start_state(scene, q_start, held)
@@ -172,7 +186,7 @@ def verify(scene: Scene, steps: list[Step], *, q_start=HOME_Q,
         world = World(scene.with_state(state.boxes))
     try:
         _load(world, scene, state)
-        return _run(world, steps, state, motion, first_index, t0)
+        return _run(world, steps, state, motion, first_index, t0, resume or {})
     finally:
         if own:
             world.close()
@@ -207,7 +221,7 @@ def _apply(world: World, step: Step, res: ActionResult) -> None:
 
 
 def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
-           skip: tuple[Grasp, ...] = ()) -> ActionResult:
+           skip: tuple[Grasp, ...] = (), resume: LocalSearch | None = None) -> ActionResult:
     budget, planner = motion.capped().budget, motion.planner
     if step.kind == ActionKind.PICK:
         if world.held is not None:
@@ -218,7 +232,7 @@ def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
         if np.linalg.norm(np.subtract(at.position, step.pose.position)) > POSE_TOL:
             raise ValueError(f"pick of {step.box!r} at {step.pose}, but it stands at {at}")
         return check_pick(world, step.box, step.grasp, q, seed=seed, budget=budget,
-                          planner=planner, skip=skip, transit=motion.transits)
+                          planner=planner, skip=skip, transit=motion.transits, resume=resume)
     if world.held is None or world.held.name != step.box:
         what = world.held.name if world.held is not None else "nothing"
         raise ValueError(f"place of {step.box!r} while holding {what}")
@@ -226,11 +240,24 @@ def _check(world: World, step: Step, q, motion: MotionSettings, seed: int,
         raise ValueError(f"place of {step.box!r} with {step.grasp}, but it is held with "
                          f"{world.held.grasp.type.value}")
     return check_place(world, step.box, world.held.grasp, step.pose, q, seed=seed,
-                       budget=budget, planner=planner, transit=motion.transits)
+                       budget=budget, planner=planner, transit=motion.transits, resume=resume)
+
+
+def _checked(world: World, step: Step, q, motion: MotionSettings, index: int, k: int,
+             out: VerifyResult, resumes: dict[tuple[int, int], LocalSearch],
+             skip: tuple[Grasp, ...] = ()) -> ActionResult:
+    """`_check` of step `index` (its `k`-th retry), going on from the local replay's search
+    of the same check if there is one; a local check's own search goes to `out.resumes`."""
+    res = _check(world, step, q, motion, step_seed(motion, index, k), skip,
+                 resumes.pop((index, k), None))
+    if res.resume is not None:
+        out.resumes[(index, k)] = res.resume
+        res.resume = None
+    return res
 
 
 def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: int,
-         t0) -> VerifyResult:
+         t0, resumes: dict[tuple[int, int], LocalSearch]) -> VerifyResult:
     out = VerifyResult(ok=False, start=state)
     q = state.q
     results: list[StepResult] = []
@@ -242,13 +269,13 @@ def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: i
             out.failed_step, out.reason = i, FailureReason.NO_PATH
             out.detail = "time limit reached before this step was checked"
             break
-        res = _check(world, step, q, motion, step_seed(motion, first + i))
+        res = _checked(world, step, q, motion, first + i, 0, out, resumes)
         out.n_motion_calls += 1
         out.n_planner_calls += res.n_motion_calls
         if (not res.feasible and step.kind == ActionKind.PLACE and i > 0 and results
                 and steps[i - 1].kind == ActionKind.PICK and steps[i - 1].box == step.box
                 and len(results) == i):
-            res = _regrasp(world, steps, i, results, out, motion, first, res)
+            res = _regrasp(world, steps, i, results, out, motion, first, res, resumes)
         if not res.feasible:
             out.n_infeasible += 1
             results.append(StepResult(step, res, None))
@@ -269,7 +296,8 @@ def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: i
 
 
 def _regrasp(world: World, steps, i, results, out: VerifyResult, motion: MotionSettings,
-             first: int, failed: ActionResult) -> ActionResult:
+             first: int, failed: ActionResult,
+             resumes: dict[tuple[int, int], LocalSearch]) -> ActionResult:
     """Retry the pick at i-1 with other candidates, then the place at i again."""
     pick_step = steps[i - 1]
     prev = results[i - 2].state if i >= 2 else out.start
@@ -279,8 +307,8 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, motion: MotionS
     for k in range(1, motion.max_regrasps + 1):
         out.n_infeasible += 1                    # the failed place
         world.detach(pick_step.pose)             # undo the pick
-        pick = _check(world, pick_step, before, motion, step_seed(motion, first + i - 1, k),
-                      skip=tuple(used))
+        pick = _checked(world, pick_step, before, motion, first + i - 1, k, out, resumes,
+                        tuple(used))
         out.n_motion_calls += 1
         out.n_planner_calls += pick.n_motion_calls
         if not pick.feasible:
@@ -292,7 +320,7 @@ def _regrasp(world: World, steps, i, results, out: VerifyResult, motion: MotionS
         used.append(pick.grasp)
         _apply(world, pick_step, pick)
         results[i - 1] = StepResult(pick_step, pick, _snapshot(world, pick.q_end))
-        failed = _check(world, steps[i], pick.q_end, motion, step_seed(motion, first + i, k))
+        failed = _checked(world, steps[i], pick.q_end, motion, first + i, k, out, resumes)
         out.n_motion_calls += 1
         out.n_planner_calls += failed.n_motion_calls
         if failed.feasible:

@@ -92,6 +92,21 @@ def test_feasible_plan_goes_on_to_the_same_full_replay(reorder2):
                                                                                 strict=True))
 
 
+def test_full_replay_goes_on_from_the_prechecks_searches(reorder2):
+    """A feasible plan costs the same collision checks with the pre-check as without: the full
+    replay takes up each step's suspended candidate search instead of redoing its local
+    parts."""
+    tp, on, _ = reorder2
+    counts = []
+    for precheck in (True, False):
+        with GeometricVerifier(tp.bridge, M0, cache=False, precheck=precheck) as v:
+            n0 = v.world.n_checks
+            verdict = v.verify(on.result.plan)
+            assert verdict.ok
+            counts.append(v.world.n_checks - n0)
+    assert counts[0] == counts[1]
+
+
 def test_prechecked_states_are_cached_apart_from_the_verified(reorder2):
     tp, on, _ = reorder2
     plan = _plan_of(tp, max(on.result.rejected, key=lambda r: len(r.result.step_results)))

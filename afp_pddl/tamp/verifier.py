@@ -86,23 +86,26 @@ class GeometricVerifier:
         keys = [tuple(op.index for op in plan[: idx + 1]) for idx, _ in geo] \
             if self.use_cache else []
         local: VerifyResult | None = None
+        resume: dict = {}
         if self.precheck and self.motion.transits:
             local = self._replay(geo, keys, self._local_cache,
                                  replace(self.motion, transits=False))
+            resume, local.resumes = local.resumes, {}   # the searches go on in the replay
             if not local.ok and not local.timed_out:
                 return self._verdict(geo, local, t0, local_checks=local.n_motion_calls,
                                      prechecked=True)
-        res = self._replay(geo, keys, self._cache, self.motion)
+        res = self._replay(geo, keys, self._cache, self.motion, resume)
         return self._verdict(geo, res, t0, motion_calls=res.n_motion_calls,
                              infeasible_motions=res.n_infeasible,
                              local_checks=0 if local is None else local.n_motion_calls)
 
     def _replay(self, geo: list[tuple[int, Step]], keys: list[tuple[int, ...]],
                 cache: dict[tuple[int, ...], tuple[PlanState, list[StepResult]]],
-                motion: MotionSettings) -> VerifyResult:
+                motion: MotionSettings, resume: dict | None = None) -> VerifyResult:
         """The replay of the geometric steps `geo` under `motion`, from the longest prefix in
-        `cache` that ends with a place; the states it reaches join `cache`. The result
-        covers the whole plan; its counters, the steps checked in this call."""
+        `cache` that ends with a place (going on from the pre-check's candidate searches
+        `resume`, where they match); the states it reaches join `cache`. The result covers the
+        whole plan; its counters, the steps checked in this call."""
         prior: list[StepResult] = []
         start_at, state = 0, self._start
         if self.use_cache:
@@ -113,7 +116,7 @@ class GeometricVerifier:
                     break
         rest = [s for _, s in geo[start_at:]]
         res = verify(self.scene, rest, start=state, motion=motion, first_index=start_at,
-                     world=self._world)
+                     world=self._world, resume=resume)
         results = list(prior)
         for j, sr in enumerate(res.step_results):
             if sr.state is None:
