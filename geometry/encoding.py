@@ -46,6 +46,14 @@ under a shelf is hidden in the top view but shown from the sides. Because a pixe
 ray through its centre, a slab thinner than a pixel (1.875 cm in z at 64 x 64) can fall between
 two rows and not show in the side views; `afp-pddl scene check` warns about such surfaces.
 
+The table: drawn over the workspace's whole x-y extent (2 m x 2 m around the robot), at its own
+top height and thickness, whatever its real size. Every training scene's table covers the
+workspace exactly, so a smaller table (a 1.6 m one, a bench beside the robot) would show an
+edge that the network never saw, and its predictions degrade there: a feasible top grasp of a
+box alone on a 1.6 m table got p = 0.06, against 0.98 with the table drawn to the edge. The
+table's edge tells nothing about what the arm can do, since boxes stand on surfaces and the
+scene file's poses say where those are.
+
 Masks (`object_masks`) are the same five views of one box alone at a given pose, with the same
 depth values (not just 0/1), so the box's size, height and position are all visible in every mask
 even where the scene hides it. `encode` = views + masks, 10 channels (`CHANNEL_NAMES`). For a pick
@@ -61,7 +69,7 @@ from functools import lru_cache
 import numpy as np
 
 from geometry.grasp_types import N_ACTIONS, ActionKind, GraspType, action_index
-from geometry.scene import Pose, Scene
+from geometry.scene import Pose, Scene, Surface
 
 
 @dataclass(frozen=True)
@@ -232,8 +240,17 @@ def _views(cub: _Cuboids, size: int, ws: Workspace = WORKSPACE) -> np.ndarray:
     return out
 
 
+def _table_row(table: Surface) -> tuple[float, float, float, float, float, float, float]:
+    """The table as the views draw it: over the fixed workspace's whole x-y extent, at its own
+    top and thickness (see the module docstring, "The table")."""
+    (x0, x1), (y0, y1) = WORKSPACE.x, WORKSPACE.y
+    tz = table.size[2]
+    return ((x0 + x1) / 2.0, (y0 + y1) / 2.0, table.top - tz / 2.0, x1 - x0, y1 - y0, tz, 0.0)
+
+
 def _solid_rows(scene: Scene) -> list[tuple[float, float, float, float, float, float, float]]:
-    rows = [(*s.center, *s.size, s.yaw) for s in scene.all_surfaces()]
+    rows = [_table_row(scene.table)]
+    rows += [(*s.center, *s.size, s.yaw) for s in scene.surfaces]
     for name, pose in scene.placements.items():
         rows.append((*pose.position, *scene.box(name).size, pose.yaw))
     return rows

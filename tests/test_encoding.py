@@ -363,7 +363,7 @@ def _assert_matches_pybullet(scene: Scene, n: int, min_hits: int, max_off: float
     something else (a change larger than the 2 mm face shift explains), or where PyBullet
     agrees with the grown or shrunk scene; at most `max_off` of the pixels may be such."""
     ours = scene_views(scene, n)
-    theirs = _pybullet_views(scene, n)
+    theirs = _pybullet_views(_as_drawn(scene), n)
     grown = scene_views(_grown(scene, 0.001), n)
     shrunk = scene_views(_grown(scene, -0.001), n)
     for view in range(5):
@@ -375,6 +375,25 @@ def _assert_matches_pybullet(scene: Scene, n: int, min_hits: int, max_off: float
         explained = edge | (np.abs(grown[view] - theirs[view]) < 2e-3) | \
             (np.abs(shrunk[view] - theirs[view]) < 2e-3)
         assert explained[off].all(), (name, np.argwhere(off & ~explained))
+
+
+def _as_drawn(scene: Scene) -> Scene:
+    """The scene with its table as the views draw it: over the workspace's x-y extent."""
+    t = scene.table
+    return replace(scene, table=Surface(t.name, (0.0, 0.0, t.top - t.size[2] / 2),
+                                        (2.0, 2.0, t.size[2]), 0.0, t.color))
+
+
+def test_a_smaller_table_is_drawn_to_the_workspace_edge() -> None:
+    """Every training scene's table covers the workspace, so the views draw any table so: a
+    1.6 m table off centre, turned, gives the views of the 2 m one at the same height."""
+    boxes = {"b": BOX, "c": ((0.05, 0.05, 0.1), Pose(-0.3, 0.4, 0.05, 0.2))}
+    small = scene_with(boxes, table=Surface("table", (0.3, 0.1, -0.03), (1.6, 1.2, 0.06), 0.3))
+    full = scene_with(boxes, table=Surface("table", (0.0, 0.0, -0.03), (2.0, 2.0, 0.06)))
+    np.testing.assert_array_equal(scene_views(small), scene_views(full))
+    # the top view's floor is the table top everywhere the boxes do not stand
+    top = scene_views(small)[TOP]
+    assert np.isclose(np.median(top), FLOOR) and (top >= FLOOR - 1e-6).all()
 
 
 def test_views_match_pybullet_ray_casts() -> None:
