@@ -103,6 +103,19 @@ class SamplerConfig:
     # RANDOM poses on the table uniform over the ring's area rather than in radius (False: the
     # paper's), so a wide ring is not crowded towards the base
     table_area_uniform: bool = False
+    # The "rows" layout's scene builder (`learn.scene_rows`; False: the paper's builder): a tray
+    # with a tight row of up to `row_max` boxes, with `rack_share` a level over it, and boxes
+    # under low plates `cover_clearance` (bottom minus box top) above them
+    rows_and_covers: bool = False
+    row_max: int = 5
+    row_yaw_noise: float = 0.05
+    rack_share: float = 0.5
+    tray_radius: tuple[float, float] = (0.38, 0.62)
+    tray_depth: tuple[float, float] = (0.12, 0.30)
+    tray_width: tuple[float, float] = (0.25, 0.70)
+    tray_top: tuple[float, float] = (0.01, 0.15)
+    cover_size: tuple[float, float] = (0.14, 0.32)
+    cover_clearance: tuple[float, float] = (0.008, 0.20)
 
 
 DEFAULT_CONFIG = SamplerConfig()
@@ -113,7 +126,9 @@ DEFAULT_CONFIG = SamplerConfig()
 # on the table from the edge of the base's keep-out (0.2 m) to 1.2 m, well past the Panda's
 # ~0.85 m reach, uniformly over the ring's area (the 2 m table keeps them inside the pictured
 # workspace, so beyond ~1 m only towards its corners), with at most 2 shelves reaching out to
-# 0.85 m, so that the ring the arm cannot reach is labelled rather than extrapolated into.
+# 0.85 m, so that the ring the arm cannot reach is labelled rather than extrapolated into;
+# "rows" (`learn.scene_rows`) puts a tight row of boxes on a tray, often under a rack's second
+# level, and boxes under plates just above their tops, with tight gaps for "near" boxes.
 REACH_TABLE_RADIUS = (0.20, 1.20)
 REACH_SURFACE_RADIUS = (0.38, 0.85)
 LAYOUTS: dict[str, SamplerConfig] = {
@@ -121,6 +136,8 @@ LAYOUTS: dict[str, SamplerConfig] = {
     "cupboards": SamplerConfig(cupboard_share=0.6, under_on_surfaces=True),
     "reach": SamplerConfig(table_radius=REACH_TABLE_RADIUS, table_area_uniform=True,
                            surface_radius=REACH_SURFACE_RADIUS, max_surfaces=2),
+    "rows": SamplerConfig(rows_and_covers=True, near_gap=(0.005, 0.03), under_clearance=0.01,
+                          under_on_surfaces=True, max_surfaces=2, table_radius=(0.30, 0.75)),
 }
 DEFAULT_LAYOUT = "paper"
 
@@ -400,6 +417,10 @@ def sample_scene_typed(seed: int, n_boxes: int = 2, cfg: SamplerConfig = DEFAULT
     """
     if n_boxes < 1:
         raise ValueError("n_boxes must be at least 1")
+    if cfg.rows_and_covers:
+        from learn.scene_rows import sample_rows_scene  # it builds on this module's helpers
+
+        return sample_rows_scene(seed, n_boxes, cfg)
     rng = np.random.default_rng(seed)
     tx, ty, tz = cfg.table_size
     table = Surface("table", (0.0, 0.0, -tz / 2.0), (tx, ty, tz), 0.0, (0.75, 0.65, 0.5, 1.0))
