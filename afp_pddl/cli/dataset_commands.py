@@ -66,8 +66,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     gen.add_argument("--layout", default="paper", metavar="NAME",
                      help="scene distribution (learn.scene_sampler.LAYOUTS): paper, the paper's "
                           "random scenes (default); cupboards, with stacked shelves and "
-                          "boxes under them on lower shelves; or reach, with boxes from the "
-                          "robot's base out to 1.2 m, beyond the arm's reach")
+                          "boxes under them on lower shelves; reach, with boxes from the "
+                          "robot's base out to 1.2 m, beyond the arm's reach; or rows, with a "
+                          "tight row of boxes on a tray, often under a rack's upper level, and "
+                          "boxes under plates just above their tops")
     gen.add_argument("--chunk", type=int, default=2, metavar="C",
                      help="scenes per task (default 2)")
     gen.set_defaults(func=run_generate)
