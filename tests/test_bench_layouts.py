@@ -27,11 +27,12 @@ ROWS = layout_config("rows")
 SEEDS = range(40)
 
 # sha256 over repr(scene) and repr(place targets) of seeds 0-19 (odd: 2 boxes, even: 5),
-# measured before the "rows" layout was added
+# measured before the "rows" layout was added (rows: when its fine-tuning set was made)
 PINNED = {
     "paper": "86c083a72feb1287691162448f7d5e48c3da99215216830cc7e7bc6b95fd0ded",
     "cupboards": "9dee0ccb98232aae6070484e0ce1d5ac367a3d484cd1bb2bff2dbce33a8fcfe6",
     "reach": "a77988e2c25cec4c0ec2bc70e0f51b2ca45931deece8e2f6ce079be347fc58f9",
+    "rows": "4b8a74768f8236db3e5d741582dd952ff121b0471aeb26b6e3ed90a2343d29da",
 }
 
 
@@ -51,7 +52,7 @@ def _digest(layout: str) -> str:
 
 
 @pytest.mark.parametrize("layout", sorted(PINNED))
-def test_the_older_layouts_are_unchanged(layout):
+def test_the_layouts_are_unchanged(layout):
     assert _digest(layout) == PINNED[layout]
 
 
