@@ -23,7 +23,9 @@ def test_default_weights_load_with_their_manifest():
     man = json.loads((path.parent / "manifest.json").read_text())
     assert man["datasets"]["train"]["counts"]["scenes"] >= 3000
     assert man["datasets"]["test"]["counts"]["scenes"] >= 1000
-    assert meta["best_epoch"] == man["training"]["best_epoch"]
+    # the epoch whose weights these are, as the manifest records it
+    assert meta.get("epoch", meta.get("best_epoch")) == \
+        man["training"].get("epoch", man["training"].get("best_epoch"))
 
 
 def test_default_weights_agree_with_the_motion_checks_where_they_were_trained():
