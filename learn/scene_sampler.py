@@ -362,22 +362,10 @@ def sample_scene_typed(seed: int, n_boxes: int = 2, cfg: SamplerConfig = DEFAULT
                 surfaces.append(cand)
                 break
     scene = Scene(table=table, surfaces=tuple(surfaces), source=f"sample_scene(seed={seed})")
-    weights = np.asarray(cfg.placement_weights, dtype=float)
-    weights = weights / weights.sum()
     types: dict[str, PlacementType] = {}
     for i in range(n_boxes):
         box = _sample_box(rng, f"b{i}", cfg)
-        scene = Scene(table=table, surfaces=scene.surfaces, boxes=(*scene.boxes, box),
-                      placements=dict(scene.placements), source=scene.source)
-        kind = PLACEMENT_ORDER[int(rng.choice(len(PLACEMENT_ORDER), p=weights))]
-        pose = sample_placement(rng, scene, box, kind, cfg)
-        if pose is None and kind is not PlacementType.RANDOM:
-            kind = PlacementType.RANDOM
-            pose = sample_placement(rng, scene, box, kind, cfg)
-        if pose is None:
-            raise SamplingError(f"seed {seed}: no free pose for box {box.name}")
-        scene = scene.with_placements({**scene.placements, box.name: pose})
-        types[box.name] = kind
+        scene, types[box.name] = _place_paper_way(rng, scene, box, cfg, seed)
     return scene, types
 
 
@@ -584,8 +572,7 @@ def _place_paper_way(rng: np.random.Generator, scene: Scene, box: Box, cfg: Samp
     """`box` placed by a placement type drawn as in the paper (RANDOM when that fails)."""
     weights = np.asarray(cfg.placement_weights, dtype=float)
     weights = weights / weights.sum()
-    order = (PlacementType.RANDOM, PlacementType.NEAR, PlacementType.UNDER)
-    kind = order[int(rng.choice(len(order), p=weights))]
+    kind = PLACEMENT_ORDER[int(rng.choice(len(PLACEMENT_ORDER), p=weights))]
     grown = _with_box(scene, box)
     pose = sample_placement(rng, grown, box, kind, cfg)
     if pose is None and kind is not PlacementType.RANDOM:
