@@ -148,23 +148,23 @@ class LocalSearch:
         self.q_start, self.key, self.skip = q_start, key, skip
         self.fail = _Failure()
         self.tried = 0
-        self._gen: Iterator[tuple] = iter(())
-        self._held: tuple | None = None
+        self._gen: Iterator[_Local] = iter(())
+        self._held: _Local | None = None
 
-    def start(self, gen: Iterator[tuple]) -> LocalSearch:
+    def start(self, gen: Iterator[_Local]) -> LocalSearch:
         self._gen = gen
         return self
 
     def __iter__(self) -> LocalSearch:
         return self
 
-    def __next__(self) -> tuple:
+    def __next__(self) -> _Local:
         if self._held is not None:
             item, self._held = self._held, None
             return item
         return next(self._gen)
 
-    def hold(self, item: tuple) -> LocalSearch:
+    def hold(self, item: _Local) -> LocalSearch:
         """Suspend at `item`: the next iteration gives it again."""
         self._held = item
         return self
@@ -172,6 +172,29 @@ class LocalSearch:
     def matches(self, q_start: np.ndarray, key: tuple) -> bool:
         """Whether a check from `q_start` with `key` is the one this search belongs to."""
         return np.array_equal(self.q_start, q_start) and self.key == key
+
+
+@dataclass
+class _Local:
+    """A candidate whose local parts pass: its segments after the motion to it (approach and
+    lift, or descent and retreat), the grasp, and how many candidates that makes tried."""
+
+    segments: list[Segment]
+    grasp: Grasp
+    tried: int
+
+
+@dataclass(frozen=True)
+class _Motion:
+    """The planned motion before a pick's or a place's local parts: its segment name, what
+    the hand holds during it, how a failure names it, and the reason when no candidate is
+    left."""
+
+    name: str
+    holding: str | None
+    grasp: Grasp | None
+    what: str
+    none_left: str
 
 
 def _grasp_key(g: Grasp) -> tuple:
@@ -266,33 +289,43 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
         search = LocalSearch(q_start, key, skip)
         search.start(_pick_candidates(search, world, box, pose, grasp_type, _rng(rng, seed),
                                       n_candidates, ik_tries, max_no_ik))
+    motion = _Motion("transit", None, None, f"transit to the pre-grasp of {box}",
+                     f"no grasp candidate left for {box} ({grasp_type.value})")
+    return _plan_motions(world, q_start, search, motion, seed, budget, max_plans, planner,
+                         transit, t0)
+
+
+def _plan_motions(world: World, q_start: np.ndarray, search: LocalSearch, motion: _Motion,
+                  seed: int, budget: float, max_plans: int, planner: str, transit: bool,
+                  t0: float) -> ActionResult:
+    """The check's result from its candidate search: the first candidate that the motion
+    from q_start reaches (at most `max_plans` planner calls sharing `budget`), or, with
+    `transit` False, the first candidate, unplanned, with the search suspended there."""
     fail = search.fail
     n_motion = 0
     plan_time = 0.0
     for item in search:
-        g, approach, lift_path = item
+        segs = item.segments
+        q_end = segs[-1].path[-1]
         if not transit:
-            segs = [Segment("approach", approach), Segment("lift", lift_path, box, g)]
-            return ActionResult(True, None, "", _join(segs), lift_path[-1], g, 0,
-                                time.perf_counter() - t0, segs, None, search.tried,
+            return ActionResult(True, None, "", _join(segs), q_end, item.grasp, 0,
+                                time.perf_counter() - t0, segs, None, item.tried,
                                 resume=search.hold(item))
         if n_motion >= max_plans or plan_time >= budget:
             break
-        m = plan_motion(world, q_start, approach[0], seed=seed + 7919 * n_motion,
+        m = plan_motion(world, q_start, segs[0].path[0], seed=seed + 7919 * n_motion,
                         budget=budget - plan_time, planner=planner)
         n_motion += 1
         plan_time += m.n_checks / CHECKS_PER_SECOND
         if m.path is None:
             what = f": {m.collision}" if m.collision is not None else ""
-            fail.note("no_path", f"transit to the pre-grasp of {box}: {m.status}{what}",
-                      m.collision)
+            fail.note("no_path", f"{motion.what}: {m.status}{what}", m.collision)
             continue
-        segs = [Segment("transit", m.path), Segment("approach", approach),
-                Segment("lift", lift_path, box, g)]
-        return ActionResult(True, None, "", _join(segs), lift_path[-1], g, n_motion,
-                            time.perf_counter() - t0, segs, None, search.tried)
+        segs = [Segment(motion.name, m.path, motion.holding, motion.grasp), *segs]
+        return ActionResult(True, None, "", _join(segs), q_end, item.grasp, n_motion,
+                            time.perf_counter() - t0, segs, None, item.tried)
     if fail.reason is None:
-        fail.note("no_ik", f"no grasp candidate left for {box} ({grasp_type.value})")
+        fail.note("no_ik", motion.none_left)
     return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
                         time=time.perf_counter() - t0, collision=fail.collision,
                         n_candidates_tried=search.tried)
@@ -300,9 +333,9 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
 
 def _pick_candidates(search: LocalSearch, world: World, box: str, pose: Pose,
                      grasp_type: GraspType, rng: np.random.Generator, n_candidates: int,
-                     ik_tries: int, max_no_ik: int) -> Iterator[tuple]:
+                     ik_tries: int, max_no_ik: int) -> Iterator[_Local]:
     """`check_pick`'s grasp candidates whose local parts pass (IK at the grasp, approach,
-    lift), as (grasp, approach, lift path); the others' reasons go to `search.fail`."""
+    lift); the others' reasons go to `search.fail`."""
     fail, q_start, bdef = search.fail, search.q_start, world.box_def(box)
     n_no_ik = 0
     near: list[np.ndarray] = []
@@ -324,7 +357,9 @@ def _pick_candidates(search: LocalSearch, world: World, box: str, pose: Pose,
         near = [q_grasp]   # later candidates of this type are close: seed their IK here
         found = _approach_and_lift(world, box, pose, g, q_grasp, pos, quat, rng, fail)
         if found is not None:
-            yield found
+            g, approach, lift_path = found
+            yield _Local([Segment("approach", approach), Segment("lift", lift_path, box, g)],
+                         g, search.tried)
 
 
 def _approach_and_lift(world: World, box: str, pose: Pose, g: Grasp, q_grasp: np.ndarray,
@@ -389,52 +424,21 @@ def check_place(world: World, box: str, held_grasp: Grasp, target_pose: Pose, q_
             search = LocalSearch(q_start, key)
             search.start(_place_candidates(search, world, box, held_grasp, target_pose,
                                            _rng(rng, seed), n_candidates))
-        return _place(world, box, held_grasp, q_start, search, seed, budget, max_plans,
-                      planner, t0, transit)
+        motion = _Motion("transfer", box, held_grasp, f"transfer of {box}",
+                         f"no IK solution to place {box}")
+        return _plan_motions(world, q_start, search, motion, seed, budget, max_plans,
+                             planner, transit, t0)
     finally:
         if restore is not None:
             world.detach(restore)
 
 
-def _place(world: World, box: str, grasp: Grasp, q_start: np.ndarray, search: LocalSearch,
-           seed: int, budget: float, max_plans: int, planner: str, t0: float,
-           transit: bool) -> ActionResult:
-    fail = search.fail
-    n_motion, plan_time = 0, 0.0
-    for item in search:
-        k, descend, retreat = item
-        if not transit:
-            segs = [Segment("descend", descend, box, grasp), Segment("retreat", retreat)]
-            return ActionResult(True, None, "", _join(segs), retreat[-1], grasp, 0,
-                                time.perf_counter() - t0, segs, None, k + 1,
-                                resume=search.hold(item))
-        if n_motion >= max_plans or plan_time >= budget:
-            break
-        m = plan_motion(world, q_start, descend[0], seed=seed + 7919 * n_motion,
-                        budget=budget - plan_time, planner=planner)
-        n_motion += 1
-        plan_time += m.n_checks / CHECKS_PER_SECOND
-        if m.path is None:
-            what = f": {m.collision}" if m.collision is not None else ""
-            fail.note("no_path", f"transfer of {box}: {m.status}{what}", m.collision)
-            continue
-        segs = [Segment("transfer", m.path, box, grasp), Segment("descend", descend, box, grasp),
-                Segment("retreat", retreat)]
-        return ActionResult(True, None, "", _join(segs), retreat[-1], grasp, n_motion,
-                            time.perf_counter() - t0, segs, None, k + 1)
-    if fail.reason is None:
-        fail.note("no_ik", f"no IK solution to place {box}")
-    return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
-                        time=time.perf_counter() - t0, collision=fail.collision,
-                        n_candidates_tried=search.tried)
-
-
 def _place_candidates(search: LocalSearch, world: World, box: str, grasp: Grasp,
                       target: Pose, rng: np.random.Generator, n_candidates: int
-                      ) -> Iterator[tuple]:
+                      ) -> Iterator[_Local]:
     """`check_place`'s arm configurations at the place pose whose local parts pass (IK, the
-    descent with the box, the retreat without it), as (index, descent, retreat); the others'
-    reasons go to `search.fail`."""
+    descent with the box, the retreat without it); the others' reasons go to
+    `search.fail`."""
     fail = search.fail
     pos, quat = grasp.hand_pose(target)
     pos = pos + np.array([0.0, 0.0, PLACE_CLEARANCE])
@@ -472,4 +476,5 @@ def _place_candidates(search: LocalSearch, world: World, box: str, grasp: Grasp,
             else:
                 fail.note("no_ik", f"retreat from {box}: {ret.reason} inverse kinematics")
             continue
-        yield k, descend, ret.path
+        yield _Local([Segment("descend", descend, box, grasp), Segment("retreat", ret.path)],
+                     grasp, k + 1)
