@@ -69,16 +69,10 @@ class PlanChecker:
             self.pruned += 1
             return None
         verdict = self._verifier.verify(plan)
-        st = self.stats
-        st.motion_planning_calls += verdict.motion_calls
-        st.infeasible_motion_plans += verdict.infeasible_motions
-        st.time_motion += verdict.time
-        st.local_checks += verdict.local_checks
+        self.stats.count(verdict)
         if verdict.ok:
             self.found = (list(plan), verdict)
             return verdict
-        st.infeasible_task_plans += 1
-        st.prechecked_task_plans += int(verdict.prechecked)
         k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
         self.rejected.append(verdict)
         self.failed_steps.append(plan[k])

@@ -208,6 +208,16 @@ class TampStats:
     threshold: float = 0.0           # the threshold in force when the search ended
     failure_reasons: dict[str, int] = field(default_factory=dict)  # of the rejected plans
 
+    def count(self, verdict: Verdict) -> None:
+        """Add one verified plan's work to the counts (and a rejection, if it was one)."""
+        self.time_motion += verdict.time
+        self.motion_planning_calls += verdict.motion_calls
+        self.infeasible_motion_plans += verdict.infeasible_motions
+        self.local_checks += verdict.local_checks
+        if not verdict.ok:
+            self.infeasible_task_plans += 1
+            self.prechecked_task_plans += int(verdict.prechecked)
+
     def as_dict(self) -> dict:
         return asdict(self)
 
@@ -448,15 +458,10 @@ class _Search:
         plan = node.plan()
         verdict = self.verifier.verify(plan)
         st = self.stats
-        st.time_motion += verdict.time
-        st.motion_planning_calls += verdict.motion_calls
-        st.infeasible_motion_plans += verdict.infeasible_motions
-        st.local_checks += verdict.local_checks
+        st.count(verdict)
         if verdict.ok:
             self.found, self.verdict_ok = node, verdict
             return True
-        st.infeasible_task_plans += 1
-        st.prechecked_task_plans += int(verdict.prechecked)
         self.rejected.append(verdict)
         k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
         self.failed_steps.append(plan[k])
