@@ -97,6 +97,7 @@ SEARCHES: dict[str, dict] = {
     "goals-depth": {"depth_ties": True},
     "global": {"local_levels": False},
     "noprecheck": {"precheck": False},
+    "noscreen": {"screen": False},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
@@ -109,7 +110,8 @@ h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the 
 deeper node first among equal costs and p only among equal depths. `global`: the default
 without local levels (a rejected plan lowers no node's own threshold). `noprecheck`: the
 default with the verifier planning every step's motion at once, without first checking the
-local parts of the whole plan."""
+local parts of the whole plan. `noscreen`: the default without the screen that drops the
+steps no state makes feasible before the search (`afp_pddl.tamp.screen`)."""
 
 
 def search_kwargs(name: str) -> dict:

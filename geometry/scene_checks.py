@@ -14,6 +14,11 @@ file:line:col, or as errors with `--strict`.
 - reach: for a box that can stand at the pose, some grasp type it allows has an IK solution
   for its nominal grasp (hand only, no collision): one PyBullet client with the arm alone, a
   few ms per IK.
+
+`never_feasible` asks the same of one step (a box, a pose, a grasp type): can a pick or a place
+there succeed in any state? Neither the gripper's opening nor inverse kinematics depends on
+where the other boxes stand, so a step that fails them fails everywhere; the TAMP search uses it
+to drop such steps before it plans (`afp_pddl.tamp.screen`).
 """
 
 from __future__ import annotations
@@ -25,13 +30,22 @@ from dataclasses import dataclass
 import numpy as np
 
 from geometry.bullet import c_output_silenced, p
+from geometry.actions import FailureReason
 from geometry.grasp_types import GRASP_ORDER, GraspType
-from geometry.grasps import graspable, nominal_grasp
+from geometry.grasps import _faces, grasp_candidates, graspable, nominal_grasp
 from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER, Panda
 from geometry.scene import Box, NamedPose, Pose, Scene
 from geometry.scene_file import validate_placements
 
 IK_RESTARTS = 4  # per grasp type: enough for the poses the planner reaches (see `reachable`)
+
+SCREEN_CANDIDATES = 4
+"""Grasp candidates that `never_feasible` tries (the nominal grasp, its flip, then random ones,
+as the verifier orders them), each with `SCREEN_RESTARTS` IK restarts: one candidate more than
+a pick's check tries before it gives up on a step whose first candidates have no IK solution
+(`geometry.actions.check_pick`, `max_no_ik`), and three more than a place's check (one IK call
+with the held grasp), with as many restarts per call."""
+SCREEN_RESTARTS = 8
 
 
 @dataclass(frozen=True)
@@ -137,6 +151,32 @@ def reachable(robot: Panda, scene: Scene, np_: NamedPose, box: Box,
         if robot.ik(pos, quat, rng, restarts=IK_RESTARTS) is not None:
             return True
     return False
+
+
+def never_feasible(robot: Panda, box: Box, pose: Pose, grasp_type: GraspType
+                   ) -> tuple[FailureReason, str] | None:
+    """Why no pick of `box` standing at `pose` with `grasp_type`, and no place of it there with
+    a grasp of that type, can succeed in any state; None if one may. `robot`: an arm alone in
+    its own client (IK ignores everything else).
+
+    `not_graspable`: the side the grasp type closes on is wider than the opening (exact).
+    `no_ik`: none of `SCREEN_CANDIDATES` grasp candidates has an IK solution at its hand pose
+    (the first candidates of the verifier's own order, with at least its effort: see
+    `SCREEN_CANDIDATES`). The draws are seeded by the step, so the answer is reproducible."""
+    grasp_type = GraspType(grasp_type)
+    if not graspable(box, pose, grasp_type):
+        w = _faces(box, pose, grasp_type).width
+        return (FailureReason.NOT_GRASPABLE,
+                f"side {w:.3f} m wide for {grasp_type.value}, the gripper takes at most "
+                f"{MAX_GRASP_WIDTH:.3f} m")
+    rng = np.random.default_rng(0)
+    for g in grasp_candidates(box, pose, grasp_type, rng, SCREEN_CANDIDATES):
+        pos, quat = g.hand_pose(pose)
+        if robot.ik(pos, quat, rng, restarts=SCREEN_RESTARTS) is not None:
+            return None
+    d = float(np.linalg.norm(np.asarray(pose.position) - SHOULDER))
+    return (FailureReason.NO_IK,
+            f"no IK solution for the {grasp_type.value} grasp, {d:.3g} m from the shoulder")
 
 
 def scene_warnings(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER, *,

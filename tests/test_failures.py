@@ -62,8 +62,9 @@ def test_out_of_reach_is_suspect_everywhere_and_other_failures_only_in_the_same_
 
 
 def test_no_plan_names_the_box_out_of_reach():
+    """From the rejected plans of a search (the screen, which would end it first, is off)."""
     tp = load_problem(BENCH / "domain.pddl", BENCH / "infeasible-reach-2.pddl")
-    run = solve(tp, predictor="none", seed=0, time_limit=120)
+    run = solve(tp, predictor="none", seed=0, time_limit=120, screen=False)
     assert run.result.status.value == "unsolvable"
     why = run.explain()
     assert "red: no grasp type reaches it at its start pose" in why

@@ -122,7 +122,7 @@ def test_plan_warns_about_the_scene_it_loads_and_strict_stops(capsys):
     domain, problem = str(REACH / "domain.pddl"), str(REACH / "infeasible-wide-2.pddl")
     scene = REACH / "infeasible-wide-2.scene.yaml"
     code, _, err = run(capsys, "plan", domain, problem, "--node-limit", "1")
-    assert code == ExitCode.TIME_LIMIT
+    assert code == ExitCode.NO_PLAN  # the screen finds it before the first node
     assert f"{scene}:8:3: warning: boxes.orange: no grasp type can hold box 'orange'" in err
     code, _, err = run(capsys, "plan", domain, problem, "--strict")
     assert code == ExitCode.BAD_INPUT

@@ -198,4 +198,4 @@ def test_no_plan_says_why(capsys):
     rc = main(["plan", str(BENCH / "domain.pddl"), str(BENCH / "infeasible-reach-2.pddl")])
     err = capsys.readouterr().err
     assert rc == 1
-    assert "no plan" in err and "red: no grasp type reaches it at its start pose" in err
+    assert "no plan" in err and "red: no grasp type can pick it at its start pose far" in err

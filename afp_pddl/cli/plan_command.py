@@ -91,6 +91,12 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "verifier); by default the local parts of every step (IK, approach, "
                             "lift, descent, retreat) are checked for the whole plan first, and "
                             "a plan that fails there is rejected without motion planning")
+    group.add_argument("--no-screen", dest="screen", action="store_false",
+                       help="keep every step for the search; by default the steps of the "
+                            "initial state's relaxed plans that no state makes feasible (a side "
+                            "wider than the gripper, a hand pose out of the arm's reach) are "
+                            "dropped first, and a goal that needs one ends with \"no plan\" at "
+                            "once")
     default = ",".join(f"{t:g}" for t in DEFAULT_THRESHOLDS)
     group.add_argument("--thresholds", default=None, metavar="T1,T2,...,0",
                        help="first plan only with actions predicted feasible with p >= T1, "

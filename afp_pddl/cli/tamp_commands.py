@@ -145,7 +145,7 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                     node_limit=args.node_limit, model=args.model,
                     failure_memory=args.failure_memory, thresholds=thresholds,
                     feasibility_weight=_feasibility_weight(args), precheck=args.precheck,
-                    **_budget_kw(args))
+                    screen=args.screen, **_budget_kw(args))
     if run.search_started:  # process start (imports, grounding, scene, weights) to search
         run.extra["start_up_s"] = round(run.search_started - args.started, 3)
     print(run.stats_table(), file=sys.stderr)

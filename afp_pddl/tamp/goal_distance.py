@@ -93,20 +93,28 @@ class RelaxedPlanLength:
 
 
     def plan_length(self, state: int) -> float:
-        """The cost of a relaxed plan from the compiled `state`: h_add's best supporters,
-        extracted from the costliest open fact down, and a fact that an operator already in
-        the plan achieves at its h_add cost takes that operator instead of another (a place
-        chosen for a goal also frees the hand: counting a second place for the hand would
-        make a pick of a misplaced box look like no progress)."""
+        """The cost of a relaxed plan from the compiled `state` (`plan_ops`; inf: none)."""
+        ops = self.plan_ops(state)
+        return math.inf if ops is None else float(sum(ops.values()))
+
+    def plan_ops(self, state: int, costs: list[float] | None = None
+                 ) -> dict[int, float] | None:
+        """A relaxed plan from the compiled `state`, as {operator index: cost}; None when the
+        goal is unreachable. h_add's best supporters, extracted from the costliest open fact
+        down, and a fact that an operator already in the plan achieves at its h_add cost takes
+        that operator instead of another (a place chosen for a goal also frees the hand:
+        counting a second place for the hand would make a pick of a misplaced box look like
+        no progress). `costs` overrides the relaxed operators' costs (inf: an operator the
+        relaxation may not use)."""
         rt = self.relaxed
-        cost, sup = relaxed_costs(rt, state, use_max=False)
+        cost, sup = relaxed_costs(rt, state, use_max=False, costs=costs)
         best, goal = math.inf, tuple[int, ...]()
         for g in rt.goals:
             v = sum(cost[f] for f in g)
             if v < best:
                 best, goal = v, g
         if best == math.inf:
-            return math.inf
+            return None
         chosen: set[int] = set()
         seen = {f for f in goal if not state >> f & 1}
         heap = [(-cost[f], f) for f in seen]
@@ -122,8 +130,7 @@ class RelaxedPlanLength:
                 if p not in seen and not state >> p & 1:
                     seen.add(p)
                     heapq.heappush(heap, (-cost[p], p))
-        ops = {rt.op[r]: rt.cost[r] for r in chosen}
-        return float(sum(ops.values()))
+        return {rt.op[r]: rt.cost[r] for r in chosen}
 
 
 def make_goal_distance(name: str, task: Task) -> GoalDistance:

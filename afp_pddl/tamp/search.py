@@ -99,7 +99,7 @@ import numpy as np
 
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
-from afp_pddl.tamp.goal_distance import make_goal_distance
+from afp_pddl.tamp.goal_distance import GoalDistance, make_goal_distance
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.predictors import FeasibilityPredictor
@@ -206,6 +206,8 @@ class TampStats:
     predictions: int = 0
     deferred_nodes: int = 0          # children held back by a threshold (at some level)
     threshold: float = 0.0           # the threshold in force when the search ended
+    screened_steps: int = 0          # operators dropped before the search (`tamp.screen`)
+    time_screen: float = 0.0         # the screen's seconds (in time_total)
     failure_reasons: dict[str, int] = field(default_factory=dict)  # of the rejected plans
 
     def count(self, verdict: Verdict) -> None:
@@ -290,10 +292,11 @@ class _Search:
     """One run of the search (see the module docstring); `run()` gives the result."""
 
     def __init__(self, task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
-                 cfg: TampConfig, failures: FailureModel | None) -> None:
+                 cfg: TampConfig, failures: FailureModel | None,
+                 goal_distance: GoalDistance | None = None) -> None:
         self.task, self.predictor, self.verifier = task, predictor, verifier
         self.cfg, self.failures = cfg, failures
-        self.h = make_goal_distance(cfg.heuristic, task)
+        self.h = goal_distance or make_goal_distance(cfg.heuristic, task)
         self.rng = random.Random(cfg.seed)
         self.stats = TampStats()
         self.rejected: list[Verdict] = []
@@ -572,7 +575,10 @@ class _Search:
 
 def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
               config: TampConfig | None = None, *,
-              failures: FailureModel | None = None) -> TampResult:
+              failures: FailureModel | None = None,
+              goal_distance: GoalDistance | None = None) -> TampResult:
     """Find a task plan that the verifier accepts (see the module docstring). `failures`
-    learns from each rejected plan (None: the paper's pruning only)."""
-    return _Search(task, predictor, verifier, config or TampConfig(), failures).run()
+    learns from each rejected plan (None: the paper's pruning only). `goal_distance`: the
+    `config.heuristic` of `task`, if already built (None: build it)."""
+    return _Search(task, predictor, verifier, config or TampConfig(), failures,
+                   goal_distance).run()

@@ -28,10 +28,13 @@ from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.failures import FailureMemory, explain_failure
 from afp_pddl.tamp.predictors import make_predictor
+from afp_pddl.tamp.screen import Screen, screen_task
+from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.tamp.search import (
     DEFAULT_THRESHOLDS,
     TampConfig,
     TampResult,
+    TampStats,
     Verdict,
     plan_tamp,
 )
@@ -79,6 +82,8 @@ class TampRun:
     extra: dict = field(default_factory=dict)
     search_started: float = 0.0
     """When the search began (`time.perf_counter()`), the predictor and verifier ready."""
+    screen: Screen | None = None
+    """What the screen dropped before the search (`afp_pddl.tamp.screen`), if it ran."""
 
     @property
     def solved(self) -> bool:
@@ -107,6 +112,7 @@ class TampRun:
             ("status", self.result.status.value),
             ("predictor", self.predictor),
             ("plan length", "-" if s.plan_length is None else str(s.plan_length)),
+            ("steps dropped by the screen", str(s.screened_steps)),
             ("infeasible task plans", str(s.infeasible_task_plans)),
             ("  of which by the pre-check", str(s.prechecked_task_plans)),
             ("pre-checked steps", str(s.local_checks)),
@@ -114,6 +120,7 @@ class TampRun:
             ("infeasible motion plans", str(s.infeasible_motion_plans)),
             ("expanded nodes", str(s.expanded_nodes)),
             ("time total (s)", f"{s.time_total:.3f}"),
+            ("  screen (s)", f"{s.time_screen:.3f}"),
             ("  search (s)", f"{s.time_search:.3f}"),
             ("  prediction (s)", f"{s.time_prediction:.3f}"),
             ("  motion planning (s)", f"{s.time_motion:.3f}"),
@@ -125,7 +132,12 @@ class TampRun:
 
     def explain(self) -> str:
         """Why no feasible plan was found, in one line (empty for a solved run)."""
-        return "" if self.solved else explain_failure(self.result, self.problem.bridge)
+        if self.solved:
+            return ""
+        if self.screen is not None and self.screen.dead:
+            return ("no task plan avoids steps that no state makes feasible: "
+                    + self.screen.explain(self.problem.bridge))
+        return explain_failure(self.result, self.problem.bridge)
 
     def trajectory_json(self) -> dict:
         from geometry.trajectory import to_json
@@ -142,7 +154,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
           lazy: bool | None = None, mirror: bool | None = None, heuristic: str | None = None,
           depth_ties: bool = False, local_levels: bool | None = None,
-          precheck: bool = True) -> TampRun:
+          precheck: bool = True, screen: bool = True) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -155,7 +167,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     node first, then the higher p; `local_levels`: a rejected plan lowers the threshold of the
     node its failing step was taken from (`TampConfig.local_levels`; None:
     `default_local_levels`); `precheck`: the verifier checks the local parts of a plan's
-    steps before planning any motion (`geometry.verify`). `deadline` is an
+    steps before planning any motion (`geometry.verify`); `screen`: drop the steps that no
+    state makes feasible before the search (`afp_pddl.tamp.screen`). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
     one `MotionSettings` that the oracle and the verifier share."""
@@ -176,31 +189,45 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     if time_limit is not None:
         at = time.perf_counter() + time_limit
         stop = at if stop is None else min(stop, at)
+    extra: dict = {"heuristic": f"{w_goal:g} * {heuristic}",
+                   "feasibility_weight": feasibility_weight,
+                   "thresholds": ",".join(f"{float(t):g}" for t in thresholds),
+                   "local_levels": local_levels, "precheck": precheck, "screen": screen}
     motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
-    pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
     verifier = GeometricVerifier(tp.bridge, motion, precheck=precheck)
-    cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
-                     deadline=deadline, node_limit=node_limit,
-                     feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
-                     lazy=lazy, heuristic=heuristic, depth_ties=depth_ties,
-                     local_levels=local_levels)
-    memory = FailureMemory(tp.bridge) if failure_memory else None
-    search_started = time.perf_counter()
+    pred = None
     try:
-        result = plan_tamp(tp.task, pred, verifier, cfg, failures=memory)
+        scr = (screen_task(tp.task, tp.bridge, stop, robot=verifier.world.robot) if screen
+               else None)
+        if scr is not None and scr.dead:  # no plan: no predictor is needed
+            stats = TampStats(screened_steps=len(scr.dropped), time_screen=scr.time,
+                              time_total=scr.time)
+            result = TampResult(SearchStatus.UNSOLVABLE, None, None, stats)
+            return TampRun(tp, predictor, seed, result, extra, time.perf_counter(), scr)
+        pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
+        cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
+                         deadline=deadline, node_limit=node_limit,
+                         feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
+                         lazy=lazy, heuristic=heuristic, depth_ties=depth_ties,
+                         local_levels=local_levels)
+        memory = FailureMemory(tp.bridge) if failure_memory else None
+        task = tp.task if scr is None else scr.task
+        h = scr.goal_distance if scr is not None and heuristic == "ff" else None
+        search_started = time.perf_counter()
+        result = plan_tamp(task, pred, verifier, cfg, failures=memory, goal_distance=h)
     finally:
         verifier.close()
         close = getattr(pred, "close", None)
         if close is not None:
             close()
-    extra: dict = {"heuristic": f"{w_goal:g} * {heuristic}",
-                   "feasibility_weight": feasibility_weight,
-                   "thresholds": ",".join(f"{t:g}" for t in cfg.thresholds),
-                   "local_levels": local_levels, "precheck": precheck}
+    if scr is not None:
+        result.stats.screened_steps = len(scr.dropped)
+        result.stats.time_screen = scr.time
+        result.stats.time_total += scr.time
     checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
     if checks:
         extra["oracle_checks"] = checks
-    return TampRun(tp, predictor, seed, result, extra, search_started)
+    return TampRun(tp, predictor, seed, result, extra, search_started, scr)
 
 
 def default_feasibility_weight(predictor: str) -> float:

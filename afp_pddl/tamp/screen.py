@@ -1,0 +1,162 @@
+"""Steps that no state can make feasible, dropped before the TAMP search begins.
+
+Whether the gripper's fingers fit a box's side and whether the arm reaches a hand pose at all
+(inverse kinematics, which ignores obstacles) depend only on the box, the pose and the grasp
+type, never on where the other boxes stand (`geometry.scene_checks.never_feasible`). A
+pick or place that fails them fails in every state, so every task plan through it would be
+built, verified and rejected for nothing; on a problem whose goal needs one (a box out of
+reach that must move, one too wide for every grasp type), the search would reject every plan
+until its symbolic space is exhausted.
+
+The screen asks this of the steps a delete-relaxed plan from the initial state would take
+(h_FF's plan on the task with its negative preconditions compiled, `goal_distance`): a step
+found infeasible leaves the relaxation and the plan is extracted again, until every step of
+it passes or no relaxed plan is left. Only these few steps are checked, so the screen costs a
+few IK solves on a problem whose relaxed plan is feasible; the search then runs on the task
+without the dropped operators (its goal distance no longer counts on them). When no relaxed
+plan is left, the problem has no plan: no task plan avoids the dropped steps, and the run ends
+there, with the dropped steps as its reason.
+
+Each (box, pose, grasp type) is checked once: a pick and a place there share the answer.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter, defaultdict
+from dataclasses import dataclass, field
+
+from typing import TYPE_CHECKING
+
+from afp_pddl.planning.task import Operator, Task
+from afp_pddl.tamp.goal_distance import RelaxedPlanLength
+from geometry.actions import FailureReason
+from geometry.verify import Step
+
+if TYPE_CHECKING:
+    from afp_pddl.tamp.bridge import Bridge
+    from geometry.robot import Panda
+
+
+@dataclass(frozen=True)
+class DroppedStep:
+    """An operator whose step no state makes feasible, and why."""
+
+    op: Operator
+    step: Step
+    reason: FailureReason
+    detail: str
+
+
+@dataclass
+class Screen:
+    """What the screen found: the task without the dropped operators, whether the goal is
+    still reachable in its relaxation (`dead`: it is not, so no plan exists), the dropped
+    steps, how many distinct (box, pose, grasp type) it checked and the seconds it took.
+    `goal_distance`: h_FF of `task` when nothing was dropped (the relaxation the screen
+    built, for the search to reuse), else None."""
+
+    task: Task
+    dead: bool = False
+    dropped: list[DroppedStep] = field(default_factory=list)
+    checks: int = 0
+    time: float = 0.0
+    goal_distance: RelaxedPlanLength | None = None
+
+    def explain(self, bridge: Bridge) -> str:
+        """One line on the steps dropped, grouped by box, kind and pose: 'red: no grasp type
+        can pick it at its start pose far (no_ik for 6)'."""
+        groups: dict[tuple[str, str, str], list[DroppedStep]] = defaultdict(list)
+        for d in self.dropped:
+            groups[(d.step.box, d.step.kind.value, _pose_name(d.op, bridge))].append(d)
+        init = bridge.state(bridge.task.init)
+        n_types = len(set(bridge.binding.grasps.values()))
+        parts = []
+        for (box, kind, pose), steps in groups.items():
+            by_type = {d.step.grasp: d for d in steps}
+            counts = Counter(d.reason.value for d in by_type.values())
+            why = ", ".join(f"{r} for {c}" for r, c in counts.most_common())
+            at = init.pose(box)
+            start = at is not None and at == steps[0].step.pose
+            where = f"its start pose {pose}" if start else f"pose {pose}"
+            verb = "pick it at" if kind == "pick" else "put it down at"
+            if len(by_type) >= n_types:
+                parts.append(f"{box}: no grasp type can {verb} {where} ({why})")
+            else:
+                names = ", ".join(sorted(g.value for g in by_type))
+                parts.append(f"{box}: cannot {verb} {where} with {names} ({why})")
+        return "; ".join(parts)
+
+
+def _pose_name(op: Operator, bridge: Bridge) -> str:
+    ab = bridge.binding.action(op.name)
+    return op.args[ab.pose_arg] if ab is not None else "?"
+
+
+def screen_task(task: Task, bridge: Bridge, deadline: float | None = None, *,
+                robot: Panda | None = None) -> Screen:
+    """Drop the operators of the initial state's relaxed plans whose step is never feasible
+    (see the module docstring); stops checking at `deadline` (`time.perf_counter()`), keeping
+    what it found. `robot`: an arm to solve IK with (e.g. the verifier's: IK ignores the
+    world around it); None: one of its own, in a client of its own."""
+    t0 = time.perf_counter()
+    if robot is not None:
+        return _screen(task, bridge, deadline, robot, t0)
+    from geometry.bullet import c_output_silenced, p
+    from geometry.robot import Panda
+
+    with c_output_silenced():
+        client = p.connect(p.DIRECT)
+    try:
+        return _screen(task, bridge, deadline, Panda(client), t0)
+    finally:
+        p.disconnect(client)
+
+
+def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0: float
+            ) -> Screen:
+    from geometry.scene_checks import never_feasible
+
+    h = RelaxedPlanLength(task)
+    by_index = {op.index: op for op in task.operators}
+    relaxed_of: dict[int, list[int]] = defaultdict(list)
+    for r, i in enumerate(h.relaxed.op):
+        relaxed_of[i].append(r)
+    costs = list(h.relaxed.cost)
+    known: dict[tuple, tuple[FailureReason, str] | None] = {}
+    dropped: list[DroppedStep] = []
+    state = h.compiled(task.init)
+    dead = False
+    while not task.is_goal(task.init):
+        if deadline is not None and time.perf_counter() > deadline:
+            break
+        plan = h.plan_ops(state, costs)
+        if plan is None:
+            dead = True
+            break
+        found = False
+        for i in sorted(plan):
+            op = by_index[i]
+            step = bridge.step(op)
+            if step is None:
+                continue
+            box = bridge.scene.box(step.box)
+            key = (box.size, step.pose, step.grasp)
+            if key not in known:
+                known[key] = never_feasible(robot, box, step.pose, step.grasp)
+            why = known[key]
+            if why is None:
+                continue
+            found = True
+            dropped.append(DroppedStep(op, step, why[0], why[1]))
+            for r in relaxed_of[i]:
+                costs[r] = math.inf
+        if not found:
+            break
+    gone = {d.op.index for d in dropped}
+    kept = task if not gone else Task(task.name, task.facts, task.init, task.goals,
+                                      tuple(op for op in task.operators
+                                            if op.index not in gone), task.has_costs)
+    return Screen(kept, dead, dropped, len(known), time.perf_counter() - t0,
+                  None if gone else h)

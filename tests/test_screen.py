@@ -1,0 +1,99 @@
+"""The screen: steps no state makes feasible, dropped before the TAMP search.
+
+A goal that needs such a step ends the run at once with "no plan" and the step named; the
+steps the screen drops are ones the verifier itself rejects; a goal with another way is planned
+that way; a problem where the screen drops nothing is searched exactly as without it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from afp_pddl.cli.main import main
+from afp_pddl.tamp.screen import screen_task
+from afp_pddl.tamp.solve import load_problem, solve
+from geometry.actions import FailureReason, check_action
+from geometry.bullet import p
+from geometry.grasp_types import GraspType
+from geometry.robot import HOME_Q, Panda
+from geometry.scene import Box, Pose
+from geometry.scene_checks import never_feasible
+from geometry.world import World
+
+ROOT = Path(__file__).resolve().parents[1]
+BENCH = ROOT / "benchmarks/tamp/pick-place"
+DATA = Path(__file__).resolve().parent / "data/screen"
+
+
+@pytest.fixture(scope="module")
+def robot():
+    client = p.connect(p.DIRECT)
+    yield Panda(client)
+    p.disconnect(client)
+
+
+def test_a_goal_that_needs_an_unreachable_pick_ends_at_once(capsys):
+    rc = main(["plan", str(BENCH / "domain.pddl"), str(BENCH / "infeasible-reach-2.pddl"),
+               "--predictor", "afpnet"])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "red: no grasp type can pick it at its start pose far (no_ik for 6)" in err
+    assert "expanded nodes               0" in err
+    assert "infeasible task plans        0" in err
+
+
+def test_a_box_too_wide_for_every_grasp_type_is_named(capsys):
+    tp = load_problem(BENCH / "domain.pddl", BENCH / "infeasible-wide-2.pddl")
+    run = solve(tp, predictor="none")
+    assert not run.solved and run.result.stats.expanded_nodes == 0
+    assert {d.reason for d in run.screen.dropped} == {FailureReason.NOT_GRASPABLE}
+    assert "orange: no grasp type can pick it at its start pose table-1 (not_graspable for 6)" \
+        in run.explain()
+
+
+def test_the_steps_dropped_are_ones_the_verifier_rejects():
+    tp = load_problem(BENCH / "domain.pddl", BENCH / "infeasible-reach-2.pddl")
+    screen = screen_task(tp.task, tp.bridge)
+    assert screen.dead and screen.dropped
+    picks = [d for d in screen.dropped if d.step.kind.value == "pick"]
+    assert {d.step.grasp for d in picks} == set(GraspType)
+    with World(tp.bridge.scene_for(tp.task.init)) as world:
+        for d in picks:
+            res = check_action(world, d.step.kind, d.step.box, d.step.grasp, HOME_Q)
+            assert not res.feasible and res.reason is FailureReason.NO_IK
+
+
+def test_a_goal_with_another_way_is_planned_that_way():
+    tp = load_problem(BENCH / "domain.pddl", DATA / "either-2.pddl",
+                      scene=DATA / "either-2.scene.yaml")
+    run = solve(tp, predictor="none", time_limit=60)
+    assert run.solved
+    assert run.result.stats.screened_steps == len(run.screen.dropped) > 0
+    assert all("far" in d.op.args and d.step.kind.value == "place" for d in run.screen.dropped)
+    assert run.plan_text().splitlines()[-2].endswith("on-plate)")
+    assert run.result.stats.infeasible_task_plans == 0
+
+
+def test_where_nothing_is_dropped_the_search_is_unchanged():
+    tp = load_problem(ROOT / "domains/pick-place/domain.pddl",
+                      ROOT / "domains/pick-place/reorder-2.pddl")
+    on = solve(tp, predictor="none", seed=0, time_limit=120)
+    off = solve(tp, predictor="none", seed=0, time_limit=120, screen=False)
+    assert on.solved and off.solved and on.result.stats.screened_steps == 0
+    assert on.plan_text() == off.plan_text()
+    assert [op.label for op in on.result.failed_steps] == \
+        [op.label for op in off.result.failed_steps]
+    assert on.result.stats.expanded_nodes == off.result.stats.expanded_nodes
+
+
+def test_never_feasible_answers_by_reach_and_width(robot):
+    box = Box("b", (0.05, 0.05, 0.1))
+    near, far = Pose(0.45, 0.0, 0.05, 0.0), Pose(1.0, 0.0, 0.05, 0.0)  # IK, not the bound
+    assert never_feasible(robot, box, near, GraspType.TOP_X) is None
+    why = never_feasible(robot, box, far, GraspType.TOP_X)
+    assert why is not None and why[0] is FailureReason.NO_IK
+    wide = Box("w", (0.09, 0.09, 0.1))
+    why = never_feasible(robot, wide, near, GraspType.FRONT)
+    assert why is not None and why[0] is FailureReason.NOT_GRASPABLE
