@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from geometry.bullet import c_output_silenced, p
 from geometry.actions import FailureReason
+from geometry.bullet import c_output_silenced, p
 from geometry.grasp_types import GRASP_ORDER, GraspType
 from geometry.grasps import _faces, grasp_candidates, graspable, nominal_grasp
 from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER, Panda

@@ -26,7 +26,6 @@ import math
 import time
 from collections import Counter, defaultdict
 from dataclasses import dataclass, field
-
 from typing import TYPE_CHECKING
 
 from afp_pddl.planning.task import Operator, Task

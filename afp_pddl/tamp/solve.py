@@ -24,12 +24,12 @@ from pathlib import Path
 from afp_pddl.pddl.ast import Domain, Problem
 from afp_pddl.pddl.checks import load
 from afp_pddl.planning.grounding import ground
+from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.failures import FailureMemory, explain_failure
 from afp_pddl.tamp.predictors import make_predictor
 from afp_pddl.tamp.screen import Screen, screen_task
-from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.tamp.search import (
     DEFAULT_THRESHOLDS,
     TampConfig,
