@@ -49,9 +49,10 @@ PAPER = {
 }
 COLS = ("infeasible_task_plans", "motion_planning_calls", "infeasible_motion_plans",
         "expanded_nodes", "plan_length", "time_total", "time_search", "time_prediction",
-        "time_motion")
+        "time_motion", "time_screen")
 HEAD = ("problem", "feasible", "predictor", "search", "runs", "inf.TP", "MP calls", "inf.MP",
-        "expanded", "length", "total s", "search s", "pred. s", "motion s", "paper: inf.TP",
+        "expanded", "length", "total s", "search s", "pred. s", "motion s", "screen s",
+        "paper: inf.TP",
         "paper: MP calls", "paper: inf.MP", "paper: expanded", "paper: total s")
 # How a run ended, as the table names it (keys: the search's status values).
 OUTCOME_NAMES = {"solved": "solved", "unsolvable": "no plan", "time limit": "time limit",
