@@ -97,3 +97,13 @@ def test_never_feasible_answers_by_reach_and_width(robot):
     wide = Box("w", (0.09, 0.09, 0.1))
     why = never_feasible(robot, wide, near, GraspType.FRONT)
     assert why is not None and why[0] is FailureReason.NOT_GRASPABLE
+
+
+def test_an_external_planner_also_ends_in_the_screen(capsys):
+    pytest.importorskip("pyperplan")
+    stock = ROOT / "benchmarks/tamp/stockroom"
+    rc = main(["plan", str(stock / "domain.pddl"), str(stock / "rack-far-2.pddl"),
+               "--task-planner", "pyperplan"])
+    err = capsys.readouterr().err
+    assert rc == 1
+    assert "jar: no grasp type can pick it at its start pose far-counter (no_ik for 6)" in err

@@ -96,7 +96,8 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "initial state's relaxed plans that no state makes feasible (a side "
                             "wider than the gripper, a hand pose out of the arm's reach) are "
                             "dropped first, and a goal that needs one ends with \"no plan\" at "
-                            "once")
+                            "once (with --task-planner: only that early end; the external "
+                            "planner plans the whole task)")
     default = ",".join(f"{t:g}" for t in DEFAULT_THRESHOLDS)
     group.add_argument("--thresholds", default=None, metavar="T1,T2,...,0",
                        help="first plan only with actions predicted feasible with p >= T1, "

@@ -38,7 +38,28 @@ def add_arguments(group: argparse._ArgumentGroup) -> None:
 def run_external(args: argparse.Namespace, tp: TampProblem, deadline: float | None,
                  budget: dict, thresholds: tuple[float, ...] | None,
                  feasibility_weight: float | None) -> TampRun:
-    """Plan `tp` with `args.task_planner` (see the module docstring)."""
+    """Plan `tp` with `args.task_planner` (see the module docstring). The screen runs first
+    (unless `--no-screen`): a problem it finds without a plan ends there, as with the TAMP
+    search; otherwise the external planner plans the whole task."""
+    if not getattr(args, "screen", True):
+        return _run_planner(args, tp, deadline, budget, thresholds, feasibility_weight)
+    from afp_pddl.tamp.screen import screen_task
+    from afp_pddl.tamp.solve import screened_out
+
+    scr = screen_task(tp.task, tp.bridge, deadline)
+    if scr.dead:
+        return screened_out(tp, args.predictor, args.seed, scr,
+                            {"task_planner": args.task_planner, "screen": True})
+    run = _run_planner(args, tp, deadline, budget, thresholds, feasibility_weight)
+    run.result.stats.time_screen = scr.time  # its time counts, though the planner had the task
+    run.result.stats.time_total += scr.time
+    return run
+
+
+def _run_planner(args: argparse.Namespace, tp: TampProblem, deadline: float | None,
+                 budget: dict, thresholds: tuple[float, ...] | None,
+                 feasibility_weight: float | None) -> TampRun:
+    """`run_external` without the screen."""
     common = dict(predictor=args.predictor, model=args.model, seed=args.seed, deadline=deadline,
                   precheck=args.precheck, **budget)
     if args.task_planner == "kstar":

@@ -200,10 +200,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         scr = (screen_task(tp.task, tp.bridge, stop, robot=verifier.world.robot) if screen
                else None)
         if scr is not None and scr.dead:  # no plan: no predictor is needed
-            stats = TampStats(screened_steps=len(scr.dropped), time_screen=scr.time,
-                              time_total=scr.time)
-            result = TampResult(SearchStatus.UNSOLVABLE, None, None, stats)
-            return TampRun(tp, predictor, seed, result, extra, time.perf_counter(), scr)
+            return screened_out(tp, predictor, seed, scr, extra)
         pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
         cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                          deadline=deadline, node_limit=node_limit,
@@ -228,6 +225,16 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     if checks:
         extra["oracle_checks"] = checks
     return TampRun(tp, predictor, seed, result, extra, search_started, scr)
+
+
+def screened_out(tp: TampProblem, predictor: str, seed: int, scr: Screen,
+                 extra: dict | None = None) -> TampRun:
+    """The run of a problem that the screen found without a plan (`scr.dead`): no node
+    expanded, the screen's work in the statistics, its dropped steps the reason."""
+    stats = TampStats(screened_steps=len(scr.dropped), time_screen=scr.time,
+                      time_total=scr.time)
+    return TampRun(tp, predictor, seed, TampResult(SearchStatus.UNSOLVABLE, None, None, stats),
+                   dict(extra or {}), time.perf_counter(), scr)
 
 
 def default_feasibility_weight(predictor: str) -> float:
