@@ -84,22 +84,47 @@ def _relu(x: Array) -> Array:
 
 def _patches(x: Array, k: int, stride: int, pad: int) -> Array:
     """(B, H, W, C) -> (B, H', W', k*k*C): the k x k patches at each output position, zero
-    padded, row-major over the kernel and then the channels."""
-    if pad:
-        x = np.pad(x, ((0, 0), (pad, pad), (pad, pad), (0, 0)))
+    padded, row-major over the kernel and then the channels.
+
+    Two ways to the same values: with 16 or more channels, one strided slice of the padded
+    input per kernel offset, copied into its columns (each copy moves C contiguous floats per
+    position, and there are no strided views to build: at the planner's batches of 2-8 images
+    this is 1.5-4x faster on the 3x3 blocks); with fewer (the stem's 10 input channels), one
+    strided view of all the patches, copied at once, which is faster when the contiguous runs
+    are that short. A 1x1 kernel is a strided slice, not copied."""
     b, h, w, c = x.shape
-    ho, wo = (h - k) // stride + 1, (w - k) // stride + 1
-    sb, sh, sw, sc = x.strides
-    view = np.lib.stride_tricks.as_strided(
-        x, (b, ho, wo, k, k, c), (sb, sh * stride, sw * stride, sh, sw, sc), writeable=False)
-    return view.reshape(b, ho, wo, k * k * c)
+    if pad:
+        xp = np.zeros((b, h + 2 * pad, w + 2 * pad, c), x.dtype)
+        xp[:, pad:pad + h, pad:pad + w] = x
+    else:
+        xp = x
+    ho, wo = (h + 2 * pad - k) // stride + 1, (w + 2 * pad - k) // stride + 1
+    if k == 1:
+        return xp[:, :stride * (ho - 1) + 1:stride, :stride * (wo - 1) + 1:stride]
+    if c < 16:
+        sb, sh, sw, sc = xp.strides
+        view = np.lib.stride_tricks.as_strided(
+            xp, (b, ho, wo, k, k, c), (sb, sh * stride, sw * stride, sh, sw, sc),
+            writeable=False)
+        return view.reshape(b, ho, wo, k * k * c)
+    cols = np.empty((b, ho, wo, k * k * c), x.dtype)
+    i = 0
+    for dy in range(k):
+        for dx in range(k):
+            cols[..., i:i + c] = xp[:, dy:dy + stride * (ho - 1) + 1:stride,
+                                    dx:dx + stride * (wo - 1) + 1:stride]
+            i += c
+    return cols
 
 
 def _max_pool(x: Array, k: int = 3, stride: int = 2, pad: int = 1) -> Array:
     """torch's MaxPool2d(k, stride, pad) on (B, H, W, C): padding never wins the max. The
     max of k*k strided slices (one ufunc each) is several times faster than a max over the
     window axes of a strided view."""
-    x = np.pad(x, ((0, 0), (pad, pad), (pad, pad), (0, 0)), constant_values=-np.inf)
+    b, h, w, c = x.shape
+    xp = np.full((b, h + 2 * pad, w + 2 * pad, c), -np.inf, x.dtype)
+    xp[:, pad:pad + h, pad:pad + w] = x
+    x = xp
     ho, wo = (x.shape[1] - k) // stride + 1, (x.shape[2] - k) // stride + 1
     out = None
     for dy in range(k):
