@@ -105,7 +105,10 @@ SEARCHES: dict[str, dict] = {
 ties), `weight` a cost of 0.1 * -log p per action, `thresholds` and `memory` one mechanism
 each, `eager` the default predicting every child at its parent's expansion (not lazily),
 `nomirror` the default without AFP-Net's mirror averaging (one encoder pass, not two);
-`w=X` is the paper's search with a cost of X * -log p. Goal distances of the cost
+`w=X` is the paper's search with a cost of X * -log p; `share=R` the default with AFP-Net
+sharing latents across states that differ only beyond R metres of an item (`share=0`: exact
+keys; the default is `afp_pddl.tamp.predictors.SHARE_RADIUS`; `learn.predictor`, "Shared
+latents"). Goal distances of the cost
 (`afp_pddl.tamp.goal_distance`): `goals` is the goal count with weight 3 (the default before
 h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the same with the
 deeper node first among equal costs and p only among equal depths. `global`: the default
@@ -119,9 +122,11 @@ def search_kwargs(name: str) -> dict:
     """`solve` keyword arguments of a search variant (see `SEARCHES`)."""
     if name.startswith("w="):
         return {**SEARCHES["paper"], "feasibility_weight": float(name[2:])}
+    if name.startswith("share="):
+        return {"share_radius": float(name[6:])}
     if name not in SEARCHES:
-        raise SystemExit(f"unknown search {name!r}; expected one of {', '.join(SEARCHES)} "
-                         "or w=X")
+        raise SystemExit(f"unknown search {name!r}; expected one of {', '.join(SEARCHES)}, "
+                         "w=X or share=R")
     return SEARCHES[name]
 
 

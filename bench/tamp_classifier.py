@@ -81,8 +81,12 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--node-limit", type=int, default=3000)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--share-radius", default="",
+                    help="comma-separated radii (m): each model also with latents shared across "
+                         "states that differ only beyond it (learn.predictor)")
     args = ap.parse_args()
-    models = args.models.split(",")
+    models = [f"{m}@{r}" if r else m for m in args.models.split(",")
+              for r in ["", *filter(None, args.share_radius.split(","))]]
     labels: dict[str, np.ndarray] = {}
     probs: dict[tuple[str, str], np.ndarray] = {}
     t0 = time.perf_counter()
@@ -100,7 +104,9 @@ def main() -> int:
         finally:
             oracle.close()
         for m in models:
-            pred = AfpNetPredictor(tp.bridge, m, threads=args.threads)
+            name, _, radius = m.partition("@")
+            pred = AfpNetPredictor(tp.bridge, name, threads=args.threads,
+                                   share_radius=float(radius) if radius else None)
             probs[(problem, m)] = np.array([pred.predict(s, [op])[0] for s, op in sample])
         print(f"# {problem}: {len(asked)} distinct actions asked, {len(sample)} labelled, "
               f"{labels[problem].mean():.1%} feasible ({time.perf_counter() - t0:.0f} s)",

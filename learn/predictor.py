@@ -27,6 +27,15 @@ rounded like the surfaces.
 The scene views (the first five channels) depend on the configuration only, so a batch of cache
 misses in one scene draws them once and only the masks per item.
 
+Shared latents (`share_radius`, metres; None: exact keys): the cache looks an item up by the
+boxes that stand within that horizontal distance of its pose only (the box itself included,
+for a pick), so a state that differs from an earlier one only in where far boxes stand reuses
+the earlier state's latent of the item instead of encoding it again. An item not found is
+encoded in its own, whole scene, as without sharing. In a search each step moves one box, so
+most of the items a new node asks about were encoded in a state that differs from it only far
+away. The reused latent saw the far boxes where they stood then; what that changes is measured
+in bench/RESULTS.md ("Shared latents").
+
 Calibration: a checkpoint calibrated by `afp-pddl calibrate` holds its map from logits to
 probabilities in its metadata (`learn.calibrate.calibration_of`: Platt's sigmoid(a z + b), or
 an older temperature), applied to every logit after mirror averaging; a checkpoint without one,
@@ -133,7 +142,7 @@ class AfpPredictor:
     def __init__(self, model_or_path=None, cache_size: int = 4096,
                  threads: int | None = DEFAULT_THREADS, device: str = "cpu",
                  resolution: float = 1e-6, mirror: bool | None = None,
-                 engine: str | None = None):
+                 engine: str | None = None, share_radius: float | None = None):
         """`model_or_path`: an `AFPNet` (run by torch), a checkpoint path, a packaged name
         ("default", "small"), or None for `default_model_path()`.
         `threads`: BLAS (numpy) or intra-op (torch) threads while predicting
@@ -141,9 +150,14 @@ class AfpPredictor:
         `mirror`: average each logit with the mirrored scene's (None: yes when the checkpoint
         was trained with mirror augmentation).
         `engine`: "numpy" or "torch" for a checkpoint (None: numpy on the CPU, which imports
-        no torch; torch for another `device`); a model object always runs in torch."""
+        no torch; torch for another `device`); a model object always runs in torch.
+        `share_radius`: items share cached latents across configurations that differ only
+        beyond this distance of their pose (see the module docstring); None: never."""
         if cache_size < 0:
             raise ValueError("cache_size must be >= 0")
+        if share_radius is not None and not share_radius > 0:
+            raise ValueError(f"share_radius must be a positive distance, got {share_radius!r}")
+        self.share_radius = share_radius
         if engine not in (None, "numpy", "torch"):
             raise ValueError(f"engine must be 'numpy' or 'torch', not {engine!r}")
         if model_or_path is None or isinstance(model_or_path, (str, Path)):
@@ -202,6 +216,10 @@ class AfpPredictor:
         precomputed `self.configuration(scene, state)`."""
         r = self.resolution
         conf = self.configuration(scene, state) if config_key is None else config_key
+        if self.share_radius is not None:
+            r2 = self.share_radius ** 2
+            conf = (conf[0], tuple((b, q) for b, q in conf[1] if b == box
+                                   or (q.x - pose.x) ** 2 + (q.y - pose.y) ** 2 < r2))
         return (conf, box, _q(scene.box(box).size, r), _q((*pose.position, pose.yaw), r))
 
     def configuration(self, scene: Scene, state: BoxState | None = None) -> tuple:

@@ -339,3 +339,29 @@ def test_batched_hand_clearances_equal_one_by_one():
         for _ in range(2):  # the second time with the kept hand cuboids
             assert np.array_equal(hand_clearances(sc, items, hands), want)
     assert len(hands) == 4
+
+
+def test_shared_latents_are_reused_where_only_far_boxes_moved(model):
+    """With `share_radius`, a state that differs from an earlier one only beyond the radius of
+    an item reuses the item's latent (no encoding, the earlier p); a box moved within the
+    radius is a new configuration; without sharing every change is."""
+    scene = make_scene()
+    q = [("a", scene.placements["a"], ActionKind.PICK, g) for g in GRASP_ORDER]
+    far = dataclasses.replace(scene, placements={**scene.placements,
+                                                 "b": Pose(0.5, 0.6, 0.35, 0.0)})
+    near = dataclasses.replace(scene, placements={**scene.placements,
+                                                  "b": Pose(0.62, 0.05, 0.06, 0.0)})
+    shared = AfpPredictor(model, share_radius=0.3)
+    exact = AfpPredictor(model)
+    first = shared.predict(scene, q)
+    assert shared.cache_info().misses == 1
+    assert np.array_equal(shared.predict(far, q), first)  # b moved 0.3 -> 0.6 m away
+    assert shared.cache_info().misses == 1
+    shared.predict(near, q)                               # b now 0.13 m from a
+    assert shared.cache_info().misses == 2
+    exact.predict(scene, q)
+    exact.predict(far, q)
+    assert exact.cache_info().misses == 2
+    assert np.array_equal(exact.predict(scene, q), first)  # the first encoding is exact
+    with pytest.raises(ValueError):
+        AfpPredictor(model, share_radius=0.0)

@@ -21,6 +21,7 @@ from afp_pddl.cli.tamp_commands import add_geometry_arguments, tamp_plan_command
 from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
+from afp_pddl.tamp.predictors import SHARE_RADIUS
 from afp_pddl.tamp.search import DEFAULT_THRESHOLDS
 
 DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
@@ -91,6 +92,10 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "verifier); by default the local parts of every step (IK, approach, "
                             "lift, descent, retreat) are checked for the whole plan first, and "
                             "a plan that fails there is rejected without motion planning")
+    group.add_argument("--share-radius", type=float, default=None, metavar="M",
+                       help="AFP-Net reuses a box's latent across search states that differ "
+                            "only in boxes farther than M metres from its pose (default "
+                            f"{SHARE_RADIUS:g}; 0: encode every state anew)")
     group.add_argument("--no-screen", dest="screen", action="store_false",
                        help="keep every step for the search; by default the steps of the "
                             "initial state's relaxed plans that no state makes feasible (a side "

@@ -119,6 +119,14 @@ def _thresholds(args) -> tuple[float, ...] | None:
     return values
 
 
+def _share_radius(args) -> float | None:
+    r = getattr(args, "share_radius", None)
+    if r is not None and not (r >= 0 and math.isfinite(r)):
+        raise InputError(f"must be a finite distance >= 0 (metres), got {r:g}",
+                         Location("--share-radius"))
+    return r
+
+
 def tamp_plan_command(args: argparse.Namespace) -> int:
     """``afp-pddl plan`` on a problem with a scene: the TAMP search."""
     from afp_pddl.pddl.plan_io import write_plan
@@ -145,7 +153,8 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                     node_limit=args.node_limit, model=args.model,
                     failure_memory=args.failure_memory, thresholds=thresholds,
                     feasibility_weight=_feasibility_weight(args), precheck=args.precheck,
-                    screen=args.screen, **_budget_kw(args))
+                    screen=args.screen, share_radius=_share_radius(args),
+                    **_budget_kw(args))
     if run.search_started:  # process start (imports, grounding, scene, weights) to search
         run.extra["start_up_s"] = round(run.search_started - args.started, 3)
     print(run.stats_table(), file=sys.stderr)

@@ -123,6 +123,14 @@ a second thread gains little on an idle machine and, on a busy one, costs many t
 gains (threads spin-waiting for a core); see bench/RESULTS.md."""
 
 
+SHARE_RADIUS = 0.35
+"""The planner's `learn.predictor` share radius (m): AFP-Net's latent of a box at a pose is
+reused across search states that differ only in boxes farther than this from the pose. On the
+benchmark problems' own actions it changes no problem's AUC by more than 0.005 (all 2,836:
+0.967 either way; 0.25 m costs up to 0.02 on two problems), and it cuts the planner's
+prediction time by up to a quarter (bench/RESULTS.md, "Shared latents")."""
+
+
 class AfpNetPredictor:
     """AFP-Net through `learn.predictor.AfpPredictor` (latents cached per geometric state, box
     and pose: the bridge's `BoxState` of the node keys the cache)."""
@@ -130,15 +138,19 @@ class AfpNetPredictor:
     name = "afpnet"
 
     def __init__(self, bridge: Bridge, model: str | None = None, *,
-                 threads: int | None = PLANNER_THREADS, mirror: bool | None = None):
-        """`mirror`: mirror averaging (None: as the checkpoint recommends)."""
+                 threads: int | None = PLANNER_THREADS, mirror: bool | None = None,
+                 share_radius: float | None = SHARE_RADIUS):
+        """`mirror`: mirror averaging (None: as the checkpoint recommends); `share_radius`:
+        latents shared across states that differ only beyond it (`learn.predictor`; None or
+        0: exact keys)."""
         try:
             from learn.predictor import AfpPredictor
         except ImportError as exc:  # pragma: no cover - learn is part of the distribution
             raise InputError(f"AFP-Net is unavailable: {exc}") from None
         self.bridge = bridge
         # None or a packaged name: resolved there
-        self.model = AfpPredictor(model, threads=threads, mirror=mirror)
+        self.model = AfpPredictor(model, threads=threads, mirror=mirror,
+                                  share_radius=share_radius or None)
         self.stats = PredictorStats()
 
     def predict(self, state: int | BoxState, ops: Sequence[Operator]) -> np.ndarray:
@@ -204,14 +216,16 @@ PREDICTORS = ("none", "oracle", "afpnet")
 
 
 def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings | None = None,
-                   model: str | None = None, mirror: bool | None = None
-                   ) -> FeasibilityPredictor:
+                   model: str | None = None, mirror: bool | None = None,
+                   share_radius: float | None = SHARE_RADIUS) -> FeasibilityPredictor:
     """The feasibility predictor `name` (one of `PREDICTORS`) for the problem of `bridge`.
 
     `none` needs no bridge; `oracle` checks each action with the motion planner under `motion`
     (seed, OMPL budget, planner; the defaults when None); `afpnet` loads `model` (a checkpoint
     path or a packaged name, "default" or "small"; None: the default weights) and averages with
-    the mirror image as `mirror` says (None: as its checkpoint recommends). An unknown name, or
+    the mirror image as `mirror` says (None: as its checkpoint recommends), sharing latents
+    across states that differ only beyond `share_radius` metres of an item (None or 0: never).
+    An unknown name, or
     a geometric predictor without a bridge (the problem has no scene), is an InputError."""
     if name == "none":
         return NonePredictor()
@@ -220,5 +234,5 @@ def make_predictor(name: str, bridge: Bridge | None, *, motion: MotionSettings |
     if name == "oracle":
         return OraclePredictor(bridge, motion)
     if name == "afpnet":
-        return AfpNetPredictor(bridge, model, mirror=mirror)
+        return AfpNetPredictor(bridge, model, mirror=mirror, share_radius=share_radius)
     raise InputError(f"unknown predictor {name!r}; expected one of {', '.join(PREDICTORS)}")

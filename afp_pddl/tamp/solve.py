@@ -28,7 +28,7 @@ from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.failures import FailureMemory, explain_failure
-from afp_pddl.tamp.predictors import make_predictor
+from afp_pddl.tamp.predictors import SHARE_RADIUS, make_predictor
 from afp_pddl.tamp.screen import Screen, screen_task
 from afp_pddl.tamp.search import (
     DEFAULT_THRESHOLDS,
@@ -154,14 +154,18 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           thresholds: Sequence[float] | None = None, failure_memory: bool = True,
           lazy: bool | None = None, mirror: bool | None = None, heuristic: str | None = None,
           depth_ties: bool = False, local_levels: bool | None = None,
-          precheck: bool = True, screen: bool = True) -> TampRun:
+          precheck: bool = True, screen: bool = True,
+          share_radius: float | None = None) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
     (`default_feasibility_weight`, `default_thresholds`). `failure_memory`: each rejected plan
     lowers p of the same step in the same geometry (`afp_pddl.tamp.failures`). `lazy`: predict
     a node's children when the queue reaches them (None: `default_lazy`). `mirror`: AFP-Net's
-    mirror averaging (None: as the checkpoint recommends). `heuristic`: the goal distance of
+    mirror averaging (None: as the checkpoint recommends); `share_radius`: AFP-Net's latents are
+    shared across states that differ only beyond it (`learn.predictor`; None:
+    `predictors.SHARE_RADIUS`; 0: never).
+    `heuristic`: the goal distance of
     the cost (`afp_pddl.tamp.goal_distance`; None: `default_heuristic`), weighted by `w_goal`
     (None: `default_goal_weight` of that heuristic); `depth_ties`: among equal costs the deeper
     node first, then the higher p; `local_levels`: a rejected plan lowers the threshold of the
@@ -193,6 +197,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                    "feasibility_weight": feasibility_weight,
                    "thresholds": ",".join(f"{float(t):g}" for t in thresholds),
                    "local_levels": local_levels, "precheck": precheck, "screen": screen}
+    if predictor == "afpnet":
+        extra["share_radius"] = SHARE_RADIUS if share_radius is None else share_radius
     motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
     verifier = GeometricVerifier(tp.bridge, motion, precheck=precheck)
     pred = None
@@ -201,7 +207,9 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                else None)
         if scr is not None and scr.dead:  # no plan: no predictor is needed
             return screened_out(tp, predictor, seed, scr, extra)
-        pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror)
+        pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror,
+                              share_radius=SHARE_RADIUS if share_radius is None
+                              else share_radius)
         cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                          deadline=deadline, node_limit=node_limit,
                          feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
