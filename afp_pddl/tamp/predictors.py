@@ -123,12 +123,14 @@ a second thread gains little on an idle machine and, on a busy one, costs many t
 gains (threads spin-waiting for a core); see bench/RESULTS.md."""
 
 
-SHARE_RADIUS = 0.35
+SHARE_RADIUS = 0.25
 """The planner's `learn.predictor` share radius (m): AFP-Net's latent of a box at a pose is
 reused across search states that differ only in boxes farther than this from the pose. On the
-benchmark problems' own actions it changes no problem's AUC by more than 0.005 (all 2,836:
-0.967 either way; 0.25 m costs up to 0.02 on two problems), and it cuts the planner's
-prediction time by up to a quarter (bench/RESULTS.md, "Shared latents")."""
+benchmark set (2 seeds) it rejects as many task plans as 0.35 m on every solved problem but
+Swap-5 (3 against 9), with less prediction time on most (in all 21.8 against 26.4 s); on the
+benchmark problems' own actions its AUC is 0.966 against 0.967 with exact keys (0.35 m: 0.967;
+the largest loss on one problem, swap-high-3, 0.021, about one standard error). See
+bench/RESULTS.md, "Shared latents"."""
 
 
 class AfpNetPredictor:
