@@ -126,10 +126,8 @@ def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0
     known: dict[tuple, tuple[FailureReason, str] | None] = {}
     dropped: list[DroppedStep] = []
     state = h.compiled(task.init)
-    dead = False
-    while not task.is_goal(task.init):
-        if deadline is not None and time.perf_counter() > deadline:
-            break
+    dead = late = False
+    while not task.is_goal(task.init) and not late:
         plan = h.plan_ops(state, costs)
         if plan is None:
             dead = True
@@ -143,6 +141,9 @@ def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0
             box = bridge.scene.box(step.box)
             key = (box.size, step.pose, step.grasp)
             if key not in known:
+                if deadline is not None and time.perf_counter() > deadline:
+                    late = True  # what was found stands; the search then meets the limit
+                    break
                 known[key] = never_feasible(robot, box, step.pose, step.grasp)
             why = known[key]
             if why is None:
