@@ -162,7 +162,10 @@ def never_feasible(robot: Panda, box: Box, pose: Pose, grasp_type: GraspType
     `not_graspable`: the side the grasp type closes on is wider than the opening (exact).
     `no_ik`: none of `SCREEN_CANDIDATES` grasp candidates has an IK solution at its hand pose
     (the first candidates of the verifier's own order, with at least its effort: see
-    `SCREEN_CANDIDATES`). The draws are seeded by the step, so the answer is reproducible."""
+    `SCREEN_CANDIDATES`). The random candidates are drawn here, not by the verifier, so at the
+    very edge of reach (some offsets of a grasp reach, others not) the verifier might find one
+    that these miss; for a pose out of reach the two agree. The draws are seeded, so the
+    answer is reproducible."""
     grasp_type = GraspType(grasp_type)
     if not graspable(box, pose, grasp_type):
         w = _faces(box, pose, grasp_type).width
