@@ -129,8 +129,8 @@ def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0
     dead = late = False
     while not task.is_goal(task.init) and not late:
         plan = h.plan_ops(state, costs)
-        if plan is None:
-            dead = True
+        if plan is None:  # with nothing dropped, the task itself has no plan: the search says so
+            dead = bool(dropped)
             break
         found = False
         for i in sorted(plan):
