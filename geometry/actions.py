@@ -62,7 +62,7 @@ from geometry.motion import (
     plan_motion,
 )
 from geometry.robot import MAX_GRASP_WIDTH
-from geometry.scene import Pose
+from geometry.scene import Box, Pose
 from geometry.world import Collision, World
 
 LIFT = 0.03
@@ -197,6 +197,14 @@ class _Motion:
     none_left: str
 
 
+def too_wide(box: Box, pose: Pose, grasp_type: GraspType) -> str:
+    """Why `grasp_type` cannot hold `box` at `pose` (its side against the opening), for a
+    `not_graspable` detail."""
+    w = _faces(box, pose, grasp_type).width
+    return (f"side {w:.3f} m wide for {GraspType(grasp_type).value}, the gripper takes at "
+            f"most {MAX_GRASP_WIDTH:.3f} m")
+
+
 def _grasp_key(g: Grasp) -> tuple:
     return (g.type, g.params, g.box_T_hand.tobytes())
 
@@ -278,10 +286,9 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
     bdef, pose = world.box_def(box), world.box_pose(box)
     q_start = np.asarray(q_start, float)
     if not graspable(bdef, pose, grasp_type):
-        w = _faces(bdef, pose, grasp_type).width
         return ActionResult(False, FailureReason.NOT_GRASPABLE,
-                            f"{box}: side {w:.3f} m wide for {grasp_type.value}, the gripper "
-                            f"takes at most {MAX_GRASP_WIDTH:.3f} m", time=time.perf_counter() - t0)
+                            f"{box}: {too_wide(bdef, pose, grasp_type)}",
+                            time=time.perf_counter() - t0)
     key = ("pick", box, grasp_type, pose, tuple(_grasp_key(g) for g in skip))
     if resume is not None and resume.matches(q_start, key):
         search = resume

@@ -29,10 +29,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from geometry.actions import FailureReason
+from geometry.actions import FailureReason, too_wide
 from geometry.bullet import c_output_silenced, p
 from geometry.grasp_types import GRASP_ORDER, GraspType
-from geometry.grasps import _faces, grasp_candidates, graspable, nominal_grasp
+from geometry.grasps import grasp_candidates, graspable, nominal_grasp
 from geometry.robot import MAX_GRASP_WIDTH, MAX_REACH, SHOULDER, Panda
 from geometry.scene import Box, NamedPose, Pose, Scene
 from geometry.scene_file import validate_placements
@@ -168,10 +168,7 @@ def never_feasible(robot: Panda, box: Box, pose: Pose, grasp_type: GraspType
     answer is reproducible."""
     grasp_type = GraspType(grasp_type)
     if not graspable(box, pose, grasp_type):
-        w = _faces(box, pose, grasp_type).width
-        return (FailureReason.NOT_GRASPABLE,
-                f"side {w:.3f} m wide for {grasp_type.value}, the gripper takes at most "
-                f"{MAX_GRASP_WIDTH:.3f} m")
+        return FailureReason.NOT_GRASPABLE, too_wide(box, pose, grasp_type)
     rng = np.random.default_rng(0)
     for g in grasp_candidates(box, pose, grasp_type, rng, SCREEN_CANDIDATES):
         pos, quat = g.hand_pose(pose)

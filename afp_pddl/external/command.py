@@ -51,8 +51,7 @@ def run_external(args: argparse.Namespace, tp: TampProblem, deadline: float | No
         return screened_out(tp, args.predictor, args.seed, scr,
                             {"task_planner": args.task_planner, "screen": True})
     run = _run_planner(args, tp, deadline, budget, thresholds, feasibility_weight)
-    run.result.stats.time_screen = scr.time  # its time counts, though the planner had the task
-    run.result.stats.time_total += scr.time
+    scr.charge(run.result.stats, dropped=False)  # its time counts; the planner had the task
     return run
 
 

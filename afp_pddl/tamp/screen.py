@@ -35,6 +35,7 @@ from geometry.verify import Step
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
+    from afp_pddl.tamp.search import TampStats
     from geometry.robot import Panda
 
 
@@ -62,6 +63,14 @@ class Screen:
     checks: int = 0
     time: float = 0.0
     goal_distance: RelaxedPlanLength | None = None
+
+    def charge(self, stats: TampStats, *, dropped: bool = True) -> None:
+        """Count the screen in a run's statistics: its seconds (in the total) and, when the
+        run planned on `task` (`dropped`), the steps it dropped."""
+        if dropped:
+            stats.screened_steps = len(self.dropped)
+        stats.time_screen = self.time
+        stats.time_total += self.time
 
     def explain(self, bridge: Bridge) -> str:
         """One line on the steps dropped, grouped by box, kind and pose: 'red: no grasp type
@@ -126,8 +135,9 @@ def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0
     known: dict[tuple, tuple[FailureReason, str] | None] = {}
     dropped: list[DroppedStep] = []
     state = h.compiled(task.init)
-    dead = late = False
-    while not task.is_goal(task.init) and not late:
+    dead = False
+    late = task.is_goal(task.init)  # a goal at the start: nothing to screen
+    while not late:
         plan = h.plan_ops(state, costs)
         if plan is None:  # with nothing dropped, the task itself has no plan: the search says so
             dead = bool(dropped)

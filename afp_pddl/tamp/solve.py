@@ -226,9 +226,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         if close is not None:
             close()
     if scr is not None:
-        result.stats.screened_steps = len(scr.dropped)
-        result.stats.time_screen = scr.time
-        result.stats.time_total += scr.time
+        scr.charge(result.stats)
     checks = getattr(getattr(pred, "stats", None), "geometric_checks", None)
     if checks:
         extra["oracle_checks"] = checks
@@ -239,8 +237,8 @@ def screened_out(tp: TampProblem, predictor: str, seed: int, scr: Screen,
                  extra: dict | None = None) -> TampRun:
     """The run of a problem that the screen found without a plan (`scr.dead`): no node
     expanded, the screen's work in the statistics, its dropped steps the reason."""
-    stats = TampStats(screened_steps=len(scr.dropped), time_screen=scr.time,
-                      time_total=scr.time)
+    stats = TampStats()
+    scr.charge(stats)
     return TampRun(tp, predictor, seed, TampResult(SearchStatus.UNSOLVABLE, None, None, stats),
                    dict(extra or {}), time.perf_counter(), scr)
 
