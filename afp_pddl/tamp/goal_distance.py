@@ -17,6 +17,8 @@ import heapq
 import math
 from typing import Protocol
 
+import numpy as np
+
 from afp_pddl.planning.heuristics import RelaxedTask
 from afp_pddl.planning.heuristics.relaxation import relaxed_costs
 from afp_pddl.planning.task import Task, bit_list
@@ -57,8 +59,10 @@ class RelaxedPlanLength:
         self.negated = bit_list(negated)
         n = len(task.facts)
         self.comp = {f: n + j for j, f in enumerate(self.negated)}
+        self.negated_index = np.array(self.negated, dtype=np.intp)
         self.relaxed = RelaxedTask.from_task(task, negated=self._mask,
                                              n_facts=n + len(self.negated))
+        self.relaxed.use_arrays()
         self.add_of: list[list[int]] = [[] for _ in range(self.relaxed.n_facts)]
         for r, adds in enumerate(self.relaxed.add):
             for f in adds:
@@ -77,6 +81,12 @@ class RelaxedPlanLength:
 
     def compiled(self, state: int) -> int:
         """`state` with the "not f" facts of the negated facts it lacks."""
+        n = len(self.task.facts)
+        if len(self.negated) >= 64:  # one array pass instead of a loop over the negated facts
+            raw = np.frombuffer(state.to_bytes((n + 7) // 8, "little"), dtype=np.uint8)
+            lacks = ~np.unpackbits(raw, bitorder="little")[self.negated_index].astype(bool)
+            return state | int.from_bytes(np.packbits(lacks, bitorder="little").tobytes(),
+                                          "little") << n
         out = state
         for f, j in self.comp.items():
             if not state >> f & 1:

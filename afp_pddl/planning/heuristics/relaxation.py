@@ -10,13 +10,18 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
+from afp_pddl.planning.heuristics.hadd_arrays import ArrayHAdd
 from afp_pddl.planning.task import Task, bit_list, bits
 
 INF = math.inf
+
+ARRAY_MIN_OPERATORS = 1000
+"""From this many relaxed operators on, h_add runs over arrays (`hadd_arrays`); below it the
+heap's per-pair loop is as fast as the arrays' fixed cost per call."""
 
 
 @dataclass
@@ -41,6 +46,7 @@ class RelaxedTask:
     positive_costs: bool = field(init=False, repr=False)
     int_costs: list[int] | None = field(init=False, repr=False)
     last_counts: dict[int, tuple[int, list[int]]] = field(init=False, repr=False)
+    arrays: ArrayHAdd | None = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         """What `relaxed_costs` precomputes: the precondition counts, the operators with
@@ -53,6 +59,13 @@ class RelaxedTask:
         whole = self.positive_costs and all(float(c).is_integer() for c in self.cost)
         self.int_costs = [int(c) for c in self.cost] if whole else None
         self.last_counts = {}
+        self.arrays = None
+
+    def use_arrays(self) -> None:
+        """Compute h_add over arrays from now on (`hadd_arrays`) if the task has at least
+        `ARRAY_MIN_OPERATORS` relaxed operators, all of integer cost."""
+        if len(self.pre) >= ARRAY_MIN_OPERATORS and self.int_costs is not None:
+            self.arrays = ArrayHAdd(self)
 
     @classmethod
     def from_task(cls, task: Task, deadline: Deadline = NO_DEADLINE, *,
@@ -100,7 +113,7 @@ class RelaxedTask:
 
 
 def relaxed_costs(rt: RelaxedTask, state: int, use_max: bool, costs: list[float] | None = None
-                  ) -> tuple[list[float], list[int]]:
+                  ) -> tuple[list[float], Sequence[int]]:
     """Fact costs under h_max (``use_max``) or h_add, and each fact's best supporter (-1: none).
 
     ``costs`` overrides the relaxed operators' costs (LM-cut uses it). Stops when every goal
@@ -111,7 +124,14 @@ def relaxed_costs(rt: RelaxedTask, state: int, use_max: bool, costs: list[float]
     Dijkstra pops them first anyway (cost 0, nothing else costs 0), so the result, supporters
     included, is the same; most facts of a pick-and-place state are true "not f" facts, each
     a precondition of many places.
+
+    After `RelaxedTask.use_arrays`, h_add comes from whole-array passes (`hadd_arrays`): the
+    same costs and supporters, several times faster on a large task. (It is an option: the
+    passes visit every false fact's operators, where the Dijkstra stops at the goal, which on
+    a deep classical task may be far sooner.)
     """
+    if costs is None and not use_max and rt.arrays is not None:
+        return rt.arrays.costs(state)
     if costs is None and rt.positive_costs:
         return _settle_state(rt, state, use_max)
     return _dijkstra(rt, state, use_max, costs)
