@@ -42,7 +42,7 @@ from geometry.robot import (
     PALM_BEHIND_TCP,
     PALM_HALF_THICKNESS,
 )
-from geometry.scene import Box, Pose, Scene
+from geometry.scene import Box, Pose, Scene, Surface
 
 LOW, HIGH = -0.05, 0.10
 """Clip range (m): below LOW the hand is deep in something, above HIGH it is free."""
@@ -93,9 +93,20 @@ MIRROR_ORDER: tuple[int, ...] = tuple(
 def _solids(scene: Scene, skip: str | None) -> np.ndarray:
     """(O, 7): centre, half sizes and yaw of every solid but the box `skip`: the surfaces, then
     the placed boxes in `scene.placements` order."""
-    rows = [(*s.center, *(0.5 * np.asarray(s.size)), s.yaw) for s in scene.all_surfaces()]
-    rows += [(*pose.position, *(0.5 * np.asarray(scene.box(n).size)), pose.yaw)
-             for n, pose in scene.placements.items() if n != skip]
+    return np.concatenate([_surface_rows(scene.all_surfaces()), _box_rows(scene, skip)])
+
+
+def _surface_rows(surfaces: tuple[Surface, ...]) -> np.ndarray:
+    """(S, 7): centre, half sizes and yaw of each surface."""
+    rows = [(*s.center, *(0.5 * np.asarray(s.size)), s.yaw) for s in surfaces]
+    return np.asarray(rows, dtype=float).reshape(-1, 7)
+
+
+def _box_rows(scene: Scene, skip: str | None) -> np.ndarray:
+    """(B, 7): centre, half sizes and yaw of every placed box but `skip`, in
+    `scene.placements` order."""
+    rows = [(*pose.position, *(0.5 * np.asarray(scene.box(n).size)), pose.yaw)
+            for n, pose in scene.placements.items() if n != skip]
     return np.asarray(rows, dtype=float).reshape(-1, 7)
 
 
@@ -119,25 +130,17 @@ def separation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     when they are apart (exact when the nearest features face each other across a face
     normal or across the vertical and one face normal, a lower bound near corners), minus the
     least push that separates them when they overlap (separating axis theorem)."""
-    d = a[:, None, :3] - b[None, :, :3]
-    gap_z = np.abs(d[..., 2]) - (a[:, None, 5] + b[None, :, 5])
-    axes_a = np.stack([np.cos(a[:, 6]), np.sin(a[:, 6])], -1)            # (A, 2): a's x
-    axes_b = np.stack([np.cos(b[:, 6]), np.sin(b[:, 6])], -1)
-    perp = np.array([-1.0, 1.0])
-
-    def radius(axes, half, n):          # projection half-length of rectangles on normals n
-        ux = np.abs((axes * n).sum(-1))
-        uy = np.abs((axes[..., ::-1] * perp * n).sum(-1))
-        return half[..., 0] * ux + half[..., 1] * uy
-
+    dx, dy, dz = (a[:, None, i] - b[None, :, i] for i in range(3))
+    gap_z = np.abs(dz) - (a[:, None, 5] + b[None, :, 5])
+    ca, sa = np.cos(a[:, 6])[:, None], np.sin(a[:, 6])[:, None]     # a's x axis
+    cb, sb = np.cos(b[:, 6])[None, :], np.sin(b[:, 6])[None, :]
+    hax, hay, hbx, hby = a[:, None, 3], a[:, None, 4], b[None, :, 3], b[None, :, 4]
     gaps = []
-    for n in (axes_a[:, None, :], (axes_a[:, ::-1] * perp)[:, None, :],
-              axes_b[None, :, :], (axes_b[:, ::-1] * perp)[None, :, :]):
-        n = np.broadcast_to(n, d[..., :2].shape)
-        r_a = radius(axes_a[:, None, :], a[:, None, 3:5], n)
-        r_b = radius(axes_b[None, :, :], b[None, :, 3:5], n)
-        gaps.append(np.abs((d[..., :2] * n).sum(-1)) - r_a - r_b)
-    gap_xy = np.max(gaps, axis=0)
+    for nx, ny in ((ca, sa), (-sa, ca), (cb, sb), (-sb, cb)):  # the four edge normals
+        r_a = hax * np.abs(ca * nx + sa * ny) + hay * np.abs(-sa * nx + ca * ny)
+        r_b = hbx * np.abs(cb * nx + sb * ny) + hby * np.abs(-sb * nx + cb * ny)
+        gaps.append(np.abs(dx * nx + dy * ny) - r_a - r_b)
+    gap_xy = np.maximum(np.maximum(gaps[0], gaps[1]), np.maximum(gaps[2], gaps[3]))
     both = (gap_z > 0) & (gap_xy > 0)
     return np.where(both, np.hypot(np.maximum(gap_z, 0), np.maximum(gap_xy, 0)),
                     np.maximum(gap_z, gap_xy))
@@ -168,52 +171,67 @@ def hand_clearance(scene: Scene, box_name: str, pose: Pose) -> np.ndarray:
     return np.clip(out, LOW, HIGH).astype(np.float32).reshape(-1)
 
 
-HandCache = dict[tuple[Box, Pose], tuple[tuple[int, ...], np.ndarray]]
-"""Hand cuboids by (box, pose), as `hand_clearances` keeps them between calls."""
+HandCache = dict[tuple[Box, Pose, tuple[Surface, ...]],
+                 tuple[tuple[int, ...], np.ndarray, np.ndarray]]
+"""Per (box, pose, the scene's surfaces): the grasp types that fit, the hand cuboids of their
+nominal grasps and each cuboid's gap to the nearest surface, as `hand_clearances` keeps them
+between calls."""
 
 
 def hand_clearances(scene: Scene, items: list[tuple[str, Pose]],
                     hands: HandCache | None = None) -> np.ndarray:
     """float32 (N, N_CLEARANCE): `hand_clearance(scene, box, pose)` of every (box, pose) item,
-    equal to it value for value, from one separation of all the hands against all the solids
-    (each item's own box left out). The hand cuboids of a (box, pose) do not depend on the rest
-    of the scene, so a caller that asks about the same box at the same pose in many scenes (a
+    equal to it value for value, from one separation of all the hands against all the placed
+    boxes (each item's own box left out) and the hands' gaps to the surfaces. Neither the hand
+    cuboids of a (box, pose) nor their gaps to the surfaces depend on where the boxes stand,
+    so a caller that asks about the same box at the same pose in many states of one scene (a
     planner) passes a dict `hands` that keeps them."""
     out = np.full((len(items), len(GRASP_ORDER), N_PER_GRASP), LOW)
     names = list(scene.placements)
-    solids = _solids(scene, None)
-    first_box = len(solids) - len(names)
-    cuboids = [_hand_cuboids(scene.box(box), pose, hands) for box, pose in items]
-    if any(len(rows) for rows, _ in cuboids):
-        gaps = separation(np.concatenate([p for _, p in cuboids]), solids)
+    surfaces = scene.all_surfaces()
+    boxes = _box_rows(scene, None)
+    cuboids = [_hand_cuboids(scene.box(box), pose, surfaces, hands) for box, pose in items]
+    if any(len(rows) for rows, _, _ in cuboids):
+        gaps = separation(np.concatenate([p for _, p, _ in cuboids]), boxes) if len(boxes) \
+            else None
         at = 0
-        for i, ((box, _), (rows, p)) in enumerate(zip(items, cuboids, strict=True)):
-            gap = gaps[at:at + len(p)]
-            at += len(p)
+        for i, ((box, _), (rows, p, to_surface)) in enumerate(zip(items, cuboids, strict=True)):
             if not rows:
                 continue
-            if box in names:  # the box itself is no obstacle
-                gap = np.delete(gap, first_box + names.index(box), axis=1)
-            g = gap.min(1).reshape(len(rows), -1)
+            near = to_surface
+            if gaps is not None:
+                gap = gaps[at:at + len(p)]
+                if box in names:  # the box itself is no obstacle
+                    gap = np.delete(gap, names.index(box), axis=1)
+                if gap.shape[1]:
+                    near = np.minimum(near, gap.min(1))
+            at += len(p)
+            g = near.reshape(len(rows), -1)
             for k in range(N_PER_GRASP):
                 out[i, list(rows), k] = g[:, k == _WHICH].min(1)
     return np.clip(out, LOW, HIGH).astype(np.float32).reshape(len(items), -1)
 
 
-def _hand_cuboids(box: Box, pose: Pose, hands: HandCache | None
-                  ) -> tuple[tuple[int, ...], np.ndarray]:
-    """The grasp types (indices into `GRASP_ORDER`) that can take `box` at `pose`, and the world
-    cuboids of the hand at their nominal grasps, len(_PARTS) rows per type."""
-    hit = None if hands is None else hands.get((box, pose))
+def _hand_cuboids(box: Box, pose: Pose, surfaces: tuple[Surface, ...], hands: HandCache | None
+                  ) -> tuple[tuple[int, ...], np.ndarray, np.ndarray]:
+    """The grasp types (indices into `GRASP_ORDER`) that can take `box` at `pose`, the world
+    cuboids of the hand at their nominal grasps (len(_PARTS) rows per type) and each cuboid's
+    gap to the nearest of `surfaces`."""
+    key = (box, pose, surfaces)
+    hit = None if hands is None else hands.get(key)
     if hit is None:
         rows, parts = [], []
         for gi, gt in enumerate(GRASP_ORDER):
             if graspable(box, pose, gt):
                 rows.append(gi)
                 parts.append(upright(_PARTS, nominal_grasp(box, pose, gt).hand_matrix(pose)))
-        hit = (tuple(rows), np.concatenate(parts) if parts else np.zeros((0, 7)))
+        cub = np.concatenate(parts) if parts else np.zeros((0, 7))
+        solid = _surface_rows(surfaces)
+        to_surface = (separation(cub, solid).min(1) if len(cub) and len(solid)
+                      else np.full(len(cub), np.inf))
+        hit = (tuple(rows), cub, to_surface)
         if hands is not None:
             if len(hands) >= 16384:
                 hands.clear()
-            hands[(box, pose)] = hit
+            hands[key] = hit
     return hit

@@ -328,17 +328,23 @@ def test_planner_predictions_keyed_on_bridge_states_equal_uncached_ones(model, t
 
 def test_batched_hand_clearances_equal_one_by_one():
     """`hand_clearances` (one separation for all items, hand cuboids kept by (box, pose)) gives
-    exactly `hand_clearance` of each item, picks (the box placed) and places (it is not)."""
+    exactly `hand_clearance` of each item, picks (the box placed) and places (it is not), also
+    where one kept dict serves a scene whose shelf has moved (its surface gaps are its own)."""
     from geometry.clearance import hand_clearance, hand_clearances
 
     scene, picks, place_scene, places = queries(make_scene())
+    shelf = dataclasses.replace(scene.surfaces[0], center=(0.5, 0.05, 0.2))
+    moved = dataclasses.replace(scene, surfaces=(shelf, *scene.surfaces[1:]))
     hands: dict = {}
     for sc, items in ((scene, [("a", picks[0][1]), ("b", scene.placements["b"])]),
-                      (place_scene, [("a", places[0][1]), ("a", Pose(0.5, 0.05, 0.06, 0.4))])):
+                      (place_scene, [("a", places[0][1]), ("a", Pose(0.5, 0.05, 0.06, 0.4))]),
+                      (moved, [("a", picks[0][1])])):
         want = np.stack([hand_clearance(sc, b, p) for b, p in items])
         for _ in range(2):  # the second time with the kept hand cuboids
             assert np.array_equal(hand_clearances(sc, items, hands), want)
-    assert len(hands) == 4
+    assert len(hands) == 5
+    assert not np.array_equal(hand_clearance(moved, "a", picks[0][1]),
+                              hand_clearance(scene, "a", picks[0][1]))
 
 
 def test_shared_latents_are_reused_where_only_far_boxes_moved(model):
