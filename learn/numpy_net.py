@@ -117,6 +117,83 @@ def _patches(x: Array, k: int, stride: int, pad: int) -> Array:
     return cols
 
 
+class SplitStem:
+    """The stem convolution of a 10-channel input (five scene views, then the five views of the
+    box alone: `geometry.encoding.encode`) as two sums: the scene views' part, computed once per
+    distinct view image and kept (every item of one scene shares its views, and a planner
+    meets the same scene again and again), and the box views' part, computed only where they
+    are not zero (a box fills a few pixels of each view, and an empty view is 0), by adding
+    each such pixel's weights into the outputs its kernel reaches. The same function as the
+    stem, summed in another order (float32 rounding apart)."""
+
+    DENSE_BEYOND = 0.05
+    """Box views with more than this fraction of non-zero pixels take the dense convolution."""
+
+    def __init__(self, stem: Conv, n_scene: int, keep: int = 128) -> None:
+        """`stem` split after its first `n_scene` input channels; at most `keep` view images'
+        parts are kept (64 KB each at 64 px), the oldest dropped first."""
+        k, c_in = stem.k, stem.weight.shape[0] // (stem.k * stem.k)
+        w = stem.weight.reshape(k, k, c_in, -1)
+        self.stem, self.n_scene, self.keep = stem, n_scene, keep
+        self.scene = Conv(np.ascontiguousarray(w[:, :, :n_scene].reshape(-1, w.shape[-1])),
+                          np.zeros_like(stem.bias), k, stem.stride, stem.pad)
+        self.boxes = Conv(np.ascontiguousarray(w[:, :, n_scene:].reshape(-1, w.shape[-1])),
+                          np.zeros_like(stem.bias), k, stem.stride, stem.pad)
+        self.w_box = np.ascontiguousarray(w[:, :, n_scene:])  # (k, k, C_box, C_out)
+        self.offsets = tuple(a.reshape(-1) for a in np.meshgrid(np.arange(k), np.arange(k),
+                                                                indexing="ij"))
+        self.kept: dict[bytes, Array] = {}
+
+    def __call__(self, images: Array) -> Array:
+        """(B, 10, H, W) -> (B, H', W', C_out): the stem's output, before its ReLU."""
+        b, _, h, w = images.shape
+        st, k, pad = self.stem.stride, self.stem.k, self.stem.pad
+        ho, wo = (h + 2 * pad - k) // st + 1, (w + 2 * pad - k) // st + 1
+        scene = images[:, :self.n_scene]
+        parts: list[Array] = []
+        which = np.empty(b, np.intp)
+        for i in range(b):
+            if i and np.array_equal(scene[i], scene[i - 1]):  # the items of one scene
+                which[i] = which[i - 1]
+                continue
+            key = scene[i].tobytes()
+            part = self.kept.get(key)
+            if part is None:
+                part = self.scene(np.ascontiguousarray(scene[i:i + 1].transpose(0, 2, 3, 1)))[0]
+                if len(self.kept) >= self.keep:
+                    self.kept.pop(next(iter(self.kept)))
+                self.kept[key] = part
+            which[i] = len(parts)
+            parts.append(part)
+        out = np.stack(parts)[which]
+        out += self.stem.bias
+        box = images[:, self.n_scene:]
+        lines = box.reshape(-1, w)  # image rows: few hold any of the box's pixels
+        busy = np.flatnonzero(lines.any(axis=1))
+        line, xb = np.nonzero(lines[busy])
+        if len(xb) > self.DENSE_BEYOND * box.size:
+            out += self.boxes(np.ascontiguousarray(box.transpose(0, 2, 3, 1)))
+            return out
+        if not len(xb):
+            return out
+        vals = lines[busy[line], xb]
+        nb, cb, yb = np.unravel_index(busy[line], box.shape[:3])
+        # each non-zero pixel reaches the outputs (oy, ox) with oy * stride + ky = y + pad
+        ky, kx = self.offsets
+        oy, ry = np.divmod(yb[:, None] + pad - ky, st)
+        ox, rx = np.divmod(xb[:, None] + pad - kx, st)
+        hit = (ry == 0) & (rx == 0) & (oy >= 0) & (oy < ho) & (ox >= 0) & (ox < wo)
+        px, off = np.nonzero(hit)
+        rows = (nb[px] * ho + oy[px, off]) * wo + ox[px, off]
+        order = np.argsort(rows, kind="stable")
+        rows = rows[order]
+        weights = self.w_box[ky[off[order]], kx[off[order]], cb[px[order]]] * \
+            vals[px[order], None]
+        first = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
+        out.reshape(-1, out.shape[-1])[rows[first]] += np.add.reduceat(weights, first, axis=0)
+        return out
+
+
 def _max_pool(x: Array, k: int = 3, stride: int = 2, pad: int = 1) -> Array:
     """torch's MaxPool2d(k, stride, pad) on (B, H, W, C): padding never wins the max. The
     max of k*k strided slices (one ufunc each) is several times faster than a max over the
@@ -171,6 +248,8 @@ class NumpyAFPNet:
         self.config = config
         self.stem, self.blocks, self.fc = stem, blocks, fc
         self.pose, self.clearance, self.action, self.head = pose, clearance, action, head
+        self.split_stem = (SplitStem(stem, config.in_channels // 2)
+                           if config.in_channels == 10 and not config.coord_channels else None)
 
     @classmethod
     def from_state(cls, config: AFPNetConfig, state: dict[str, Array]) -> NumpyAFPNet:
@@ -206,7 +285,11 @@ class NumpyAFPNet:
                                         np.linspace(-1, 1, w, dtype=np.float32),
                                         indexing="ij"))
             x = np.concatenate([x, np.broadcast_to(grid, (b, 2, h, w))], axis=1)
-        x = _relu(self.stem(np.ascontiguousarray(x.transpose(0, 2, 3, 1))))
+        split = self.split_stem
+        if split is not None and not c.coord_channels:
+            x = _relu(split(x))
+        else:
+            x = _relu(self.stem(np.ascontiguousarray(x.transpose(0, 2, 3, 1))))
         if c.stem_pool:
             x = _max_pool(x)
         for block in self.blocks:

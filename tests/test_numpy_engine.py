@@ -147,3 +147,32 @@ def test_a_weight_of_the_wrong_shape_or_missing_is_named(tmp_path):
     torch.save(payload, tmp_path / "missing.pt")
     with pytest.raises(InputError, match="missing weights 'head.1.weight'"):
         read_arrays(Path(tmp_path / "missing.pt"))
+
+
+def test_the_split_stem_is_the_stem():
+    """The packaged network's stem as two sums (scene views kept per distinct image, the box's
+    views only where they are not zero) gives the dense stem's output: on a planner's batch
+    (items of one scene and their mirror images), again from the kept views, on empty box
+    views and on box views too full for the sparse sum."""
+    from learn.mirror import mirror_images
+
+    pred = AfpPredictor("default")
+    net = pred.engine.net
+    assert net.split_stem is not None
+    scene = sample_scene(4)
+    x = pred.batch_images(scene, sorted(scene.placements.items())[:3])
+    x = np.concatenate([x, mirror_images(x)])
+    assert 0 < np.count_nonzero(x[:, 5:]) < 0.05 * x[:, 5:].size  # the sparse sum runs
+
+    def dense(images):
+        return net.stem(np.ascontiguousarray(images.transpose(0, 2, 3, 1)))
+
+    for _ in range(2):  # the second time from the kept views
+        assert np.allclose(net.split_stem(x), dense(x), atol=1e-5)
+    assert len(net.split_stem.kept) == 2  # the scene's views and their mirror image
+    empty = x.copy()
+    empty[:, 5:] = 0.0  # no box pixel at all
+    assert np.allclose(net.split_stem(empty), dense(empty), atol=1e-5)
+    full = x.copy()
+    full[:, 5:] = np.random.default_rng(0).random(full[:, 5:].shape, dtype=np.float32)
+    assert np.allclose(net.split_stem(full), dense(full), atol=1e-5)
