@@ -231,15 +231,15 @@ def test_a_level_whose_goals_were_rejected_gives_way_to_the_next():
 
 
 class DoubtPredictor(NonePredictor):
-    """p = 0.01 for labels containing `word` (a false negative when those are the feasible
+    """p = `low` for labels containing `word` (a false negative when those are the feasible
     ones), 0.9 for the others."""
 
-    def __init__(self, word):
+    def __init__(self, word, low=0.01):
         super().__init__()
-        self.word = word
+        self.word, self.low = word, low
 
     def predict(self, state, ops):
-        return np.array([0.01 if self.word in op.label else 0.9 for op in ops])
+        return np.array([self.low if self.word in op.label else 0.9 for op in ops])
 
 
 def test_local_levels_reach_a_false_negative_where_the_search_met_it():
@@ -252,14 +252,27 @@ def test_local_levels_reach_a_false_negative_where_the_search_met_it():
     for local in (False, True):
         ver = ScriptedVerifier(lambda lab: "pick red" in lab and "front" not in lab)
         got[local] = plan_tamp(task, DoubtPredictor("pick red front"), ver,
-                               TampConfig(seed=0, thresholds=(0.5, 0.05, 0.0), heuristic="ff",
-                                          w_goal=2.0, local_levels=local))
+                               TampConfig(seed=0, thresholds=(0.5, 0.05, 0.005, 0.0),
+                                          heuristic="ff", w_goal=2.0, local_levels=local))
     local, plain = got[True], got[False]
     assert local.solved and plain.solved
     assert any("pick red front" in op.label for op in local.plan)
-    assert local.stats.threshold == 0.5 and plain.stats.threshold == 0.0
+    assert local.stats.threshold == 0.5 and plain.stats.threshold == 0.005
     assert local.stats.infeasible_task_plans < plain.stats.infeasible_task_plans
     assert local.stats.expanded_nodes < plain.stats.expanded_nodes
+
+
+def test_local_levels_stop_above_the_last_level():
+    """A node's own threshold drops at most to the last one above 0: what only the last
+    level admits (p below every other threshold, like the failure memory's suspects) waits for
+    the search-wide level, and the search still finds the plan through it."""
+    task = _task("reorder-2")
+    ver = ScriptedVerifier(lambda lab: "pick red" in lab and "front" not in lab)
+    res = plan_tamp(task, DoubtPredictor("pick red front", low=0.001), ver,
+                    TampConfig(seed=0, thresholds=(0.5, 0.05, 0.005, 0.0), heuristic="ff",
+                               w_goal=2.0, local_levels=True))
+    assert res.solved and any("pick red front" in op.label for op in res.plan)
+    assert res.stats.threshold == 0.0
 
 
 @pytest.mark.parametrize("bad", [(), (0.5,), (0.1, 0.5, 0.0), (1.5, 0.0)])

@@ -12,10 +12,11 @@ search tree, at the scope that its reason supports:
 - anything else (`no_path`, no reason given): the same action in the same geometric state.
 
 A suspect action's p becomes at most `KNOWN_FAILURE_P`: below every threshold but the last, so
-the search tries it again only once it reaches its last threshold level (it stays complete:
-the verifier may still find a grasp or a path that the failing plan did not). At that level
-(which a level's expansion budget can bring early, `search.LEVEL_EXPANSIONS`) a suspect is
-admitted like any action, and p only orders it among equal costs.
+the search tries it again only once the search-wide threshold reaches its last level (it stays
+complete: the verifier may still find a grasp or a path that the failing plan did not); a
+node's own, local level never goes that low. At that level (which a level's expansion budget
+can bring early, `search.LEVEL_EXPANSIONS`) a suspect is admitted like any action, and p only
+orders it among equal costs.
 
 `explain_failure` turns the rejected plans of a search without a plan into one line: the most
 frequent failing step, and a box that no grasp type could take from its start pose.

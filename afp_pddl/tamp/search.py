@@ -47,7 +47,10 @@ own threshold drops one level below the search's, and its deferred children that
 new threshold, at no more than the failed child's cost, join the queue at once. They still
 sort behind the believed children of equal cost. This reaches a false negative of the
 predictor (the one grasp that works, predicted infeasible) where the search met it, without
-waiting for the search-wide level to fall.
+waiting for the search-wide level to fall. A node's own threshold stops at the last level above
+0: the last level admits what the predictor calls all but impossible and what the failure
+memory has seen fail, and a local drop into it would verify those again and again where plans
+keep failing (on Unpack-10 most rejected plans did so); they wait for the search-wide level.
 
 `feasibility_weight` w (0 by default) adds w * -log(max(p, P_FLOOR)) per action to the cost:
 the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
@@ -483,11 +486,12 @@ class _Search:
 
     def lower_local(self, node: TampNode, max_cost: float) -> None:
         """A plan failed at a step taken from `node`, a child of cost `max_cost`: the node's own
-        threshold drops one level below the search's, and its deferred children that reach it
+        threshold drops one level below the search's (but not to the last level, 0), and its
+        deferred children that reach it
         at no more than that cost (the other ways to make the same progress from there) join
         the queue, behind the believed ones of equal cost, which p still orders first."""
         level = max(self.level, node.level) + 1
-        if level >= len(self.cfg.thresholds):
+        if level >= len(self.cfg.thresholds) - 1:  # the last level (0) stays the search's
             return
         node.level = level
         tau, keep = self.cfg.thresholds[level], []
