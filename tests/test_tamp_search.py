@@ -363,3 +363,21 @@ def test_relaxed_plan_cost_keeps_the_search_complete_and_lazy_exact(name, rule, 
         assert res.solved and all(rule not in op.label for op in res.plan)
         got.append(([op.label for op in res.plan], ver.calls, res.stats.expanded_nodes))
     assert got[0] == got[1]
+
+
+def test_a_local_drop_admits_only_other_ways_to_take_the_failed_step():
+    """Among a node's children, the ones a rejected plan's local drop lets in are the failed
+    step's variants: the same action with one argument changed, i.e. another grasp type of the
+    same box's pick (another pose of the held box's place), not another box's step."""
+    from afp_pddl.tamp.search import _variant
+
+    task = _task("reorder-2")
+    siblings = list(task.applicable(task.init))
+    failed = next(op for op in siblings if op.label.startswith("(pick red top-x"))
+    variants = {op.label for op in siblings if _variant(op, failed)}
+    assert variants == {op.label for op in siblings
+                        if op.args[0] == "red" and op is not failed}
+    assert len(variants) == 5
+    held = task.apply(task.init, failed)
+    places = list(task.applicable(held))
+    assert all(_variant(op, places[0]) for op in places[1:])

@@ -44,8 +44,11 @@ otherwise exhaust its whole space before the next one opens.
 Local levels (`TampConfig.local_levels`): a rejected plan is evidence against the predictor
 at the node its failing step was taken from (the step it believed in failed), so that node's
 own threshold drops one level below the search's, and its deferred children that reach the
-new threshold, at no more than the failed child's cost, join the queue at once. They still
-sort behind the believed children of equal cost. This reaches a false negative of the
+new threshold, at no more than the failed child's cost, and are other ways to take the failed
+step (the same action with one argument changed: another grasp type of the same pick, another
+pose for the same place) join the queue at once. They still sort behind the believed children
+of equal cost. (Letting in every deferred child of that cost, another box's step included, made
+Swap-5 verify plans through steps unrelated to the failure.) This reaches a false negative of the
 predictor (the one grasp that works, predicted infeasible) where the search met it, without
 waiting for the search-wide level to fall. A node's own threshold stops at the last level above
 0: the last level admits what the predictor calls all but impossible and what the failure
@@ -481,22 +484,24 @@ class _Search:
         self.prune(path[k + 1])
         if self.cfg.local_levels:
             child = path[k + 1]
-            self.lower_local(path[k], self.cost(child.depth, child.state, child.risk))
+            self.lower_local(path[k], self.cost(child.depth, child.state, child.risk),
+                             plan[k])
         return False
 
-    def lower_local(self, node: TampNode, max_cost: float) -> None:
+    def lower_local(self, node: TampNode, max_cost: float, failed: Operator) -> None:
         """A plan failed at a step taken from `node`, a child of cost `max_cost`: the node's own
         threshold drops one level below the search's (but not to the last level, 0), and its
-        deferred children that reach it
-        at no more than that cost (the other ways to make the same progress from there) join
-        the queue, behind the believed ones of equal cost, which p still orders first."""
+        deferred children that reach it, at no more than that cost, and are variants of the
+        `failed` step (`_variant`: the other ways to take it) join the queue, behind the
+        believed ones of equal cost, which p still orders first."""
         level = max(self.level, node.level) + 1
         if level >= len(self.cfg.thresholds) - 1:  # the last level (0) stays the search's
             return
         node.level = level
         tau, keep = self.cfg.thresholds[level], []
         for edge in self.deferred:
-            if edge.parent is node and edge.p >= tau and edge.key[0] <= max_cost + 1e-9:
+            if (edge.parent is node and edge.p >= tau and edge.key[0] <= max_cost + 1e-9
+                    and _variant(edge.op, failed)):
                 self.admit(edge)
             else:
                 keep.append(edge)
@@ -575,6 +580,13 @@ class _Search:
             plan = self.found.plan()
             st.plan_length = len(plan)
         return TampResult(status, plan, self.verdict_ok, st, self.rejected, self.failed_steps)
+
+
+def _variant(op: Operator, failed: Operator) -> bool:
+    """Whether `op` is another way to take the step `failed`: the same action with one
+    argument changed (another grasp type of the same pick, another pose for the same place)."""
+    return (op.name == failed.name and len(op.args) == len(failed.args)
+            and sum(a != b for a, b in zip(op.args, failed.args, strict=True)) == 1)
 
 
 def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
