@@ -10,6 +10,8 @@ import random
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis.strategies import data as st_data
 
 from afp_pddl.pddl.checks import load
 from afp_pddl.planning.grounding import ground
@@ -87,3 +89,34 @@ def test_a_task_with_zero_costs_is_refused():
         ArrayHAdd(zero)
     zero.use_arrays()
     assert zero.arrays is None
+
+
+def _random_relaxed(data) -> tuple[RelaxedTask, int]:
+    """A random delete relaxation (facts, operators with precondition and add sets, integer
+    costs, some without preconditions, some facts without achievers) and a random state."""
+    from hypothesis import strategies as st
+
+    n = data.draw(st.integers(1, 14))
+    fact = st.integers(0, n - 1)
+    n_ops = data.draw(st.integers(0, 24))
+    pre, add, cost = [], [], []
+    for _ in range(n_ops):
+        pre.append(tuple(sorted(set(data.draw(st.lists(fact, max_size=4))))))
+        add.append(tuple(sorted(set(data.draw(st.lists(fact, min_size=1, max_size=3))))))
+        cost.append(float(data.draw(st.integers(1, 3))))
+    pre_of: list[list[int]] = [[] for _ in range(n)]
+    for r, p in enumerate(pre):
+        for f in p:
+            pre_of[f].append(r)
+    rt = RelaxedTask(n, pre, [sum(1 << f for f in p) for p in pre], add, cost,
+                     list(range(n_ops)), pre_of, [r for r, p in enumerate(pre) if not p], [])
+    state = sum(1 << f for f in set(data.draw(st.lists(fact, max_size=n))))
+    return rt, state
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=st_data())
+def test_array_hadd_equals_the_dijkstra_on_random_relaxations(data):
+    rt, state = _random_relaxed(data)
+    cost, sup = ArrayHAdd(rt).costs(state)
+    assert (cost, sup[:]) == _dijkstra(rt, state, False, None)
