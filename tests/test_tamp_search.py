@@ -381,3 +381,37 @@ def test_a_local_drop_admits_only_other_ways_to_take_the_failed_step():
     held = task.apply(task.init, failed)
     places = list(task.applicable(held))
     assert all(_variant(op, places[0]) for op in places[1:])
+
+
+class CollidingVerifier(ScriptedVerifier):
+    """`ScriptedVerifier` whose rejections are collisions of the robot part `part` with a box."""
+
+    def __init__(self, infeasible, part):
+        super().__init__(infeasible)
+        self.part = part
+
+    def verify(self, plan):
+        from geometry.world import Collision
+
+        v = super().verify(plan)
+        if not v.ok:
+            v.reason, v.collision = "grasp_collision", Collision(self.part, "green", -0.01)
+        return v
+
+
+def test_only_a_failure_another_grasp_could_avoid_lowers_a_local_level():
+    """A rejected step whose hand (or fingers) met something lowers its node's threshold, so
+    the predictor's false negative, the one grasp that works, is reached there; one whose arm
+    link met something does not (an arm collision at a pose is shared by the step's other
+    grasp types and poses more often than not), and the false negative waits for the
+    search-wide level."""
+    task = _task("reorder-2")
+    got = {}
+    for part in ("panda_hand", "panda_link6"):
+        ver = CollidingVerifier(lambda lab: "pick red" in lab and "front" not in lab, part)
+        got[part] = plan_tamp(task, DoubtPredictor("pick red front"), ver,
+                              TampConfig(seed=0, thresholds=(0.5, 0.05, 0.005, 0.0),
+                                         heuristic="ff", w_goal=2.0, local_levels=True))
+    hand, arm = got["panda_hand"], got["panda_link6"]
+    assert hand.solved and arm.solved
+    assert hand.stats.threshold == 0.5 and arm.stats.threshold == 0.005

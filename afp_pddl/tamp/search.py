@@ -48,7 +48,10 @@ new threshold, at no more than the failed child's cost, and are other ways to ta
 step (the same action with one argument changed: another grasp type of the same pick, another
 pose for the same place) join the queue at once. They still sort behind the believed children
 of equal cost. (Letting in every deferred child of that cost, another box's step included, made
-Swap-5 verify plans through steps unrelated to the failure.) This reaches a false negative of the
+Swap-5 verify plans through steps unrelated to the failure.) Only a failure that another grasp
+could avoid lowers a level: none where an arm link met something, since the arm must be there
+to reach the pose at all, and its other grasp types and poses mostly fail the same way (on the
+benchmark set such drops only added rejected plans). This reaches a false negative of the
 predictor (the one grasp that works, predicted infeasible) where the search met it, without
 waiting for the search-wide level to fall. A node's own threshold stops at the last level above
 0: the last level admits what the predictor calls all but impossible and what the failure
@@ -482,7 +485,7 @@ class _Search:
         if self.failures is not None:
             self.failures.record(path[k].state, plan[k], verdict)
         self.prune(path[k + 1])
-        if self.cfg.local_levels:
+        if self.cfg.local_levels and not _arm_collision(verdict):
             child = path[k + 1]
             self.lower_local(path[k], self.cost(child.depth, child.state, child.risk),
                              plan[k])
@@ -580,6 +583,12 @@ class _Search:
             plan = self.found.plan()
             st.plan_length = len(plan)
         return TampResult(status, plan, self.verdict_ok, st, self.rejected, self.failed_steps)
+
+
+def _arm_collision(verdict: Verdict) -> bool:
+    """Whether the rejected step's collision involves an arm link (not the hand or fingers)."""
+    c = verdict.collision
+    return c is not None and any(n.startswith("panda_link") for n in (c.a, c.b))
 
 
 def _variant(op: Operator, failed: Operator) -> bool:
