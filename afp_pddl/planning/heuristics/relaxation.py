@@ -12,10 +12,13 @@ import heapq
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from afp_pddl.planning.deadline import NO_DEADLINE, Deadline
-from afp_pddl.planning.heuristics.hadd_arrays import ArrayHAdd
 from afp_pddl.planning.task import Task, bit_list, bits
+
+if TYPE_CHECKING:
+    from afp_pddl.planning.heuristics.hadd_arrays import ArrayHAdd
 
 INF = math.inf
 
@@ -65,6 +68,8 @@ class RelaxedTask:
         """Compute h_add over arrays from now on (`hadd_arrays`) if the task has at least
         `ARRAY_MIN_OPERATORS` relaxed operators, all of integer cost."""
         if len(self.pre) >= ARRAY_MIN_OPERATORS and self.int_costs is not None:
+            from afp_pddl.planning.heuristics.hadd_arrays import ArrayHAdd  # numpy, when used
+
             self.arrays = ArrayHAdd(self)
 
     @classmethod
