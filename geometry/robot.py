@@ -39,6 +39,8 @@ LINK_NAMES: dict[int, str] = {
     4: "panda_link5", 5: "panda_link6", 6: "panda_link7", 7: "panda_link8", 8: "panda_hand",
     9: "panda_leftfinger", 10: "panda_rightfinger", 11: "panda_grasptarget",
 }
+ARM_LINK_NAMES: frozenset[str] = frozenset(LINK_NAMES[i] for i in range(-1, HAND_LINK))
+"""The arm's links, base to flange (panda_link0 ... panda_link8): not the hand or fingers."""
 
 LOWER = np.array([-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671])
 UPPER = np.array([2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671])

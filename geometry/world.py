@@ -48,6 +48,7 @@ import numpy as np
 from geometry.bullet import c_output_silenced
 from geometry.grasps import Grasp, box_matrix, invert, matrix_pose, pose_matrix
 from geometry.robot import (
+    ARM_LINK_NAMES,
     FINGER_LINKS,
     HAND_LINK,
     LINK_NAMES,
@@ -76,6 +77,11 @@ class Collision:
     @property
     def names(self) -> tuple[str, str]:
         return (self.a, self.b)
+
+    @property
+    def arm(self) -> bool:
+        """Whether one side is a link of the arm (not the hand or a finger)."""
+        return self.a in ARM_LINK_NAMES or self.b in ARM_LINK_NAMES
 
     def __str__(self) -> str:
         return f"{self.a} with {self.b} ({-self.distance * 1000:.1f} mm deep)"

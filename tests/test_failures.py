@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from afp_pddl.tamp.failures import KNOWN_FAILURE_P, FailureMemory
-from afp_pddl.tamp.search import Verdict
+from afp_pddl.tamp.search_result import Verdict
 from afp_pddl.tamp.solve import load_problem, solve
 from geometry.actions import FailureReason
 from geometry.world import Collision

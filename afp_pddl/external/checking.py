@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator
-from afp_pddl.tamp.search import TampResult, TampStats, Verdict
+from afp_pddl.tamp.search_result import TampResult, TampStats, Verdict
 from afp_pddl.tamp.solve import TampProblem
 from afp_pddl.tamp.verifier import GeometricVerifier
 from geometry.motion import MotionSettings

@@ -37,7 +37,7 @@ from geometry.scene import Pose
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
-    from afp_pddl.tamp.search import TampResult, Verdict
+    from afp_pddl.tamp.search_result import TampResult, Verdict
     from geometry.state import BoxState
 
 KNOWN_FAILURE_P = 1e-3

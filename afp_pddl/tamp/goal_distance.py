@@ -20,6 +20,7 @@ from typing import Protocol
 import numpy as np
 
 from afp_pddl.planning.heuristics import RelaxedTask
+from afp_pddl.planning.heuristics.hadd_arrays import state_bits
 from afp_pddl.planning.heuristics.relaxation import relaxed_costs
 from afp_pddl.planning.task import Task, bit_list
 
@@ -83,8 +84,7 @@ class RelaxedPlanLength:
         """`state` with the "not f" facts of the negated facts it lacks."""
         n = len(self.task.facts)
         if len(self.negated) >= 64:  # one array pass instead of a loop over the negated facts
-            raw = np.frombuffer(state.to_bytes((n + 7) // 8, "little"), dtype=np.uint8)
-            lacks = ~np.unpackbits(raw, bitorder="little")[self.negated_index].astype(bool)
+            lacks = ~state_bits(state, n)[self.negated_index]
             return state | int.from_bytes(np.packbits(lacks, bitorder="little").tobytes(),
                                           "little") << n
         out = state

@@ -35,7 +35,7 @@ from geometry.verify import Step
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
-    from afp_pddl.tamp.search import TampStats
+    from afp_pddl.tamp.search_result import TampStats
     from geometry.robot import Panda
 
 

@@ -47,16 +47,14 @@ own threshold drops one level below the search's, and its deferred children that
 new threshold, at no more than the failed child's cost, and are other ways to take the failed
 step (the same action with one argument changed: another grasp type of the same pick, another
 pose for the same place) join the queue at once. They still sort behind the believed children
-of equal cost. (Letting in every deferred child of that cost, another box's step included, made
-Swap-5 verify plans through steps unrelated to the failure.) Only a failure that another grasp
-could avoid lowers a level: none where an arm link met something, since the arm must be there
-to reach the pose at all, and its other grasp types and poses mostly fail the same way (on the
-benchmark set such drops only added rejected plans). This reaches a false negative of the
+of equal cost. Only a failure that another grasp could avoid lowers a level: none where an arm
+link met something (`Collision.arm`), since the arm must be there to reach the pose at all,
+and its other grasp types and poses mostly fail the same way. This reaches a false negative of the
 predictor (the one grasp that works, predicted infeasible) where the search met it, without
 waiting for the search-wide level to fall. A node's own threshold stops at the last level above
 0: the last level admits what the predictor calls all but impossible and what the failure
 memory has seen fail, and a local drop into it would verify those again and again where plans
-keep failing (on Unpack-10 most rejected plans did so); they wait for the search-wide level.
+keep failing; they wait for the search-wide level.
 
 `feasibility_weight` w (0 by default) adds w * -log(max(p, P_FLOOR)) per action to the cost:
 the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
@@ -86,6 +84,9 @@ the threshold admits) takes its place (a new node, so geometrically a new situat
 complete: every action sequence that is not cut by a verified failure of its own prefix stays
 reachable.
 
+What a run reports (the verifier's `Verdict`, `TampStats`, `TampResult`) is defined in
+`afp_pddl.tamp.search_result`.
+
 This loop is separate from `afp_pddl.planning.search.engine.BestFirstSearch` because it needs
 pruning with re-admission of waiting paths, which a classical engine does not have; it shares
 the task interface (`applicable`, `apply`, `is_goal`, `unsatisfied_goals`).
@@ -101,7 +102,7 @@ import random
 import time
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -109,33 +110,12 @@ import numpy as np
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.goal_distance import GoalDistance, make_goal_distance
+from afp_pddl.tamp.search_result import TampResult, TampStats, Verdict
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.predictors import FeasibilityPredictor
-    from geometry.actions import FailureReason
-    from geometry.verify import VerifyResult
-    from geometry.world import Collision
 
 log = logging.getLogger(__name__)
-
-
-@dataclass
-class Verdict:
-    """What the verifier says about one complete task plan: feasible or not, the first
-    infeasible step (its index in the task plan), why and what collided, the work it took, and
-    the geometric result of every step (`result`, from the plan's first step on)."""
-
-    ok: bool
-    failed_index: int | None = None  # index into the plan of the first infeasible step
-    reason: FailureReason | None = None
-    detail: str = ""
-    collision: Collision | None = None
-    motion_calls: int = 0            # actions checked by the motion planner for this plan
-    infeasible_motions: int = 0      # of which infeasible
-    time: float = 0.0
-    result: VerifyResult | None = None
-    local_checks: int = 0            # steps whose local parts the pre-check checked
-    prechecked: bool = False         # rejected by the pre-check, before any motion planning
 
 
 class PlanVerifier(Protocol):
@@ -194,57 +174,6 @@ many times the search that the next level needs."""
 
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
-
-
-@dataclass
-class TampStats:
-    """The paper's Table I columns, plus where the time went and why plans failed."""
-
-    infeasible_task_plans: int = 0
-    prechecked_task_plans: int = 0   # of which rejected by the pre-check, no motion planned
-    local_checks: int = 0            # steps checked by the pre-check (local parts only)
-    motion_planning_calls: int = 0
-    infeasible_motion_plans: int = 0
-    expanded_nodes: int = 0
-    generated_nodes: int = 0
-    plan_length: int | None = None
-    time_total: float = 0.0
-    time_search: float = 0.0
-    time_prediction: float = 0.0
-    time_motion: float = 0.0
-    predictions: int = 0
-    deferred_nodes: int = 0          # children held back by a threshold (at some level)
-    threshold: float = 0.0           # the threshold in force when the search ended
-    screened_steps: int = 0          # operators dropped before the search (`tamp.screen`)
-    time_screen: float = 0.0         # the screen's seconds (in time_total)
-    failure_reasons: dict[str, int] = field(default_factory=dict)  # of the rejected plans
-
-    def count(self, verdict: Verdict) -> None:
-        """Add one verified plan's work to the counts (and a rejection, if it was one)."""
-        self.time_motion += verdict.time
-        self.motion_planning_calls += verdict.motion_calls
-        self.infeasible_motion_plans += verdict.infeasible_motions
-        self.local_checks += verdict.local_checks
-        if not verdict.ok:
-            self.infeasible_task_plans += 1
-            self.prechecked_task_plans += int(verdict.prechecked)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
-@dataclass
-class TampResult:
-    status: SearchStatus
-    plan: list[Operator] | None
-    verdict: Verdict | None
-    stats: TampStats = field(default_factory=TampStats)
-    rejected: list[Verdict] = field(default_factory=list)
-    failed_steps: list[Operator] = field(default_factory=list)  # the failing op of each rejected
-
-    @property
-    def solved(self) -> bool:
-        return self.status is SearchStatus.SOLVED
 
 
 @dataclass(eq=False)
@@ -485,7 +414,8 @@ class _Search:
         if self.failures is not None:
             self.failures.record(path[k].state, plan[k], verdict)
         self.prune(path[k + 1])
-        if self.cfg.local_levels and not _arm_collision(verdict):
+        arm = verdict.collision is not None and verdict.collision.arm
+        if self.cfg.local_levels and not arm:
             child = path[k + 1]
             self.lower_local(path[k], self.cost(child.depth, child.state, child.risk),
                              plan[k])
@@ -583,12 +513,6 @@ class _Search:
             plan = self.found.plan()
             st.plan_length = len(plan)
         return TampResult(status, plan, self.verdict_ok, st, self.rejected, self.failed_steps)
-
-
-def _arm_collision(verdict: Verdict) -> bool:
-    """Whether the rejected step's collision involves an arm link (not the hand or fingers)."""
-    c = verdict.collision
-    return c is not None and any(n.startswith("panda_link") for n in (c.a, c.b))
 
 
 def _variant(op: Operator, failed: Operator) -> bool:

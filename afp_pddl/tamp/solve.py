@@ -30,14 +30,8 @@ from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.failures import FailureMemory, explain_failure
 from afp_pddl.tamp.predictors import SHARE_RADIUS, make_predictor
 from afp_pddl.tamp.screen import Screen, screen_task
-from afp_pddl.tamp.search import (
-    DEFAULT_THRESHOLDS,
-    TampConfig,
-    TampResult,
-    TampStats,
-    Verdict,
-    plan_tamp,
-)
+from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, TampConfig, plan_tamp
+from afp_pddl.tamp.search_result import TampResult, TampStats, Verdict
 from afp_pddl.tamp.verifier import GeometricVerifier
 from geometry.motion import DEFAULT_BUDGET, MotionSettings
 from geometry.verify import VerifyResult
@@ -197,8 +191,10 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                    "feasibility_weight": feasibility_weight,
                    "thresholds": ",".join(f"{float(t):g}" for t in thresholds),
                    "local_levels": local_levels, "precheck": precheck, "screen": screen}
+    if share_radius is None:
+        share_radius = SHARE_RADIUS
     if predictor == "afpnet":
-        extra["share_radius"] = SHARE_RADIUS if share_radius is None else share_radius
+        extra["share_radius"] = share_radius
     motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
     verifier = GeometricVerifier(tp.bridge, motion, precheck=precheck)
     pred = None
@@ -208,8 +204,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         if scr is not None and scr.dead:  # no plan: no predictor is needed
             return screened_out(tp, predictor, seed, scr, extra)
         pred = make_predictor(predictor, tp.bridge, motion=motion, model=model, mirror=mirror,
-                              share_radius=SHARE_RADIUS if share_radius is None
-                              else share_radius)
+                              share_radius=share_radius)
         cfg = TampConfig(w_depth=w_depth, w_goal=w_goal, seed=seed, time_limit=time_limit,
                          deadline=deadline, node_limit=node_limit,
                          feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),

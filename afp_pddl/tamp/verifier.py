@@ -33,7 +33,7 @@ from typing import Self
 
 from afp_pddl.planning.task import Operator
 from afp_pddl.tamp.bridge import Bridge
-from afp_pddl.tamp.search import Verdict
+from afp_pddl.tamp.search_result import Verdict
 from geometry.grasp_types import ActionKind
 from geometry.motion import DEFAULT_MOTION, MotionSettings
 from geometry.robot import HOME_Q

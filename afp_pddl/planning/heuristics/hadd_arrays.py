@@ -40,6 +40,12 @@ if TYPE_CHECKING:
 INF = math.inf
 
 
+def state_bits(state: int, n: int) -> np.ndarray:
+    """Facts 0 .. n-1 of the bitmask `state` as a boolean array."""
+    raw = np.frombuffer(state.to_bytes((n + 7) // 8, "little"), dtype=np.uint8)
+    return np.unpackbits(raw, bitorder="little")[:n].astype(bool)
+
+
 def _csr(rows: Sequence[Sequence[int]]) -> tuple[np.ndarray, np.ndarray]:
     """(row pointers, flat values) of a list of integer lists."""
     ptr = np.zeros(len(rows) + 1, dtype=np.intp)
@@ -78,12 +84,10 @@ class ArrayHAdd:
         self.with_pre = np.flatnonzero(np.diff(self.pre_ptr) > 0)
         self.with_pre_start = self.pre_ptr[self.with_pre]
         self.op_cost = np.asarray(rt.int_costs, dtype=float)
-        self.n_bytes = (n + 7) // 8
 
     def holds(self, state: int) -> np.ndarray:
         """The facts of `state` as a boolean array."""
-        raw = np.frombuffer(state.to_bytes(self.n_bytes, "little"), dtype=np.uint8)
-        return np.unpackbits(raw, bitorder="little")[: self.n].astype(bool)
+        return state_bits(state, self.n)
 
     def costs(self, state: int) -> tuple[list[float], Supporters]:
         """(fact costs, supporters) as `relaxed_costs` gives them; the supporters are found
