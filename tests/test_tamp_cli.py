@@ -185,7 +185,7 @@ def test_time_limit_counts_the_whole_command(tmp_path):
     limit = 5.0
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "plan",
-                           str(BENCH / "domain.pddl"), str(BENCH / "unpack-10.pddl"),
+                           str(BENCH / "domain.pddl"), str(BENCH / "unpack-10-packed.pddl"),
                            "--predictor", "afpnet", "--time-limit", str(limit)],
                           capture_output=True, text=True, timeout=120)
     wall = time.perf_counter() - t0

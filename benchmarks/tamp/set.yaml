@@ -73,10 +73,10 @@ problems:
     problem: benchmarks/tamp/pick-place/unpack-10.pddl
     task: unpack
     feasible: true
-    tests: "scale: ten boxes from a tray (rows of 3-4-3, 0.12 m apart) to under two long shelves"
+    tests: "scale: two trays of five boxes in a row (0.11 m apart) to under the long shelves on their sides; a side grasp from the robot's side of the row, slots that depend on the order"
     outcome:
-      none: {exit: 3, status: "time limit", infeasible_task_plans: 117, expanded_nodes: 1982, time_total: 120.5}
-      afpnet: {exit: 3, status: "time limit", infeasible_task_plans: 24, expanded_nodes: 451, time_total: 122.6}
+      none: {exit: 0, status: "solved", infeasible_task_plans: 42, expanded_nodes: 422, time_total: 15.2}
+      afpnet: {exit: 0, status: "solved", infeasible_task_plans: 1, expanded_nodes: 152, time_total: 5.3}
   - name: swap-10
     domain: benchmarks/tamp/pick-place/domain.pddl
     problem: benchmarks/tamp/pick-place/swap-10.pddl

@@ -1,5 +1,6 @@
-; Unpack, 10 boxes: ten boxes on a tray go, in a given order, onto the lower levels of
-; two long shelves (five on the left, five on the right), where top grasps do not fit.
+; Unpack, 10 boxes: two trays in front of the robot, one to its right and one to its left, each
+; with a row of five boxes; each row goes, in a given order, onto the lower level of the long shelf
+; on its own side, where top grasps do not fit.
 (define (problem unpack-10)
   (:domain pick-place)
   (:objects red green blue magenta orange cyan yellow purple brown gray - box
@@ -9,7 +10,7 @@
          (at red tray-1) (at green tray-2) (at blue tray-3) (at magenta tray-4)
          (at orange tray-5) (at cyan tray-6) (at yellow tray-7) (at purple tray-8)
          (at brown tray-9) (at gray tray-10))
-  (:goal (and (at blue left-1) (at yellow left-2) (at gray left-3) (at green left-4)
-              (at cyan left-5)
-              (at red right-1) (at magenta right-2) (at orange right-3) (at purple right-4)
-              (at brown right-5))))
+  (:goal (and (at blue right-1) (at red right-2) (at green right-3) (at orange right-4)
+              (at magenta right-5)
+              (at cyan left-1) (at gray left-2) (at yellow left-3) (at brown left-4)
+              (at purple left-5))))
