@@ -47,6 +47,37 @@ def test_a_collision_with_a_box_is_suspect_only_where_that_box_stands_there():
     assert memory.adjust(moved, ops, np.array([0.9]))[0] == 0.9
 
 
+def _move(task, state, box, src, dst):
+    """`state` after picking `box` at `src` (any grasp) and placing it at `dst`."""
+    pick = next(op for op in task.applicable(state) if op.label.startswith(f"(pick {box} ")
+                and op.label.endswith(f" {src})"))
+    held = task.apply(state, pick)
+    place = next(op for op in task.applicable(held) if op.label.startswith(f"(place {box} ")
+                 and op.label.endswith(f" {dst})"))
+    return task.apply(held, place)
+
+
+def test_a_collision_with_a_box_is_suspect_wherever_a_box_as_large_stands_in_its_place():
+    """The arm that went 10 mm into green at a-low-2 goes into magenta there (at least as
+    wide and as tall), not necessarily into the shorter orange, and into nothing when the
+    pose is free."""
+    tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / "reorder-5.pddl")
+    task = tp.task
+    init = task.init
+    red_pick = next(op for op in task.applicable(init) if op.label.startswith("(pick red "))
+    memory = FailureMemory(tp.bridge)
+    memory.record(init, red_pick, Verdict(False, 0, FailureReason.GRASP_COLLISION, "",
+                                          Collision("panda_link6", "green", -0.010)))
+    away = _move(task, init, "green", "a-low-2", "b-low-3")
+    magenta_there = _move(task, away, "magenta", "a-up-1", "a-low-2")
+    orange_there = _move(task, away, "orange", "a-up-2", "a-low-2")
+    p = np.array([0.9])
+    for state, suspect in ((init, True), (magenta_there, True), (orange_there, False),
+                           (away, False)):
+        assert red_pick in list(task.applicable(state))
+        assert memory.adjust(state, [red_pick], p)[0] == (KNOWN_FAILURE_P if suspect else 0.9)
+
+
 def test_out_of_reach_is_suspect_everywhere_and_other_failures_only_in_the_same_state():
     tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / "reorder-2.pddl")
     task = tp.task

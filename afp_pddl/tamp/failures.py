@@ -7,8 +7,13 @@ search tree, at the scope that its reason supports:
   arm's reach whatever else stands where (inverse kinematics ignores obstacles), so the same
   ground action is suspect in every state;
 - `grasp_collision`, `approach_collision`: the hand or arm met a solid. If that was a movable
-  box, the same action is suspect wherever that box stands at the same pose; if it was a fixed
-  part of the scene (a shelf, the table) or the arm itself, wherever;
+  box, the same action is suspect wherever a box stands at the same pose that holds the part
+  of it the robot went into: one at least as large as the box met in every dimension, less
+  half the contact's depth, so the contact's deepest point would still be at least half the
+  depth inside it. That is the box met itself, or another one as large in its place: the robot
+  moves the same way to the same pose whichever box stands beside it, so the arm that went
+  through green where green stood goes through blue if blue stands there. If the solid was a
+  fixed part of the scene (a shelf, the table) or the arm itself, wherever;
 - anything else (`no_path`, no reason given): the same action in the same geometric state.
 
 A suspect action's p becomes at most `KNOWN_FAILURE_P`: below every threshold but the last, so
@@ -54,7 +59,11 @@ class FailureMemory:
         self.bridge = bridge
         self._movable = {b.name for b in bridge.scene.boxes}
         self._anywhere: set[int] = set()
-        self._near: dict[int, list[frozenset[tuple[str, Pose]]]] = defaultdict(list)
+        # per action: the spots each failure found occupied (`_spot`), each with the least box
+        # size it needs
+        self._near: dict[int, list[tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]]] = \
+            defaultdict(list)
+        self._size = {b.name: tuple(b.size) for b in bridge.scene.boxes}
         self._exact: set[tuple[int, BoxState]] = set()
 
     def record(self, state: int, op: Operator, verdict: Verdict) -> None:
@@ -66,10 +75,13 @@ class FailureMemory:
         if reason in _LOCAL and verdict.collision is not None:
             step = self.bridge.step(op)
             own = step.box if step is not None else None
-            names = {verdict.collision.a, verdict.collision.b} & self._movable - {own}
-            poses = {(n, geo.pose(n)) for n in names}
-            if all(pose is not None for _, pose in poses):
-                self._near[op.index].append(frozenset(poses))  # type: ignore[arg-type]
+            names = sorted({verdict.collision.a, verdict.collision.b} & self._movable - {own})
+            poses = [geo.pose(n) for n in names]
+            if all(pose is not None for pose in poses):
+                depth = max(-verdict.collision.distance, 0.0)
+                self._near[op.index].append(tuple(
+                    (_spot(pose, self._size[n]), _least_size(self._size[n], depth))
+                    for n, pose in zip(names, poses, strict=True)))  # type: ignore[arg-type]
                 return
         self._exact.add((op.index, geo))
 
@@ -94,8 +106,30 @@ class FailureMemory:
         near = self._near.get(idx)
         if not near:
             return False
-        standing = set(geo.placements)
-        return any(s <= standing for s in near)
+        standing = [(_spot(pose, self._size[n]), self._size[n]) for n, pose in geo.placements]
+        return any(all(any(_same_spot(at, spot) and all(s >= m for s, m in zip(size, least))
+                           for spot, size in standing)
+                       for at, least in need)
+                   for need in near)
+
+
+def _least_size(size: tuple[float, ...], depth: float) -> tuple[float, ...]:
+    """The least size of a box standing where a box of `size` was met `depth` deep that still
+    holds the contact's deepest point at least half the depth inside: half the depth less in
+    every dimension (a quarter on each side; on top, half, as the bottom stands on the same
+    surface)."""
+    sx, sy, sz = size
+    return (sx - 0.5 * depth, sy - 0.5 * depth, sz - 0.5 * depth)
+
+
+def _spot(pose: Pose, size: tuple[float, ...]) -> tuple[float, ...]:
+    """Where a box of `size` at `pose` stands: x, y, the height of its bottom, yaw (a pose's z
+    is the box's centre, so two boxes at one symbolic pose differ in z by their heights)."""
+    return (pose.x, pose.y, pose.z - 0.5 * size[2], pose.yaw)
+
+
+def _same_spot(a: tuple[float, ...], b: tuple[float, ...], tol: float = 1e-6) -> bool:
+    return all(abs(u - v) <= tol for u, v in zip(a, b, strict=True))
 
 
 def _reason(reason: object) -> FailureReason | None:
