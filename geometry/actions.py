@@ -87,6 +87,7 @@ class FailureReason(StrEnum):
 
 REASONS = tuple(FailureReason)
 _RANK = {r: i for i, r in enumerate(REASONS)}
+_BLOCKED = frozenset({FailureReason.GRASP_COLLISION, FailureReason.APPROACH_COLLISION})
 
 
 @dataclass
@@ -116,20 +117,31 @@ class ActionResult:
     """A check of the local parts only (`transit=False`): its candidate search, suspended at
     the candidate it returned, which the full check of the same step continues
     (`check_pick(..., resume=...)`) instead of repeating the local parts."""
+    blocked: tuple[Collision, ...] = ()
+    """A failed check: the collision of every arm configuration it tried and found blocked at
+    the grasp or place pose or on the straight approach, lift, descent or retreat, in the
+    order tried (each with all it touched, `Collision.touching`)."""
 
 
 class _Failure:
-    """The furthest failure seen so far among candidates."""
+    """The furthest failure seen so far among candidates, and every blocked configuration."""
 
     def __init__(self):
         self.reason: FailureReason | None = None
         self.detail = ""
         self.collision: Collision | None = None
+        self.blocked: list[Collision] = []
 
     def note(self, reason: str, detail: str, collision: Collision | None = None) -> None:
         reason = FailureReason(reason)
+        if collision is not None and reason in _BLOCKED:
+            self.blocked.append(collision)
         if self.reason is None or _RANK[reason] > _RANK[self.reason]:
             self.reason, self.detail, self.collision = reason, detail, collision
+
+    def saw(self, collisions: list[Collision]) -> None:
+        """Blocked configurations that a later one of the same IK search stands for."""
+        self.blocked.extend(collisions)
 
 
 class LocalSearch:
@@ -223,11 +235,11 @@ def _rng(rng, seed: int) -> np.random.Generator:
     return rng if rng is not None else np.random.default_rng(seed)
 
 
-def _free_ik(world: World, pos, quat, rng, seeds: list, tries: int):
+def _free_ik(world: World, pos, quat, rng, seeds: list, tries: int, fail: _Failure):
     """Up to `tries` IK solutions (the first from `seeds`, later ones from library/random
     seeds): the first collision-free one, or (None, the last collision), or (None, None) when
-    there is no IK solution at all."""
-    last: Collision | None = None
+    there is no IK solution at all. The collisions before the last go to `fail.saw`."""
+    seen: list[Collision] = []
     for k in range(tries):
         q = world.robot.ik(pos, quat, rng, restarts=8 if k == 0 else 4, seeds=seeds)
         seeds = []
@@ -237,9 +249,11 @@ def _free_ik(world: World, pos, quat, rng, seeds: list, tries: int):
             continue
         c = world.collision(q)
         if c is None:
+            fail.saw(seen)
             return q, None
-        last = c
-    return None, last
+        seen.append(c)
+    fail.saw(seen[:-1])
+    return None, (seen[-1] if seen else None)
 
 
 def check_action(world: World, kind: ActionKind, box: str, grasp_type: GraspType, q_start, *,
@@ -335,7 +349,7 @@ def _plan_motions(world: World, q_start: np.ndarray, search: LocalSearch, motion
         fail.note("no_ik", motion.none_left)
     return ActionResult(False, fail.reason, fail.detail, n_motion_calls=n_motion,
                         time=time.perf_counter() - t0, collision=fail.collision,
-                        n_candidates_tried=search.tried)
+                        n_candidates_tried=search.tried, blocked=tuple(fail.blocked))
 
 
 def _pick_candidates(search: LocalSearch, world: World, box: str, pose: Pose,
@@ -351,7 +365,7 @@ def _pick_candidates(search: LocalSearch, world: World, box: str, pose: Pose,
             continue
         search.tried += 1
         pos, quat = g.hand_pose(pose)
-        q_grasp, c = _free_ik(world, pos, quat, rng, [q_start, *near], ik_tries)
+        q_grasp, c = _free_ik(world, pos, quat, rng, [q_start, *near], ik_tries, fail)
         if q_grasp is None and c is None:
             n_no_ik += 1
             fail.note("no_ik", f"no IK solution for the {grasp_type.value} grasp of {box}")
@@ -455,7 +469,7 @@ def _place_candidates(search: LocalSearch, world: World, box: str, grasp: Grasp,
     ik_tries = 3
     search.tried = n_candidates   # what a failed place reports, as before
     for k in range(n_candidates):
-        q_place, c = _free_ik(world, pos, quat, rng, seeds, ik_tries)
+        q_place, c = _free_ik(world, pos, quat, rng, seeds, ik_tries, fail)
         seeds = []   # later attempts start from random configurations: other arm postures
         if q_place is None and c is None:
             fail.note("no_ik", f"no IK solution to place {box} ({grasp.type.value})")

@@ -110,6 +110,7 @@ class VerifyResult:
     reason: FailureReason | None = None
     detail: str = ""
     collision: Collision | None = None
+    blocked: tuple[Collision, ...] = ()  # the failed step's blocked configurations
     step_results: list[StepResult] = field(default_factory=list)
     n_motion_calls: int = 0      # actions checked (the paper's "motion-planning calls")
     n_infeasible: int = 0        # of those, the infeasible ones
@@ -280,7 +281,7 @@ def _run(world: World, steps, state: PlanState, motion: MotionSettings, first: i
             out.n_infeasible += 1
             results.append(StepResult(step, res, None))
             out.failed_step, out.reason, out.detail = i, res.reason, res.detail
-            out.collision = res.collision
+            out.collision, out.blocked = res.collision, res.blocked
             out.timed_out = motion.passed()  # its budget may have been cut short
             break
         _apply(world, step, res)

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import contextlib
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -68,11 +68,16 @@ CONTACT_BREAKING = CLEARANCE + 1e-3
 
 @dataclass(frozen=True)
 class Collision:
-    """What touched what: names of the two parts (robot links by URDF name) and the distance."""
+    """What touched what: names of the two parts (robot links by URDF name) and the distance;
+    `touching`: every solid the robot (or the box it holds) was that near at the same
+    configuration, with the depth (m, >= 0) it went into each, deepest first. A check that
+    fails on the deepest pair says through it what else was in the way (a neighbour and a
+    shelf at once), which a later state may or may not remove."""
 
     a: str
     b: str
     distance: float
+    touching: tuple[tuple[str, float], ...] = ()
 
     @property
     def names(self) -> tuple[str, str]:
@@ -347,12 +352,19 @@ class World:
         if not pairs:
             return None, math.inf
         best, dist = None, math.inf
+        depth: dict[str, float] = {}  # the other solid of each pair (a link for a self-contact)
         for a, b, la, lb in sorted(pairs):
             for cp in p.getClosestPoints(a, b, CONTACT_BREAKING, linkIndexA=la, linkIndexB=lb,
                                          physicsClientId=cid):
                 if cp[8] < dist:
                     best, dist = cp, cp[8]
-        return (None if best is None else self._describe(best)), dist
+                if cp[8] < limit:
+                    other = self._part(b, lb)
+                    depth[other] = max(depth.get(other, 0.0), max(-float(cp[8]), 0.0))
+        if best is None:
+            return None, dist
+        touching = tuple(sorted(depth.items(), key=lambda kv: (-kv[1], kv[0])))
+        return replace(self._describe(best), touching=touching), dist
 
     def _part(self, body: int, link: int) -> str:
         if body == self.robot.body:

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from afp_pddl.tamp.failures import KNOWN_FAILURE_P, FailureMemory
 from afp_pddl.tamp.search_result import Verdict
@@ -76,6 +77,24 @@ def test_a_collision_with_a_box_is_suspect_wherever_a_box_as_large_stands_in_its
                            (away, False)):
         assert red_pick in list(task.applicable(state))
         assert memory.adjust(state, [red_pick], p)[0] == (KNOWN_FAILURE_P if suspect else 0.9)
+
+
+def test_a_step_whose_tried_configurations_a_fixed_solid_also_blocked_keeps_their_share():
+    """Three arm configurations were tried and blocked: one by green alone, two by green and
+    the shelf above. Where green stands, all three still are (the least p); where it is gone,
+    one in three would be free, so p is scaled by 1/3."""
+    tp = load_problem(DOMAINS / "domain.pddl", DOMAINS / "reorder-5.pddl")
+    task = tp.task
+    init = task.init
+    red_pick = next(op for op in task.applicable(init) if op.label.startswith("(pick red "))
+    alone = Collision("panda_link6", "green", -0.012, (("green", 0.012),))
+    both = Collision("panda_link6", "green", -0.030, (("green", 0.030), ("a-up", 0.020)))
+    memory = FailureMemory(tp.bridge)
+    memory.record(init, red_pick, Verdict(False, 0, FailureReason.GRASP_COLLISION, "", both,
+                                          blocked=(alone, both, both)))
+    away = _move(task, init, "green", "a-low-2", "b-low-3")
+    assert memory.adjust(init, [red_pick], np.array([0.9]))[0] == KNOWN_FAILURE_P
+    assert memory.adjust(away, [red_pick], np.array([0.9]))[0] == pytest.approx(0.3)
 
 
 def test_out_of_reach_is_suspect_everywhere_and_other_failures_only_in_the_same_state():

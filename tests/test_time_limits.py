@@ -16,6 +16,7 @@ from afp_pddl.planning.planner import plan, plan_problem
 from afp_pddl.planning.search import SearchStatus
 
 ROOT = Path(__file__).resolve().parents[1]
+BENCH_PP = ROOT / "benchmarks" / "tamp" / "pick-place"
 LOGISTICS = ROOT / "benchmarks" / "pddl" / "logistics00" / "domain.pddl"
 
 
@@ -155,8 +156,7 @@ def test_a_limit_shorter_than_start_up_stops_the_process_while_it_starts(tmp_pat
 
     out = tmp_path / "p.plan"
     proc = subprocess.run([sys.executable, "-m", "afp_pddl.cli.main", "plan",
-                           str(ROOT / "benchmarks" / "tamp" / "pick-place" / "domain.pddl"),
-                           str(ROOT / "benchmarks" / "tamp" / "pick-place" / "unpack-10-packed.pddl"),
+                           str(BENCH_PP / "domain.pddl"), str(BENCH_PP / "unpack-10-packed.pddl"),
                            "--time-limit=0.02", "--out", str(out)],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 3, proc.stderr

@@ -6,22 +6,29 @@ search tree, at the scope that its reason supports:
 - `not_graspable`, `no_ik`: the step's box, pose and grasp type are out of the gripper's or the
   arm's reach whatever else stands where (inverse kinematics ignores obstacles), so the same
   ground action is suspect in every state;
-- `grasp_collision`, `approach_collision`: the hand or arm met a solid. If that was a movable
-  box, the same action is suspect wherever a box stands at the same pose that holds the part
-  of it the robot went into: one at least as large as the box met in every dimension, less
-  half the contact's depth, so the contact's deepest point would still be at least half the
-  depth inside it. That is the box met itself, or another one as large in its place: the robot
-  moves the same way to the same pose whichever box stands beside it, so the arm that went
-  through green where green stood goes through blue if blue stands there. If the solid was a
-  fixed part of the scene (a shelf, the table) or the arm itself, wherever;
+- `grasp_collision`, `approach_collision`: the arm configurations that the check tried were
+  blocked, each by the solids it went into (`ActionResult.blocked`, `Collision.touching`). A
+  configuration stays blocked in another state if one of its solids is still there: a fixed
+  part of the scene (a shelf, the table), the robot itself or the step's own box always are;
+  a movable box is if a box stands at the same spot that is at least as large in every
+  dimension, less half the contact's depth, so the contact's deepest point would still be at
+  least half the depth inside it. That is the box met itself or another one as large in its
+  place: the robot moves the same way to the same pose whichever box stands beside it, so the
+  arm that went through green where green stood goes through blue if blue stands there;
 - anything else (`no_path`, no reason given): the same action in the same geometric state.
 
-A suspect action's p becomes at most `KNOWN_FAILURE_P`: below every threshold but the last, so
-the search tries it again only once the search-wide threshold reaches its last level (it stays
-complete: the verifier may still find a grasp or a path that the failing plan did not); a
-node's own, local level never goes that low. At that level (which a level's expansion budget
-can bring early, `search.LEVEL_EXPANSIONS`) a suspect is admitted like any action, and p only
-orders it among equal costs.
+An action suspect in a state (no configuration that its failures tried would be free there,
+or a failure of the first or last kind) gets p at most `KNOWN_FAILURE_P`: below every
+threshold but the last, so the search tries it again only once the search-wide threshold
+reaches its last level (it stays complete: the verifier may still find a grasp or a path that
+the failing plan did not); a node's own, local level never goes that low. At that level (which
+a level's expansion budget can bring early, `search.LEVEL_EXPANSIONS`) a suspect is admitted
+like any action, and p only orders it among equal costs. Where only some of the tried
+configurations would be free, p is scaled by their share: the step works there only if the
+verifier finds a free configuration, and of those it tried for this step, that share would
+be. (At Swap-5, seed 3, a place tried three arm configurations with blue beside its target:
+all three went into blue, two of them also into a fixed plate; with blue gone, one in three
+would be free, and the place, p 0.75 before, waits below the first threshold.)
 
 `explain_failure` turns the rejected plans of a search without a plan into one line: the most
 frequent failing step, and a box that no grasp type could take from its start pose.
@@ -44,6 +51,7 @@ if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
     from afp_pddl.tamp.search_result import TampResult, Verdict
     from geometry.state import BoxState
+    from geometry.world import Collision
 
 KNOWN_FAILURE_P = 1e-3
 """The p of an action that a verified failure speaks against (below the threshold 0.005)."""
@@ -52,18 +60,22 @@ _ANYWHERE = frozenset({FailureReason.NOT_GRASPABLE, FailureReason.NO_IK})
 _LOCAL = frozenset({FailureReason.GRASP_COLLISION, FailureReason.APPROACH_COLLISION})
 
 
+Need = tuple[tuple[float, ...], tuple[float, ...]] | None
+"""What keeps one blocked configuration blocked: a box at a spot (`_spot`) at least this large
+(`_least_size`), or None for a solid that is always there (the fixed scene, the robot itself,
+the step's own box)."""
+
+
 class FailureMemory:
     """Verified failures of one problem, kept per ground action (see the module docstring)."""
 
     def __init__(self, bridge: Bridge) -> None:
         self.bridge = bridge
-        self._movable = {b.name for b in bridge.scene.boxes}
-        self._anywhere: set[int] = set()
-        # per action: the spots each failure found occupied (`_spot`), each with the least box
-        # size it needs
-        self._near: dict[int, list[tuple[tuple[tuple[float, ...], tuple[float, ...]], ...]]] = \
-            defaultdict(list)
         self._size = {b.name: tuple(b.size) for b in bridge.scene.boxes}
+        self._anywhere: set[int] = set()
+        # per action: every blocked arm configuration of its failures, each as the solids
+        # that blocked it
+        self._blocked: dict[int, list[tuple[Need, ...]]] = defaultdict(list)
         self._exact: set[tuple[int, BoxState]] = set()
 
     def record(self, state: int, op: Operator, verdict: Verdict) -> None:
@@ -75,42 +87,65 @@ class FailureMemory:
         if reason in _LOCAL and verdict.collision is not None:
             step = self.bridge.step(op)
             own = step.box if step is not None else None
-            names = sorted({verdict.collision.a, verdict.collision.b} & self._movable - {own})
-            poses = [geo.pose(n) for n in names]
-            if all(pose is not None for pose in poses):
-                depth = max(-verdict.collision.distance, 0.0)
-                self._near[op.index].append(tuple(
-                    (_spot(pose, self._size[n]), _least_size(self._size[n], depth))
-                    for n, pose in zip(names, poses, strict=True)))  # type: ignore[arg-type]
+            configs = [self._needs(c, geo, own) for c in verdict.blocked or (verdict.collision,)]
+            if all(c is not None for c in configs):
+                self._blocked[op.index].extend(configs)  # type: ignore[arg-type]
                 return
         self._exact.add((op.index, geo))
+
+    def _needs(self, c: Collision, geo: BoxState, own: str | None) -> tuple[Need, ...] | None:
+        """What blocked one configuration (`Collision.touching`, or its deepest pair's other
+        solid); None if a box it touched stands nowhere in `geo` (then it is not this state's
+        geometry)."""
+        touching = c.touching or ((c.b, max(-c.distance, 0.0)),)
+        needs: list[Need] = []
+        for name, depth in touching:
+            if name not in self._size or name == own:
+                needs.append(None)
+                continue
+            pose = geo.pose(name)
+            if pose is None:
+                return None
+            needs.append((_spot(pose, self._size[name]), _least_size(self._size[name], depth)))
+        return tuple(needs)
 
     def adjust(self, state: int, ops: Sequence[Operator], probs: np.ndarray) -> np.ndarray:
         out: np.ndarray | None = None
         geo: BoxState | None = None
         for i, op in enumerate(ops):
             idx = op.index
-            if idx not in self._anywhere and idx not in self._near and not self._exact:
+            if idx not in self._anywhere and idx not in self._blocked and not self._exact:
                 continue
             if geo is None:
                 geo = self.bridge.state(state)
-            if self._suspect(idx, geo):
+            free = self.free_share(idx, geo)
+            if free < 1.0:
                 if out is None:
                     out = np.array(probs, dtype=float)
-                out[i] = min(out[i], KNOWN_FAILURE_P)
+                out[i] = min(out[i], KNOWN_FAILURE_P) if free == 0.0 else out[i] * free
         return probs if out is None else out
 
-    def _suspect(self, idx: int, geo: BoxState) -> bool:
+    def free_share(self, idx: int, geo: BoxState) -> float:
+        """Of the arm configurations that failures of action `idx` found blocked, the share
+        that nothing standing in `geo` blocks (0 for an action suspect here whatever it
+        tries; 1 when no failure speaks against it here)."""
         if idx in self._anywhere or (idx, geo) in self._exact:
-            return True
-        near = self._near.get(idx)
-        if not near:
-            return False
+            return 0.0
+        configs = self._blocked.get(idx)
+        if not configs:
+            return 1.0
         standing = [(_spot(pose, self._size[n]), self._size[n]) for n, pose in geo.placements]
-        return any(all(any(_same_spot(at, spot) and all(s >= m for s, m in zip(size, least))
-                           for spot, size in standing)
-                       for at, least in need)
-                   for need in near)
+
+        def present(need: Need) -> bool:
+            if need is None:
+                return True
+            at, least = need
+            return any(_same_spot(at, spot) and all(s >= m for s, m in zip(size, least,
+                                                                             strict=True))
+                       for spot, size in standing)
+
+        free = sum(not any(present(n) for n in config) for config in configs)
+        return free / len(configs)
 
 
 def _least_size(size: tuple[float, ...], depth: float) -> tuple[float, ...]:

@@ -28,6 +28,7 @@ class Verdict:
     reason: FailureReason | None = None
     detail: str = ""
     collision: Collision | None = None
+    blocked: tuple[Collision, ...] = ()  # the failing step's blocked arm configurations
     motion_calls: int = 0            # actions checked by the motion planner for this plan
     infeasible_motions: int = 0      # of which infeasible
     time: float = 0.0

@@ -131,7 +131,8 @@ class GeometricVerifier:
                  **counts) -> Verdict:
         """The verdict of the replay `full` of `geo`, timed from `t0` (both passes)."""
         verdict = Verdict(full.ok, time=time.perf_counter() - t0, reason=full.reason,
-                          detail=full.detail, collision=full.collision, result=full, **counts)
+                          detail=full.detail, collision=full.collision, blocked=full.blocked,
+                          result=full, **counts)
         if not full.ok:
             assert full.failed_step is not None   # a failed replay names its step
             verdict.failed_index = geo[full.failed_step][0]
