@@ -199,11 +199,19 @@ def _param_ranges(box: Box, f: _Faces, grasp_type: GraspType):
     return (dmin, dmax), (lo, max(lo, hi))
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b for 3-vectors, the same floats as `np.cross`, which costs tens of microseconds
+    per call in its axis handling (most of a nominal grasp's time)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _make(box: Box, f: _Faces, grasp_type: GraspType, flip: int, depth: float,
           offset: float) -> Grasp:
     zh = f.approach
     yh = f.closing * (1.0 if flip == 0 else -1.0)
-    xh = np.cross(yh, zh)
+    xh = _cross(yh, zh)
     T = np.eye(4)
     T[:3, 0], T[:3, 1], T[:3, 2] = xh, yh, zh
     if grasp_type in (GraspType.TOP_X, GraspType.TOP_Y):
@@ -226,7 +234,7 @@ def _preferred_flip(f: _Faces, pose: Pose, grasp_type: GraspType) -> int:
             return 0 if y_world[1] < 0 else 1
         return 0 if y_world[0] <= 0 else 1
     # side grasps: hand x = y cross z; prefer hand x pointing down (wrist natural for the Panda)
-    x_world = np.cross(y_world, Rz @ f.approach)
+    x_world = _cross(y_world, Rz @ f.approach)
     return 0 if x_world[2] <= 0 else 1
 
 

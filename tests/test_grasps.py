@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from geometry.grasp_types import GraspType as G
 from geometry.grasps import (
@@ -120,3 +122,14 @@ def test_max_width_fits_between_the_open_fingers_and_wider_does_not():
         c = w.collision(q)
         assert c is not None and "too_wide" in c.names
         assert {"panda_leftfinger", "panda_rightfinger"} & set(c.names)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.floats(-1e3, 1e3, allow_nan=False), min_size=6, max_size=6))
+def test_the_grasp_frames_cross_product_is_numpys(v):
+    """The grasps' hand frames use a scalar 3-vector cross product (np.cross's axis handling
+    was most of a nominal grasp's time); it gives numpy's floats exactly."""
+    from geometry.grasps import _cross
+
+    a, b = np.array(v[:3]), np.array(v[3:])
+    assert np.array_equal(_cross(a, b), np.cross(a, b))
