@@ -65,6 +65,9 @@ def test_top_grasp_under_shelf_infeasible_side_grasp_feasible(world):
         assert not res.feasible
         assert res.reason == "grasp_collision"
         assert res.collision is not None and "shelf" in res.collision.names
+        # every blocked configuration it tried is kept, each naming the shelf it went into
+        assert res.blocked and res.collision in res.blocked
+        assert all("shelf" in dict(c.touching) for c in res.blocked)
     side = check_pick(world, "under", G.FRONT, HOME_Q, seed=0)
     _assert_clean(world, side, "under")
     steps = [Step(K.PICK, "under", G.FRONT, PLACEMENTS["under"])]

@@ -55,6 +55,31 @@ def test_box_at_the_hand_is_named_and_moving_it_clears(world):
     assert world.collision(HOME_Q) is None
 
 
+def test_a_collision_names_everything_the_robot_touches_deepest_first(world):
+    """Box a in the palm and box b just touching the fingers' side: the collision is the
+    deepest pair, and `touching` names both boxes with their depths, deepest first (what a
+    failure memory needs to know what else was in the way)."""
+    hand = _hand_at(world)
+    world.set_box_pose("a", Pose(hand[0], hand[1], hand[2]))
+    c = world.collision(HOME_Q)
+    assert c is not None and c.b == "a"
+    deep = dict(c.touching)["a"]
+    assert deep == pytest.approx(-c.distance) and deep > 0
+    for dy in np.linspace(0.2, 0.0, 81):       # slide b in from the side until it touches
+        world.set_box_pose("b", Pose(hand[0], hand[1] + dy, hand[2] - 0.06))
+        touching = dict(world.collision(HOME_Q).touching)
+        if "b" in touching:
+            break
+    else:
+        pytest.fail("b never touched the hand")
+    c = world.collision(HOME_Q)
+    names = [n for n, _ in c.touching]
+    assert set(names) >= {"a", "b"} and names.index("a") < names.index("b")
+    assert dict(c.touching)["b"] < 0.005       # b came in 2.5 mm at a time
+    assert [d for _, d in c.touching] == sorted((d for _, d in c.touching), reverse=True)
+    assert c.b == names[0]
+
+
 def test_remove_and_add_box(world):
     hand = _hand_at(world)
     world.set_box_pose("b", Pose(hand[0], hand[1], hand[2]))
