@@ -6,6 +6,7 @@
     python -m bench.tamp --json out.json       # also every run's statistics
     python -m bench.tamp --plot out.png        # also a bar chart (bench/plot_tamp.py)
     python -m bench.tamp --predictors afpnet --searches default,paper,thresholds,memory,w=0.1
+    python -m bench.tamp --layouts mirror,forward --seeds 1   # the set's layouts perturbed
 
 The problems are those of the benchmark set, `benchmarks/tamp/set.yaml` (paths in it are
 relative to the repository root; `benchmarks/tamp/INDEX.md` describes each problem). Prints one
@@ -16,6 +17,8 @@ planner), infeasible motion plans, expanded nodes, plan length, and seconds spen
 search, prediction and motion planning. `--searches` compares search variants (`SEARCHES`:
 the planner's default, the paper's, and each of its mechanisms alone). Beside the 5-box rows,
 the paper's (Table I and, for the total time, the AGFP-Net paper's AFP-Net planner).
+`--layouts` runs the selected problems as they are (`set`) and/or mirrored or moved away from
+the robot (`bench.layouts`), written to a temporary folder for the run.
 """
 
 from __future__ import annotations
@@ -152,6 +155,30 @@ def select(entries: list[Entry], spec: str) -> list[Entry]:
     return [by_name[n] for n in names]
 
 
+def with_layouts(entries: list[Entry], spec: str, out: Path) -> list[Entry]:
+    """The entries for `--layouts spec`: `set` (the problems as they are) and the kinds of
+    `bench.layouts.KINDS`, comma-separated; a variant is named PROBLEM-KIND and its files are
+    written under `out`."""
+    from afp_pddl.tamp.binding import default_scene_path
+    from bench.layouts import KINDS, write_variant
+
+    kinds = [k for k in spec.split(",") if k]
+    unknown = [k for k in kinds if k != "set" and k not in KINDS]
+    if unknown or not kinds:
+        raise SystemExit(f"unknown layout(s) {', '.join(unknown) or spec!r}; expected set, "
+                         f"{', '.join(KINDS)}")
+    result = []
+    for e in entries:
+        for kind in kinds:
+            if kind == "set":
+                result.append(e)
+                continue
+            problem = ROOT / e.problem
+            new = write_variant(problem, default_scene_path(problem), kind, out / kind)
+            result.append(dataclasses.replace(e, name=f"{e.name}-{kind}", problem=str(new)))
+    return result
+
+
 def _one_torch_thread() -> None:
     """One torch thread per worker process: with 2 workers of 2 threads each on 2 cores,
     AFP-Net's prediction time in the planner was measured 25x longer (Swap-5: 86 s against
@@ -268,6 +295,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--searches", default="default",
                     help="comma-separated search variants: " + ", ".join(SEARCHES)
                          + ", or w=X (see SEARCHES)")
+    ap.add_argument("--layouts", default="set",
+                    help="comma-separated: set (the problems as they are), mirror, forward "
+                         "(bench.layouts: the scene mirrored in y, or moved 4 cm away)")
     ap.add_argument("--json", default=None, help="write every run's statistics here")
     ap.add_argument("--plot", default=None, metavar="OUT.png",
                     help="also draw rejected plans and the time split per problem "
@@ -278,6 +308,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     entries = select(load_set(), args.problems)
+    if args.layouts != "set":
+        import tempfile
+
+        tmp = tempfile.TemporaryDirectory(prefix="afp-layouts-")
+        entries = with_layouts(entries, args.layouts, Path(tmp.name))
     predictors = [p for p in args.predictors.split(",") if p]
     searches = [w for w in args.searches.split(",") if w]
     for w in searches:
