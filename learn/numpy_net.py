@@ -78,6 +78,53 @@ class Block:
         return _relu(y)
 
 
+@dataclass(frozen=True)
+class ShiftBlock:
+    """A BasicBlock whose second convolution has no weight left (`simplified`): it adds that
+    convolution's bias to the shortcut, relu(shortcut(x) + bias), whatever its first
+    convolution computes."""
+
+    bias: Array
+    shortcut: Conv | None
+
+    def __call__(self, x: Array) -> Array:
+        y = x + self.bias if self.shortcut is None else self.shortcut(x) + self.bias
+        return _relu(y)
+
+
+DEAD = 1e-20
+"""Folded weights at most this large are dropped (`simplified`). Inputs are in [0, 1] and
+every activation of the network stays many orders of magnitude below 1e10, so such a weight
+changes no output by as much as float32's resolution. Training with weight decay leaves whole
+blocks at about 1e-28 (the packaged default weights: the second block of stages 2-4 and most
+of the first convolution's channels in the others)."""
+
+
+def _dead(weight: Array) -> Array:
+    """(C_out,) bool: the output channels of a folded weight (rows, C_out) with no weight left."""
+    return np.abs(weight).max(axis=0) <= DEAD
+
+
+def simplified(block: Block) -> Block | ShiftBlock:
+    """The same function as `block` with its dead weights dropped: a `ShiftBlock` when the
+    second convolution has no weight left; else the first convolution without the output
+    channels that have no weight and a bias <= 0 (their ReLU output is 0 everywhere), and the
+    second without their input rows. A dead channel with a positive bias stays (constant
+    inside the map, it meets the second convolution's zero padding)."""
+    if _dead(block.conv2.weight).all():
+        return ShiftBlock(block.conv2.bias, block.shortcut)
+    c1, c2 = block.conv1, block.conv2
+    keep = ~(_dead(c1.weight) & (c1.bias <= 0))
+    if keep.all() or not keep.any():
+        return block
+    n_in = c1.weight.shape[1]
+    rows = (np.arange(c2.k * c2.k)[:, None] * n_in + np.flatnonzero(keep)[None, :]).ravel()
+    conv1 = Conv(np.ascontiguousarray(c1.weight[:, keep]), c1.bias[keep], c1.k, c1.stride,
+                 c1.pad)
+    conv2 = Conv(np.ascontiguousarray(c2.weight[rows]), c2.bias, c2.k, c2.stride, c2.pad)
+    return Block(conv1, conv2, block.shortcut)
+
+
 def _relu(x: Array) -> Array:
     return np.maximum(x, 0.0, out=x)
 
@@ -242,8 +289,8 @@ def pose_features(poses: Array) -> Array:
 class NumpyAFPNet:
     """`AFPNet.encode`, `decode` and `decode_all` (eval mode) on numpy arrays."""
 
-    def __init__(self, config: AFPNetConfig, stem: Conv, blocks: list[Block], fc: Dense,
-                 pose: Dense | None, clearance: Dense | None, action: Dense,
+    def __init__(self, config: AFPNetConfig, stem: Conv, blocks: list[Block | ShiftBlock],
+                 fc: Dense, pose: Dense | None, clearance: Dense | None, action: Dense,
                  head: list[Dense]) -> None:
         self.config = config
         self.stem, self.blocks, self.fc = stem, blocks, fc
@@ -265,8 +312,9 @@ class NumpyAFPNet:
                 p = f"encoder.stages.{i}"
                 short = (_fold(state, f"{p}.shortcut.0", f"{p}.shortcut.1", stride, 0)
                          if stride != 1 or width != out else None)
-                blocks.append(Block(_fold(state, f"{p}.conv1", f"{p}.bn1", stride, 1),
-                                    _fold(state, f"{p}.conv2", f"{p}.bn2", 1, 1), short))
+                blocks.append(simplified(Block(_fold(state, f"{p}.conv1", f"{p}.bn1", stride, 1),
+                                               _fold(state, f"{p}.conv2", f"{p}.bn2", 1, 1),
+                                               short)))
                 i, width = i + 1, out
         n_head = len(c.hidden_dims) + 1
         head = [_dense(state, f"head.{3 * k + 1}") for k in range(n_head)]

@@ -55,6 +55,44 @@ def test_numpy_network_equals_torch_in_eval_mode(cfg, tmp_path):
                        atol=1e-5)
 
 
+def test_dead_weights_are_dropped_and_the_outputs_stay_torchs(tmp_path):
+    """As weight decay leaves them in trained networks: a block whose second convolution has
+    only ~1e-30 weights, and first-convolution channels with none and a negative bias (and one
+    with a positive bias, which must stay). The numpy engine drops what cannot change an output
+    and computes what torch computes."""
+    from learn.numpy_net import Block, ShiftBlock
+
+    cfg = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(2, 2),
+                       latent_dim=24, action_dim=8, hidden_dims=(16,), pose_dim=4,
+                       clearance_dim=6)
+    torch.manual_seed(3)
+    model = AFPNet(cfg)
+    model.train()
+    with torch.no_grad():
+        model.encode(torch.rand(32, cfg.in_channels, 32, 32), torch.rand(32, 4),
+                     torch.rand(32, 24) * 0.1)
+        stages = model.encoder.stages
+        stages[1].conv2.weight.mul_(1e-30)               # a dead block, as weight decay leaves
+        stages[1].conv1.weight.mul_(1e-30)
+        stages[3].conv1.weight[:5].mul_(1e-30)           # dead channels of a first convolution
+        stages[3].bn1.bias[:4] = -0.5                    # ... four of them with a bias <= 0
+        stages[3].bn1.bias[4] = 0.3                      # ... and one constant, kept
+    model.eval()
+    weights = read_arrays(checkpoint.save(model, tmp_path / "m.pt"))
+    net = NumpyAFPNet.from_state(weights.config, weights.state)
+    assert isinstance(net.blocks[1], ShiftBlock)
+    assert isinstance(net.blocks[3], Block)
+    assert net.blocks[3].conv1.weight.shape[1] == 16 - 4
+    assert net.blocks[3].conv2.weight.shape[0] == 9 * (16 - 4)
+    x = np.random.default_rng(4).random((3, cfg.in_channels, 32, 32), dtype=np.float32)
+    poses = np.random.default_rng(5).uniform(-1, 1, (3, 4)).astype(np.float32)
+    clear = np.random.default_rng(6).uniform(-0.05, 0.1, (3, 24)).astype(np.float32)
+    with torch.no_grad():
+        want = model.encode(torch.from_numpy(x), torch.from_numpy(poses),
+                            torch.from_numpy(clear)).numpy()
+    assert np.allclose(net.encode(x, poses, clear), want, atol=1e-5)
+
+
 @pytest.mark.parametrize("cfg", [
     AFPNetConfig(),
     AFPNetConfig(blocks=(2, 2, 2, 2), pose_dim=32, clearance_dim=32),
