@@ -120,3 +120,7 @@ class TrainOptions:
     # restart, e.g. after growing the data); None keeps the optimizer's rate and count
     restart_lr: float | None = None
     progress: bool = True  # tqdm bar on stderr
+    # AdamW: the decay acts on the weights directly (w -= lr * weight_decay * w). False: Adam
+    # with the decay added to the gradient (the paper's), which Adam normalises, so a weight
+    # with no loss gradient shrinks by about lr per step (see learn.grow.revive)
+    decoupled_decay: bool = False

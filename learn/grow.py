@@ -15,16 +15,40 @@ other parameters and BatchNorm statistics are copied.
 `add_clearance` gives a net the clearance inputs of `geometry.clearance` the same way: the
 head's first layer gets new input columns for them, all zero, so until training moves them
 the net ignores the clearances and gives the old logits exactly.
+
+`revive` gives back to training what Adam with (coupled) weight decay took from it. A weight
+whose loss gradient is zero gets only the decay term as its gradient, which Adam normalises,
+so it shrinks by about the learning rate per step and reaches zero within a few hundred
+steps; a block whose last BatchNorm starts at zero (as `grow` starts it) has zero loss
+gradient on both of its convolutions, and they die before that BatchNorm can grow. In the
+packaged default weights the blocks grown into stages 2-4 are dead that way (their weights
+about 1e-28), and so are most output channels of the first convolution of the others.
+`revive` re-initialises what is dead (`learn.numpy_net.DEAD`, on the batch-norm-folded
+weights): a dead block gets fresh convolutions and a last BatchNorm weight of
+`REVIVED_GAIN` (its bias, which is all the block still adds, is kept); a dead output channel
+of a first convolution whose bias is <= 0 (its ReLU gives 0, so the second convolution's
+rows for it have died too) gets fresh weights. The revived net computes nearly what the old
+one did (a dead channel's new output meets weights of about 1e-28; a dead block's new branch
+enters at `REVIVED_GAIN`); train it with `TrainOptions.decoupled_decay`, or it dies again.
 """
 
 from __future__ import annotations
 
+import copy
+import math
 from dataclasses import replace
 
 import torch
+from torch import nn
 
 from learn.config import AFPNetConfig
-from learn.model import AFPNet
+from learn.model import AFPNet, BasicBlock
+
+DEAD = 1e-20
+"""As `learn.numpy_net.DEAD`: a folded weight at most this large is dead."""
+REVIVED_GAIN = 0.01
+"""The last BatchNorm weight a revived block starts with: small beside the identity path, large
+enough that its convolutions get a gradient from the first step."""
 
 
 def block_index(blocks: tuple[int, ...], stage: int, j: int) -> int:
@@ -101,3 +125,60 @@ def add_clearance(model: AFPNet, clearance_dim: int) -> AFPNet:
 
 def _first_linear(model: AFPNet) -> int:
     return next(i for i, m in enumerate(model.head) if isinstance(m, torch.nn.Linear))
+
+
+def _folded(conv: nn.Conv2d, bn: nn.BatchNorm2d) -> torch.Tensor:
+    """(C_out, C_in, k, k): the convolution's weight times its BatchNorm's eval-mode scale."""
+    scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+    return conv.weight * scale[:, None, None, None]
+
+
+def _dead_channels(conv: nn.Conv2d, bn: nn.BatchNorm2d) -> torch.Tensor:
+    """(C_out,) bool: output channels whose folded weights are all dead."""
+    return _folded(conv, bn).abs().flatten(1).amax(1) <= DEAD
+
+
+def _fresh(conv: nn.Conv2d, bn: nn.BatchNorm2d, channels: torch.Tensor,
+           generator: torch.Generator) -> None:
+    """Re-initialise output `channels` of `conv` (He-normal, as for a ReLU) and of its
+    BatchNorm (weight 1, bias 0, running mean 0, running variance 1)."""
+    fan_in = conv.weight[0].numel()
+    idx = torch.nonzero(channels).flatten()
+    w = torch.randn((len(idx), *conv.weight.shape[1:]), generator=generator)
+    conv.weight[idx] = w * math.sqrt(2.0 / fan_in)
+    bn.weight[idx] = 1.0
+    bn.bias[idx] = 0.0
+    bn.running_mean[idx] = 0.0
+    bn.running_var[idx] = 1.0
+
+
+def revive(model: AFPNet, seed: int = 0) -> tuple[AFPNet, dict]:
+    """A copy of `model` with its dead blocks and dead first-convolution channels
+    re-initialised (module docstring), and what was revived: {"blocks": [stage indices],
+    "channels": {stage index: count}}. `model` is left unchanged."""
+    new = copy.deepcopy(model)
+    gen = torch.Generator().manual_seed(seed)
+    report: dict = {"blocks": [], "channels": {}}
+    with torch.no_grad():
+        for i, block in enumerate(new.encoder.stages):
+            assert isinstance(block, BasicBlock)
+            if bool(_dead_channels(block.conv2, block.bn2).all()):
+                everything = torch.ones(block.conv1.out_channels, dtype=torch.bool)
+                _fresh(block.conv1, block.bn1, everything, gen)
+                bias = block.bn2.bias.clone()
+                _fresh(block.conv2, block.bn2,
+                       torch.ones(block.conv2.out_channels, dtype=torch.bool), gen)
+                block.bn2.weight.fill_(REVIVED_GAIN)
+                block.bn2.bias.copy_(bias)
+                report["blocks"].append(i)
+                continue
+            dead = _dead_channels(block.conv1, block.bn1) & (block.bn1.bias
+                                                            - block.bn1.running_mean
+                                                            * block.bn1.weight
+                                                            / torch.sqrt(block.bn1.running_var
+                                                                         + block.bn1.eps) <= 0)
+            if bool(dead.any()):
+                _fresh(block.conv1, block.bn1, dead, gen)
+                report["channels"][i] = int(dead.sum())
+    new.train(model.training)
+    return new, report

@@ -342,7 +342,8 @@ def _train(train_set, val_set, out, last, config, opts, resume, meta, on_epoch, 
         if cfg.clearance_dim > 0:
             part.clearances(part.item[:1])
     model.to(device)
-    optimizer = torch.optim.Adam(model.parameters(), lr=opts.lr, weight_decay=opts.weight_decay)
+    adam = torch.optim.AdamW if opts.decoupled_decay else torch.optim.Adam
+    optimizer = adam(model.parameters(), lr=opts.lr, weight_decay=opts.weight_decay)
     pos_weight = pos_weight_of(train_set.label)
     if val_set.n_pos in (0, len(val_set)):
         log.warning("validation data has only one class: AUC is undefined")

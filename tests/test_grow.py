@@ -204,3 +204,89 @@ def test_cli_init_from_adds_the_clearances(rule_datasets, tmp_path, capsys):  # 
     assert main(["train", *data, "--out", str(tmp_path / "x.pt"), "--clearance-dim", "-1",
                  *small]) == 2
     assert "--clearance-dim" in capsys.readouterr().err
+
+
+def _dead_looking(cfg: AFPNetConfig) -> AFPNet:
+    """A grown network as Adam with coupled weight decay leaves it: the added block's weights
+    at ~1e-30 and its first BatchNorm's variance at 0, and in another block three first-
+    convolution channels with no weight and a negative bias."""
+    net = grow(_trained_looking(cfg), (1, 2, 1, 1))
+    with torch.no_grad():
+        dead = net.encoder.stages[2]
+        for p in (dead.conv1.weight, dead.conv2.weight, dead.bn1.weight, dead.bn2.weight):
+            p.mul_(1e-30)
+        dead.bn1.running_var.zero_()
+        dead.bn2.bias.uniform_(0.0, 0.05)
+        part = net.encoder.stages[3]
+        part.conv1.weight[:3].mul_(1e-30)
+        part.bn1.bias[:3] = -0.5
+    return net
+
+
+def test_revive_reinitialises_the_dead_parts_and_keeps_the_function():
+    from learn.grow import REVIVED_GAIN, revive
+
+    cfg = AFPNetConfig(image_size=32)
+    net = _dead_looking(cfg).eval()
+    before = {k: v.clone() for k, v in net.state_dict().items()}
+    new, report = revive(net, seed=0)
+    assert report == {"blocks": [2], "channels": {3: 3}}
+    assert all(torch.equal(v, net.state_dict()[k]) for k, v in before.items())  # not touched
+    block, part = new.encoder.stages[2], new.encoder.stages[3]
+    assert block.conv1.weight.abs().min() > 0 and block.conv2.weight.abs().max() > 0.01
+    assert torch.all(block.bn2.weight == REVIVED_GAIN)
+    assert torch.equal(block.bn2.bias, net.encoder.stages[2].bn2.bias)
+    assert part.conv1.weight[:3].abs().max() > 0.01
+    assert torch.equal(part.conv1.weight[3:], net.encoder.stages[3].conv1.weight[3:])
+    same = [k for k in before if not k.startswith(("encoder.stages.2.", "encoder.stages.3."))]
+    assert all(torch.equal(new.state_dict()[k], before[k]) for k in same)
+    x, a, p = _inputs(cfg, 16)
+    with torch.no_grad():
+        want, got = net(x, a), new.eval()(x, a)
+    assert (got - want).abs().max() < 0.1 * want.abs().mean()
+    # and the revived convolutions learn: one AdamW step moves them
+    new.train()
+    opt = torch.optim.AdamW(new.parameters(), lr=1e-3, weight_decay=1e-4)
+    w0 = block.conv1.weight.clone()
+    loss = torch.nn.functional.binary_cross_entropy_with_logits(new(x, a),
+                                                                (torch.arange(16) % 2).float())
+    loss.backward()
+    opt.step()
+    assert block.conv1.weight.grad.abs().max() > 0
+    assert not torch.equal(block.conv1.weight, w0)
+
+
+def test_cli_revive_records_what_it_revived(rule_datasets, tmp_path, capsys):  # noqa: F811
+    from afp_pddl.cli.main import main
+
+    small = ["--widths", "8,16", "--stem-width", "8", "--latent-dim", "32", "--hidden", "32",
+             "--threads", "1", "--no-progress", "--batch-size", "32", "--epochs", "1"]
+    data = ["--data", str(rule_datasets / "train"), "--val", str(rule_datasets / "val")]
+    cfg = AFPNetConfig(image_size=rule_datasets_image_size(rule_datasets), widths=(8, 16),
+                       stem_width=8, latent_dim=32, hidden_dims=(32,), blocks=(1, 1))
+    net = grow(_trained_looking(cfg), (1, 2))
+    with torch.no_grad():
+        dead = net.encoder.stages[2]
+        for p in (dead.conv1.weight, dead.conv2.weight, dead.bn2.weight):
+            p.mul_(1e-30)
+    start = checkpoint.save(net, tmp_path / "start.pt")
+    out = tmp_path / "revived.pt"
+    rc = main(["train", *data, "--out", str(out), "--init-from", str(start), "--revive",
+               "--decoupled-decay", "--lr", "1e-4", *small])
+    err = capsys.readouterr().err
+    assert rc == 0, err
+    assert "revived blocks [2]" in err
+    _, meta = checkpoint.load(out)
+    assert meta["init_from"]["revived"] == {"blocks": [2], "channels": {}}
+    assert meta["options"]["decoupled_decay"] is True
+    rc = main(["train", *data, "--out", str(tmp_path / "bad.pt"), "--revive", *small])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--revive" in err and "--init-from" in err, err
+    assert not (tmp_path / "bad.pt").exists()
+
+
+def rule_datasets_image_size(root) -> int:
+    """The image size of the `rule_datasets` fixture's data."""
+    from learn import dataset
+
+    return int(dataset.load(root / "train").images.shape[-1])

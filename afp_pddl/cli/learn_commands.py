@@ -84,6 +84,10 @@ def _add_train_parser(subparsers: argparse._SubParsersAction) -> None:
                          "epoch count; the network's shape is the checkpoint's, except that "
                          "--blocks may add blocks to a stage (they start as the identity, so "
                          "the grown net computes what the checkpoint did)")
+    tr.add_argument("--revive", action="store_true",
+                    help="with --init-from: re-initialise the checkpoint's dead blocks and "
+                         "channels (weights that coupled weight decay drove to ~0; "
+                         "learn.grow.revive), best with --decoupled-decay")
     tr.add_argument("--epochs", type=int, default=d_opt.epochs)
     tr.add_argument("--patience", type=int, default=d_opt.patience,
                     help=f"epochs without a better validation AUC before stopping "
@@ -92,6 +96,10 @@ def _add_train_parser(subparsers: argparse._SubParsersAction) -> None:
                     help="labelled actions per batch (default 128)")
     tr.add_argument("--lr", type=float, default=d_opt.lr)
     tr.add_argument("--weight-decay", type=float, default=d_opt.weight_decay)
+    tr.add_argument("--decoupled-decay", action="store_true",
+                    help="AdamW: apply the weight decay to the weights directly; by default it "
+                         "is added to the gradient (Adam, as in the paper), which drives weights "
+                         "without a loss gradient to zero within a few hundred steps")
     tr.add_argument("--seed", type=int, default=d_opt.seed)
     tr.add_argument("--threads", type=int, metavar="N",
                     help="torch threads (default: all cores)")
@@ -209,10 +217,12 @@ def _small(manifest: dict) -> dict:
     return out
 
 
-def _initial_network(path: Path, blocks: tuple[int, ...] | None, clearance_dim: int = 0):
+def _initial_network(path: Path, blocks: tuple[int, ...] | None, clearance_dim: int = 0,
+                     revive: bool = False, seed: int = 0):
     """The network `--init-from` starts from (the checkpoint's, grown to `blocks` if given,
-    given the hand clearances if `clearance_dim` > 0 and it takes none) and the checkpoint's
-    own blocks per stage."""
+    given the hand clearances if `clearance_dim` > 0 and it takes none, its dead parts
+    re-initialised with `revive`), the checkpoint's own blocks per stage and what `revive`
+    re-initialised (None without it)."""
     from learn import checkpoint
     from learn.grow import add_clearance, grow
 
@@ -229,7 +239,12 @@ def _initial_network(path: Path, blocks: tuple[int, ...] | None, clearance_dim: 
     elif clearance_dim > 0 and clearance_dim != have:
         raise InputError(f"the model already takes hand clearances through {have} units, "
                          f"not {clearance_dim}", Location(str(path)), key="--clearance-dim")
-    return model, old
+    revived = None
+    if revive:
+        from learn.grow import revive as revive_dead
+
+        model, revived = revive_dead(model, seed)
+    return model, old, revived
 
 
 def run_train(args: argparse.Namespace) -> int:
@@ -278,6 +293,9 @@ def _check_train_options(args: argparse.Namespace) -> None:
     if args.restart_lr is not None and (args.resume is None or not args.restart_lr > 0):
         raise InputError("needs --resume and a positive learning rate, got "
                          f"{args.restart_lr}", key="--restart-lr")
+    if args.revive and args.init_from is None:
+        raise InputError("needs --init-from (the checkpoint whose dead parts to revive)",
+                         key="--revive")
     if args.init_from is not None and args.resume is not None:
         raise InputError("--init-from starts a new run and --resume continues one: give one "
                          "of them", key="--init-from")
@@ -357,8 +375,12 @@ def _run_train(args: argparse.Namespace) -> int:
     local = td.local_extent
     initial = None
     if args.init_from is not None:
-        initial, init_blocks = _initial_network(args.init_from, args.blocks,
-                                                args.clearance_dim)
+        initial, init_blocks, revived = _initial_network(args.init_from, args.blocks,
+                                                         args.clearance_dim, args.revive,
+                                                         args.seed)
+        if revived is not None:
+            print(f"revived blocks {revived['blocks']} and first-convolution channels "
+                  f"{revived['channels']} (encoder stage index: count)", file=sys.stderr)
         if initial.config.local_extent != local:
             raise InputError(f"the model's local zoom is {initial.config.local_extent:g} m, "
                              f"{data_name}'s {local:g} m", Location(str(args.init_from)),
@@ -371,7 +393,7 @@ def _run_train(args: argparse.Namespace) -> int:
         weight_decay=args.weight_decay, patience=args.patience, seed=args.seed,
         threads=args.threads, device=args.device, max_minutes=args.max_minutes,
         progress=not args.no_progress, augment_mirror=args.augment_mirror,
-        lr_drop=args.lr_drop, restart_lr=args.restart_lr)
+        lr_drop=args.lr_drop, restart_lr=args.restart_lr, decoupled_decay=args.decoupled_decay)
     parts = data.manifest.get("parts")
     train_manifest = ({"parts": [_small(m) for m in parts]} if parts is not None
                       else _small(data.manifest))
@@ -380,6 +402,10 @@ def _run_train(args: argparse.Namespace) -> int:
     if initial is not None:
         meta["init_from"] = {"path": str(args.init_from),
                              "blocks": list(init_blocks)}
+        if revived is not None:
+            meta["init_from"]["revived"] = {"blocks": revived["blocks"],
+                                            "channels": {str(k): v for k, v
+                                                         in revived["channels"].items()}}
 
     print(f"training on {len(train_set)} actions ({train_set.n_items()} images, "
           f"{100.0 * train_set.n_pos / len(train_set):.1f}% feasible), validating on "
