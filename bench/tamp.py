@@ -127,6 +127,8 @@ def search_kwargs(name: str) -> dict:
         return {**SEARCHES["paper"], "feasibility_weight": float(name[2:])}
     if name.startswith("share="):
         return {"share_radius": float(name[6:])}
+    if name.startswith("lps="):
+        return {"level_per_step": float(name[4:])}
     if name not in SEARCHES:
         raise SystemExit(f"unknown search {name!r}; expected one of {', '.join(SEARCHES)}, "
                          "w=X or share=R")

@@ -231,6 +231,24 @@ def test_a_level_whose_goals_were_rejected_gives_way_to_the_next():
     assert not any("pick red top" in op.label for op in res.plan)
 
 
+def test_a_level_budget_grows_with_the_initial_goal_distance():
+    """`level_per_step`: a level's budget is at least that many expansions per step of the
+    initial state's goal distance, so on a long problem a level is not cut short before the
+    search could reach its goals. The same search as above with a budget far beyond its node
+    limit never leaves the first level; with the default it does, and solves the task."""
+    task = _task("swap-5")
+    ver = ScriptedVerifier(lambda lab: "pick red top" in lab)
+    cfg = {"seed": 0, "thresholds": (0.5, 0.0), "heuristic": "ff", "w_goal": 2.0,
+           "node_limit": 1500}
+    short = plan_tamp(task, FavourPredictor("top-"), ver, TampConfig(**cfg))
+    assert short.solved and short.stats.threshold == 0.0
+    wide = plan_tamp(task, FavourPredictor("top-"), ScriptedVerifier(lambda lab: "pick red top"
+                                                                     in lab),
+                     TampConfig(**cfg, level_per_step=1000.0))
+    assert wide.status is SearchStatus.NODE_LIMIT and wide.stats.threshold == 0.5
+    assert wide.stats.expanded_nodes == 1500
+
+
 class DoubtPredictor(NonePredictor):
     """p = `low` for labels containing `word` (a false negative when those are the feasible
     ones), 0.9 for the others."""

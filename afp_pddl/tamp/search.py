@@ -37,8 +37,9 @@ cost rewards diving to the goal, so a doomed place one step after a pick (the gr
 the pick, the doom shows at the place) is always tried before a same-length plan that picks
 with another grasp, however low its p. With the `none` predictor (p = 1) thresholds change
 nothing; with the oracle (p in {0, 1}) they give the checked-feasible actions first. A level
-also gives way once it has expanded `LEVEL_EXPANSIONS` nodes (or as many as all levels before
-it) since it began or last reached a goal: a level whose few goals were rejected early would
+also gives way once it has expanded `LEVEL_EXPANSIONS` nodes, or `level_per_step` per step of
+the initial state's goal distance, or as many as all levels before it, whichever is most,
+since it began or last reached a goal: a level whose few goals were rejected early would
 otherwise exhaust its whole space before the next one opens.
 
 Local levels (`TampConfig.local_levels`): a rejected plan is evidence against the predictor
@@ -151,6 +152,7 @@ class TampConfig:
     heuristic: str = "goals"  # the goal distance h of the cost (`goal_distance.HEURISTICS`)
     depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
     local_levels: bool = False  # a rejected plan lowers the threshold of its failing step's node
+    level_per_step: float = 0.0  # a level gets at least this many expansions per step of h(init)
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -170,7 +172,15 @@ if more) since it began or last reached a goal gives way to the next: its queue 
 level only admits more, so nothing is lost by moving on early. The count restarts at each goal
 (a goal is progress: its verdict teaches the failure memory), and only there: a level whose
 few goals were all rejected early would otherwise have to exhaust its whole space, which can be
-many times the search that the next level needs."""
+many times the search that the next level needs. With `TampConfig.level_per_step` the share
+is at least that many expansions per step of the initial state's goal distance."""
+
+LEVEL_PER_STEP = 10.0
+"""`TampConfig.level_per_step` with a predictor (`afp_pddl.tamp.solve`): `LEVEL_EXPANSIONS`
+per step of a 5-box problem's relaxed plan (10 steps), kept per step on longer problems. A
+greedy search needs at least one expansion per step of its plan to reach a goal, and more
+where costs tie, so a fixed count cuts a long problem's level short before it reaches its
+goals (swap-10, h 20: the first level's first goal came at 148 expansions)."""
 
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
@@ -250,6 +260,7 @@ class _Search:
         self.deferred: list[_Edge] = []                # children below the threshold
         self.level = 0
         self.level_start = 0                           # expansions when the level began
+        self.level_budget = LEVEL_EXPANSIONS           # set from h(init) in `run`
         self.last_goal = 0                 # expansions when the level last reached a goal
         self.found: TampNode | None = None
         self.verdict_ok: Verdict | None = None
@@ -446,7 +457,7 @@ class _Search:
                 or self.level + 1 >= len(self.cfg.thresholds)):
             return False
         done = self.stats.expanded_nodes - self.last_goal
-        return done >= max(LEVEL_EXPANSIONS, self.level_start)
+        return done >= max(self.level_budget, self.level_start)
 
     def defer_if_suspect(self, node: TampNode) -> bool:
         """Send the popped `node` back among the deferred children if a failure verified since
@@ -472,6 +483,10 @@ class _Search:
     def run(self) -> TampResult:
         task = self.task
         self.add(None, None, task.init, 1.0, self.key(0, task.init, 1.0, 0.0))
+        h0 = self.h(task.init)
+        if self.cfg.level_per_step > 0 and math.isfinite(h0):
+            self.level_budget = max(LEVEL_EXPANSIONS, round(self.cfg.level_per_step * h0))
+        log.debug("level budget %d expansions (h of the initial state %s)", self.level_budget, h0)
         status = SearchStatus.UNSOLVABLE
         while self.heap or (self.deferred and self.lower_threshold()):
             if not self.heap or self.level_spent():
