@@ -39,5 +39,6 @@ def test_the_errors_of_the_packaged_weights_on_real_scenes_are_re_checked(tmp_pa
         assert sum(int(r.split()[0]) for r in tally) == n
         counts[name] = n
     assert set(counts) == {"false positives", "false negatives"}
-    assert counts["false positives"] > 0 and counts["false negatives"] > 0  # these six scenes have both
+    # these six scenes hold both kinds of error
+    assert counts["false positives"] > 0 and counts["false negatives"] > 0
     assert "p 0." in out  # the most confident errors are listed with their p
