@@ -138,6 +138,16 @@ def _dead_channels(conv: nn.Conv2d, bn: nn.BatchNorm2d) -> torch.Tensor:
     return _folded(conv, bn).abs().flatten(1).amax(1) <= DEAD
 
 
+def _folded_bias(bn: nn.BatchNorm2d) -> torch.Tensor:
+    """(C,): the BatchNorm's eval-mode output for a zero input, bias - mean * scale."""
+    return bn.bias - bn.running_mean * bn.weight / torch.sqrt(bn.running_var + bn.eps)
+
+
+def _all(conv: nn.Conv2d) -> torch.Tensor:
+    """(C_out,) True: every output channel of `conv`."""
+    return torch.ones(conv.out_channels, dtype=torch.bool)
+
+
 def _fresh(conv: nn.Conv2d, bn: nn.BatchNorm2d, channels: torch.Tensor,
            generator: torch.Generator) -> None:
     """Re-initialise output `channels` of `conv` (He-normal, as for a ReLU) and of its
@@ -163,20 +173,14 @@ def revive(model: AFPNet, seed: int = 0) -> tuple[AFPNet, dict]:
         for i, block in enumerate(new.encoder.stages):
             assert isinstance(block, BasicBlock)
             if bool(_dead_channels(block.conv2, block.bn2).all()):
-                everything = torch.ones(block.conv1.out_channels, dtype=torch.bool)
-                _fresh(block.conv1, block.bn1, everything, gen)
-                bias = block.bn2.bias.clone()
-                _fresh(block.conv2, block.bn2,
-                       torch.ones(block.conv2.out_channels, dtype=torch.bool), gen)
+                bias = _folded_bias(block.bn2)  # all that the dead block adds; it stays
+                _fresh(block.conv1, block.bn1, _all(block.conv1), gen)
+                _fresh(block.conv2, block.bn2, _all(block.conv2), gen)
                 block.bn2.weight.fill_(REVIVED_GAIN)
                 block.bn2.bias.copy_(bias)
                 report["blocks"].append(i)
                 continue
-            dead = _dead_channels(block.conv1, block.bn1) & (block.bn1.bias
-                                                            - block.bn1.running_mean
-                                                            * block.bn1.weight
-                                                            / torch.sqrt(block.bn1.running_var
-                                                                         + block.bn1.eps) <= 0)
+            dead = _dead_channels(block.conv1, block.bn1) & (_folded_bias(block.bn1) <= 0)
             if bool(dead.any()):
                 _fresh(block.conv1, block.bn1, dead, gen)
                 report["channels"][i] = int(dead.sum())
