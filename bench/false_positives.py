@@ -7,7 +7,7 @@ The dataset stores only a label's coarse reason (`grasp_collision`, `no_ik`, ...
 part of the robot met what, and on which move, the labeller's check is run again, with the same
 seeds, for every scene that holds an error (`learn.labels.label_scene` with a checker that keeps
 each check's detail). The labels it gives are checked against the stored ones, so a changed
-labeller cannot go unnoticed. A part is a finger, the hand, an arm link (link0-link7) or the held
+labeller cannot go unnoticed. A part is a finger, the hand, an arm link (link0-link8) or the held
 box; "arm" collisions are the ones that the hand clearances of `geometry.clearance` do not
 model. Prints a table per error kind and the most confident errors with their details.
 """
@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from geometry.grasp_types import GRASP_ORDER
+from geometry.robot import ARM_LINK_NAMES
 from learn import labels
 
 PHASES = ("at the grasp", "at the place pose", "approach", "lift", "descent", "retreat",
@@ -48,12 +49,7 @@ class DetailChecker(labels.GeometryChecker):
         self.log: list[Check] = []
 
     def _check(self, kind, box, grasp, target, seed):
-        from geometry.actions import check_action
-        from geometry.motion import MotionSettings
-        from geometry.robot import HOME_Q
-
-        res = check_action(self._world, kind, box, grasp, HOME_Q, target=target,
-                           motion=MotionSettings(seed=seed))
+        res = self.result(kind, box, grasp, target, seed)
         reason = "" if res.feasible else str(res.reason)
         self.log.append(Check(bool(res.feasible), reason, res.detail))
         return labels.CheckOutcome(bool(res.feasible), reason)
@@ -62,11 +58,13 @@ class DetailChecker(labels.GeometryChecker):
 def part_of(detail: str) -> str:
     """The robot part a check's detail names first: "finger", "hand", "arm" (a link), "held
     box", or "-" when it names none (no IK, a timeout)."""
-    m = re.search(r"panda_(leftfinger|rightfinger|hand|link\d)", detail)
+    m = re.search(r"panda_\w+", detail)
     if m is None:
         return "held box" if " with " in detail else "-"
-    name = m.group(1)
-    return "finger" if "finger" in name else ("hand" if name == "hand" else "arm")
+    name = m.group(0)
+    if name in ARM_LINK_NAMES:
+        return "arm"
+    return "finger" if "finger" in name else "hand"
 
 
 def phase_of(detail: str) -> str:

@@ -43,9 +43,8 @@ from torch import nn
 
 from learn.config import AFPNetConfig
 from learn.model import AFPNet, BasicBlock
+from learn.numpy_net import DEAD
 
-DEAD = 1e-20
-"""As `learn.numpy_net.DEAD`: a folded weight at most this large is dead."""
 REVIVED_GAIN = 0.01
 """The last BatchNorm weight a revived block starts with: small beside the identity path, large
 enough that its convolutions get a gradient from the first step."""

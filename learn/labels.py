@@ -336,13 +336,19 @@ class GeometryChecker:
 
     def _check(self, kind: ActionKind, box: str, grasp: GraspType, target: Pose | None,
                seed: int) -> CheckOutcome:
+        res = self.result(kind, box, grasp, target, seed)
+        return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
+
+    def result(self, kind: ActionKind, box: str, grasp: GraspType, target: Pose | None,
+               seed: int):
+        """The whole `geometry.actions.ActionResult` of one check (its detail and collision
+        too), from `HOME_Q` in this scene's World."""
         from geometry.actions import check_action
         from geometry.motion import MotionSettings
         from geometry.robot import HOME_Q
 
-        res = check_action(self._world, kind, box, grasp, HOME_Q, target=target,
-                           motion=MotionSettings(seed=seed))
-        return CheckOutcome(bool(res.feasible), "" if res.feasible else str(res.reason))
+        return check_action(self._world, kind, box, grasp, HOME_Q, target=target,
+                            motion=MotionSettings(seed=seed))
 
     def close(self) -> None:
         if self._world is not None:

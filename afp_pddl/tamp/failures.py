@@ -112,29 +112,37 @@ class FailureMemory:
     def adjust(self, state: int, ops: Sequence[Operator], probs: np.ndarray) -> np.ndarray:
         out: np.ndarray | None = None
         geo: BoxState | None = None
+        standing: list[tuple[tuple[float, ...], tuple[float, ...]]] = []
         for i, op in enumerate(ops):
             idx = op.index
             if idx not in self._anywhere and idx not in self._blocked and not self._exact:
                 continue
             if geo is None:
                 geo = self.bridge.state(state)
-            free = self.free_share(idx, geo)
+                standing = self._standing(geo)
+            free = self.free_share(idx, geo, standing)
             if free < 1.0:
                 if out is None:
                     out = np.array(probs, dtype=float)
                 out[i] = min(out[i], KNOWN_FAILURE_P) if free == 0.0 else out[i] * free
         return probs if out is None else out
 
-    def free_share(self, idx: int, geo: BoxState) -> float:
+    def _standing(self, geo: BoxState) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+        """(spot, size) of every box standing in `geo`."""
+        return [(_spot(pose, self._size[n]), self._size[n]) for n, pose in geo.placements]
+
+    def free_share(self, idx: int, geo: BoxState, standing: list | None = None) -> float:
         """Of the arm configurations that failures of action `idx` found blocked, the share
         that nothing standing in `geo` blocks (0 for an action suspect here whatever it
-        tries; 1 when no failure speaks against it here)."""
+        tries; 1 when no failure speaks against it here). `standing`: `_standing(geo)`, if
+        the caller has it already."""
         if idx in self._anywhere or (idx, geo) in self._exact:
             return 0.0
         configs = self._blocked.get(idx)
         if not configs:
             return 1.0
-        standing = [(_spot(pose, self._size[n]), self._size[n]) for n, pose in geo.placements]
+        if standing is None:
+            standing = self._standing(geo)
 
         def present(need: Need) -> bool:
             if need is None:

@@ -175,13 +175,6 @@ few goals were all rejected early would otherwise have to exhaust its whole spac
 many times the search that the next level needs. With `TampConfig.level_per_step` the share
 is at least that many expansions per step of the initial state's goal distance."""
 
-LEVEL_PER_STEP = 10.0
-"""`TampConfig.level_per_step` with a predictor (`afp_pddl.tamp.solve`): `LEVEL_EXPANSIONS`
-per step of a 5-box problem's relaxed plan (10 steps), kept per step on longer problems. A
-greedy search needs at least one expansion per step of its plan to reach a goal, and more
-where costs tie, so a fixed count cuts a long problem's level short before it reaches its
-goals (swap-10, h 20: the first level's first goal came at 148 expansions)."""
-
 P_FLOOR = 1e-3
 """The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
 
