@@ -111,7 +111,9 @@ each, `eager` the default predicting every child at its parent's expansion (not 
 `w=X` is the paper's search with a cost of X * -log p; `share=R` the default with AFP-Net
 sharing latents across states that differ only beyond R metres of an item (`share=0`: exact
 keys; the default is `afp_pddl.tamp.predictors.SHARE_RADIUS`; `learn.predictor`, "Shared
-latents"). Goal distances of the cost
+latents"); `lps=X` the default with each threshold level given at least X expansions per
+step of the initial state's goal distance (`TampConfig.level_per_step`). Goal distances of
+the cost
 (`afp_pddl.tamp.goal_distance`): `goals` is the goal count with weight 3 (the default before
 h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the same with the
 deeper node first among equal costs and p only among equal depths. `global`: the default
@@ -131,7 +133,7 @@ def search_kwargs(name: str) -> dict:
         return {"level_per_step": float(name[4:])}
     if name not in SEARCHES:
         raise SystemExit(f"unknown search {name!r}; expected one of {', '.join(SEARCHES)}, "
-                         "w=X or share=R")
+                         "w=X, share=R or lps=X")
     return SEARCHES[name]
 
 
