@@ -83,6 +83,9 @@ def _hand_parts() -> tuple[np.ndarray, np.ndarray]:
 
 
 _PARTS, _WHICH = _hand_parts()
+_FIRST = np.flatnonzero(np.r_[True, _WHICH[1:] != _WHICH[:-1]])
+"""Where each feature's run of cuboids starts in `_PARTS` (sorted by feature)."""
+assert np.array_equal(_WHICH[_FIRST], np.arange(N_PER_GRASP)) and np.all(np.diff(_WHICH) >= 0)
 MIRROR_ORDER: tuple[int, ...] = tuple(
     GRASP_ORDER.index({GraspType.LEFT: GraspType.RIGHT, GraspType.RIGHT: GraspType.LEFT}
                       .get(g, g)) * N_PER_GRASP + k
@@ -177,38 +180,58 @@ HandCache = dict[tuple[Box, Pose, tuple[Surface, ...]],
 nominal grasps and each cuboid's gap to the nearest surface, as `hand_clearances` keeps them
 between calls."""
 
+GapCache = dict[tuple[Box, Pose, Box, Pose], np.ndarray]
+"""Per (box, pose, another box, its pose): the gap of each hand cuboid of the first box's
+`HandCache` entry to the second box, as `hand_clearances` keeps them between calls."""
+
 
 def hand_clearances(scene: Scene, items: list[tuple[str, Pose]],
-                    hands: HandCache | None = None) -> np.ndarray:
+                    hands: HandCache | None = None, gaps: GapCache | None = None
+                    ) -> np.ndarray:
     """float32 (N, N_CLEARANCE): `hand_clearance(scene, box, pose)` of every (box, pose) item,
-    equal to it value for value, from one separation of all the hands against all the placed
-    boxes (each item's own box left out) and the hands' gaps to the surfaces. Neither the hand
-    cuboids of a (box, pose) nor their gaps to the surfaces depend on where the boxes stand,
-    so a caller that asks about the same box at the same pose in many states of one scene (a
-    planner) passes a dict `hands` that keeps them."""
+    equal to it value for value: each item's hand cuboids against the surfaces and against
+    every placed box but its own. Neither the hand cuboids of a (box, pose) nor their gaps to
+    the surfaces depend on where the boxes stand, and their gaps to one box depend only on
+    that box's size and pose, so a caller that asks about the same box at the same pose in
+    many states of one scene (a planner) passes a dict `hands` that keeps the first two and a
+    dict `gaps` that keeps the gaps to each box; the gaps not kept come from one separation
+    of all the hands that miss one against all the placed boxes."""
     out = np.full((len(items), len(GRASP_ORDER), N_PER_GRASP), LOW)
-    names = list(scene.placements)
     surfaces = scene.all_surfaces()
-    boxes = _box_rows(scene, None)
+    placed = [(n, scene.box(n), pose) for n, pose in scene.placements.items()]
     cuboids = [_hand_cuboids(scene.box(box), pose, surfaces, hands) for box, pose in items]
-    if any(len(rows) for rows, _, _ in cuboids):
-        gaps = separation(np.concatenate([p for _, p, _ in cuboids]), boxes) if len(boxes) \
-            else None
-        at = 0
-        for i, ((box, _), (rows, p, to_surface)) in enumerate(zip(items, cuboids, strict=True)):
-            if not rows:
-                continue
-            near = to_surface
-            if gaps is not None:
-                gap = gaps[at:at + len(p)]
-                if box in names:  # the box itself is no obstacle
-                    gap = np.delete(gap, names.index(box), axis=1)
-                if gap.shape[1]:
-                    near = np.minimum(near, gap.min(1))
-            at += len(p)
-            g = near.reshape(len(rows), -1)
-            for k in range(N_PER_GRASP):
-                out[i, list(rows), k] = g[:, k == _WHICH].min(1)
+    # per item, the gaps of its hand cuboids to every other box: kept, or None until computed
+    found: list[list[np.ndarray | None]] = []
+    todo: dict[int, list[tuple[int, int, tuple]]] = {}  # item -> (slot, box column, key)
+    for i, ((box, pose), (rows, _, _)) in enumerate(zip(items, cuboids, strict=True)):
+        row: list[np.ndarray | None] = []
+        if rows:
+            mine = scene.box(box)
+            for col, (name, other, where) in enumerate(placed):
+                if name == box:  # the box itself is no obstacle
+                    continue
+                key = (mine, pose, other, where)
+                hit = None if gaps is None else gaps.get(key)
+                if hit is None:
+                    todo.setdefault(i, []).append((len(row), col, key))
+                row.append(hit)
+        found.append(row)
+    if todo:
+        sep = separation(np.concatenate([cuboids[i][1] for i in todo]), _box_rows(scene, None))
+        start = 0
+        for i, missing in todo.items():
+            n = len(cuboids[i][1])
+            for slot, col, key in missing:
+                gap = found[i][slot] = np.ascontiguousarray(sep[start:start + n, col])
+                if gaps is not None:
+                    if len(gaps) >= 65536:
+                        gaps.clear()
+                    gaps[key] = gap
+            start += n
+    for i, (row, (rows, _, to_surface)) in enumerate(zip(found, cuboids, strict=True)):
+        if rows:
+            near = np.minimum.reduce([to_surface, *row]) if row else to_surface  # type: ignore[arg-type]
+            out[i, list(rows)] = np.minimum.reduceat(near.reshape(len(rows), -1), _FIRST, axis=1)
     return np.clip(out, LOW, HIGH).astype(np.float32).reshape(len(items), -1)
 
 

@@ -248,9 +248,12 @@ def _table_row(table: Surface) -> tuple[float, float, float, float, float, float
     return ((x0 + x1) / 2.0, (y0 + y1) / 2.0, table.top - tz / 2.0, x1 - x0, y1 - y0, tz, 0.0)
 
 
+def _static_rows(scene: Scene) -> list[tuple[float, float, float, float, float, float, float]]:
+    return [_table_row(scene.table)] + [(*s.center, *s.size, s.yaw) for s in scene.surfaces]
+
+
 def _solid_rows(scene: Scene) -> list[tuple[float, float, float, float, float, float, float]]:
-    rows = [_table_row(scene.table)]
-    rows += [(*s.center, *s.size, s.yaw) for s in scene.surfaces]
+    rows = _static_rows(scene)
     for name, pose in scene.placements.items():
         rows.append((*pose.position, *scene.box(name).size, pose.yaw))
     return rows
@@ -272,6 +275,17 @@ def scene_views(scene: Scene, size: int = DEFAULT_SIZE, ws: Workspace = WORKSPAC
     `scene.placements` (a held box) are not drawn.
     """
     return _views(_Cuboids.of(_solid_rows(scene)), size, ws)
+
+
+def static_views(scene: Scene, size: int = DEFAULT_SIZE, ws: Workspace = WORKSPACE) -> np.ndarray:
+    """float32 (5, size, size): `scene_views` of the table and the surfaces, without the boxes.
+
+    Every view is a pixel-wise max over the solids' own images, so `scene_views(scene)` is the
+    pixel-wise max of this and `object_masks` of every placed box, value for value. A caller
+    that meets many box configurations of one scene (a planner) keeps this and the masks, and
+    composes a configuration's views from them instead of drawing every solid again.
+    """
+    return _views(_Cuboids.of(_static_rows(scene)), size, ws)
 
 
 def object_masks(scene: Scene, box_name: str, pose: Pose, size: int = DEFAULT_SIZE,

@@ -48,6 +48,11 @@ def _functions() -> tuple | None:
     return None
 
 
+@lru_cache(maxsize=1)
+def _cores() -> int:
+    return os.cpu_count() or 1
+
+
 def current() -> int | None:
     """OpenBLAS's thread count now, or None where it is not found."""
     fns = _functions()
@@ -63,7 +68,7 @@ def limit(n: int | None) -> Iterator[None]:
         return
     setter, getter = fns
     before = int(getter())
-    want = max(1, min(int(n or 1), os.cpu_count() or 1))
+    want = max(1, min(int(n or 1), _cores()))
     if want != before:
         setter(want)
     try:

@@ -30,6 +30,7 @@ class NumpyEngine:
     def __init__(self, net: NumpyAFPNet, threads: int | None) -> None:
         self.net, self.threads = net, threads
         self.config: AFPNetConfig = net.config
+        blas_threads.current()  # finds OpenBLAS now (a few ms), not in the first prediction
 
     @classmethod
     def load(cls, path: str | Path, threads: int | None) -> tuple[NumpyEngine, dict]:

@@ -166,19 +166,20 @@ def _patches(x: Array, k: int, stride: int, pad: int) -> Array:
 
 class SplitStem:
     """The stem convolution of a 10-channel input (five scene views, then the five views of the
-    box alone: `geometry.encoding.encode`) as two sums: the scene views' part, computed once per
-    distinct view image and kept (every item of one scene shares its views, and a planner
-    meets the same scene again and again), and the box views' part, computed only where they
-    are not zero (a box fills a few pixels of each view, and an empty view is 0), by adding
-    each such pixel's weights into the outputs its kernel reaches. The same function as the
-    stem, summed in another order (float32 rounding apart)."""
+    box alone: `geometry.encoding.encode`) as two sums, each kept per distinct image: the scene
+    views' part (every item of one scene shares its views, and a planner meets the same scene
+    again and again) and the box views' part (a planner asks about the same box at the same
+    few poses in many scenes). A box views' part is computed only where they are not zero (a
+    box fills a few pixels of each view, and an empty view is 0), by adding each such pixel's
+    weights into the outputs its kernel reaches. The same function as the stem, summed in
+    another order (float32 rounding apart)."""
 
     DENSE_BEYOND = 0.05
     """Box views with more than this fraction of non-zero pixels take the dense convolution."""
 
     def __init__(self, stem: Conv, n_scene: int, keep: int = 128) -> None:
-        """`stem` split after its first `n_scene` input channels; at most `keep` view images'
-        parts are kept (64 KB each at 64 px), the oldest dropped first."""
+        """`stem` split after its first `n_scene` input channels; at most `keep` parts of each
+        kind are kept (64 KB each at 64 px), the oldest dropped first."""
         k, c_in = stem.k, stem.weight.shape[0] // (stem.k * stem.k)
         w = stem.weight.reshape(k, k, c_in, -1)
         self.stem, self.n_scene, self.keep = stem, n_scene, keep
@@ -189,38 +190,49 @@ class SplitStem:
         self.w_box = np.ascontiguousarray(w[:, :, n_scene:])  # (k, k, C_box, C_out)
         self.offsets = tuple(a.reshape(-1) for a in np.meshgrid(np.arange(k), np.arange(k),
                                                                 indexing="ij"))
-        self.kept: dict[bytes, Array] = {}
+        self.kept: dict[bytes, Array] = {}  # scene views' parts
+        self.kept_boxes: dict[bytes, Array] = {}  # box views' parts
 
     def __call__(self, images: Array) -> Array:
         """(B, 10, H, W) -> (B, H', W', C_out): the stem's output, before its ReLU."""
-        b, _, h, w = images.shape
+        scene, box = images[:, :self.n_scene], images[:, self.n_scene:]
+        out = self._kept_parts(scene, self.kept, self._scene_parts)
+        out += self._kept_parts(box, self.kept_boxes, self._box_parts)
+        out += self.stem.bias
+        return out
+
+    def _kept_parts(self, images: Array, kept: dict[bytes, Array], compute) -> Array:
+        """(B, H', W', C_out): the part of each of the (B, C, H, W) `images` from `kept`, the
+        missing ones computed by `compute` in one batch and kept."""
+        keys: list[bytes] = []
+        for i in range(len(images)):
+            # the items of one scene share their views: one key for a run of equal images
+            same = i and np.array_equal(images[i], images[i - 1])
+            keys.append(keys[-1] if same else images[i].tobytes())
+        missing = {k: i for i, k in enumerate(keys) if k not in kept}
+        found: dict[bytes, Array] = {}
+        if missing:
+            fresh = compute(np.ascontiguousarray(images[list(missing.values())]))
+            for k, part in zip(missing, fresh, strict=True):
+                if len(kept) >= self.keep:
+                    kept.pop(next(iter(kept)))
+                kept[k] = found[k] = part.copy()  # not a view that keeps the whole batch
+        return np.stack([found[k] if k in found else kept[k] for k in keys])
+
+    def _scene_parts(self, scene: Array) -> Array:
+        return self.scene(np.ascontiguousarray(scene.transpose(0, 2, 3, 1)))
+
+    def _box_parts(self, box: Array) -> Array:
+        """(N, C_box, H, W) box views -> (N, H', W', C_out): their part of the stem."""
+        b, _, h, w = box.shape
         st, k, pad = self.stem.stride, self.stem.k, self.stem.pad
         ho, wo = (h + 2 * pad - k) // st + 1, (w + 2 * pad - k) // st + 1
-        scene = images[:, :self.n_scene]
-        parts: list[Array] = []
-        which = np.empty(b, np.intp)
-        for i in range(b):
-            if i and np.array_equal(scene[i], scene[i - 1]):  # the items of one scene
-                which[i] = which[i - 1]
-                continue
-            key = scene[i].tobytes()
-            part = self.kept.get(key)
-            if part is None:
-                part = self.scene(np.ascontiguousarray(scene[i:i + 1].transpose(0, 2, 3, 1)))[0]
-                if len(self.kept) >= self.keep:
-                    self.kept.pop(next(iter(self.kept)))
-                self.kept[key] = part
-            which[i] = len(parts)
-            parts.append(part)
-        out = np.stack(parts)[which]
-        out += self.stem.bias
-        box = images[:, self.n_scene:]
         lines = box.reshape(-1, w)  # image rows: few hold any of the box's pixels
         busy = np.flatnonzero(lines.any(axis=1))
         line, xb = np.nonzero(lines[busy])
         if len(xb) > self.DENSE_BEYOND * box.size:
-            out += self.boxes(np.ascontiguousarray(box.transpose(0, 2, 3, 1)))
-            return out
+            return self.boxes(np.ascontiguousarray(box.transpose(0, 2, 3, 1)))
+        out = np.zeros((b, ho, wo, self.w_box.shape[-1]), np.float32)
         if not len(xb):
             return out
         vals = lines[busy[line], xb]
@@ -242,19 +254,20 @@ class SplitStem:
 
 
 def _max_pool(x: Array, k: int = 3, stride: int = 2, pad: int = 1) -> Array:
-    """torch's MaxPool2d(k, stride, pad) on (B, H, W, C): padding never wins the max. The
-    max of k*k strided slices (one ufunc each) is several times faster than a max over the
-    window axes of a strided view."""
+    """torch's MaxPool2d(k, stride, pad) on (B, H, W, C): padding never wins the max. The max
+    is separable: first over the k rows of each output row, then over the k columns, 2k
+    strided slices (one ufunc each), which is faster than the k*k slices of the window and
+    several times faster than a max over the window axes of a strided view."""
     b, h, w, c = x.shape
     xp = np.full((b, h + 2 * pad, w + 2 * pad, c), -np.inf, x.dtype)
     xp[:, pad:pad + h, pad:pad + w] = x
-    x = xp
-    ho, wo = (x.shape[1] - k) // stride + 1, (x.shape[2] - k) // stride + 1
-    out = None
-    for dy in range(k):
-        for dx in range(k):
-            part = x[:, dy:dy + stride * (ho - 1) + 1:stride, dx:dx + stride * (wo - 1) + 1:stride]
-            out = part.copy() if out is None else np.maximum(out, part, out=out)
+    ho, wo = (h + 2 * pad - k) // stride + 1, (w + 2 * pad - k) // stride + 1
+    rows = xp[:, :stride * (ho - 1) + 1:stride].copy()
+    for dy in range(1, k):
+        np.maximum(rows, xp[:, dy:dy + stride * (ho - 1) + 1:stride], out=rows)
+    out = rows[:, :, :stride * (wo - 1) + 1:stride].copy()
+    for dx in range(1, k):
+        np.maximum(out, rows[:, :, dx:dx + stride * (wo - 1) + 1:stride], out=out)
     return out
 
 

@@ -51,7 +51,8 @@ from pathlib import Path
 
 import numpy as np
 
-from geometry.encoding import N_VIEWS, encode, object_masks, scene_views
+from geometry.clearance import hand_clearances
+from geometry.encoding import N_VIEWS, encode, object_masks, static_views
 from geometry.errors import InputError, Location
 from geometry.grasp_types import ActionKind, GraspType
 from geometry.scene import Pose, Scene
@@ -187,8 +188,10 @@ class AfpPredictor:
         self.decoder_passes = 0
         self._static: dict[tuple, tuple] = {}
         self._hands: dict = {}  # hand cuboids by (box, pose), for the clearances
+        self._gaps: dict = {}  # their gaps by (box, pose, other box, its pose)
         self._views: dict[tuple, np.ndarray] = {}   # quantised scene views by configuration
         self._masks: dict[tuple, np.ndarray] = {}   # quantised masks by (box, size, pose)
+        self._static_views: dict[tuple, np.ndarray] = {}  # quantised, by (table, surfaces)
         self._hits = 0
         self._misses = 0
         # action index in the *model's* one-hot order, which the checkpoint pins by name
@@ -208,6 +211,7 @@ class AfpPredictor:
         self._decoded.clear()
         self._views.clear()
         self._masks.clear()
+        self._static_views.clear()
         self._hits = self._misses = 0
 
     def key(self, scene: Scene, box: str, pose: Pose, config_key: tuple | None = None,
@@ -264,18 +268,38 @@ class AfpPredictor:
         x = np.empty((len(items), 2 * N_VIEWS, size, size), np.uint8)
         views = None if conf is None else self._views.get(conf)
         if views is None:
-            views = to_uint8(scene_views(scene, size))
+            views = self._scene_views(scene)
             if conf is not None:
                 _bounded_put(self._views, conf, views, 64)
         x[:, :N_VIEWS] = views
         for i, (box, pose) in enumerate(items):
-            mk = (box, scene.box(box).size, pose)
-            masks = self._masks.get(mk)
-            if masks is None:
-                masks = _bounded_put(self._masks, mk,
-                                     to_uint8(object_masks(scene, box, pose, size)), 2048)
-            x[i, N_VIEWS:] = masks
+            x[i, N_VIEWS:] = self._object_masks(scene, box, pose)
         return x.astype(np.float32) / 255
+
+    def _object_masks(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
+        """uint8 (5, H, W): the quantised `object_masks` of `box` at `pose`, kept by
+        (box, size, pose)."""
+        mk = (box, scene.box(box).size, pose)
+        masks = self._masks.get(mk)
+        if masks is None:
+            masks = _bounded_put(self._masks, mk, to_uint8(object_masks(
+                scene, box, pose, self.config.image_size)), 2048)
+        return masks
+
+    def _scene_views(self, scene: Scene) -> np.ndarray:
+        """uint8 (5, H, W): the quantised `scene_views` of `scene`, composed as the pixel-wise
+        max of its kept static views and the kept masks of its placed boxes (the same values:
+        `geometry.encoding.static_views` says why; quantising is monotone, so it commutes
+        with the max)."""
+        sk = (scene.table, scene.surfaces)
+        static = self._static_views.get(sk)
+        if static is None:
+            static = _bounded_put(self._static_views, sk,
+                                  to_uint8(static_views(scene, self.config.image_size)), 16)
+        views = static.copy()
+        for box, pose in scene.placements.items():
+            np.maximum(views, self._object_masks(scene, box, pose), out=views)
+        return views
 
     def latents(self, scene: Scene, items: Sequence[tuple[str, Pose]],
                 state: BoxState | None = None) -> np.ndarray:
@@ -318,9 +342,7 @@ class AfpPredictor:
         poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in items], np.float32)
         clear = None
         if self.config.clearance_dim > 0:
-            from geometry.clearance import hand_clearances
-
-            clear = hand_clearances(scene, items, self._hands)
+            clear = hand_clearances(scene, items, self._hands, self._gaps)
         if self.mirror:
             x = np.concatenate([x, mirror_images(x)])
             poses = np.concatenate([poses, mirror_poses(poses)])
@@ -369,7 +391,14 @@ class AfpPredictor:
         box, pose) is a lookup: the planner asks about a pick's six grasps, or a place's,
         across calls, and the decoder runs once per (box, pose)."""
         conf = self.configuration(scene, state)
-        keys = [self.key(scene, b, p, conf) for b, p in items]
+        # a pick's or a place's six grasps share one (box, pose): one key each
+        by_item: dict[tuple[str, Pose], tuple] = {}
+        keys = []
+        for item in items:
+            k = by_item.get(item)
+            if k is None:
+                k = by_item[item] = self.key(scene, item[0], item[1], conf)
+            keys.append(k)
         rows: dict[tuple, np.ndarray] = {}
         rest: list[int] = []  # the queries whose rows are not kept: their latents are needed
         for i, k in enumerate(keys):

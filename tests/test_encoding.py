@@ -25,6 +25,7 @@ from geometry.encoding import (
     encode,
     object_masks,
     scene_views,
+    static_views,
 )
 from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, ActionKind, GraspType
 from geometry.scene import Box, Pose, Scene, Surface
@@ -280,6 +281,17 @@ def test_masks_do_not_depend_on_the_rest_of_the_scene(scene: Scene, x, y, a) -> 
     bare = Scene(TABLE, (), (target,), (), {})
     np.testing.assert_array_equal(object_masks(full, "target", pose),
                                   object_masks(bare, "target", pose))
+
+
+@given(random_scene(), st.integers(1, 48))
+def test_the_views_are_the_static_views_and_the_masks_of_the_boxes(scene: Scene, size) -> None:
+    """Every view is a pixel-wise max over the solids, so the scene's views are the max of its
+    table-and-surfaces views and its boxes' masks, value for value (the planner composes them
+    so, from kept parts)."""
+    composed = static_views(scene, size)
+    for name, pose in scene.placements.items():
+        composed = np.maximum(composed, object_masks(scene, name, pose, size))
+    np.testing.assert_array_equal(composed, scene_views(scene, size))
 
 
 # ----------------------------------------------------------------------------- PyBullet oracle

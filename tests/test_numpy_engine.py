@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from geometry.errors import InputError
 from learn import checkpoint
@@ -188,10 +190,10 @@ def test_a_weight_of_the_wrong_shape_or_missing_is_named(tmp_path):
 
 
 def test_the_split_stem_is_the_stem():
-    """The packaged network's stem as two sums (scene views kept per distinct image, the box's
-    views only where they are not zero) gives the dense stem's output: on a planner's batch
-    (items of one scene and their mirror images), again from the kept views, on empty box
-    views and on box views too full for the sparse sum."""
+    """The packaged network's stem as two sums (scene views and box views each kept per
+    distinct image, the box's views summed only where they are not zero) gives the dense
+    stem's output: on a planner's batch (items of one scene and their mirror images), again
+    from the kept parts, on empty box views and on box views too full for the sparse sum."""
     from learn.mirror import mirror_images
 
     pred = AfpPredictor("default")
@@ -208,9 +210,24 @@ def test_the_split_stem_is_the_stem():
     for _ in range(2):  # the second time from the kept views
         assert np.allclose(net.split_stem(x), dense(x), atol=1e-5)
     assert len(net.split_stem.kept) == 2  # the scene's views and their mirror image
+    # each distinct box views image (an item's, its mirror image's) is kept once
+    assert len(net.split_stem.kept_boxes) == len({im[5:].tobytes() for im in x}) >= 3
     empty = x.copy()
     empty[:, 5:] = 0.0  # no box pixel at all
     assert np.allclose(net.split_stem(empty), dense(empty), atol=1e-5)
     full = x.copy()
     full[:, 5:] = np.random.default_rng(0).random(full[:, 5:].shape, dtype=np.float32)
     assert np.allclose(net.split_stem(full), dense(full), atol=1e-5)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 3), st.integers(1, 13), st.integers(1, 13), st.integers(1, 5),
+       st.integers(0, 2**32 - 1))
+def test_the_max_pool_is_torchs(b, h, w, c, seed):
+    """The separable max pool gives torch's MaxPool2d(3, 2, 1) on any map, odd sizes and
+    negative values included (padding never wins)."""
+    from learn.numpy_net import _max_pool
+
+    x = np.random.default_rng(seed).normal(size=(b, h, w, c)).astype(np.float32)
+    want = torch.nn.functional.max_pool2d(torch.from_numpy(x).permute(0, 3, 1, 2), 3, 2, 1)
+    np.testing.assert_array_equal(_max_pool(x), want.permute(0, 2, 3, 1).numpy())

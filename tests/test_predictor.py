@@ -327,22 +327,31 @@ def test_planner_predictions_keyed_on_bridge_states_equal_uncached_ones(model, t
 
 
 def test_batched_hand_clearances_equal_one_by_one():
-    """`hand_clearances` (one separation for all items, hand cuboids kept by (box, pose)) gives
-    exactly `hand_clearance` of each item, picks (the box placed) and places (it is not), also
-    where one kept dict serves a scene whose shelf has moved (its surface gaps are its own)."""
+    """`hand_clearances` (one separation for all items, hand cuboids kept by (box, pose), their
+    gaps kept by the other box and its pose) gives exactly `hand_clearance` of each item,
+    picks (the box placed) and places (it is not), also where the kept dicts serve a scene
+    whose shelf has moved (its surface gaps are its own) and one where a box has moved."""
     from geometry.clearance import hand_clearance, hand_clearances
 
     scene, picks, place_scene, places = queries(make_scene())
     shelf = dataclasses.replace(scene.surfaces[0], center=(0.5, 0.05, 0.2))
     moved = dataclasses.replace(scene, surfaces=(shelf, *scene.surfaces[1:]))
+    pushed = dataclasses.replace(scene, placements={
+        **scene.placements, "b": dataclasses.replace(scene.placements["b"], y=-0.03)})
     hands: dict = {}
+    gaps: dict = {}
     for sc, items in ((scene, [("a", picks[0][1]), ("b", scene.placements["b"])]),
                       (place_scene, [("a", places[0][1]), ("a", Pose(0.5, 0.05, 0.06, 0.4))]),
-                      (moved, [("a", picks[0][1])])):
+                      (moved, [("a", picks[0][1])]),
+                      (pushed, [("a", picks[0][1]), ("b", pushed.placements["b"])])):
         want = np.stack([hand_clearance(sc, b, p) for b, p in items])
-        for _ in range(2):  # the second time with the kept hand cuboids
-            assert np.array_equal(hand_clearances(sc, items, hands), want)
-    assert len(hands) == 5
+        assert np.array_equal(hand_clearances(sc, items), want)  # nothing kept
+        for _ in range(2):  # the second time with the kept hand cuboids and gaps
+            assert np.array_equal(hand_clearances(sc, items, hands, gaps), want)
+    assert len(hands) == 6
+    assert len(gaps) > 0
+    assert not np.array_equal(hand_clearance(pushed, "a", picks[0][1]),
+                              hand_clearance(scene, "a", picks[0][1]))
     assert not np.array_equal(hand_clearance(moved, "a", picks[0][1]),
                               hand_clearance(scene, "a", picks[0][1]))
 
