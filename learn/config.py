@@ -10,6 +10,9 @@ from dataclasses import asdict, dataclass, fields
 
 from geometry.grasp_types import ACTION_ORDER, GRASP_ORDER, N_ACTIONS
 
+HEADS = ("action", "grasp_types")
+"""What `AFPNetConfig.head` may be: the decoders `learn.model.AFPNet` builds."""
+
 CLEARANCE_PER_GRASP = 4
 N_CLEARANCE = len(GRASP_ORDER) * CLEARANCE_PER_GRASP
 """`geometry.clearance.N_CLEARANCE` (4 distances per grasp type, type-major), written out so
@@ -46,6 +49,11 @@ class AFPNetConfig:
     action_dim: int = 32
     hidden_dims: tuple[int, ...] = (256, 64)
     dropout: float = 0.2
+    # the decoder: "action", the paper's (the action's one-hot joins the latent, one logit per
+    # (latent, action)); "grasp_types", one pass of an MLP on the latent gives all 12 logits
+    # (every grasp type of a pick and of a place), each plus a linear term of its own grasp
+    # type's clearances, and `action_dim` is unused
+    head: str = "action"
 
     def __post_init__(self) -> None:
         if len(self.widths) != len(self.blocks) or not self.widths:
@@ -61,6 +69,8 @@ class AFPNetConfig:
                              f"local_extent {self.local_extent:g} has {want}")
         if len(self.grasp_order) * len(self.action_order) != N_ACTIONS:
             raise ValueError("grasp_order x action_order must give the 12 actions")
+        if self.head not in HEADS:
+            raise ValueError(f"head must be one of {', '.join(HEADS)}, not {self.head!r}")
         if self.clearance_dim < 0 or self.pose_dim < 0:
             raise ValueError("pose_dim and clearance_dim must be >= 0")
         if self.clearance_dim > 0 and self.grasp_order != tuple(g.value for g in GRASP_ORDER):

@@ -3,6 +3,7 @@
 Both take and give numpy arrays, so the predictor's cache, mirror averaging and calibration do
 not depend on which one runs:
     encode(images (B, C, H, W), poses (B, 4), clearance (B, 24) or None) -> (B, code_dim)
+        (images float in [0, 1], or uint8 as the datasets store them: x / 255)
     decode(latents (B, code_dim), action indices (B,)) -> (B,) logits
     decode_all(latents (B, code_dim)) -> (B, 12) logits
 
@@ -82,6 +83,8 @@ class TorchEngine:
 
     def encode(self, images: np.ndarray, poses: np.ndarray,
                clearance: np.ndarray | None) -> np.ndarray:
+        if images.dtype == np.uint8:
+            images = images.astype(np.float32) / 255
         with self._threads(), self.torch.no_grad():
             z = self.model.encode(self._tensor(images), self._tensor(poses),
                                   None if clearance is None else self._tensor(clearance))

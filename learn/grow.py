@@ -101,6 +101,9 @@ def add_clearance(model: AFPNet, clearance_dim: int) -> AFPNet:
                          f"{old_cfg.clearance_dim})")
     if clearance_dim <= 0:
         raise ValueError(f"clearance_dim must be positive, got {clearance_dim}")
+    if old_cfg.head != "action":
+        raise ValueError(f"clearances can be added to the action head only, not to a "
+                         f"{old_cfg.head!r} head (fit one on the grown model with train-head)")
     new = AFPNet(replace(old_cfg, clearance_dim=clearance_dim))
     old_state = model.state_dict()
     first = _first_linear(new)

@@ -17,6 +17,13 @@ it, at the cost of a larger first FC layer (2x2x128 = 512 inputs at the defaults
 The network is split into `encode(images) -> latent` and `decode(latent, actions) -> logits` so
 the latent of one (scene configuration, box, pose) is computed once and reused for all 12
 actions and for every later query; `decode_all` scores all 12 actions for a batch of latents.
+
+With `AFPNetConfig.head = "grasp_types"` (issue 17's grasp-type head, after AGFP-Net) there is no
+action encoder: one MLP pass on the latent (and whether each hand clearance is free) gives the
+12 logits of a (box, pose), every grasp type of a pick and of a place, each plus a linear term
+of its own grasp type's four clearances and flags (`own_weight`, which plays the part of the
+action head's own-clearance input). `learn.head_training` fits it on a trained network's
+frozen encoder.
 """
 
 from __future__ import annotations
@@ -132,14 +139,22 @@ class AFPNet(nn.Module):
                              if c.pose_dim > 0 else None)
         self.clearance_encoder = (nn.Sequential(nn.Linear(N_CLEARANCE, c.clearance_dim),
                                                 nn.ReLU()) if c.clearance_dim > 0 else None)
-        self.action_encoder = nn.Sequential(nn.Linear(c.n_actions, c.action_dim), nn.ReLU())
         layers: list[nn.Module] = []
-        own = 2 * CLEARANCE_PER_GRASP if c.clearance_dim > 0 else 0  # see `decode`
-        width = c.code_dim + c.action_dim + own
+        self.action_encoder: nn.Module | None = None
+        self.own_weight: nn.Parameter | None = None
+        if c.head == "action":
+            self.action_encoder = nn.Sequential(nn.Linear(c.n_actions, c.action_dim), nn.ReLU())
+            own = 2 * CLEARANCE_PER_GRASP if c.clearance_dim > 0 else 0  # see `decode`
+            width, n_out = c.code_dim + c.action_dim + own, 1
+        else:  # "grasp_types": the latent and whether each clearance is free; 12 logits
+            width, n_out = c.code_dim + (N_CLEARANCE if c.clearance_dim > 0 else 0), c.n_actions
+            if c.clearance_dim > 0:
+                # per action, a linear term of its own grasp type's 4 clearances and flags
+                self.own_weight = nn.Parameter(torch.zeros(c.n_actions, 2 * CLEARANCE_PER_GRASP))
         for h in c.hidden_dims:
             layers += [nn.Dropout(c.dropout), nn.Linear(width, h), nn.ReLU()]
             width = h
-        layers += [nn.Dropout(c.dropout), nn.Linear(width, 1)]
+        layers += [nn.Dropout(c.dropout), nn.Linear(width, n_out)]
         self.head = nn.Sequential(*layers)
 
     def encode(self, images: torch.Tensor, poses: torch.Tensor | None = None,
@@ -173,6 +188,13 @@ class AFPNet(nn.Module):
         `actions` is either a (B,) integer tensor of action indices (0..11, `action_index` order)
         or a (B, 12) float one-hot.
         """
+        if self.config.head == "grasp_types":
+            index = actions.long() if actions.dim() == 1 else actions.argmax(1)
+            if index.shape != (latent.shape[0],):
+                raise ValueError(f"{latent.shape[0]} latents need {latent.shape[0]} actions, "
+                                 f"got {tuple(actions.shape)}")
+            return self.decode_all(latent).gather(1, index[:, None]).squeeze(1)
+        assert self.action_encoder is not None
         if actions.dim() == 1:
             onehot = nn.functional.one_hot(actions.long(), self.config.n_actions).to(latent.dtype)
         else:
@@ -193,8 +215,20 @@ class AFPNet(nn.Module):
         return self.head(torch.cat(parts, dim=1)).squeeze(1)
 
     def decode_all(self, latent: torch.Tensor) -> torch.Tensor:
-        """(B, latent_dim) -> (B, 12) logits, all actions for every latent in one decoder pass."""
+        """(B, latent_dim) -> (B, 12) logits, all actions for every latent in one decoder pass
+        (with the "action" head, one batch of B * 12 rows)."""
         b, n = latent.shape[0], self.config.n_actions
+        if self.config.head == "grasp_types":
+            if self.clearance_encoder is None:
+                return self.head(latent)
+            raw = latent[:, -N_CLEARANCE:]
+            free = (raw > 0).to(latent.dtype)
+            logits = self.head(torch.cat([latent, free], dim=1))
+            assert self.own_weight is not None
+            g = len(self.config.grasp_order)
+            own = torch.cat([raw.view(b, g, -1), free.view(b, g, -1)], dim=2)  # (B, 6, 8)
+            own = own.repeat(1, n // g, 1)  # action k * 6 + j has grasp type j
+            return logits + (own * self.own_weight).sum(2)
         actions = torch.arange(n, device=latent.device).repeat(b)
         return self.decode(latent.repeat_interleave(n, dim=0), actions).view(b, n)
 

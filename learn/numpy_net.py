@@ -194,7 +194,9 @@ class SplitStem:
         self.kept_boxes: dict[bytes, Array] = {}  # box views' parts
 
     def __call__(self, images: Array) -> Array:
-        """(B, 10, H, W) -> (B, H', W', C_out): the stem's output, before its ReLU."""
+        """(B, 10, H, W) float in [0, 1] or uint8 (x / 255; each image is then kept by its
+        uint8 bytes, a quarter of the float32 bytes to hash) -> (B, H', W', C_out): the stem's
+        output, before its ReLU."""
         scene, box = images[:, :self.n_scene], images[:, self.n_scene:]
         out = self._kept_parts(scene, self.kept, self._scene_parts)
         out += self._kept_parts(box, self.kept_boxes, self._box_parts)
@@ -220,10 +222,11 @@ class SplitStem:
         return np.stack([found[k] if k in found else kept[k] for k in keys])
 
     def _scene_parts(self, scene: Array) -> Array:
-        return self.scene(np.ascontiguousarray(scene.transpose(0, 2, 3, 1)))
+        return self.scene(np.ascontiguousarray(_floats(scene).transpose(0, 2, 3, 1)))
 
     def _box_parts(self, box: Array) -> Array:
         """(N, C_box, H, W) box views -> (N, H', W', C_out): their part of the stem."""
+        box = _floats(box)
         b, _, h, w = box.shape
         st, k, pad = self.stem.stride, self.stem.k, self.stem.pad
         ho, wo = (h + 2 * pad - k) // st + 1, (w + 2 * pad - k) // st + 1
@@ -251,6 +254,13 @@ class SplitStem:
         first = np.flatnonzero(np.r_[True, rows[1:] != rows[:-1]])
         out.reshape(-1, out.shape[-1])[rows[first]] += np.add.reduceat(weights, first, axis=0)
         return out
+
+
+def _floats(images: Array) -> Array:
+    """float32 images: uint8 ones as x / 255 (the datasets' quantisation), others as float32."""
+    if images.dtype == np.uint8:
+        return images.astype(np.float32) / 255
+    return np.asarray(images, np.float32)
 
 
 def _max_pool(x: Array, k: int = 3, stride: int = 2, pad: int = 1) -> Array:
@@ -303,11 +313,25 @@ class NumpyAFPNet:
     """`AFPNet.encode`, `decode` and `decode_all` (eval mode) on numpy arrays."""
 
     def __init__(self, config: AFPNetConfig, stem: Conv, blocks: list[Block | ShiftBlock],
-                 fc: Dense, pose: Dense | None, clearance: Dense | None, action: Dense,
-                 head: list[Dense]) -> None:
+                 fc: Dense, pose: Dense | None, clearance: Dense | None, action: Dense | None,
+                 head: list[Dense], own_weight: Array | None = None) -> None:
+        """`action`: the action encoder of the "action" head (None for "grasp_types");
+        `own_weight`: the (12, 8) own-clearance weights of a "grasp_types" head."""
         self.config = config
         self.stem, self.blocks, self.fc = stem, blocks, fc
         self.pose, self.clearance, self.action, self.head = pose, clearance, action, head
+        self.own_weight = own_weight
+        # the own-clearance term as one product: [raw clearances, their free flags] (B, 48)
+        # times (48, 12), row g * 4 + k (and 24 + g * 4 + k) of action a nonzero iff a's
+        # grasp type is g
+        self._own_matrix = None
+        if own_weight is not None:
+            n, g = config.n_actions, len(config.grasp_order)
+            m = np.zeros((2, g, CLEARANCE_PER_GRASP, n), np.float32)
+            for a in range(n):
+                m[0, a % g, :, a] = own_weight[a, :CLEARANCE_PER_GRASP]
+                m[1, a % g, :, a] = own_weight[a, CLEARANCE_PER_GRASP:]
+            self._own_matrix = m.reshape(2 * g * CLEARANCE_PER_GRASP, n)
         self.split_stem = (SplitStem(stem, config.in_channels // 2)
                            if config.in_channels == 10 and not config.coord_channels else None)
 
@@ -331,22 +355,26 @@ class NumpyAFPNet:
                 i, width = i + 1, out
         n_head = len(c.hidden_dims) + 1
         head = [_dense(state, f"head.{3 * k + 1}") for k in range(n_head)]
+        grasp_types = c.head == "grasp_types"
+        own = (np.asarray(state["own_weight"], np.float32)
+               if grasp_types and c.clearance_dim > 0 else None)
         return cls(c, stem, blocks, _dense(state, "encoder.fc"),
                    _dense(state, "pose_encoder.0") if c.pose_dim > 0 else None,
                    _dense(state, "clearance_encoder.0") if c.clearance_dim > 0 else None,
-                   _dense(state, "action_encoder.0"), head)
+                   None if grasp_types else _dense(state, "action_encoder.0"), head, own)
 
     def encode_images(self, images: Array) -> Array:
-        """(B, C, H, W) float32 in [0, 1] -> (B, latent_dim): the image encoder."""
+        """(B, C, H, W) float32 in [0, 1] (or uint8: x / 255) -> (B, latent_dim): the image
+        encoder."""
         c = self.config
-        x = np.asarray(images, np.float32)
+        split = self.split_stem
+        x = images if split is not None and images.dtype == np.uint8 else _floats(images)
         if c.coord_channels:
             b, _, h, w = x.shape
             grid = np.stack(np.meshgrid(np.linspace(-1, 1, h, dtype=np.float32),
                                         np.linspace(-1, 1, w, dtype=np.float32),
                                         indexing="ij"))
             x = np.concatenate([x, np.broadcast_to(grid, (b, 2, h, w))], axis=1)
-        split = self.split_stem
         if split is not None and not c.coord_channels:
             x = _relu(split(x))
         else:
@@ -360,8 +388,9 @@ class NumpyAFPNet:
 
     def encode(self, images: Array, poses: Array | None = None,
                clearance: Array | None = None) -> Array:
-        """`AFPNet.encode`: (B, C, H, W) images, (B, 4) poses, (B, 24) clearances ->
-        (B, code_dim) float32 latents; ValueError for inputs of the wrong shape."""
+        """`AFPNet.encode`: (B, C, H, W) images (float in [0, 1], or uint8: x / 255), (B, 4)
+        poses, (B, 24) clearances -> (B, code_dim) float32 latents; ValueError for inputs of
+        the wrong shape."""
         c = self.config
         expected = (c.in_channels, c.image_size, c.image_size)
         if images.ndim != 4 or tuple(images.shape[1:]) != expected:
@@ -388,6 +417,8 @@ class NumpyAFPNet:
         if a.shape != (latent.shape[0],):
             raise ValueError(f"{latent.shape[0]} latents need {latent.shape[0]} actions, got "
                              f"{a.shape}")
+        if self.action is None:  # the "grasp_types" head gives all 12 in one pass
+            return self.decode_all(latent)[np.arange(len(a)), a]
         # a one-hot times the action layer's weight is that weight's row
         parts = [latent, _relu(self.action.weight[a] + self.action.bias)]
         if self.clearance is not None:
@@ -403,5 +434,17 @@ class NumpyAFPNet:
     def decode_all(self, latent: Array) -> Array:
         """(B, code_dim) -> (B, 12) logits: every action for every latent in one pass."""
         b, n = latent.shape[0], self.config.n_actions
+        if self.action is None:  # "grasp_types": one MLP pass, 12 outputs
+            x = latent
+            if self._own_matrix is not None:
+                free = (latent[:, -N_CLEARANCE:] > 0).astype(np.float32)
+                x = np.concatenate([latent, free], axis=1)
+            h = x
+            for layer in self.head[:-1]:
+                h = _relu(layer(h))
+            logits = self.head[-1](h)
+            if self._own_matrix is not None:  # x ends with the raw clearances and the flags
+                logits += x[:, -2 * N_CLEARANCE:] @ self._own_matrix
+            return logits
         actions = np.tile(np.arange(n), b)
         return self.decode(np.repeat(latent, n, axis=0), actions).reshape(b, n)

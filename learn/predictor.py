@@ -262,9 +262,15 @@ class AfpPredictor:
         same views and masks, and the quantisation acts value by value). The scene views do
         not depend on the item and the masks depend only on the item, so both are kept
         (quantised) between calls: the views by `conf`, the configuration key, if given."""
+        return self._batch_uint8(scene, items, conf).astype(np.float32) / 255
+
+    def _batch_uint8(self, scene: Scene, items: Sequence[tuple[str, Pose]],
+                     conf: tuple | None = None) -> np.ndarray:
+        """`batch_images` quantised: uint8 (N, C, H, W), x / 255 the network input."""
         size, local = self.config.image_size, self.config.local_extent
         if local > 0:
-            return np.stack([self.images(scene, box, pose) for box, pose in items])
+            return np.stack([to_uint8(encode(scene, box, pose, size, local))
+                             for box, pose in items])
         x = np.empty((len(items), 2 * N_VIEWS, size, size), np.uint8)
         views = None if conf is None else self._views.get(conf)
         if views is None:
@@ -274,7 +280,7 @@ class AfpPredictor:
         x[:, :N_VIEWS] = views
         for i, (box, pose) in enumerate(items):
             x[i, N_VIEWS:] = self._object_masks(scene, box, pose)
-        return x.astype(np.float32) / 255
+        return x
 
     def _object_masks(self, scene: Scene, box: str, pose: Pose) -> np.ndarray:
         """uint8 (5, H, W): the quantised `object_masks` of `box` at `pose`, kept by
@@ -337,7 +343,7 @@ class AfpPredictor:
                 conf: tuple | None = None) -> np.ndarray:
         """The encoder on `items` in one batch (with their mirror images under `mirror`);
         `conf`: the configuration key of `scene`, if known."""
-        x = self.batch_images(scene, items, conf)
+        x = self._batch_uint8(scene, items, conf)  # the engines take uint8 as x / 255
         # poses as the datasets store them (float32), so training and planning agree
         poses = np.array([(p.x, p.y, p.z, p.yaw) for _, p in items], np.float32)
         clear = None

@@ -31,10 +31,17 @@ ALL = [(k, g) for k in ("pick", "place") for g in
                  action_dim=8, hidden_dims=(16,), pose_dim=4, clearance_dim=6),
     AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=24,
                  action_dim=8, hidden_dims=(16, 8), stem_pool=False, coord_channels=True),
+    AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 2), latent_dim=24,
+                 hidden_dims=(16,), pose_dim=4, clearance_dim=6, head="grasp_types"),
+    AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=24,
+                 hidden_dims=(16, 8), head="grasp_types"),
 ])
 def test_numpy_network_equals_torch_in_eval_mode(cfg, tmp_path):
+    """Both heads, with and without poses and clearances."""
     torch.manual_seed(0)
     model = AFPNet(cfg)
+    if model.own_weight is not None:  # zero at the start: give its term something to add
+        torch.nn.init.normal_(model.own_weight)
     model.train()
     with torch.no_grad():  # batch-norm statistics that are not the identity
         model.encode(torch.rand(32, cfg.in_channels, 32, 32), torch.rand(32, 4),

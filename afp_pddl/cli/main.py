@@ -28,6 +28,7 @@ COMMAND_MODULES = (  # in the order `afp-pddl --help` lists their commands
     "afp_pddl.cli.scene_commands",
     "afp_pddl.cli.dataset_commands",
     "afp_pddl.cli.train_command",
+    "afp_pddl.cli.head_command",
     "afp_pddl.cli.learn_commands",
 )
 
