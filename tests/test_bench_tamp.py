@@ -26,6 +26,14 @@ def test_select():
         tamp.select(entries, "swap-2,nope")
 
 
+def test_search_variants_by_name():
+    assert tamp.search_kwargs("default") == {}
+    assert tamp.search_kwargs("lps=10") == {"level_per_step": 10.0}
+    assert tamp.search_kwargs("tau=0.8/0.5/0") == {"thresholds": (0.8, 0.5, 0.0)}
+    with pytest.raises(SystemExit, match="tau=A/B/../0"):
+        tamp.search_kwargs("nope")
+
+
 def test_outcome_puts_the_expected_ending_first():
     runs = [{"status": "solved"}, {"status": "time limit"}, {"status": "solved"}]
     assert tamp.outcome(runs, feasible=True) == "solved 2/3, time limit 1"

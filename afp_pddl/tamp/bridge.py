@@ -40,6 +40,7 @@ class Bridge:
         self._check_objects()
         self._index_facts()
         self._scene_cache: dict[BoxState, Scene] = {}
+        self._steps: dict[tuple[str, tuple[str, ...]], Step | None] = {}  # by (name, args)
         init = self.state(task.init)
         located = {b for b, _ in init.placements} | ({init.held.box} if init.held else set())
         for obj in problem.objects + domain.constants:
@@ -178,7 +179,17 @@ class Bridge:
 
     # -- operators --------------------------------------------------------------------------
     def step(self, op: Operator) -> Step | None:
-        """The geometric step of a ground operator, or None if it moves nothing."""
+        """The geometric step of a ground operator, or None if it moves nothing (kept by the
+        operator's name and arguments: the planner asks about the same operators again and
+        again)."""
+        key = (op.name, op.args)
+        if key in self._steps:
+            return self._steps[key]
+        step = self._step(op)
+        self._steps[key] = step
+        return step
+
+    def _step(self, op: Operator) -> Step | None:
         ab = self.binding.action(op.name)
         if ab is None:
             return None
