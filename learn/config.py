@@ -134,3 +134,19 @@ class TrainOptions:
     # with the decay added to the gradient (the paper's), which Adam normalises, so a weight
     # with no loss gradient shrinks by about lr per step (see learn.grow.revive)
     decoupled_decay: bool = False
+
+
+@dataclass(frozen=True)
+class HeadOptions:
+    """How `learn.head_training` fits a grasp-type head on a frozen encoder (AdamW)."""
+
+    hidden_dims: tuple[int, ...] = (256, 128)
+    dropout: float = 0.2
+    epochs: int = 60
+    batch_size: int = 256
+    lr: float = 1e-3
+    weight_decay: float = 1e-4  # AdamW's (decoupled)
+    patience: int = 8  # epochs without a better validation AUC before stopping
+    distill: float = 1.0  # weight of the cross entropy against the teacher's probabilities
+    seed: int = 0
+    eval_batch: int = 512  # images per encoder call while computing the latents

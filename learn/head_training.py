@@ -26,24 +26,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import torch
 
+from learn.config import HeadOptions
 from learn.metrics import binary_metrics, roc_auc
 from learn.mirror import mirror_actions, mirror_clearance, mirror_images, mirror_poses
 from learn.model import AFPNet
 from learn.train import ActionSet, sigmoid
-
-
-@dataclass(frozen=True)
-class HeadOptions:
-    hidden_dims: tuple[int, ...] = (256, 128)
-    dropout: float = 0.2
-    epochs: int = 60
-    batch_size: int = 256
-    lr: float = 1e-3
-    weight_decay: float = 1e-4  # AdamW's (decoupled)
-    patience: int = 8  # epochs without a better validation AUC before stopping
-    distill: float = 1.0  # weight of the cross entropy against the teacher's probabilities
-    seed: int = 0
-    eval_batch: int = 512  # images per encoder call while computing the latents
 
 
 @dataclass

@@ -10,7 +10,8 @@ import torch
 from test_train import rule_chunk
 
 from learn import checkpoint, dataset
-from learn.head_training import HeadOptions, fit_head, latents, student_of
+from learn.config import HeadOptions
+from learn.head_training import fit_head, latents, student_of
 from learn.model import AFPNet, AFPNetConfig
 from learn.train import ActionSet
 

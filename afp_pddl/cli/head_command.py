@@ -22,7 +22,7 @@ from geometry.errors import InputError
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``train-head`` to the ``afp-pddl`` command line."""
-    from learn.head_training import HeadOptions
+    from learn.config import HeadOptions
 
     d = HeadOptions()
     p = subparsers.add_parser(
@@ -60,7 +60,8 @@ def run_train_head(args: argparse.Namespace) -> int:
     import torch
 
     from learn import checkpoint, dataset
-    from learn.head_training import HeadOptions, fit_head
+    from learn.config import HeadOptions
+    from learn.head_training import fit_head
     from learn.predictor import resolve_model
     from learn.train import ActionSet
 
