@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from test_train import rule_chunk
+from test_train import one_thread, rule_chunk  # noqa: F401 - one_thread: autouse here too
 
 from learn import checkpoint, dataset
 from learn.config import HeadOptions
@@ -17,14 +17,6 @@ from learn.train import ActionSet
 
 SMALL = AFPNetConfig(image_size=32, stem_width=8, widths=(8, 16), blocks=(1, 1), latent_dim=32,
                      hidden_dims=(32,), pose_dim=4, clearance_dim=8)
-
-
-@pytest.fixture(autouse=True)
-def one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(before)
 
 
 @pytest.fixture(scope="module")
