@@ -139,3 +139,30 @@ def test_cli_train_head_names_a_bad_option(rule_data, tmp_path, capsys):
                str(tmp_path / "h.pt"), "--distill", "-1"])
     assert rc != 0
     assert "--distill" in capsys.readouterr().err
+
+
+def test_cli_train_builds_or_converts_to_a_grasp_type_head(rule_data, tmp_path, capsys):
+    """`train --head grasp_types` trains a new network with the one-pass head, and with
+    `--init-from` a model with the action head gets a fresh grasp-type head on its encoder,
+    everything trained."""
+    from afp_pddl.cli.main import main
+
+    small = ["--widths", "8,16", "--blocks", "1,1", "--stem-width", "8", "--latent-dim", "32",
+             "--hidden", "16", "--threads", "1", "--no-progress", "--batch-size", "32",
+             "--epochs", "1", "--pose-dim", "4", "--clearance-dim", "8"]
+    data = ["--data", str(rule_data / "train"), "--val", str(rule_data / "val")]
+    rc = main(["train", *data, "--out", str(tmp_path / "new.pt"), "--head", "grasp_types",
+               *small])
+    assert rc == 0, capsys.readouterr().err
+    model, _ = checkpoint.load(tmp_path / "new.pt")
+    assert model.config.head == "grasp_types" and model.action_encoder is None
+    teacher_path = checkpoint.save(_teacher(), tmp_path / "teacher.pt")
+    rc = main(["train", *data, "--out", str(tmp_path / "converted.pt"), "--init-from",
+               str(teacher_path), "--head", "grasp_types", "--hidden", "16", "--epochs", "1",
+               "--threads", "1", "--no-progress", "--batch-size", "32"])
+    assert rc == 0, capsys.readouterr().err
+    converted, _ = checkpoint.load(tmp_path / "converted.pt")
+    assert converted.config.head == "grasp_types" and converted.config.hidden_dims == (16,)
+    teacher = _teacher()
+    # the encoder was trained too: it moved from the teacher's
+    assert not torch.equal(converted.encoder.fc.weight, teacher.encoder.fc.weight)

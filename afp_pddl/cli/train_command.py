@@ -109,7 +109,7 @@ def _add_train_parser(subparsers: argparse._SubParsersAction) -> None:
 
 def _add_network_arguments(tr: argparse.ArgumentParser) -> None:
     """The shape of the network `train` builds (ignored with --init-from or --resume)."""
-    from learn.config import AFPNetConfig
+    from learn.config import HEADS, AFPNetConfig
 
     d_cfg = AFPNetConfig()
     tr.add_argument("--widths", type=_int_list, default=d_cfg.widths, metavar="W1,W2,...",
@@ -140,6 +140,11 @@ def _add_network_arguments(tr: argparse.ArgumentParser) -> None:
     tr.add_argument("--hidden", type=_int_list, default=d_cfg.hidden_dims, metavar="H1,H2",
                     help="MLP hidden sizes after the concatenation")
     tr.add_argument("--dropout", type=float, default=d_cfg.dropout)
+    tr.add_argument("--head", choices=HEADS, default=d_cfg.head,
+                    help="the decoder: action (the paper's, one logit per action) or "
+                         "grasp_types (one pass gives all 12 logits of a box at a pose); with "
+                         "--init-from a model with the other head, a fresh head of that kind "
+                         "on the model's encoder, everything trained")
 
 
 def _small(manifest: dict) -> dict:
@@ -153,11 +158,13 @@ def _small(manifest: dict) -> dict:
 
 
 def _initial_network(path: Path, blocks: tuple[int, ...] | None, clearance_dim: int = 0,
-                     revive: bool = False, seed: int = 0):
+                     revive: bool = False, seed: int = 0, head: str | None = None,
+                     hidden: tuple[int, ...] | None = None):
     """The network `--init-from` starts from (the checkpoint's, grown to `blocks` if given,
     given the hand clearances if `clearance_dim` > 0 and it takes none, its dead parts
-    re-initialised with `revive`), the checkpoint's own blocks per stage and what `revive`
-    re-initialised (None without it)."""
+    re-initialised with `revive`, a fresh grasp-type head of `hidden` on its encoder if
+    `head` is "grasp_types" and the checkpoint's is the action head), the checkpoint's own
+    blocks per stage and what `revive` re-initialised (None without it)."""
     from learn import checkpoint
     from learn.grow import add_clearance, grow
 
@@ -179,6 +186,17 @@ def _initial_network(path: Path, blocks: tuple[int, ...] | None, clearance_dim: 
         from learn.grow import revive as revive_dead
 
         model, revived = revive_dead(model, seed)
+    if head is not None and head != model.config.head:
+        if head != "grasp_types":
+            raise InputError(f"a {model.config.head!r} head cannot become an action head",
+                             Location(str(path)), key="--head")
+        from learn.config import HeadOptions
+        from learn.head_training import student_of
+
+        model = student_of(model, HeadOptions(hidden_dims=tuple(hidden or (256, 128)),
+                                              seed=seed))
+        for p in model.parameters():
+            p.requires_grad_(True)
     return model, old, revived
 
 
@@ -282,7 +300,7 @@ def _network_config(args: argparse.Namespace, image_size: int, in_channels: int,
                             widths=args.widths, blocks=args.blocks or AFPNetConfig().blocks,
                             latent_dim=args.latent_dim, pose_dim=args.pose_dim,
                             clearance_dim=args.clearance_dim, hidden_dims=args.hidden,
-                            dropout=args.dropout)
+                            dropout=args.dropout, head=args.head)
     except ValueError as exc:
         raise InputError(f"invalid network shape: {exc}", key="--widths") from None
 
@@ -310,9 +328,10 @@ def _run_train(args: argparse.Namespace) -> int:
     local = td.local_extent
     initial = None
     if args.init_from is not None:
+        head = args.head if args.head != "action" else None  # the default keeps the model's
         initial, init_blocks, revived = _initial_network(args.init_from, args.blocks,
                                                          args.clearance_dim, args.revive,
-                                                         args.seed)
+                                                         args.seed, head, args.hidden)
         if revived is not None:
             print(f"revived blocks {revived['blocks']} and first-convolution channels "
                   f"{revived['channels']} (encoder stage index: count)", file=sys.stderr)
