@@ -55,7 +55,7 @@ COLS = ("infeasible_task_plans", "motion_planning_calls", "infeasible_motion_pla
         "time_motion", "time_screen")
 HEAD = ("problem", "feasible", "predictor", "search", "runs", "inf.TP", "MP calls", "inf.MP",
         "expanded", "length", "total s", "search s", "pred. s", "motion s", "screen s",
-        "paper: inf.TP",
+        "pred. %", "paper: inf.TP",
         "paper: MP calls", "paper: inf.MP", "paper: expanded", "paper: total s")
 # How a run ended, as the table names it (keys: the search's status values).
 OUTCOME_NAMES = {"solved": "solved", "unsolvable": "no plan", "time limit": "time limit",
@@ -271,8 +271,17 @@ def table_rows(entries: list[Entry], predictors: list[str], searches: list[str],
                              w, outcome(rs, e.feasible),
                              *(_fmt(mean[c], 1) for c in COLS[:5]),
                              *(_fmt(mean[c], 2) for c in COLS[5:]),
+                             _share(mean["time_prediction"], mean["time_total"]),
                              *(map(str, paper) if paper else ("",) * 5)))
     return rows
+
+
+def _share(part: float, whole: float) -> str:
+    """`part` as a percentage of `whole` (the mean prediction time of the mean total: issue
+    14's measure), or "-" when either is unknown or the whole is 0."""
+    if not (math.isfinite(part) and math.isfinite(whole)) or whole <= 0:
+        return "-"
+    return f"{100.0 * part / whole:.0f}"
 
 
 def markdown(head: tuple, rows: list[tuple]) -> str:

@@ -53,6 +53,7 @@ def test_table_means_and_paper_columns():
     assert cells["runs"] == "solved 2/2"
     assert cells["inf.TP"] == "3.0" and cells["length"] == "-"
     assert cells["paper: inf.TP"] == "5.0"
+    assert cells["pred. %"] == "100"  # every time column is 1.0 here
     text = tamp.markdown(tamp.HEAD, [row])
     lines = text.splitlines()
     assert len(lines) == 3 and all(ln.startswith("|") and ln.endswith("|") for ln in lines)
