@@ -304,6 +304,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     ap.add_argument("--problems", default="all",
                     help="all (benchmarks/tamp/set.yaml), bundled (the six of "
                          "domains/pick-place) or comma-separated names from the set")
+    ap.add_argument("--set", type=Path, default=SET_FILE, metavar="SET.yaml",
+                    help="another set file of the same format, e.g. the random problems of "
+                         "bench.random_problems (default benchmarks/tamp/set.yaml)")
     ap.add_argument("--time-limit", type=float, default=300.0, help="seconds per run")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1,
                     help="worker processes, one torch thread each")
@@ -323,7 +326,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    entries = select(load_set(), args.problems)
+    entries = select(load_set(args.set), args.problems)
     if args.layouts != "set":
         import tempfile
 
