@@ -113,7 +113,8 @@ sharing latents across states that differ only beyond R metres of an item (`shar
 keys; the default is `afp_pddl.tamp.predictors.SHARE_RADIUS`; `learn.predictor`, "Shared
 latents"); `lps=X` the default with each threshold level given at least X expansions per
 step of the initial state's goal distance (`TampConfig.level_per_step`); `tau=A/B/../0` the
-default with the threshold levels A, B, .., 0 (`TampConfig.thresholds`). Goal distances of
+default with the threshold levels A, B, .., 0 (`TampConfig.thresholds`); `fw=X` the default
+with a cost of X * -log p per action besides its thresholds. Goal distances of
 the cost
 (`afp_pddl.tamp.goal_distance`): `goals` is the goal count with weight 3 (the default before
 h_FF), `ff` and `ff2` h_FF with weight 1 (A*) and 2 (the default), `-depth` the same with the
@@ -132,11 +133,13 @@ def search_kwargs(name: str) -> dict:
         return {"share_radius": float(name[6:])}
     if name.startswith("lps="):
         return {"level_per_step": float(name[4:])}
+    if name.startswith("fw="):
+        return {"feasibility_weight": float(name[3:])}
     if name.startswith("tau="):
         return {"thresholds": tuple(float(t) for t in name[4:].split("/"))}
     if name not in SEARCHES:
         raise SystemExit(f"unknown search {name!r}; expected one of {', '.join(SEARCHES)}, "
-                         "w=X, share=R, lps=X or tau=A/B/../0")
+                         "w=X, fw=X, share=R, lps=X or tau=A/B/../0")
     return SEARCHES[name]
 
 
