@@ -133,6 +133,8 @@ def search_kwargs(name: str) -> dict:
         return {"share_radius": float(name[6:])}
     if name.startswith("lps="):
         return {"level_per_step": float(name[4:])}
+    if name.startswith("llw="):
+        return {"last_level_weight": float(name[4:])}
     if name.startswith("fw="):
         return {"feasibility_weight": float(name[3:])}
     if name.startswith("tau="):

@@ -231,6 +231,34 @@ def test_a_level_whose_goals_were_rejected_gives_way_to_the_next():
     assert not any("pick red top" in op.label for op in res.plan)
 
 
+def test_the_last_level_weight_is_the_feasibility_weight_from_the_last_level_on():
+    """With one threshold level (the last from the start), `last_level_weight` searches as
+    `feasibility_weight` does, and puts predicted infeasible plans behind the detours."""
+    task = _task("reorder-2")
+    runs = {}
+    for name, cfg in (("none", {}), ("last", {"last_level_weight": 0.3}),
+                      ("weight", {"feasibility_weight": 0.3})):
+        ver = ScriptedVerifier(_needs_regrasp)
+        res = plan_tamp(task, ExactPredictor(_needs_regrasp), ver,
+                        TampConfig(seed=1, thresholds=(0.0,), **cfg))
+        assert res.solved
+        runs[name] = (res.stats.infeasible_task_plans, [op.label for op in res.plan])
+    assert runs["last"] == runs["weight"]
+    assert runs["last"][0] < runs["none"][0]
+
+
+def test_the_last_level_weight_keeps_the_search_complete():
+    """The first level's goals are all rejected and it gives way; at the last level every
+    queued key is computed again with the weight, and the search still finds the plan."""
+    task = _task("swap-5")
+    ver = ScriptedVerifier(lambda lab: "pick red top" in lab)
+    res = plan_tamp(task, FavourPredictor("top-"), ver,
+                    TampConfig(seed=0, thresholds=(0.5, 0.0), heuristic="ff", w_goal=2.0,
+                               node_limit=3000, last_level_weight=1.0))
+    assert res.solved and res.stats.threshold == 0.0
+    assert not any("pick red top" in op.label for op in res.plan)
+
+
 def test_a_level_budget_grows_with_the_initial_goal_distance():
     """`level_per_step`: a level's budget is at least that many expansions per step of the
     initial state's goal distance, so on a long problem a level is not cut short before the

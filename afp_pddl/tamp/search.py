@@ -59,7 +59,10 @@ keep failing; they wait for the search-wide level.
 
 `feasibility_weight` w (0 by default) adds w * -log(max(p, P_FLOOR)) per action to the cost:
 the cost is then the plan's length and goal distance plus w times -log of the plan's predicted
-probability of being feasible (the actions taken as independent).
+probability of being feasible (the actions taken as independent). `last_level_weight` (0 by
+default: off) sets that weight from the last threshold level on, where every action is admitted
+and p would otherwise only break ties: the keys of everything queued are computed again with
+it when the level opens.
 
 Lazy prediction (`TampConfig.lazy`, the planner's default with AFP-Net): an expansion queues
 its children in groups of equal cost, unpredicted, each group keyed before every node of that
@@ -153,11 +156,16 @@ class TampConfig:
     depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
     local_levels: bool = False  # a rejected plan lowers the threshold of its failing step's node
     level_per_step: float = 0.0  # a level gets at least this many expansions per step of h(init)
+    # from the last threshold level on, this cost per unit of -log p (0: feasibility_weight)
+    last_level_weight: float = 0.0
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
             raise ValueError(f"feasibility_weight must be finite and >= 0, got "
                              f"{self.feasibility_weight!r}")
+        if not (self.last_level_weight >= 0.0 and math.isfinite(self.last_level_weight)):
+            raise ValueError(f"last_level_weight must be finite and >= 0, got "
+                             f"{self.last_level_weight!r}")
         t = tuple(float(x) for x in self.thresholds)
         if (not t or t[-1] != 0.0 or any(not 0.0 <= x <= 1.0 for x in t)
                 or any(a <= b for a, b in zip(t, t[1:], strict=False))):
@@ -252,6 +260,7 @@ class _Search:
         self.waiting: dict[int, list[_Edge]] = {}      # state -> paths waiting for it
         self.deferred: list[_Edge] = []                # children below the threshold
         self.level = 0
+        self.risk_weight = cfg.feasibility_weight      # cost per unit of a path's -log p
         self.level_start = 0                           # expansions when the level began
         self.level_budget = LEVEL_EXPANSIONS           # set from h(init) in `run`
         self.last_goal = 0                 # expansions when the level last reached a goal
@@ -269,7 +278,7 @@ class _Search:
 
     # -- nodes ------------------------------------------------------------------------------
     def risk_of(self, parent: TampNode | None, p: float) -> float:
-        if not self.cfg.feasibility_weight:
+        if not self.cfg.feasibility_weight and not self.cfg.last_level_weight:
             return 0.0
         base = 0.0 if parent is None else parent.risk
         return base - math.log(min(1.0, max(p, P_FLOOR)))
@@ -277,7 +286,7 @@ class _Search:
     def cost(self, depth: int, state: int, risk: float) -> float:
         cfg = self.cfg
         return (cfg.w_depth * depth + cfg.w_goal * self.h(state)
-                + cfg.feasibility_weight * risk)
+                + self.risk_weight * risk)
 
     def key(self, depth: int, state: int, p: float, risk: float,
             draw: float | None = None) -> tuple:
@@ -384,6 +393,8 @@ class _Search:
             return False
         self.level += 1
         self.level_start = self.last_goal = self.stats.expanded_nodes
+        if self.level == len(self.cfg.thresholds) - 1 and self.cfg.last_level_weight:
+            self.weigh_risk(self.cfg.last_level_weight)
         keep = []
         for edge in self.deferred:
             if edge.parent.pruned:
@@ -396,6 +407,38 @@ class _Search:
         log.info("threshold lowered to %g after %d expansions: %d paths in the queue",
                  self.tau, self.stats.expanded_nodes, len(self.heap))
         return True
+
+    def weigh_risk(self, weight: float) -> None:
+        """From now on a path's -log p costs `weight` per unit: the keys of every queued node,
+        pending group and deferred child are computed again with it (their tie-break draws
+        kept), so the order stays one order."""
+        self.risk_weight = weight
+        heap = []
+        for k, n, item in self.heap:
+            if isinstance(item, _Pending):
+                if item.parent.pruned:
+                    continue
+                cost = self.cost(item.parent.depth + 1, item.succs[0],
+                                 self.risk_of(item.parent, 1.0))
+                k = (cost, *k[1:])
+            elif not item.pruned:
+                k = self.key(item.depth, item.state, item.p, item.risk, k[-1])
+            else:
+                continue
+            heap.append((k, n, item))
+        heapq.heapify(heap)
+        self.heap = heap
+        for edge in self.deferred:
+            if not edge.parent.pruned:
+                succ = self.task.apply(edge.parent.state, edge.op)
+                edge.key = self.key(edge.parent.depth + 1, succ, edge.p,
+                                    self.risk_of(edge.parent, edge.p), edge.key[-1])
+        for queue in self.waiting.values():
+            for edge in queue:
+                if not edge.parent.pruned:
+                    succ = self.task.apply(edge.parent.state, edge.op)
+                    edge.key = self.key(edge.parent.depth + 1, succ, edge.p,
+                                        self.risk_of(edge.parent, edge.p), edge.key[-1])
 
     # -- the loop ---------------------------------------------------------------------------
     def verify(self, node: TampNode) -> bool:
@@ -475,6 +518,8 @@ class _Search:
 
     def run(self) -> TampResult:
         task = self.task
+        if len(self.cfg.thresholds) == 1 and self.cfg.last_level_weight:
+            self.risk_weight = self.cfg.last_level_weight  # the one level is the last
         self.add(None, None, task.init, 1.0, self.key(0, task.init, 1.0, 0.0))
         h0 = self.h(task.init)
         if self.cfg.level_per_step > 0 and math.isfinite(h0):

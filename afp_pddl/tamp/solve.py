@@ -149,7 +149,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           lazy: bool | None = None, mirror: bool | None = None, heuristic: str | None = None,
           depth_ties: bool = False, local_levels: bool | None = None,
           precheck: bool = True, screen: bool = True,
-          share_radius: float | None = None, level_per_step: float = 0.0) -> TampRun:
+          share_radius: float | None = None, level_per_step: float = 0.0,
+          last_level_weight: float = 0.0) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -209,7 +210,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                          deadline=deadline, node_limit=node_limit,
                          feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
                          lazy=lazy, heuristic=heuristic, depth_ties=depth_ties,
-                         local_levels=local_levels, level_per_step=level_per_step)
+                         local_levels=local_levels, level_per_step=level_per_step,
+                         last_level_weight=last_level_weight)
         memory = FailureMemory(tp.bridge) if failure_memory else None
         task = tp.task if scr is None else scr.task
         h = scr.goal_distance if scr is not None and heuristic == "ff" else None
