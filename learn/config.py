@@ -85,6 +85,17 @@ class AFPNetConfig:
         return self.latent_dim + self.pose_dim + extra
 
     @property
+    def head_widths(self) -> tuple[int, int]:
+        """(inputs, outputs) of the decoder MLP: the latent, the action code and the action's
+        own 4 clearances and flags, to one logit ("action"); the latent and whether each of
+        the 24 clearances is free, to 12 logits ("grasp_types")."""
+        with_clearance = self.clearance_dim > 0
+        if self.head == "grasp_types":
+            return self.code_dim + (N_CLEARANCE if with_clearance else 0), self.n_actions
+        return self.code_dim + self.action_dim + (2 * CLEARANCE_PER_GRASP if with_clearance
+                                                  else 0), 1
+
+    @property
     def n_actions(self) -> int:
         return len(self.grasp_order) * len(self.action_order)
 

@@ -142,15 +142,12 @@ class AFPNet(nn.Module):
         layers: list[nn.Module] = []
         self.action_encoder: nn.Module | None = None
         self.own_weight: nn.Parameter | None = None
+        width, n_out = c.head_widths  # what `decode` and `decode_all` hand the MLP
         if c.head == "action":
             self.action_encoder = nn.Sequential(nn.Linear(c.n_actions, c.action_dim), nn.ReLU())
-            own = 2 * CLEARANCE_PER_GRASP if c.clearance_dim > 0 else 0  # see `decode`
-            width, n_out = c.code_dim + c.action_dim + own, 1
-        else:  # "grasp_types": the latent and whether each clearance is free; 12 logits
-            width, n_out = c.code_dim + (N_CLEARANCE if c.clearance_dim > 0 else 0), c.n_actions
-            if c.clearance_dim > 0:
-                # per action, a linear term of its own grasp type's 4 clearances and flags
-                self.own_weight = nn.Parameter(torch.zeros(c.n_actions, 2 * CLEARANCE_PER_GRASP))
+        elif c.clearance_dim > 0:
+            # per action, a linear term of its own grasp type's 4 clearances and flags
+            self.own_weight = nn.Parameter(torch.zeros(c.n_actions, 2 * CLEARANCE_PER_GRASP))
         for h in c.hidden_dims:
             layers += [nn.Dropout(c.dropout), nn.Linear(width, h), nn.ReLU()]
             width = h

@@ -320,7 +320,6 @@ class NumpyAFPNet:
         self.config = config
         self.stem, self.blocks, self.fc = stem, blocks, fc
         self.pose, self.clearance, self.action, self.head = pose, clearance, action, head
-        self.own_weight = own_weight
         # the own-clearance term as one product: [raw clearances, their free flags] (B, 48)
         # times (48, 12), row g * 4 + k (and 24 + g * 4 + k) of action a nonzero iff a's
         # grasp type is g

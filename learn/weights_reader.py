@@ -246,15 +246,11 @@ def expected_shapes(c: AFPNetConfig) -> dict[str, tuple[int, ...]]:
         dense("pose_encoder.0", N_POSE_FEATURES, c.pose_dim)
     if c.clearance_dim > 0:
         dense("clearance_encoder.0", N_CLEARANCE, c.clearance_dim)
-    if c.head == "grasp_types":
-        width, n_out = c.code_dim + (N_CLEARANCE if c.clearance_dim > 0 else 0), c.n_actions
-        if c.clearance_dim > 0:
-            shapes["own_weight"] = (c.n_actions, 2 * CLEARANCE_PER_GRASP)
-    else:
+    if c.head == "action":
         dense("action_encoder.0", c.n_actions, c.action_dim)
-        width = c.code_dim + c.action_dim + (2 * CLEARANCE_PER_GRASP if c.clearance_dim > 0
-                                             else 0)
-        n_out = 1
+    elif c.clearance_dim > 0:
+        shapes["own_weight"] = (c.n_actions, 2 * CLEARANCE_PER_GRASP)
+    width, n_out = c.head_widths
     for k, h in enumerate((*c.hidden_dims, n_out)):
         dense(f"head.{3 * k + 1}", width, h)
         width = h

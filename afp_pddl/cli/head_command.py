@@ -16,7 +16,7 @@ from pathlib import Path
 
 from afp_pddl.cli.exit_codes import ExitCode
 from afp_pddl.cli.outputs import check_output
-from afp_pddl.cli.train_command import _int_list, _small
+from afp_pddl.cli.train_command import _int_list, _small, train_manifest
 from geometry.errors import InputError
 
 
@@ -94,11 +94,9 @@ def run_train_head(args: argparse.Namespace) -> int:
               f"{'  *' if improved else ''}", file=sys.stderr, flush=True)
 
     fit = fit_head(teacher, train_set, val_set, opts, on_epoch)
-    parts = data.manifest.get("parts")
     meta = {
         "train_data": name,
-        "train_manifest": ({"parts": [_small(m) for m in parts]} if parts is not None
-                           else _small(data.manifest)),
+        "train_manifest": train_manifest(data),
         "val_data": str(args.val), "val_manifest": _small(val.manifest),
         "teacher": {"path": str(teacher_path),
                     "state_dict_sha256": checkpoint.read(teacher_path).get("checksum", {})

@@ -157,6 +157,13 @@ def _small(manifest: dict) -> dict:
     return out
 
 
+def train_manifest(data) -> dict:
+    """What a checkpoint records of its training data's manifest (of each part, when several
+    datasets were loaded together)."""
+    parts = data.manifest.get("parts")
+    return {"parts": [_small(m) for m in parts]} if parts is not None else _small(data.manifest)
+
+
 def _initial_network(path: Path, blocks: tuple[int, ...] | None, clearance_dim: int = 0,
                      revive: bool = False, seed: int = 0, head: str | None = None,
                      hidden: tuple[int, ...] | None = None):
@@ -348,10 +355,7 @@ def _run_train(args: argparse.Namespace) -> int:
         threads=args.threads, device=args.device, max_minutes=args.max_minutes,
         progress=not args.no_progress, augment_mirror=args.augment_mirror,
         lr_drop=args.lr_drop, restart_lr=args.restart_lr, decoupled_decay=args.decoupled_decay)
-    parts = data.manifest.get("parts")
-    train_manifest = ({"parts": [_small(m) for m in parts]} if parts is not None
-                      else _small(data.manifest))
-    meta = {"train_data": data_name, "train_manifest": train_manifest, **td.val_info,
+    meta = {"train_data": data_name, "train_manifest": train_manifest(data), **td.val_info,
             "load_seconds": td.load_seconds, "flush_denormal": True}
     if initial is not None:
         meta["init_from"] = {"path": str(args.init_from),

@@ -428,17 +428,11 @@ class _Search:
             heap.append((k, n, item))
         heapq.heapify(heap)
         self.heap = heap
-        for edge in self.deferred:
+        for edge in itertools.chain(self.deferred, *self.waiting.values()):
             if not edge.parent.pruned:
                 succ = self.task.apply(edge.parent.state, edge.op)
                 edge.key = self.key(edge.parent.depth + 1, succ, edge.p,
                                     self.risk_of(edge.parent, edge.p), edge.key[-1])
-        for queue in self.waiting.values():
-            for edge in queue:
-                if not edge.parent.pruned:
-                    succ = self.task.apply(edge.parent.state, edge.op)
-                    edge.key = self.key(edge.parent.depth + 1, succ, edge.p,
-                                        self.risk_of(edge.parent, edge.p), edge.key[-1])
 
     # -- the loop ---------------------------------------------------------------------------
     def verify(self, node: TampNode) -> bool:
