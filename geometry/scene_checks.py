@@ -15,10 +15,12 @@ file:line:col, or as errors with `--strict`.
   for its nominal grasp (hand only, no collision): one PyBullet client with the arm alone, a
   few ms per IK.
 
-`never_feasible` asks the same of one step (a box, a pose, a grasp type): can a pick or a place
-there succeed in any state? Neither the gripper's opening nor inverse kinematics depends on
-where the other boxes stand, so a step that fails them fails everywhere; the TAMP search uses it
-to drop such steps before it plans (`afp_pddl.tamp.screen`).
+`never_feasible` asks the same of one pick (a box, a pose, a grasp type): can it succeed in any
+state? Neither the gripper's opening nor inverse kinematics depends on where the other boxes
+stand, so a pick that fails them fails everywhere; the TAMP search uses it to drop such steps
+before it plans (`afp_pddl.tamp.screen`). `never_placeable` asks it of a place: the box is
+put down with the grasp its pick chose, fixed to the box, so the question is whether any grasp
+of the type that a pick at one of the box's poses can take has an IK solution at the target.
 """
 
 from __future__ import annotations
@@ -177,6 +179,31 @@ def never_feasible(robot: Panda, box: Box, pose: Pose, grasp_type: GraspType
     d = float(np.linalg.norm(np.asarray(pose.position) - SHOULDER))
     return (FailureReason.NO_IK,
             f"no IK solution for the {grasp_type.value} grasp, {d:.3g} m from the shoulder")
+
+
+def never_placeable(robot: Panda, box: Box, target: Pose, grasp_type: GraspType,
+                    pick_poses: Sequence[Pose]) -> tuple[FailureReason, str] | None:
+    """Why no place of `box` at `target` while held with a grasp of `grasp_type` can succeed
+    in any state; None if one may. A place holds the box with the grasp of its pick, so the
+    grasps asked are those of `never_feasible`'s candidates at each of `pick_poses` (where
+    the box can be picked), carried to `target`: `no_ik` if none has an IK solution there.
+    The answer is None when no pick pose lets the grasp type hold the box (no place follows
+    such a pick; the picks are the ones to drop)."""
+    grasp_type = GraspType(grasp_type)
+    rng = np.random.default_rng(0)
+    tried = False
+    for q in dict.fromkeys(pick_poses):
+        for g in grasp_candidates(box, q, grasp_type, rng, SCREEN_CANDIDATES):
+            tried = True
+            pos, quat = g.hand_pose(target)
+            if robot.ik(pos, quat, rng, restarts=SCREEN_RESTARTS) is not None:
+                return None
+    if not tried:
+        return None
+    d = float(np.linalg.norm(np.asarray(target.position) - SHOULDER))
+    return (FailureReason.NO_IK,
+            f"no IK solution to place it with a {grasp_type.value} grasp, {d:.3g} m from the "
+            "shoulder")
 
 
 def scene_warnings(scene: Scene, grasp_types: Sequence[GraspType] = GRASP_ORDER, *,

@@ -17,6 +17,7 @@ from afp_pddl.tamp.solve import load_problem, solve
 from geometry.actions import FailureReason, check_action
 from geometry.bullet import p
 from geometry.grasp_types import GraspType
+from geometry.grasps import graspable
 from geometry.robot import HOME_Q, Panda
 from geometry.scene import Box, Pose
 from geometry.scene_checks import never_feasible
@@ -86,6 +87,51 @@ def test_where_nothing_is_dropped_the_search_is_unchanged():
     assert [op.label for op in on.result.failed_steps] == \
         [op.label for op in off.result.failed_steps]
     assert on.result.stats.expanded_nodes == off.result.stats.expanded_nodes
+
+
+def test_every_pick_too_wide_for_its_grasp_is_dropped_before_the_search():
+    """Off the relaxed plan too: a random problem of the cupboards layout, 3 boxes, where the
+    search used to build and reject a plan through ten such steps (bench.random_problems).
+    A place keeps the grasp of its pick, so no place is dropped for its width."""
+    tp = load_problem(ROOT / "domains/pick-place/domain.pddl", DATA / "cupboards-3.pddl")
+    wide = set()
+    for op in tp.task.operators:
+        step = tp.bridge.step(op)
+        if step is not None and step.kind.value == "pick" and not graspable(
+                tp.bridge.scene.box(step.box), step.pose, step.grasp):
+            wide.add(op.index)
+    screen = screen_task(tp.task, tp.bridge)
+    assert wide and wide <= {d.op.index for d in screen.dropped} and not screen.dead
+    assert not any(d.reason is FailureReason.NOT_GRASPABLE and d.step.kind.value == "place"
+                   for d in screen.dropped)
+    assert not wide & {op.index for op in screen.task.operators}
+    run = solve(tp, predictor="none", seed=0, time_limit=60)
+    assert run.solved and "not_graspable" not in run.result.stats.failure_reasons
+
+
+def test_a_place_is_judged_with_the_grasp_of_its_pick():
+    """A random problem (cupboards layout, 4 boxes) whose only plans put a box down with a
+    grasp type that could not pick it at the target: judged by that grasp type's width at the
+    target, as a pick there would be, those places would be dropped and no plan reported."""
+    tp = load_problem(ROOT / "domains/pick-place/domain.pddl", DATA / "cupboards-4.pddl")
+    run = solve(tp, predictor="none", seed=0, time_limit=60)
+    assert run.solved
+    places = [tp.bridge.step(op) for op in run.result.plan]
+    assert any(st.kind.value == "place" and not graspable(tp.bridge.scene.box(st.box),
+                                                          st.pose, st.grasp)
+               for st in places)
+
+
+def test_a_step_the_verifier_finds_out_of_reach_is_not_tried_again():
+    """A `no_ik` rejection that the screen's test confirms drops the operator everywhere."""
+    tp = load_problem(ROOT / "domains/pick-place/domain.pddl", DATA / "cupboards-3.pddl")
+    for seed in (0, 1):
+        run = solve(tp, predictor="none", seed=seed, time_limit=60)
+        assert run.solved and run.result.stats.dropped_steps >= 1
+        out_of_reach = [op.label for op, v in zip(run.result.failed_steps, run.result.rejected,
+                                                  strict=True)
+                        if v.reason is FailureReason.NO_IK]
+        assert out_of_reach and len(out_of_reach) == len(set(out_of_reach))
 
 
 def test_never_feasible_answers_by_reach_and_width(robot):

@@ -130,6 +130,9 @@ class FailureMemoryStub:
         return np.array([min(p, 1e-3) if op.index in self.failed else p
                          for op, p in zip(ops, probs, strict=True)])
 
+    def impossible(self, op):
+        return False
+
 
 def test_remembered_failures_save_task_plans_and_keep_the_answer():
     task = _task("reorder-2")
@@ -462,3 +465,31 @@ def test_only_a_failure_another_grasp_could_avoid_lowers_a_local_level():
     hand, arm = got["panda_hand"], got["panda_link6"]
     assert hand.solved and arm.solved
     assert hand.stats.threshold == 0.5 and arm.stats.threshold == 0.005
+
+
+class DroppingMemory(FailureMemoryStub):
+    """Takes every failure as proof that no state makes the step feasible."""
+
+    def impossible(self, op):
+        return op.index in self.failed
+
+
+def test_a_step_no_state_makes_feasible_is_dropped_and_a_dead_goal_ends_the_search():
+    task = _task("swap-2")
+
+    def doomed(lab):
+        return lab.startswith("(place red") and "table-front" in lab
+
+    doomed_ops = {op.label for op in task.operators if doomed(op.label)}
+    cfg = TampConfig(seed=0, time_limit=120, heuristic="ff", w_goal=2.0)
+    ver = ScriptedVerifier(doomed)
+    res = plan_tamp(task, NonePredictor(), ver, cfg, failures=DroppingMemory())
+    assert res.status is SearchStatus.UNSOLVABLE
+    failed = [op.label for op in res.failed_steps]
+    # each doomed place fails once, then no plan takes it; with all gone the goal is dead
+    assert sorted(failed) == sorted(set(failed)) and set(failed) == doomed_ops
+    assert res.stats.dropped_steps == len(doomed_ops)
+    kept = plan_tamp(task, NonePredictor(), ScriptedVerifier(doomed), cfg,
+                     failures=FailureMemoryStub())
+    assert kept.status is SearchStatus.UNSOLVABLE
+    assert kept.stats.infeasible_task_plans > res.stats.infeasible_task_plans

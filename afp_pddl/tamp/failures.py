@@ -17,6 +17,13 @@ search tree, at the scope that its reason supports:
   arm that went through green where green stood goes through blue if blue stands there;
 - anything else (`no_path`, no reason given): the same action in the same geometric state.
 
+A `not_graspable` or `no_ik` failure that the screen's own test confirms (`never`: the
+problem's `screen.StepScreen`, the question it asks before the search, now of this step) makes
+the action impossible (`impossible`): the search drops it from every state, as the screen would
+have, instead of verifying it again wherever it is applicable. Without that confirmation (at the
+very edge of reach the verifier's random draws may miss what the screen's find), it stays a
+suspect like the others.
+
 An action suspect in a state (no configuration that its failures tried would be free there,
 or a failure of the first or last kind) gets p at most `KNOWN_FAILURE_P`: below every
 threshold but the last, so the search tries it again only once the search-wide threshold
@@ -49,6 +56,7 @@ from geometry.scene import Pose
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
+    from afp_pddl.tamp.screen import DroppedStep, StepScreen
     from afp_pddl.tamp.search_result import TampResult, Verdict
     from geometry.state import BoxState
     from geometry.world import Collision
@@ -69,8 +77,9 @@ the step's own box)."""
 class FailureMemory:
     """Verified failures of one problem, kept per ground action (see the module docstring)."""
 
-    def __init__(self, bridge: Bridge) -> None:
-        self.bridge = bridge
+    def __init__(self, bridge: Bridge, never: StepScreen | None = None) -> None:
+        self.bridge, self.never = bridge, never
+        self.impossible_ops: dict[int, DroppedStep] = {}  # confirmed by `never`
         self._size = {b.name: tuple(b.size) for b in bridge.scene.boxes}
         self._anywhere: set[int] = set()
         # per action: every blocked arm configuration of its failures, each as the solids
@@ -82,6 +91,10 @@ class FailureMemory:
         reason = _reason(verdict.reason)
         if reason in _ANYWHERE:
             self._anywhere.add(op.index)
+            if self.never is not None and op.index not in self.impossible_ops:
+                dropped = self.never.dropped_step(op)
+                if dropped is not None:
+                    self.impossible_ops[op.index] = dropped
             return
         geo = self.bridge.state(state)
         if reason in _LOCAL and verdict.collision is not None:
@@ -108,6 +121,11 @@ class FailureMemory:
                 return None
             needs.append((_spot(pose, self._size[name]), _least_size(self._size[name], depth)))
         return tuple(needs)
+
+    def impossible(self, op: Operator) -> bool:
+        """Whether a verified failure of `op`, confirmed by the screen's test, shows that no
+        state makes it feasible (the search then drops it everywhere)."""
+        return op.index in self.impossible_ops
 
     def adjust(self, state: int, ops: Sequence[Operator], probs: np.ndarray) -> np.ndarray:
         out: np.ndarray | None = None

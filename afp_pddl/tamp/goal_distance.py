@@ -69,6 +69,17 @@ class RelaxedPlanLength:
             for f in adds:
                 self.add_of[f].append(r)
         self.memo: dict[int, float] = {}
+        self.costs: list[float] | None = None  # the relaxed costs, once an operator is dropped
+
+    def drop(self, index: int) -> None:
+        """Forget the task's operator `index` (no state makes it feasible): the relaxation
+        no longer uses it, and the values computed with it are discarded."""
+        if self.costs is None:
+            self.costs = list(self.relaxed.cost)
+        for r, i in enumerate(self.relaxed.op):
+            if i == index:
+                self.costs[r] = math.inf
+        self.memo.clear()
 
     def _mask(self, mask: int) -> int:
         """The "not f" facts of the facts of `mask` that have one."""
@@ -104,7 +115,7 @@ class RelaxedPlanLength:
 
     def plan_length(self, state: int) -> float:
         """The cost of a relaxed plan from the compiled `state` (`plan_ops`; inf: none)."""
-        ops = self.plan_ops(state)
+        ops = self.plan_ops(state, self.costs)
         return math.inf if ops is None else float(sum(ops.values()))
 
     def plan_ops(self, state: int, costs: list[float] | None = None

@@ -17,7 +17,17 @@ without the dropped operators (its goal distance no longer counts on them). When
 plan is left, the problem has no plan: no task plan avoids the dropped steps, and the run ends
 there, with the dropped steps as its reason.
 
-Each (box, pose, grasp type) is checked once: a pick and a place there share the answer.
+Before that, every pick whose grasp type cannot hold its box at its pose at all (the side it
+closes on is wider than the opening: `geometry.grasps.graspable`, exact and without IK) is
+dropped, whether or not a relaxed plan takes it: that costs a little arithmetic per operator,
+where the search would otherwise build and reject a plan through each of them.
+
+Each (kind, box, pose, grasp type) is checked once. A pick is asked whether its grasp type
+holds the box there and reaches it (`geometry.scene_checks.never_feasible`); a place, which
+holds the box with the grasp of its pick, whether any grasp of its type that a pick at one of
+the box's poses can take reaches the target (`never_placeable`).
+`StepScreen` keeps the answers, so the search can ask the same question of a step the verifier
+rejected for a reason no state changes (`afp_pddl.tamp.failures`) without asking it twice.
 """
 
 from __future__ import annotations
@@ -31,12 +41,14 @@ from typing import TYPE_CHECKING
 from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.goal_distance import RelaxedPlanLength
 from geometry.actions import FailureReason
+from geometry.grasp_types import ActionKind
 from geometry.verify import Step
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
     from afp_pddl.tamp.search_result import TampStats
     from geometry.robot import Panda
+    from geometry.scene import Pose
 
 
 @dataclass(frozen=True)
@@ -55,7 +67,8 @@ class Screen:
     still reachable in its relaxation (`dead`: it is not, so no plan exists), the dropped
     steps, how many distinct (box, pose, grasp type) it checked and the seconds it took.
     `goal_distance`: h_FF of `task` when nothing was dropped (the relaxation the screen
-    built, for the search to reuse), else None."""
+    built, for the search to reuse), else None; `steps`: its answers, for the search to ask
+    more (`StepScreen`)."""
 
     task: Task
     dead: bool = False
@@ -63,6 +76,7 @@ class Screen:
     checks: int = 0
     time: float = 0.0
     goal_distance: RelaxedPlanLength | None = None
+    steps: StepScreen | None = None
 
     def charge(self, stats: TampStats, *, dropped: bool = True) -> None:
         """Count the screen in a run's statistics: its seconds (in the total) and, when the
@@ -122,18 +136,84 @@ def screen_task(task: Task, bridge: Bridge, deadline: float | None = None, *,
         p.disconnect(client)
 
 
+class StepScreen:
+    """`never_feasible` of the picks of one problem's operators and `never_placeable` of its
+    places, each (kind, box, pose, grasp type) asked once: (reason, detail) for a step that no
+    state makes feasible, else None."""
+
+    def __init__(self, bridge: Bridge, robot: Panda) -> None:
+        self.bridge, self.robot = bridge, robot
+        self.known: dict[tuple, tuple[FailureReason, str] | None] = {}
+
+    def knows(self, step: Step) -> bool:
+        return self._key(step) in self.known
+
+    def _key(self, step: Step) -> tuple:
+        if step.kind is ActionKind.PICK:  # a box of the same size: the same answer
+            return (step.kind, self.bridge.scene.box(step.box).size, step.pose, step.grasp)
+        return (step.kind, step.box, step.pose, step.grasp)
+
+    def pick_poses(self, box: str) -> list[Pose]:
+        """Where `box` can be picked: its start and every pose of the problem."""
+        scene = self.bridge.scene
+        start = [scene.placements[box]] if box in scene.placements else []
+        return start + [scene.resolve(name, box) for name in self.bridge.poses.values()]
+
+    def check(self, step: Step) -> tuple[FailureReason, str] | None:
+        from geometry.scene_checks import never_feasible, never_placeable
+
+        key = self._key(step)
+        if key not in self.known:
+            box = self.bridge.scene.box(step.box)
+            if step.kind is ActionKind.PICK:
+                why = never_feasible(self.robot, box, step.pose, step.grasp)
+            else:
+                why = never_placeable(self.robot, box, step.pose, step.grasp,
+                                      self.pick_poses(step.box))
+            self.known[key] = why
+        return self.known[key]
+
+    def dropped_step(self, op: Operator) -> DroppedStep | None:
+        """The operator as a `DroppedStep` if its step is never feasible, else None."""
+        step = self.bridge.step(op)
+        if step is None:
+            return None
+        why = self.check(step)
+        return None if why is None else DroppedStep(op, step, why[0], why[1])
+
+
+def _unholdable(task: Task, bridge: Bridge) -> list[DroppedStep]:
+    """The picks whose grasp type cannot hold their box at their pose (exact, no IK; a place
+    holds the box with the grasp of its pick, whatever the target)."""
+    from geometry.actions import too_wide
+    from geometry.grasps import graspable
+
+    out = []
+    for op in task.operators:
+        step = bridge.step(op)
+        if step is None or step.kind is not ActionKind.PICK:
+            continue
+        box = bridge.scene.box(step.box)
+        if not graspable(box, step.pose, step.grasp):
+            out.append(DroppedStep(op, step, FailureReason.NOT_GRASPABLE,
+                                   too_wide(box, step.pose, step.grasp)))
+    return out
+
+
 def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0: float
             ) -> Screen:
-    from geometry.scene_checks import never_feasible
-
     h = RelaxedPlanLength(task)
     by_index = {op.index: op for op in task.operators}
     relaxed_of: dict[int, list[int]] = defaultdict(list)
     for r, i in enumerate(h.relaxed.op):
         relaxed_of[i].append(r)
     costs = list(h.relaxed.cost)
-    known: dict[tuple, tuple[FailureReason, str] | None] = {}
-    dropped: list[DroppedStep] = []
+    steps = StepScreen(bridge, robot)
+    dropped = _unholdable(task, bridge)
+    for d in dropped:
+        for r in relaxed_of[d.op.index]:
+            costs[r] = math.inf
+    gone = {d.op.index for d in dropped}
     state = h.compiled(task.init)
     dead = False
     late = task.is_goal(task.init)  # a goal at the start: nothing to screen
@@ -146,27 +226,23 @@ def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0
         for i in sorted(plan):
             op = by_index[i]
             step = bridge.step(op)
-            if step is None:
+            if step is None or i in gone:
                 continue
-            box = bridge.scene.box(step.box)
-            key = (box.size, step.pose, step.grasp)
-            if key not in known:
-                if deadline is not None and time.perf_counter() > deadline:
-                    late = True  # what was found stands; the search then meets the limit
-                    break
-                known[key] = never_feasible(robot, box, step.pose, step.grasp)
-            why = known[key]
-            if why is None:
+            if not steps.knows(step) and deadline is not None and time.perf_counter() > deadline:
+                late = True  # what was found stands; the search then meets the limit
+                break
+            d = steps.dropped_step(op)
+            if d is None:
                 continue
             found = True
-            dropped.append(DroppedStep(op, step, why[0], why[1]))
+            dropped.append(d)
+            gone.add(i)
             for r in relaxed_of[i]:
                 costs[r] = math.inf
         if not found:
             break
-    gone = {d.op.index for d in dropped}
     kept = task if not gone else Task(task.name, task.facts, task.init, task.goals,
                                       tuple(op for op in task.operators
                                             if op.index not in gone), task.has_costs)
-    return Screen(kept, dead, dropped, len(known), time.perf_counter() - t0,
-                  None if gone else h)
+    return Screen(kept, dead, dropped, len(steps.known), time.perf_counter() - t0,
+                  None if gone else h, steps)

@@ -76,7 +76,14 @@ other order (a state has one live node at a time).
 
 Failures (`FailureModel`, `afp_pddl.tamp.failures`): a verified failure is evidence about
 other nodes with the same step in the same geometry; the model lowers their p (never to 0),
-so with thresholds they wait for the last level instead of being verified again.
+so with thresholds they wait for the last level instead of being verified again. A failure
+that shows the step feasible in no state (`FailureModel.impossible`: out of the arm's reach,
+or too wide for the grasp, as the screen would have found) drops the operator: no node takes
+it again and the goal distance forgets it, so a problem whose goal needed it ends with "no
+plan" as soon as the relaxation of what is left cannot reach the goal.
+
+Dead ends: a child from which even the relaxation cannot reach the goal (h = inf: the state
+has lost a fact that no remaining operator gives back) is not queued; no plan runs through it.
 
 Why not a pure tree search: the tree of all action sequences is infinite (pick and place the
 same box forever) and, even without cycles, exponential, so a problem whose plans are all
@@ -135,6 +142,9 @@ class FailureModel(Protocol):
     def adjust(self, state: int, ops: Sequence[Operator], probs: np.ndarray) -> np.ndarray:
         """`probs` of `ops` in `state`, lowered where a verified failure speaks against them."""
 
+    def impossible(self, op: Operator) -> bool:
+        """Whether the verified failures show that no state makes `op` feasible."""
+
 
 DEFAULT_THRESHOLDS = (0.5, 0.05, 0.005, 0.0)
 """The threshold schedule for a predictor's probabilities: first the actions predicted at
@@ -156,6 +166,7 @@ class TampConfig:
     depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
     local_levels: bool = False  # a rejected plan lowers the threshold of its failing step's node
     level_per_step: float = 0.0  # a level gets at least this many expansions per step of h(init)
+    level_rejections: int = 0  # a level gives way after this many rejected plans (0: never)
     # from the last threshold level on, this cost per unit of -log p (0: feasibility_weight)
     last_level_weight: float = 0.0
 
@@ -264,8 +275,11 @@ class _Search:
         self.level_start = 0                           # expansions when the level began
         self.level_budget = LEVEL_EXPANSIONS           # set from h(init) in `run`
         self.last_goal = 0                 # expansions when the level last reached a goal
+        self.level_rejected = 0            # plans rejected since the level began
         self.found: TampNode | None = None
         self.verdict_ok: Verdict | None = None
+        self.dropped: set[int] = set()     # operator indices that no state makes feasible
+        self.dead = False                  # the goal is unreachable without them
 
     @property
     def tau(self) -> float:
@@ -312,6 +326,8 @@ class _Search:
 
     def admit(self, edge: _Edge) -> None:
         """A child the threshold admits: a node, or a waiting path if its state is taken."""
+        if edge.op.index in self.dropped:
+            return
         succ = self.task.apply(edge.parent.state, edge.op)
         if self.live.get(succ) is not None:
             self.waiting.setdefault(succ, []).append(edge)
@@ -348,10 +364,17 @@ class _Search:
     def expand(self, node: TampNode) -> None:
         node.expanded = True
         self.stats.expanded_nodes += 1
-        ops = list(self.task.applicable(node.state))
+        ops, succs = [], []
+        for op in self.task.applicable(node.state):
+            if op.index in self.dropped:
+                continue
+            succ = self.task.apply(node.state, op)
+            if math.isinf(self.h(succ)):  # a dead end: no plan runs through it
+                continue
+            ops.append(op)
+            succs.append(succ)
         if not ops:
             return
-        succs = [self.task.apply(node.state, op) for op in ops]
         draws = [self.rng.random() for _ in ops]
         if not self.cfg.lazy:
             self.place_children(node, ops, succs, draws)
@@ -372,6 +395,11 @@ class _Search:
     def place_children(self, node: TampNode, ops: list[Operator], succs: list[int],
                        draws: list[float]) -> None:
         """Predict p for children of `node` (one batch) and queue or defer each."""
+        if self.dropped:  # dropped since the group was queued
+            kept = [i for i, op in enumerate(ops) if op.index not in self.dropped]
+            if not kept:
+                return
+            ops, succs, draws = ([xs[i] for i in kept] for xs in (ops, succs, draws))
         t0 = time.perf_counter()
         probs = self.predictor.predict(node.state, ops)
         if self.failures is not None:
@@ -393,6 +421,7 @@ class _Search:
             return False
         self.level += 1
         self.level_start = self.last_goal = self.stats.expanded_nodes
+        self.level_rejected = 0
         if self.level == len(self.cfg.thresholds) - 1 and self.cfg.last_level_weight:
             self.weigh_risk(self.cfg.last_level_weight)
         keep = []
@@ -445,6 +474,7 @@ class _Search:
             self.found, self.verdict_ok = node, verdict
             return True
         self.rejected.append(verdict)
+        self.level_rejected += 1
         k = verdict.failed_index if verdict.failed_index is not None else len(plan) - 1
         self.failed_steps.append(plan[k])
         path = node.path()
@@ -454,6 +484,8 @@ class _Search:
                  verdict.reason, verdict.detail)
         if self.failures is not None:
             self.failures.record(path[k].state, plan[k], verdict)
+            if self.failures.impossible(plan[k]):
+                self.drop(plan[k])
         self.prune(path[k + 1])
         arm = verdict.collision is not None and verdict.collision.arm
         if self.cfg.local_levels and not arm:
@@ -461,6 +493,26 @@ class _Search:
             self.lower_local(path[k], self.cost(child.depth, child.state, child.risk),
                              plan[k])
         return False
+
+    def drop(self, op: Operator) -> None:
+        """No state makes `op` feasible: no node takes it from now on (those queued leave when
+        popped, `dropped_step`), and the goal distance forgets it; if that leaves the goal
+        unreachable from the initial state, the search is over (`dead`)."""
+        self.dropped.add(op.index)
+        self.stats.dropped_steps += 1
+        forget = getattr(self.h, "drop", None)
+        if forget is not None:
+            forget(op.index)
+            self.dead = math.isinf(self.h(self.task.init))
+        log.info("step %s dropped: no state makes it feasible%s", op.label,
+                 "; the goal is unreachable without it" if self.dead else "")
+
+    def dropped_step(self, node: TampNode) -> TampNode | None:
+        """The first node on `node`'s path reached by a dropped operator, None if none."""
+        if not self.dropped:
+            return None
+        return next((n for n in node.path()[1:] if n.op is not None
+                     and n.op.index in self.dropped), None)
 
     def lower_local(self, node: TampNode, max_cost: float, failed: Operator) -> None:
         """A plan failed at a step taken from `node`, a child of cost `max_cost`: the node's own
@@ -486,6 +538,8 @@ class _Search:
         if (not self.deferred
                 or self.level + 1 >= len(self.cfg.thresholds)):
             return False
+        if self.cfg.level_rejections and self.level_rejected >= self.cfg.level_rejections:
+            return True
         done = self.stats.expanded_nodes - self.last_goal
         return done >= max(self.level_budget, self.level_start)
 
@@ -520,7 +574,7 @@ class _Search:
             self.level_budget = max(LEVEL_EXPANSIONS, round(self.cfg.level_per_step * h0))
         log.debug("level budget %d expansions (h of the initial state %s)", self.level_budget, h0)
         status = SearchStatus.UNSOLVABLE
-        while self.heap or (self.deferred and self.lower_threshold()):
+        while not self.dead and (self.heap or (self.deferred and self.lower_threshold())):
             if not self.heap or self.level_spent():
                 if self.heap:
                     self.lower_threshold()
@@ -530,7 +584,13 @@ class _Search:
                 if not node.parent.pruned:
                     self.place_children(node.parent, node.ops, node.succs, node.draws)
                 continue
-            if node.pruned or node.expanded or self.defer_if_suspect(node):
+            if node.pruned or node.expanded:
+                continue
+            gone = self.dropped_step(node)
+            if gone is not None:
+                self.prune(gone)
+                continue
+            if self.defer_if_suspect(node):
                 continue
             if self.deadline is not None and time.perf_counter() > self.deadline:
                 status = SearchStatus.TIME_LIMIT

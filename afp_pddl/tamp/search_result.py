@@ -57,6 +57,7 @@ class TampStats:
     deferred_nodes: int = 0          # children held back by a threshold (at some level)
     threshold: float = 0.0           # the threshold in force when the search ended
     screened_steps: int = 0          # operators dropped before the search (`tamp.screen`)
+    dropped_steps: int = 0           # dropped during it: no state makes them feasible
     time_screen: float = 0.0         # the screen's seconds (in time_total)
     failure_reasons: dict[str, int] = field(default_factory=dict)  # of the rejected plans
 

@@ -29,7 +29,7 @@ from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.failures import FailureMemory, explain_failure
 from afp_pddl.tamp.predictors import SHARE_RADIUS, make_predictor
-from afp_pddl.tamp.screen import Screen, screen_task
+from afp_pddl.tamp.screen import Screen, StepScreen, screen_task
 from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, TampConfig, plan_tamp
 from afp_pddl.tamp.search_result import TampResult, TampStats, Verdict
 from afp_pddl.tamp.verifier import GeometricVerifier
@@ -150,6 +150,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           depth_ties: bool = False, local_levels: bool | None = None,
           precheck: bool = True, screen: bool = True,
           share_radius: float | None = None, level_per_step: float = 0.0,
+          level_rejections: int = 0,
           last_level_weight: float = 0.0) -> TampRun:
     """Plan `tp` with the named predictor.
 
@@ -211,8 +212,10 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                          feasibility_weight=feasibility_weight, thresholds=tuple(thresholds),
                          lazy=lazy, heuristic=heuristic, depth_ties=depth_ties,
                          local_levels=local_levels, level_per_step=level_per_step,
+                         level_rejections=level_rejections,
                          last_level_weight=last_level_weight)
-        memory = FailureMemory(tp.bridge) if failure_memory else None
+        never = scr.steps if scr is not None else StepScreen(tp.bridge, verifier.world.robot)
+        memory = FailureMemory(tp.bridge, never) if failure_memory else None
         task = tp.task if scr is None else scr.task
         h = scr.goal_distance if scr is not None and heuristic == "ff" else None
         search_started = time.perf_counter()
