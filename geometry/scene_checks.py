@@ -186,19 +186,23 @@ def never_placeable(robot: Panda, box: Box, target: Pose, grasp_type: GraspType,
     """Why no place of `box` at `target` while held with a grasp of `grasp_type` can succeed
     in any state; None if one may. A place holds the box with the grasp of its pick, so the
     grasps asked are those of `never_feasible`'s candidates at each of `pick_poses` (where
-    the box can be picked), carried to `target`: `no_ik` if none has an IK solution there.
-    The answer is None when no pick pose lets the grasp type hold the box (no place follows
-    such a pick; the picks are the ones to drop)."""
+    the box may stand to be picked), carried to `target`: `no_ik` if none that a pick can take
+    (an IK solution where it was picked) has one at the target. The answer is None when no
+    pick can take any of them (then no place follows such a pick, and the picks are the ones
+    to drop)."""
     grasp_type = GraspType(grasp_type)
     rng = np.random.default_rng(0)
-    tried = False
+    held = False
     for q in dict.fromkeys(pick_poses):
         for g in grasp_candidates(box, q, grasp_type, rng, SCREEN_CANDIDATES):
-            tried = True
+            pos, quat = g.hand_pose(q)  # a grasp that a pick there can take
+            if robot.ik(pos, quat, rng, restarts=SCREEN_RESTARTS) is None:
+                continue
+            held = True
             pos, quat = g.hand_pose(target)
             if robot.ik(pos, quat, rng, restarts=SCREEN_RESTARTS) is not None:
                 return None
-    if not tried:
+    if not held:
         return None
     d = float(np.linalg.norm(np.asarray(target.position) - SHOULDER))
     return (FailureReason.NO_IK,
