@@ -131,6 +131,8 @@ def search_kwargs(name: str) -> dict:
         return {**SEARCHES["paper"], "feasibility_weight": float(name[2:])}
     if name.startswith("share="):
         return {"share_radius": float(name[6:])}
+    if name == "nolastpred":
+        return {"last_level_prediction": False}
     if name.startswith("lrej="):
         return {"level_rejections": int(name[5:])}
     if name.startswith("lps="):

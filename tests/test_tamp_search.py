@@ -493,3 +493,59 @@ def test_a_step_no_state_makes_feasible_is_dropped_and_a_dead_goal_ends_the_sear
                      failures=FailureMemoryStub())
     assert kept.status is SearchStatus.UNSOLVABLE
     assert kept.stats.infeasible_task_plans > res.stats.infeasible_task_plans
+
+
+class TwoWordPredictor(NonePredictor):
+    """p = 0.9 for labels with any of `words`, 0.1 for the others."""
+
+    def __init__(self, *words):
+        super().__init__()
+        self.words = words
+
+    def predict(self, state, ops):
+        return np.array([0.9 if any(w in op.label for w in self.words) else 0.1 for op in ops])
+
+
+@pytest.mark.parametrize("after", [1, 2])
+def test_a_level_gives_way_after_its_share_of_rejected_plans(after):
+    """The predictor believes in top and front grasps, and every plan with one fails: the
+    first level's plans are all believed ones; it gives way after `after` rejections."""
+    task = _task("swap-2")
+
+    def believed(lab):
+        return "top-" in lab or "front" in lab
+
+    runs = {}
+    for m in (0, after):
+        ver = ScriptedVerifier(believed)
+        plan_tamp(task, TwoWordPredictor("top-", "front"), ver,
+                  TampConfig(seed=1, thresholds=(0.5, 0.0), level_rejections=m,
+                             heuristic="ff", w_goal=2.0))
+        runs[m] = [all(believed(lab) for lab in call) for call in ver.calls]
+    assert runs[0][:after + 1] == [True] * (after + 1)  # without the rule: believed plans
+    assert runs[after][:after] == [True] * after and not runs[after][after]
+
+
+def test_the_last_level_can_skip_prediction():
+    """`last_level_prediction=False`: children made once every action is admitted get p = 1
+    without asking the predictor; the search stays complete."""
+    task = _task("swap-2")
+
+    class Counting(TwoWordPredictor):
+        calls = 0
+
+        def predict(self, state, ops):
+            Counting.calls += 1
+            return super().predict(state, ops)
+
+    res = {}
+    for flag in (True, False):
+        Counting.calls = 0
+        ver = ScriptedVerifier(lambda lab: "top-" in lab)
+        r = plan_tamp(task, Counting("top-"), ver,
+                      TampConfig(seed=1, thresholds=(0.5, 0.0), last_level_prediction=flag,
+                                 heuristic="ff", w_goal=2.0))
+        res[flag] = (r.solved, Counting.calls, r.stats.threshold)
+    assert res[True][0] and res[False][0]
+    assert res[True][2] == res[False][2] == 0.0  # both reached the last level
+    assert res[False][1] < res[True][1]

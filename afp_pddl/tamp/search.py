@@ -167,6 +167,7 @@ class TampConfig:
     local_levels: bool = False  # a rejected plan lowers the threshold of its failing step's node
     level_per_step: float = 0.0  # a level gets at least this many expansions per step of h(init)
     level_rejections: int = 0  # a level gives way after this many rejected plans (0: never)
+    last_level_prediction: bool = True  # False: children made at the last level get p = 1
     # from the last threshold level on, this cost per unit of -log p (0: feasibility_weight)
     last_level_weight: float = 0.0
 
@@ -400,12 +401,24 @@ class _Search:
             if not kept:
                 return
             ops, succs, draws = ([xs[i] for i in kept] for xs in (ops, succs, draws))
+        if (not self.cfg.last_level_prediction and len(self.cfg.thresholds) > 1
+                and self.level == len(self.cfg.thresholds) - 1):
+            probs = np.ones(len(ops))  # the last level admits all: p would only break ties
+            if self.failures is not None:
+                probs = self.failures.adjust(node.state, ops, probs)
+            self.queue_children(node, ops, succs, draws, probs)
+            return
         t0 = time.perf_counter()
         probs = self.predictor.predict(node.state, ops)
         if self.failures is not None:
             probs = self.failures.adjust(node.state, ops, probs)
         self.stats.time_prediction += time.perf_counter() - t0
         self.stats.predictions += len(ops)
+        self.queue_children(node, ops, succs, draws, probs)
+
+    def queue_children(self, node: TampNode, ops: list[Operator], succs: list[int],
+                       draws: list[float], probs: np.ndarray) -> None:
+        """Queue or defer each child of `node` with its p."""
         for op, succ, draw, p in zip(ops, succs, draws, probs, strict=True):
             k = self.key(node.depth + 1, succ, float(p), self.risk_of(node, float(p)), draw)
             edge = _Edge(k, node, op, float(p))

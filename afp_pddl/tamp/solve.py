@@ -150,7 +150,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           depth_ties: bool = False, local_levels: bool | None = None,
           precheck: bool = True, screen: bool = True,
           share_radius: float | None = None, level_per_step: float = 0.0,
-          level_rejections: int = 0,
+          level_rejections: int = 0, last_level_prediction: bool = True,
           last_level_weight: float = 0.0) -> TampRun:
     """Plan `tp` with the named predictor.
 
@@ -213,6 +213,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                          lazy=lazy, heuristic=heuristic, depth_ties=depth_ties,
                          local_levels=local_levels, level_per_step=level_per_step,
                          level_rejections=level_rejections,
+                         last_level_prediction=last_level_prediction,
                          last_level_weight=last_level_weight)
         never = scr.steps if scr is not None else StepScreen(tp.bridge, verifier.world.robot)
         memory = FailureMemory(tp.bridge, never) if failure_memory else None
