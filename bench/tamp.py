@@ -122,7 +122,10 @@ deeper node first among equal costs and p only among equal depths. `global`: the
 without local levels (a rejected plan lowers no node's own threshold). `noprecheck`: the
 default with the verifier planning every step's motion at once, without first checking the
 local parts of the whole plan. `noscreen`: the default without the screen that drops the
-steps no state makes feasible before the search (`afp_pddl.tamp.screen`)."""
+steps no state makes feasible before the search (`afp_pddl.tamp.screen`). `lastpred` and
+`nolastpred`: the children made at the last threshold level predicted or given p = 1
+(`TampConfig.last_level_prediction`; AFP-Net's default is not to predict them); `lrej=N`: a
+threshold level gives way after N rejected plans (`TampConfig.level_rejections`)."""
 
 
 def search_kwargs(name: str) -> dict:
@@ -133,6 +136,8 @@ def search_kwargs(name: str) -> dict:
         return {"share_radius": float(name[6:])}
     if name == "nolastpred":
         return {"last_level_prediction": False}
+    if name == "lastpred":
+        return {"last_level_prediction": True}
     if name.startswith("lrej="):
         return {"level_rejections": int(name[5:])}
     if name.startswith("lps="):

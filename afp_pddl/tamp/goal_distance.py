@@ -71,15 +71,21 @@ class RelaxedPlanLength:
         self.memo: dict[int, float] = {}
         self.costs: list[float] | None = None  # the relaxed costs, once an operator is dropped
 
-    def drop(self, index: int) -> None:
-        """Forget the task's operator `index` (no state makes it feasible): the relaxation
-        no longer uses it, and the values computed with it are discarded."""
-        if self.costs is None:
-            self.costs = list(self.relaxed.cost)
-        for r, i in enumerate(self.relaxed.op):
-            if i == index:
+    def drop(self, index: int) -> bool:
+        """Forget the task's operator `index` (no state makes it feasible): the relaxation no
+        longer uses it for states not valued yet (the values kept stay: computing them again
+        would cost more than their guidance loses). Whether the goal stays reachable in the
+        relaxation from the task's initial state, computed afresh."""
+        rt = self.relaxed
+        gone = [r for r, i in enumerate(rt.op) if i == index]
+        if rt.arrays is not None:  # the array passes keep their speed: the operator costs inf
+            rt.arrays.op_cost[gone] = math.inf
+        else:
+            if self.costs is None:
+                self.costs = list(rt.cost)
+            for r in gone:
                 self.costs[r] = math.inf
-        self.memo.clear()
+        return math.isfinite(self.plan_length(self.compiled(self.task.init)))
 
     def _mask(self, mask: int) -> int:
         """The "not f" facts of the facts of `mask` that have one."""

@@ -42,6 +42,13 @@ the initial state's goal distance, or as many as all levels before it, whichever
 since it began or last reached a goal: a level whose few goals were rejected early would
 otherwise exhaust its whole space before the next one opens.
 
+With `level_rejections` m (0, off, by default) a level also gives way once m plans have been
+rejected since it began: a rejection is the predictor's mistake (it believed every step of the
+plan up to the failing one), so a predictor that is wrong on this problem gets m plans per level
+and no more before the search admits what it disbelieves. `last_level_prediction` False: the
+children made once the last level (tau = 0) is open are queued with p = 1 instead of predicted
+(the failure memory still lowers its suspects), since from there p only breaks ties.
+
 Local levels (`TampConfig.local_levels`): a rejected plan is evidence against the predictor
 at the node its failing step was taken from (the step it believed in failed), so that node's
 own threshold drops one level below the search's, and its deferred children that reach the
@@ -509,14 +516,14 @@ class _Search:
 
     def drop(self, op: Operator) -> None:
         """No state makes `op` feasible: no node takes it from now on (those queued leave when
-        popped, `dropped_step`), and the goal distance forgets it; if that leaves the goal
-        unreachable from the initial state, the search is over (`dead`)."""
+        popped, `dropped_step`), and the goal distance forgets it for the states it values
+        from now on; if that leaves the goal unreachable from the initial state, the search is
+        over (`dead`)."""
         self.dropped.add(op.index)
         self.stats.dropped_steps += 1
         forget = getattr(self.h, "drop", None)
         if forget is not None:
-            forget(op.index)
-            self.dead = math.isinf(self.h(self.task.init))
+            self.dead = not forget(op.index)
         log.info("step %s dropped: no state makes it feasible%s", op.label,
                  "; the goal is unreachable without it" if self.dead else "")
 

@@ -150,7 +150,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           depth_ties: bool = False, local_levels: bool | None = None,
           precheck: bool = True, screen: bool = True,
           share_radius: float | None = None, level_per_step: float = 0.0,
-          level_rejections: int = 0, last_level_prediction: bool = True,
+          level_rejections: int = 0, last_level_prediction: bool | None = None,
           last_level_weight: float = 0.0) -> TampRun:
     """Plan `tp` with the named predictor.
 
@@ -166,7 +166,9 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     (None: `default_goal_weight` of that heuristic); `depth_ties`: among equal costs the deeper
     node first, then the higher p; `local_levels`: a rejected plan lowers the threshold of the
     node its failing step was taken from (`TampConfig.local_levels`; None:
-    `default_local_levels`); `precheck`: the verifier checks the local parts of a plan's
+    `default_local_levels`); `level_rejections`: a threshold level gives way after that many
+    rejected plans (0: only by its expansion budget); `last_level_prediction`: predict the
+    children made at the last threshold level (None: `default_last_level_prediction`); `precheck`: the verifier checks the local parts of a plan's
     steps before planning any motion (`geometry.verify`); `screen`: drop the steps that no
     state makes feasible before the search (`afp_pddl.tamp.screen`). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
@@ -184,6 +186,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         w_goal = default_goal_weight(heuristic)
     if local_levels is None:
         local_levels = default_local_levels(predictor)
+    if last_level_prediction is None:
+        last_level_prediction = default_last_level_prediction(predictor)
     # the oracle's checks and the verifier's motion plans stop at the search's limit too
     stop = deadline
     if time_limit is not None:
@@ -197,6 +201,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
         share_radius = SHARE_RADIUS
     if predictor == "afpnet":
         extra["share_radius"] = share_radius
+        extra["last_level_prediction"] = last_level_prediction
     motion = MotionSettings(seed=seed, budget=budget, planner=planner, deadline=stop)
     verifier = GeometricVerifier(tp.bridge, motion, precheck=precheck)
     pred = None
@@ -274,6 +279,14 @@ def default_local_levels(predictor: str) -> bool:
     lowers the threshold of the node its failing step was taken from, which reaches a
     predictor's false negative where the search met it (see `afp_pddl.tamp.search`)."""
     return predictor != "none"
+
+
+def default_last_level_prediction(predictor: str) -> bool:
+    """False for AFP-Net: once the last threshold level admits every action, p only breaks
+    ties, and on problems whose plans the first levels did not hold (often problems without a
+    plan) predicting every new child there was most of AFP-Net's prediction time for no fewer
+    rejected plans (bench/RESULTS.md, "Session 17"). The oracle keeps its checks."""
+    return predictor != "afpnet"
 
 
 def default_thresholds(predictor: str) -> tuple[float, ...]:
