@@ -231,11 +231,11 @@ def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0
             if not steps.knows(step) and deadline is not None and time.perf_counter() > deadline:
                 late = True  # what was found stands; the search then meets the limit
                 break
-            d = steps.dropped_step(op)
-            if d is None:
+            found_step = steps.dropped_step(op)
+            if found_step is None:
                 continue
             found = True
-            dropped.append(d)
+            dropped.append(found_step)
             gone.add(i)
             for r in relaxed_of[i]:
                 costs[r] = math.inf

@@ -407,7 +407,9 @@ class _Search:
             kept = [i for i, op in enumerate(ops) if op.index not in self.dropped]
             if not kept:
                 return
-            ops, succs, draws = ([xs[i] for i in kept] for xs in (ops, succs, draws))
+            ops = [ops[i] for i in kept]
+            succs = [succs[i] for i in kept]
+            draws = [draws[i] for i in kept]
         if (not self.cfg.last_level_prediction and len(self.cfg.thresholds) > 1
                 and self.level == len(self.cfg.thresholds) - 1):
             probs = np.ones(len(ops))  # the last level admits all: p would only break ties

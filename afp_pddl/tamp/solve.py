@@ -168,8 +168,9 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     node its failing step was taken from (`TampConfig.local_levels`; None:
     `default_local_levels`); `level_rejections`: a threshold level gives way after that many
     rejected plans (0: only by its expansion budget); `last_level_prediction`: predict the
-    children made at the last threshold level (None: `default_last_level_prediction`); `precheck`: the verifier checks the local parts of a plan's
-    steps before planning any motion (`geometry.verify`); `screen`: drop the steps that no
+    children made at the last threshold level (None: `default_last_level_prediction`);
+    `precheck`: the verifier checks the local parts of a plan's steps before planning any
+    motion (`geometry.verify`); `screen`: drop the steps that no
     state makes feasible before the search (`afp_pddl.tamp.screen`). `deadline` is an
     absolute `time.perf_counter()` limit (a command's start-up counts), `time_limit` seconds
     from the start of the search; the earlier applies. `seed`, `budget` and `planner` make the
