@@ -134,6 +134,28 @@ def test_a_step_the_verifier_finds_out_of_reach_is_not_tried_again():
         assert out_of_reach and len(out_of_reach) == len(set(out_of_reach))
 
 
+def test_the_reason_of_a_dead_problem_stays_one_short_line(tmp_path):
+    """Seed 101 of the reach layout ends in the screen with dozens of steps dropped over many
+    (box, kind, pose) groups: the line names the three that leave the fewest grasp types, the
+    start pose first among equals, and counts the rest."""
+    from bench import random_problems
+
+    path = random_problems.write_set(tmp_path, 101, 1, layout="reach", screened=False)
+    entry = yaml_entries(path)[0]
+    tp = load_problem(entry["domain"], entry["problem"])
+    run = solve(tp, predictor="none", seed=0)
+    why = run.explain()
+    assert not run.solved and run.result.stats.expanded_nodes == 0
+    assert why.count(";") == 3 and why.endswith("more dropped steps")
+    assert "b1: cannot pick it at its start pose p1 with front, left, right, top_x, top_y" in why
+
+
+def yaml_entries(path):
+    import yaml
+
+    return yaml.safe_load(path.read_text())["problems"]
+
+
 def test_never_feasible_answers_by_reach_and_width(robot):
     box = Box("b", (0.05, 0.05, 0.1))
     near, far = Pose(0.45, 0.0, 0.05, 0.0), Pose(1.0, 0.0, 0.05, 0.0)  # IK, not the bound

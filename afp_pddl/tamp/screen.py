@@ -86,15 +86,17 @@ class Screen:
         stats.time_screen = self.time
         stats.time_total += self.time
 
-    def explain(self, bridge: Bridge) -> str:
+    def explain(self, bridge: Bridge, most: int = 3) -> str:
         """One line on the steps dropped, grouped by box, kind and pose: 'red: no grasp type
-        can pick it at its start pose far (no_ik for 6)'."""
+        can pick it at its start pose far (no_ik for 6)'. The groups that leave the fewest
+        grasp types come first (a box no grasp type can take or put down where it must is the
+        likely reason), at most `most` of them, and a count of the rest."""
         groups: dict[tuple[str, str, str], list[DroppedStep]] = defaultdict(list)
         for d in self.dropped:
             groups[(d.step.box, d.step.kind.value, _pose_name(d.op, bridge))].append(d)
         init = bridge.state(bridge.task.init)
         n_types = len(set(bridge.binding.grasps.values()))
-        parts = []
+        parts: list[tuple[int, bool, str]] = []
         for (box, kind, pose), steps in groups.items():
             by_type = {d.step.grasp: d for d in steps}
             counts = Counter(d.reason.value for d in by_type.values())
@@ -104,11 +106,17 @@ class Screen:
             where = f"its start pose {pose}" if start else f"pose {pose}"
             verb = "pick it at" if kind == "pick" else "put it down at"
             if len(by_type) >= n_types:
-                parts.append(f"{box}: no grasp type can {verb} {where} ({why})")
+                line = f"{box}: no grasp type can {verb} {where} ({why})"
             else:
                 names = ", ".join(sorted(g.value for g in by_type))
-                parts.append(f"{box}: cannot {verb} {where} with {names} ({why})")
-        return "; ".join(parts)
+                line = f"{box}: cannot {verb} {where} with {names} ({why})"
+            parts.append((-len(by_type), not start, line))
+        parts.sort(key=lambda x: x[:2])  # stable: file order among equals
+        lines = [line for _, _, line in parts[:most]]
+        rest = sum(-n for n, _, _ in parts[most:])
+        if rest:
+            lines.append(f"and {rest} more dropped steps")
+        return "; ".join(lines)
 
 
 def _pose_name(op: Operator, bridge: Bridge) -> str:
