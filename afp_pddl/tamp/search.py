@@ -120,7 +120,6 @@ import random
 import time
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -128,6 +127,13 @@ import numpy as np
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.goal_distance import GoalDistance, make_goal_distance
+from afp_pddl.tamp.search_config import (  # noqa: F401 - re-exported: the search's settings
+    DEFAULT_THRESHOLDS,
+    LEVEL_EXPANSIONS,
+    P_FLOOR,
+    TampConfig,
+)
+from afp_pddl.tamp.search_nodes import PendingChildren, SearchEdge, TampNode
 from afp_pddl.tamp.search_result import TampResult, TampStats, Verdict
 
 if TYPE_CHECKING:
@@ -153,107 +159,6 @@ class FailureModel(Protocol):
         """Whether the verified failures show that no state makes `op` feasible."""
 
 
-DEFAULT_THRESHOLDS = (0.5, 0.05, 0.005, 0.0)
-"""The threshold schedule for a predictor's probabilities: first the actions predicted at
-least as likely feasible as not, then ten times less likely at each level, then every action."""
-
-
-@dataclass
-class TampConfig:
-    w_depth: float = 1.0
-    w_goal: float = 3.0
-    seed: int = 0
-    time_limit: float | None = None  # seconds from the start of the search
-    deadline: float | None = None    # an absolute `time.perf_counter()` limit (the earlier wins)
-    node_limit: int | None = None
-    feasibility_weight: float = 0.0  # cost per unit of -log p of the plan (0: p breaks ties)
-    thresholds: tuple[float, ...] = (0.0,)  # p thresholds, lowered in turn; (0.0,): the paper's
-    lazy: bool = False  # predict a node's children when the queue reaches them, not at once
-    heuristic: str = "goals"  # the goal distance h of the cost (`goal_distance.HEURISTICS`)
-    depth_ties: bool = False  # among equal costs, the deeper node first, then the higher p
-    local_levels: bool = False  # a rejected plan lowers the threshold of its failing step's node
-    level_per_step: float = 0.0  # a level gets at least this many expansions per step of h(init)
-    level_rejections: int = 0  # a level gives way after this many rejected plans (0: never)
-    last_level_prediction: bool = True  # False: children made at the last level get p = 1
-    # from the last threshold level on, this cost per unit of -log p (0: feasibility_weight)
-    last_level_weight: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
-            raise ValueError(f"feasibility_weight must be finite and >= 0, got "
-                             f"{self.feasibility_weight!r}")
-        if not (self.last_level_weight >= 0.0 and math.isfinite(self.last_level_weight)):
-            raise ValueError(f"last_level_weight must be finite and >= 0, got "
-                             f"{self.last_level_weight!r}")
-        t = tuple(float(x) for x in self.thresholds)
-        if (not t or t[-1] != 0.0 or any(not 0.0 <= x <= 1.0 for x in t)
-                or any(a <= b for a, b in zip(t, t[1:], strict=False))):
-            raise ValueError("thresholds must decrease strictly from at most 1 to a last 0, "
-                             f"got {self.thresholds!r}")
-        self.thresholds = t
-
-
-LEVEL_EXPANSIONS = 100
-"""A threshold level that has expanded this many nodes (or as many as all levels before it,
-if more) since it began or last reached a goal gives way to the next: its queue stays, the next
-level only admits more, so nothing is lost by moving on early. The count restarts at each goal
-(a goal is progress: its verdict teaches the failure memory), and only there: a level whose
-few goals were all rejected early would otherwise have to exhaust its whole space, which can be
-many times the search that the next level needs. With `TampConfig.level_per_step` the share
-is at least that many expansions per step of the initial state's goal distance."""
-
-P_FLOOR = 1e-3
-"""The lowest p that the feasibility cost uses: one action costs at most -log(1e-3) = 6.9 w."""
-
-
-@dataclass(eq=False)
-class TampNode:
-    """A state reached by one action sequence (the tree node of the paper)."""
-
-    state: int
-    parent: TampNode | None
-    op: Operator | None
-    depth: int
-    p: float = 1.0
-    risk: float = 0.0  # -log of the predicted probability that the path to here is feasible
-    children: list[TampNode] = field(default_factory=list)
-    pruned: bool = False
-    expanded: bool = False
-    level: int = 0  # this node's own threshold level (`TampConfig.local_levels`)
-
-    def path(self) -> list[TampNode]:
-        """Root first: `path()[k]` is the node reached by step k (the root is [0])."""
-        nodes = []
-        n: TampNode | None = self
-        while n is not None:
-            nodes.append(n)
-            n = n.parent
-        nodes.reverse()
-        return nodes
-
-    def plan(self) -> list[Operator]:
-        return [n.op for n in self.path()[1:] if n.op is not None]
-
-
-@dataclass
-class _Edge:
-    """A child not yet a node: its key, parent, action and p."""
-
-    key: tuple
-    parent: TampNode
-    op: Operator
-    p: float
-
-
-@dataclass
-class _Pending:
-    """Children of one node with the same cost, queued before their p is known (`lazy`): the
-    ops, their successor states and the tie-break draws they were given when generated."""
-
-    parent: TampNode
-    ops: list[Operator] = field(default_factory=list)
-    succs: list[int] = field(default_factory=list)
-    draws: list[float] = field(default_factory=list)
 
 
 class _Search:
@@ -276,8 +181,8 @@ class _Search:
         self.heap: list = []
         self.counter = itertools.count()
         self.live: dict[int, TampNode] = {}            # state -> its live node
-        self.waiting: dict[int, list[_Edge]] = {}      # state -> paths waiting for it
-        self.deferred: list[_Edge] = []                # children below the threshold
+        self.waiting: dict[int, list[SearchEdge]] = {}      # state -> paths waiting for it
+        self.deferred: list[SearchEdge] = []                # children below the threshold
         self.level = 0
         self.risk_weight = cfg.feasibility_weight      # cost per unit of a path's -log p
         self.level_start = 0                           # expansions when the level began
@@ -332,7 +237,7 @@ class _Search:
         heapq.heappush(self.heap, (k, next(self.counter), node))
         self.stats.generated_nodes += 1
 
-    def admit(self, edge: _Edge) -> None:
+    def admit(self, edge: SearchEdge) -> None:
         """A child the threshold admits: a node, or a waiting path if its state is taken."""
         if edge.op.index in self.dropped:
             return
@@ -358,7 +263,7 @@ class _Search:
             queue = [w for w in self.waiting.pop(state, ()) if not w.parent.pruned]
             self.readmit_waiting(state, queue)
 
-    def readmit_waiting(self, state: int, queue: list[_Edge]) -> None:
+    def readmit_waiting(self, state: int, queue: list[SearchEdge]) -> None:
         admitted = [w for w in queue if w.p >= self.tau_of(w.parent)]
         self.deferred.extend(w for w in queue if w.p < self.tau_of(w.parent))
         if not admitted:
@@ -387,11 +292,11 @@ class _Search:
         if not self.cfg.lazy:
             self.place_children(node, ops, succs, draws)
             return
-        groups: dict[float, _Pending] = {}
+        groups: dict[float, PendingChildren] = {}
         depth = node.depth + 1
         for op, succ, draw in zip(ops, succs, draws, strict=True):
             g = groups.setdefault(self.cost(depth, succ, self.risk_of(node, 1.0)),
-                                  _Pending(node))
+                                  PendingChildren(node))
             g.ops.append(op)
             g.succs.append(succ)
             g.draws.append(draw)
@@ -410,27 +315,19 @@ class _Search:
             ops = [ops[i] for i in kept]
             succs = [succs[i] for i in kept]
             draws = [draws[i] for i in kept]
-        if (not self.cfg.last_level_prediction and len(self.cfg.thresholds) > 1
-                and self.level == len(self.cfg.thresholds) - 1):
-            probs = np.ones(len(ops))  # the last level admits all: p would only break ties
-            if self.failures is not None:
-                probs = self.failures.adjust(node.state, ops, probs)
-            self.queue_children(node, ops, succs, draws, probs)
-            return
         t0 = time.perf_counter()
-        probs = self.predictor.predict(node.state, ops)
+        last = len(self.cfg.thresholds) > 1 and self.level == len(self.cfg.thresholds) - 1
+        if last and not self.cfg.last_level_prediction:
+            probs = np.ones(len(ops))  # the last level admits all: p would only break ties
+        else:
+            probs = self.predictor.predict(node.state, ops)
+            self.stats.predictions += len(ops)
         if self.failures is not None:
             probs = self.failures.adjust(node.state, ops, probs)
         self.stats.time_prediction += time.perf_counter() - t0
-        self.stats.predictions += len(ops)
-        self.queue_children(node, ops, succs, draws, probs)
-
-    def queue_children(self, node: TampNode, ops: list[Operator], succs: list[int],
-                       draws: list[float], probs: np.ndarray) -> None:
-        """Queue or defer each child of `node` with its p."""
         for op, succ, draw, p in zip(ops, succs, draws, probs, strict=True):
             k = self.key(node.depth + 1, succ, float(p), self.risk_of(node, float(p)), draw)
-            edge = _Edge(k, node, op, float(p))
+            edge = SearchEdge(k, node, op, float(p))
             if edge.p < self.tau_of(node):
                 self.deferred.append(edge)
                 self.stats.deferred_nodes += 1
@@ -466,7 +363,7 @@ class _Search:
         self.risk_weight = weight
         heap = []
         for k, n, item in self.heap:
-            if isinstance(item, _Pending):
+            if isinstance(item, PendingChildren):
                 if item.parent.pruned:
                     continue
                 cost = self.cost(item.parent.depth + 1, item.succs[0],
@@ -581,7 +478,7 @@ class _Search:
             if p < child.p and p < self.tau_of(path[k]):
                 self.prune(child)
                 key = self.key(child.depth, child.state, p, self.risk_of(path[k], p))
-                self.deferred.append(_Edge(key, path[k], child.op, p))
+                self.deferred.append(SearchEdge(key, path[k], child.op, p))
                 self.stats.deferred_nodes += 1
                 return True
         return False
@@ -602,7 +499,7 @@ class _Search:
                     self.lower_threshold()
                 continue
             node = heapq.heappop(self.heap)[2]
-            if isinstance(node, _Pending):
+            if isinstance(node, PendingChildren):
                 if not node.parent.pruned:
                     self.place_children(node.parent, node.ops, node.succs, node.draws)
                 continue
