@@ -56,7 +56,7 @@ from geometry.scene import Pose
 
 if TYPE_CHECKING:
     from afp_pddl.tamp.bridge import Bridge
-    from afp_pddl.tamp.screen import DroppedStep, StepScreen
+    from afp_pddl.tamp.screen import StepScreen
     from afp_pddl.tamp.search_result import TampResult, Verdict
     from geometry.state import BoxState
     from geometry.world import Collision
@@ -79,7 +79,7 @@ class FailureMemory:
 
     def __init__(self, bridge: Bridge, never: StepScreen | None = None) -> None:
         self.bridge, self.never = bridge, never
-        self.impossible_ops: dict[int, DroppedStep] = {}  # confirmed by `never`
+        self.impossible_ops: set[int] = set()  # operator indices confirmed by `never`
         self._size = {b.name: tuple(b.size) for b in bridge.scene.boxes}
         self._anywhere: set[int] = set()
         # per action: every blocked arm configuration of its failures, each as the solids
@@ -91,10 +91,9 @@ class FailureMemory:
         reason = _reason(verdict.reason)
         if reason in _ANYWHERE:
             self._anywhere.add(op.index)
-            if self.never is not None and op.index not in self.impossible_ops:
-                dropped = self.never.dropped_step(op)
-                if dropped is not None:
-                    self.impossible_ops[op.index] = dropped
+            if (self.never is not None and op.index not in self.impossible_ops
+                    and self.never.dropped_step(op) is not None):
+                self.impossible_ops.add(op.index)
             return
         geo = self.bridge.state(state)
         if reason in _LOCAL and verdict.collision is not None:
