@@ -269,3 +269,27 @@ def grasp_candidates(box: Box, pose: Pose, grasp_type: GraspType, rng: np.random
         out.append(_make(box, f, grasp_type, flip, float(rng.uniform(dmin, dmax)),
                          float(rng.uniform(lo, hi))))
     return out
+
+
+def grid_candidates(box: Box, pose: Pose, grasp_type: GraspType, steps: int = 3
+                    ) -> list[Grasp]:
+    """Grasps of `grasp_type` spread over its whole candidate space: the nominal grasp, its
+    other flip, then for each flip a `steps` x `steps` grid of depths and offsets, the
+    extremes included (without repeats). A check that finds none of them feasible has tried
+    the corners and the middle of what the random draws of `grasp_candidates` sample."""
+    if not graspable(box, pose, grasp_type):
+        return []
+    f = _faces(box, pose, grasp_type)
+    (dmin, dmax), (lo, hi) = _param_ranges(box, f, grasp_type)
+    nom = nominal_grasp(box, pose, grasp_type)
+    flip0 = int(nom.params[0])
+    out = [nom, _make(box, f, grasp_type, 1 - flip0, nom.params[1], nom.params[2])]
+    seen = {g.params for g in out}
+    for flip in (flip0, 1 - flip0):
+        for depth in np.linspace(dmin, dmax, steps):
+            for off in np.linspace(lo, hi, steps):
+                g = _make(box, f, grasp_type, flip, float(depth), float(off))
+                if g.params not in seen:
+                    seen.add(g.params)
+                    out.append(g)
+    return out

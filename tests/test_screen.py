@@ -12,9 +12,10 @@ from pathlib import Path
 import pytest
 
 from afp_pddl.cli.main import main
-from afp_pddl.tamp.screen import screen_task
+from afp_pddl.tamp.screen import StepScreen, screen_task
 from afp_pddl.tamp.solve import load_problem, solve
 from geometry.actions import FailureReason, check_action
+from geometry.alone_checks import never_pickable_alone, never_placeable_after
 from geometry.bullet import p
 from geometry.grasp_types import GraspType
 from geometry.grasps import graspable
@@ -132,6 +133,52 @@ def test_a_step_the_verifier_finds_out_of_reach_is_not_tried_again():
                                                   strict=True)
                         if v.reason is FailureReason.NO_IK]
         assert out_of_reach and len(out_of_reach) == len(set(out_of_reach))
+
+
+def _static(verdict) -> bool:
+    """A rejection for want of IK, or against the fixed scene alone (no box touched)."""
+    if verdict.reason is FailureReason.NO_IK:
+        return True
+    blocked = verdict.blocked or (verdict.collision,)
+    return verdict.reason in (FailureReason.GRASP_COLLISION, FailureReason.APPROACH_COLLISION) \
+        and all(c is not None and not any(n.startswith("b") and n[1:].isdigit()
+                                          for n, _ in c.touching or ((c.b, 0.0),))
+                for c in blocked)
+
+
+def test_a_step_that_fails_with_no_other_box_present_is_not_tried_again(monkeypatch):
+    """A random problem (reach layout, 4 boxes; boxes named b0..b3) with many steps at the edge
+    of reach and against fixed surfaces: a pick rejected for want of IK or against the fixed
+    scene alone, that also fails with every other box gone, is never verified again, nor is a
+    place after a pick from the same pose; without those checks the same search rejects more
+    plans."""
+    tp = load_problem(ROOT / "domains/pick-place/domain.pddl", DATA / "reach-4.pddl")
+    run = solve(tp, predictor="none", seed=0, time_limit=60)
+    assert run.solved and run.result.stats.dropped_steps >= 1
+    seen: set = set()
+    plans = run.result.rejected
+    scene = tp.bridge.scene
+    with World(scene.with_placements({})) as empty:
+        for op, verdict in zip(run.result.failed_steps, plans, strict=True):
+            if not _static(verdict):
+                continue
+            res = verdict.result
+            step, box = res.steps[res.failed_step], scene.box(res.steps[res.failed_step].box)
+            if step.kind.value == "pick":
+                key, alone = (op.index, None), never_pickable_alone(empty, box, step.pose,
+                                                                   step.grasp)
+            else:
+                picked = res.steps[res.failed_step - 1].pose
+                key = (op.index, picked)
+                alone = never_placeable_after(empty, box, picked, step.pose, step.grasp)
+            assert key not in seen, f"{op.label} verified again after it failed alone"
+            if alone is not None:
+                seen.add(key)
+    assert seen
+    monkeypatch.setattr(StepScreen, "alone", lambda self, step, pick_pose=None: None)
+    without = solve(tp, predictor="none", seed=0, time_limit=60)
+    assert without.solved
+    assert len(without.result.rejected) > len(plans)
 
 
 def test_the_reason_of_a_dead_problem_stays_one_short_line(tmp_path):

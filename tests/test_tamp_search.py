@@ -133,6 +133,9 @@ class FailureMemoryStub:
     def impossible(self, op):
         return False
 
+    def impossible_after(self, prev, op):
+        return False
+
 
 def test_remembered_failures_save_task_plans_and_keep_the_answer():
     task = _task("reorder-2")

@@ -20,9 +20,17 @@ search tree, at the scope that its reason supports:
 A `not_graspable` or `no_ik` failure that the screen's own test confirms (`never`: the
 problem's `screen.StepScreen`, the question it asks before the search, now of this step) makes
 the action impossible (`impossible`): the search drops it from every state, as the screen would
-have, instead of verifying it again wherever it is applicable. Without that confirmation (at the
-very edge of reach the verifier's random draws may miss what the screen's find), it stays a
-suspect like the others.
+have, instead of verifying it again wherever it is applicable. A `no_ik` failure that test does
+not confirm, and a collision of the hand or held box whose every blocked configuration met only
+the fixed scene, the robot or the step's own box, are asked again by what no arm posture
+changes (`StepScreen.alone`, `geometry.alone_checks`: for each of 20 grasps spread over the
+candidate space, no IK solution at the hand pose, or the hand in the fixed scene). If every
+grasp fails so, no state makes the step feasible: a pick becomes impossible; a place, whose
+held grasp comes from its pick, becomes impossible right after a pick of its box at the pose
+where the failing plan picked it (`impossible_after`). A collision of an arm link, or a
+straight approach or retreat out of reach, is never such proof: another posture of the arm,
+from another path, may avoid it. Without that confirmation (at the very edge of reach the verifier's
+random draws may miss what the screen's find), it stays a suspect like the others.
 
 An action suspect in a state (no configuration that its failures tried would be free there,
 or a failure of the first or last kind) gets p at most `KNOWN_FAILURE_P`: below every
@@ -59,6 +67,7 @@ if TYPE_CHECKING:
     from afp_pddl.tamp.screen import StepScreen
     from afp_pddl.tamp.search_result import TampResult, Verdict
     from geometry.state import BoxState
+    from geometry.verify import Step
     from geometry.world import Collision
 
 KNOWN_FAILURE_P = 1e-3
@@ -86,14 +95,18 @@ class FailureMemory:
         # that blocked it
         self._blocked: dict[int, list[tuple[Need, ...]]] = defaultdict(list)
         self._exact: set[tuple[int, BoxState]] = set()
+        # per place: the poses of a pick after which it is impossible (`impossible_after`)
+        self._after: dict[int, set[Pose]] = defaultdict(set)
 
     def record(self, state: int, op: Operator, verdict: Verdict) -> None:
         reason = _reason(verdict.reason)
         if reason in _ANYWHERE:
             self._anywhere.add(op.index)
-            if (self.never is not None and op.index not in self.impossible_ops
-                    and self.never.dropped_step(op) is not None):
-                self.impossible_ops.add(op.index)
+            if self.never is not None and op.index not in self.impossible_ops:
+                if self.never.dropped_step(op) is not None:
+                    self.impossible_ops.add(op.index)
+                else:
+                    self._confirm_alone(op, verdict)
             return
         geo = self.bridge.state(state)
         if reason in _LOCAL and verdict.collision is not None:
@@ -102,8 +115,36 @@ class FailureMemory:
             configs = [self._needs(c, geo, own) for c in verdict.blocked or (verdict.collision,)]
             if all(c is not None for c in configs):
                 self._blocked[op.index].extend(configs)  # type: ignore[arg-type]
+                if not verdict.collision.arm and all(n is None for c in configs for n in c):
+                    self._confirm_alone(op, verdict)  # the hand against the fixed scene
                 return
         self._exact.add((op.index, geo))
+
+    def _confirm_alone(self, op: Operator, verdict: Verdict) -> None:
+        """A step that failed for want of IK or with its hand against the fixed scene: if
+        every grasp it could use fails so (`StepScreen.alone`), no state makes it feasible: a
+        pick becomes impossible; a place becomes impossible after a pick of its box where the
+        failing plan picked it (`impossible_after`)."""
+        step = self.bridge.step(op)
+        if self.never is None or step is None or op.index in self.impossible_ops:
+            return
+        if step.kind is ActionKind.PICK:
+            if self.never.alone(step) is not None:
+                self.impossible_ops.add(op.index)
+            return
+        pick = _pick_before(verdict, step.box)
+        if pick is not None and self.never.alone(step, pick.pose) is not None:
+            self._after[op.index].add(pick.pose)
+
+    def impossible_after(self, prev: Operator | None, op: Operator) -> bool:
+        """Whether `op`, a place taken right after the pick `prev`, is shown infeasible in
+        every state by a verified failure that `StepScreen.alone` confirmed: the box held with
+        any grasp that the pick can take cannot be put down there."""
+        poses = self._after.get(op.index)
+        if not poses or prev is None:
+            return False
+        step = self.bridge.step(prev)
+        return step is not None and step.kind is ActionKind.PICK and step.pose in poses
 
     def _needs(self, c: Collision, geo: BoxState, own: str | None) -> tuple[Need, ...] | None:
         """What blocked one configuration (`Collision.touching`, or its deepest pair's other
@@ -171,6 +212,18 @@ class FailureMemory:
 
         free = sum(not any(present(n) for n in config) for config in configs)
         return free / len(configs)
+
+
+def _pick_before(verdict: Verdict, box: str) -> Step | None:
+    """The pick of `box` before the failing step of a verified plan, if there is one."""
+    res = verdict.result
+    if res is None or res.failed_step is None:
+        return None
+    steps = res.steps
+    for j in range(min(res.failed_step, len(steps)) - 1, -1, -1):
+        if steps[j].box == box:
+            return steps[j] if steps[j].kind is ActionKind.PICK else None
+    return None
 
 
 def _least_size(size: tuple[float, ...], depth: float) -> tuple[float, ...]:

@@ -49,6 +49,7 @@ if TYPE_CHECKING:
     from afp_pddl.tamp.search_result import TampStats
     from geometry.robot import Panda
     from geometry.scene import Pose
+    from geometry.world import World
 
 
 @dataclass(frozen=True)
@@ -125,21 +126,22 @@ def _pose_name(op: Operator, bridge: Bridge) -> str:
 
 
 def screen_task(task: Task, bridge: Bridge, deadline: float | None = None, *,
-                robot: Panda | None = None) -> Screen:
+                robot: Panda | None = None, world: World | None = None) -> Screen:
     """Drop the operators of the initial state's relaxed plans whose step is never feasible
     (see the module docstring); stops checking at `deadline` (`time.perf_counter()`), keeping
     what it found. `robot`: an arm to solve IK with (e.g. the verifier's: IK ignores the
-    world around it); None: one of its own, in a client of its own."""
+    world around it); None: one of its own, in a client of its own. `world`: the one its
+    `StepScreen` asks `alone` in (see there; None: `alone` answers None)."""
     t0 = time.perf_counter()
     if robot is not None:
-        return _screen(task, bridge, deadline, robot, t0)
+        return _screen(task, bridge, deadline, robot, t0, world)
     from geometry.bullet import c_output_silenced, p
     from geometry.robot import Panda
 
     with c_output_silenced():
         client = p.connect(p.DIRECT)
     try:
-        return _screen(task, bridge, deadline, Panda(client), t0)
+        return _screen(task, bridge, deadline, Panda(client), t0, world)
     finally:
         p.disconnect(client)
 
@@ -147,11 +149,18 @@ def screen_task(task: Task, bridge: Bridge, deadline: float | None = None, *,
 class StepScreen:
     """`never_feasible` of the picks of one problem's operators and `never_placeable` of its
     places, each (kind, box, pose, grasp type) asked once: (reason, detail) for a step that no
-    state makes feasible, else None."""
+    state makes feasible, else None.
 
-    def __init__(self, bridge: Bridge, robot: Panda) -> None:
-        self.bridge, self.robot = bridge, robot
+    `alone` asks a stronger question, with the hand's collisions: does every grasp the step
+    could use lack an IK solution or put the hand into the fixed scene
+    (`geometry.alone_checks`)? It needs `world`, a world of the problem's fixed scene that it
+    may empty (the verifier's: each replay loads its own state again), and it is asked only of
+    steps that a verified failure points at, as it costs tens of IK solves."""
+
+    def __init__(self, bridge: Bridge, robot: Panda, world: World | None = None) -> None:
+        self.bridge, self.robot, self.world = bridge, robot, world
         self.known: dict[tuple, tuple[FailureReason, str] | None] = {}
+        self.known_alone: dict[tuple, tuple[FailureReason, str] | None] = {}
 
     def knows(self, step: Step) -> bool:
         return self._key(step) in self.known
@@ -181,6 +190,28 @@ class StepScreen:
             self.known[key] = why
         return self.known[key]
 
+    def alone(self, step: Step, pick_pose: Pose | None = None
+              ) -> tuple[FailureReason, str] | None:
+        """Why no state makes `step` feasible by what no arm posture changes (no IK, the hand
+        in the fixed scene: `geometry.alone_checks`), or None if one may, or without a
+        `world`. A place is asked after a pick of its box at `pick_pose` (None: the answer is
+        None), as its held grasp comes from there."""
+        from geometry.alone_checks import never_pickable_alone, never_placeable_after
+
+        if self.world is None or (step.kind is ActionKind.PLACE and pick_pose is None):
+            return None
+        key = (self._key(step), pick_pose)
+        if key not in self.known_alone:
+            world, box = self.world, self.bridge.scene.box(step.box)
+            world.reset(self.bridge.scene.with_placements({}))
+            if step.kind is ActionKind.PICK:
+                why = never_pickable_alone(world, box, step.pose, step.grasp)
+            else:
+                assert pick_pose is not None
+                why = never_placeable_after(world, box, pick_pose, step.pose, step.grasp)
+            self.known_alone[key] = why
+        return self.known_alone[key]
+
     def dropped_step(self, op: Operator) -> DroppedStep | None:
         """The operator as a `DroppedStep` if its step is never feasible, else None."""
         step = self.bridge.step(op)
@@ -208,15 +239,15 @@ def _unholdable(task: Task, bridge: Bridge) -> list[DroppedStep]:
     return out
 
 
-def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0: float
-            ) -> Screen:
+def _screen(task: Task, bridge: Bridge, deadline: float | None, robot: Panda, t0: float,
+            world: World | None = None) -> Screen:
     h = RelaxedPlanLength(task)
     by_index = {op.index: op for op in task.operators}
     relaxed_of: dict[int, list[int]] = defaultdict(list)
     for r, i in enumerate(h.relaxed.op):
         relaxed_of[i].append(r)
     costs = list(h.relaxed.cost)
-    steps = StepScreen(bridge, robot)
+    steps = StepScreen(bridge, robot, world)
     dropped = _unholdable(task, bridge)
     for d in dropped:
         for r in relaxed_of[d.op.index]:

@@ -85,9 +85,12 @@ Failures (`FailureModel`, `afp_pddl.tamp.failures`): a verified failure is evide
 other nodes with the same step in the same geometry; the model lowers their p (never to 0),
 so with thresholds they wait for the last level instead of being verified again. A failure
 that shows the step feasible in no state (`FailureModel.impossible`: out of the arm's reach,
-or too wide for the grasp, as the screen would have found) drops the operator: no node takes
-it again and the goal distance forgets it, so a problem whose goal needed it ends with "no
-plan" as soon as the relaxation of what is left cannot reach the goal.
+too wide for the grasp, or every grasp it could use without IK or with the hand in the fixed
+scene) drops the operator: no node takes it again and the goal distance forgets it, so a
+problem whose goal needed it ends with "no plan" as soon as the relaxation of what is left
+cannot reach the goal. A place shown so infeasible after a pick at some pose (its held grasp
+comes from there) is cut after such picks only (`FailureModel.impossible_after`): no node
+reached by such a pick takes it.
 
 Dead ends: a child from which even the relaxation cannot reach the goal (h = inf: the state
 has lost a fact that no remaining operator gives back) is not queued; no plan runs through it.
@@ -157,6 +160,10 @@ class FailureModel(Protocol):
 
     def impossible(self, op: Operator) -> bool:
         """Whether the verified failures show that no state makes `op` feasible."""
+
+    def impossible_after(self, prev: Operator | None, op: Operator) -> bool:
+        """Whether they show that no state makes `op` feasible right after the step `prev`
+        (a place after the pick that fixed its grasp)."""
 
 
 
@@ -279,7 +286,7 @@ class _Search:
         self.stats.expanded_nodes += 1
         ops, succs = [], []
         for op in self.task.applicable(node.state):
-            if op.index in self.dropped:
+            if op.index in self.dropped or self.cut_after(node, op):
                 continue
             succ = self.task.apply(node.state, op)
             if math.isinf(self.h(succ)):  # a dead end: no plan runs through it
@@ -308,8 +315,9 @@ class _Search:
     def place_children(self, node: TampNode, ops: list[Operator], succs: list[int],
                        draws: list[float]) -> None:
         """Predict p for children of `node` (one batch) and queue or defer each."""
-        if self.dropped:  # dropped since the group was queued
-            kept = [i for i, op in enumerate(ops) if op.index not in self.dropped]
+        if self.dropped or self.failures is not None:  # dropped since the group was queued
+            kept = [i for i, op in enumerate(ops)
+                    if op.index not in self.dropped and not self.cut_after(node, op)]
             if not kept:
                 return
             ops = [ops[i] for i in kept]
@@ -402,7 +410,9 @@ class _Search:
                  st.expanded_nodes, ", pre-check" if verdict.prechecked else "",
                  verdict.reason, verdict.detail)
         if self.failures is not None:
+            t0 = time.perf_counter()  # its checks of the step alone are verification work
             self.failures.record(path[k].state, plan[k], verdict)
+            st.time_motion += time.perf_counter() - t0
             if self.failures.impossible(plan[k]):
                 self.drop(plan[k])
         self.prune(path[k + 1])
@@ -426,12 +436,19 @@ class _Search:
         log.info("step %s dropped: no state makes it feasible%s", op.label,
                  "; the goal is unreachable without it" if self.dead else "")
 
+    def cut_after(self, node: TampNode, op: Operator) -> bool:
+        """Whether the failures show `op` infeasible in every state when taken from `node`,
+        right after `node`'s own step (`FailureModel.impossible_after`)."""
+        return self.failures is not None and self.failures.impossible_after(node.op, op)
+
     def dropped_step(self, node: TampNode) -> TampNode | None:
-        """The first node on `node`'s path reached by a dropped operator, None if none."""
-        if not self.dropped:
+        """The first node on `node`'s path reached by a dropped operator, or by one that the
+        failures show infeasible after its parent's step; None if none."""
+        if not self.dropped and self.failures is None:
             return None
-        return next((n for n in node.path()[1:] if n.op is not None
-                     and n.op.index in self.dropped), None)
+        path = node.path()
+        return next((n for prev, n in zip(path, path[1:], strict=False) if n.op is not None
+                     and (n.op.index in self.dropped or self.cut_after(prev, n.op))), None)
 
     def lower_local(self, node: TampNode, max_cost: float, failed: Operator) -> None:
         """A plan failed at a step taken from `node`, a child of cost `max_cost`: the node's own

@@ -207,7 +207,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     verifier = GeometricVerifier(tp.bridge, motion, precheck=precheck)
     pred = None
     try:
-        scr = (screen_task(tp.task, tp.bridge, stop, robot=verifier.world.robot) if screen
+        scr = (screen_task(tp.task, tp.bridge, stop, robot=verifier.world.robot,
+                           world=verifier.world) if screen
                else None)
         if scr is not None and scr.dead:  # no plan: no predictor is needed
             return screened_out(tp, predictor, seed, scr, extra)
@@ -221,7 +222,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                          level_rejections=level_rejections,
                          last_level_prediction=last_level_prediction,
                          last_level_weight=last_level_weight)
-        never = scr.steps if scr is not None else StepScreen(tp.bridge, verifier.world.robot)
+        never = scr.steps if scr is not None else StepScreen(tp.bridge, verifier.world.robot,
+                                                              verifier.world)
         memory = FailureMemory(tp.bridge, never) if failure_memory else None
         task = tp.task if scr is None else scr.task
         h = scr.goal_distance if scr is not None and heuristic == "ff" else None
