@@ -112,9 +112,10 @@ class FailureMemory:
         if reason in _LOCAL and verdict.collision is not None:
             step = self.bridge.step(op)
             own = step.box if step is not None else None
-            configs = [self._needs(c, geo, own) for c in verdict.blocked or (verdict.collision,)]
-            if all(c is not None for c in configs):
-                self._blocked[op.index].extend(configs)  # type: ignore[arg-type]
+            needs = [self._needs(c, geo, own) for c in verdict.blocked or (verdict.collision,)]
+            configs = [c for c in needs if c is not None]
+            if len(configs) == len(needs):
+                self._blocked[op.index].extend(configs)
                 if not verdict.collision.arm and all(n is None for c in configs for n in c):
                     self._confirm_alone(op, verdict)  # the hand against the fixed scene
                 return
