@@ -1,5 +1,6 @@
-"""Steps checked with no other box in the world (`geometry.alone_checks`), with real PyBullet,
-and the grid of grasp candidates they try (`geometry.grasps.grid_candidates`)."""
+"""Steps judged by what no state and no arm posture changes (`geometry.alone_checks`: no IK at
+the hand pose, the hand in the fixed scene), with real PyBullet, and the grid of grasp
+candidates they try (`geometry.grasps.grid_candidates`)."""
 
 from __future__ import annotations
 

@@ -146,12 +146,12 @@ def _static(verdict) -> bool:
                 for c in blocked)
 
 
-def test_a_step_that_fails_with_no_other_box_present_is_not_tried_again(monkeypatch):
+def test_a_step_no_arm_posture_makes_feasible_is_not_tried_again(monkeypatch):
     """A random problem (reach layout, 4 boxes; boxes named b0..b3) with many steps at the edge
     of reach and against fixed surfaces: a pick rejected for want of IK or against the fixed
-    scene alone, that also fails with every other box gone, is never verified again, nor is a
-    place after a pick from the same pose; without those checks the same search rejects more
-    plans."""
+    scene alone, for which every grasp lacks IK or puts the hand into the fixed scene, is never
+    verified again, nor is a place after a pick from the same pose; without those checks the
+    same search rejects more plans."""
     tp = load_problem(ROOT / "domains/pick-place/domain.pddl", DATA / "reach-4.pddl")
     run = solve(tp, predictor="none", seed=0, time_limit=60)
     assert run.solved and run.result.stats.dropped_steps >= 1
