@@ -35,7 +35,7 @@ Both checks leave the world's boxes as they found them (a temporary attach is un
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -286,12 +286,8 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
                budget: float = DEFAULT_BUDGET, n_candidates: int = 6, max_plans: int = 2,
                planner: str = "rrtconnect", skip: tuple[Grasp, ...] = (), ik_tries: int = 3,
                max_no_ik: int = 3, transit: bool = True,
-               resume: LocalSearch | None = None,
-               candidates: Sequence[Grasp] | None = None) -> ActionResult:
+               resume: LocalSearch | None = None) -> ActionResult:
     """Can the empty hand pick the standing `box` with `grasp_type`, starting at q_start?
-
-    `candidates`: the grasps to try, in order, instead of `n_candidates` drawn by
-    `grasp_candidates` (e.g. `grasps.grid_candidates`).
 
     `transit=False`: the first candidate whose local parts pass wins, without planning the
     transit to it (the trajectory starts at the pre-grasp); it draws the same random numbers
@@ -312,11 +308,8 @@ def check_pick(world: World, box: str, grasp_type: GraspType, q_start, *,
         search = resume
     else:
         search = LocalSearch(q_start, key, skip)
-        rng = _rng(rng, seed)
-        grasps = (grasp_candidates(bdef, pose, grasp_type, rng, n_candidates)
-                  if candidates is None else list(candidates))
-        search.start(_pick_candidates(search, world, box, pose, grasp_type, rng, grasps,
-                                      ik_tries, max_no_ik))
+        search.start(_pick_candidates(search, world, box, pose, grasp_type, _rng(rng, seed),
+                                      n_candidates, ik_tries, max_no_ik))
     motion = _Motion("transit", None, None, f"transit to the pre-grasp of {box}",
                      f"no grasp candidate left for {box} ({grasp_type.value})")
     return _plan_motions(world, q_start, search, motion, seed, budget, max_plans, planner,
@@ -360,14 +353,14 @@ def _plan_motions(world: World, q_start: np.ndarray, search: LocalSearch, motion
 
 
 def _pick_candidates(search: LocalSearch, world: World, box: str, pose: Pose,
-                     grasp_type: GraspType, rng: np.random.Generator, grasps: list[Grasp],
+                     grasp_type: GraspType, rng: np.random.Generator, n_candidates: int,
                      ik_tries: int, max_no_ik: int) -> Iterator[_Local]:
-    """`check_pick`'s grasp candidates `grasps` whose local parts pass (IK at the grasp,
-    approach, lift); the others' reasons go to `search.fail`."""
-    fail, q_start = search.fail, search.q_start
+    """`check_pick`'s grasp candidates whose local parts pass (IK at the grasp, approach,
+    lift); the others' reasons go to `search.fail`."""
+    fail, q_start, bdef = search.fail, search.q_start, world.box_def(box)
     n_no_ik = 0
     near: list[np.ndarray] = []
-    for g in grasps:
+    for g in grasp_candidates(bdef, pose, grasp_type, rng, n_candidates):
         if any(g.type == s.type and g.params == s.params for s in search.skip):
             continue
         search.tried += 1

@@ -31,10 +31,8 @@ from __future__ import annotations
 import numpy as np
 
 from geometry.actions import FailureReason
-from geometry.bullet import p
 from geometry.grasp_types import GraspType
 from geometry.grasps import Grasp, grid_candidates
-from geometry.robot import FINGER_LINKS, HAND_LINK, LINK_NAMES
 from geometry.scene import Box, Pose
 from geometry.world import World
 
@@ -64,23 +62,6 @@ class _Judge:
                             f"{self.detail}"
 
 
-def _hand_in(world: World, q: np.ndarray, skip: str | None = None) -> str | None:
-    """What the hand or a finger at `q` goes into, more than `HAND_MARGIN` deep (a fixed
-    solid or a box in the world other than `skip`), as 'panda_hand with shelf'; None if
-    nothing."""
-    world.set_q(q)
-    cid = world.client
-    p.performCollisionDetection(physicsClientId=cid)
-    names = world.body_names()
-    for link in (HAND_LINK, *FINGER_LINKS):
-        for cp in p.getContactPoints(bodyA=world.robot.body, linkIndexA=link,
-                                     physicsClientId=cid):
-            other = names.get(cp[2])
-            if cp[2] != world.robot.body and other != skip and cp[8] < -HAND_MARGIN:
-                return f"{LINK_NAMES.get(link, link)} with {other}"
-    return None
-
-
 def _takes(world: World, box: Box, pose: Pose, g: Grasp, rng, judge: _Judge) -> bool:
     """Whether a pick of `box` at `pose` (standing in `world`) may take grasp `g`: its hand
     pose has an IK solution at which the hand goes into nothing."""
@@ -90,9 +71,9 @@ def _takes(world: World, box: Box, pose: Pose, g: Grasp, rng, judge: _Judge) -> 
         judge.note(FailureReason.NO_IK, f"no IK solution for the {g.type.value} grasp of "
                                         f"{box.name}")
         return False
-    hit = _hand_in(world, q)
+    hit = world.hand_contact(q, HAND_MARGIN)
     if hit is not None:
-        judge.note(FailureReason.GRASP_COLLISION, f"at the grasp: {hit}")
+        judge.note(FailureReason.GRASP_COLLISION, f"at the grasp: {hit.a} with {hit.b}")
         return False
     return True
 
@@ -139,8 +120,8 @@ def never_placeable_after(world: World, box: Box, pick_pose: Pose, target: Pose,
             judge.note(FailureReason.NO_IK, f"no IK solution to place {box.name} "
                                             f"({g.type.value})")
             continue
-        hit = _hand_in(world, q)
+        hit = world.hand_contact(q, HAND_MARGIN)
         if hit is None:
             return None
-        judge.note(FailureReason.GRASP_COLLISION, f"at the place pose: {hit}")
+        judge.note(FailureReason.GRASP_COLLISION, f"at the place pose: {hit.a} with {hit.b}")
     return judge.why()

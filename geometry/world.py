@@ -366,6 +366,21 @@ class World:
         touching = tuple(sorted(depth.items(), key=lambda kv: (-kv[1], kv[0])))
         return replace(self._describe(best), touching=touching), dist
 
+    def hand_contact(self, q, depth: float) -> Collision | None:
+        """The first solid that the hand or a finger at `q` goes more than `depth` (m) into
+        (the arm's links and the held box are not asked; a self-contact is not counted);
+        None if none."""
+        self.set_q(q)
+        self.n_checks += 1
+        cid = self.client
+        p.performCollisionDetection(physicsClientId=cid)
+        for link in (HAND_LINK, *FINGER_LINKS):
+            for cp in p.getContactPoints(bodyA=self.robot.body, linkIndexA=link,
+                                         physicsClientId=cid):
+                if cp[2] != self.robot.body and cp[8] < -depth:
+                    return self._describe(cp)
+        return None
+
     def _part(self, body: int, link: int) -> str:
         if body == self.robot.body:
             return LINK_NAMES.get(link, f"panda_link{link}")

@@ -320,9 +320,10 @@ class _Search:
                     if op.index not in self.dropped and not self.cut_after(node, op)]
             if not kept:
                 return
-            ops = [ops[i] for i in kept]
-            succs = [succs[i] for i in kept]
-            draws = [draws[i] for i in kept]
+            if len(kept) < len(ops):
+                ops = [ops[i] for i in kept]
+                succs = [succs[i] for i in kept]
+                draws = [draws[i] for i in kept]
         t0 = time.perf_counter()
         last = len(self.cfg.thresholds) > 1 and self.level == len(self.cfg.thresholds) - 1
         if last and not self.cfg.last_level_prediction:
