@@ -125,7 +125,8 @@ local parts of the whole plan. `noscreen`: the default without the screen that d
 steps no state makes feasible before the search (`afp_pddl.tamp.screen`). `lastpred` and
 `nolastpred`: the children made at the last threshold level predicted or given p = 1
 (`TampConfig.last_level_prediction`; AFP-Net's default is not to predict them); `lrej=N`: a
-threshold level gives way after N rejected plans (`TampConfig.level_rejections`)."""
+threshold level gives way after N rejected plans (`TampConfig.level_rejections`); `rounds=N`:
+the default with at most N sampling rounds (`TampConfig.rounds`; 1: one search)."""
 
 
 def search_kwargs(name: str) -> dict:
@@ -144,13 +145,15 @@ def search_kwargs(name: str) -> dict:
         return {"level_per_step": float(name[4:])}
     if name.startswith("llw="):
         return {"last_level_weight": float(name[4:])}
+    if name.startswith("rounds="):
+        return {"rounds": int(name[7:])}
     if name.startswith("fw="):
         return {"feasibility_weight": float(name[3:])}
     if name.startswith("tau="):
         return {"thresholds": tuple(float(t) for t in name[4:].split("/"))}
     if name not in SEARCHES:
         raise SystemExit(f"unknown search {name!r}; expected one of {', '.join(SEARCHES)}, "
-                         "w=X, fw=X, share=R, lps=X or tau=A/B/../0")
+                         "w=X, fw=X, share=R, lps=X, rounds=N or tau=A/B/../0")
     return SEARCHES[name]
 
 

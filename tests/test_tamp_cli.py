@@ -199,3 +199,10 @@ def test_no_plan_says_why(capsys):
     err = capsys.readouterr().err
     assert rc == 1
     assert "no plan" in err and "red: no grasp type can pick it at its start pose far" in err
+
+
+@pytest.mark.parametrize("bad", ["0", "-2"])
+def test_bad_rounds_is_a_clear_input_error(capsys, bad):
+    rc = main(["plan", DOMAIN, str(DOMAINS / "reorder-2.pddl"), "--rounds", bad])
+    assert rc == 2
+    assert "--rounds: must be at least 1" in capsys.readouterr().err

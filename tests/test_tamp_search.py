@@ -11,7 +11,7 @@ from afp_pddl.pddl.checks import load
 from afp_pddl.planning.grounding import ground
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.tamp.predictors import NonePredictor
-from afp_pddl.tamp.search import TampConfig, plan_tamp
+from afp_pddl.tamp.search import TampConfig, plan_tamp, round_seed
 from afp_pddl.tamp.search_result import Verdict
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"
@@ -552,3 +552,83 @@ def test_the_last_level_can_skip_prediction():
     assert res[True][0] and res[False][0]
     assert res[True][2] == res[False][2] == 0.0  # both reached the last level
     assert res[False][1] < res[True][1]
+
+
+class FlakyVerifier(ScriptedVerifier):
+    """Rejects the steps matching a rule until reseeded a given number of times: a feasible
+    step whose first draws missed (`reseed` is the sampling round's new seed)."""
+
+    def __init__(self, infeasible, misses: int):
+        super().__init__(infeasible)
+        self.misses = misses
+        self.seeds: list[int] = []
+
+    def reseed(self, seed):
+        self.seeds.append(seed)
+
+    def verify(self, plan):
+        if len(self.seeds) >= self.misses:
+            self.infeasible = lambda lab: False
+        return super().verify(plan)
+
+
+def _flaky_rule(lab: str) -> bool:
+    return lab.startswith("(place") and "table-front" not in lab
+
+
+def test_a_step_whose_draws_missed_is_found_in_a_later_sampling_round():
+    """Every plan is rejected in the first search (its steps' draws missed); with one round the
+    run ends "no plan", with two the search runs again with new draws and finds the plan."""
+    task = _task("reorder-2")
+    one = plan_tamp(task, NonePredictor(), FlakyVerifier(_flaky_rule, 1), TampConfig(seed=0))
+    assert one.status is SearchStatus.UNSOLVABLE and one.stats.rounds == 1
+    ver = FlakyVerifier(_flaky_rule, 1)
+    two = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0, rounds=2))
+    assert two.solved and two.stats.rounds == 2
+    assert ver.seeds == [round_seed(0, 1)] and round_seed(0, 1) != 0
+    # both rounds' work is counted: the first round's rejections and the second's
+    first = one.stats.infeasible_task_plans
+    assert two.stats.infeasible_task_plans == len(two.rejected) >= first > 0
+    assert two.stats.expanded_nodes > one.stats.expanded_nodes
+    assert sum(two.stats.failure_reasons.values()) == len(two.rejected)
+
+
+def test_sampling_rounds_end_a_problem_without_a_plan():
+    """A step that fails in every round: the run says "no plan" after `rounds` searches."""
+    task = _task("reorder-2")
+    ver = FlakyVerifier(_flaky_rule, misses=10**6)
+    res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0, rounds=3))
+    assert res.status is SearchStatus.UNSOLVABLE and res.stats.rounds == 3
+    assert len(ver.seeds) == 2 and len(set(ver.seeds)) == 2
+
+
+class ProvenFailures:
+    """A failure model for which every failing step is shown impossible (dropped)."""
+
+    def record(self, state, op, verdict):
+        pass
+
+    def adjust(self, state, ops, probs):
+        return probs
+
+    def impossible(self, op):
+        return True
+
+    def impossible_after(self, prev, op):
+        return False
+
+
+def test_no_second_round_when_every_rejection_was_proof():
+    """Rejected plans whose failing steps were all dropped as impossible prove the answer: one
+    search, no new draws."""
+    task = _task("reorder-2")
+    ver = FlakyVerifier(_flaky_rule, misses=1)
+    res = plan_tamp(task, NonePredictor(), ver, TampConfig(seed=0, rounds=3),
+                    failures=ProvenFailures())
+    assert res.status is SearchStatus.UNSOLVABLE and res.stats.rounds == 1
+    assert ver.seeds == [] and res.stats.dropped_steps >= 1
+
+
+def test_rounds_must_be_positive():
+    with pytest.raises(ValueError, match="rounds"):
+        TampConfig(rounds=0)

@@ -22,7 +22,7 @@ from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
 from afp_pddl.tamp.predictors import SHARE_RADIUS
-from afp_pddl.tamp.search import DEFAULT_THRESHOLDS
+from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, SAMPLING_ROUNDS
 
 DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
                "on stderr. Output paths (--out, --stats, --trajectory, --render) are checked "
@@ -103,6 +103,11 @@ def add_tamp_arguments(group: argparse._ArgumentGroup) -> None:
                             "dropped first, and a goal that needs one ends with \"no plan\" at "
                             "once (with --task-planner: only that early end; the external "
                             "planner plans the whole task)")
+    group.add_argument("--rounds", type=int, default=SAMPLING_ROUNDS, metavar="N",
+                       help="sampling rounds: when every task plan was rejected, some at a step "
+                            "that no failure proved infeasible, search again with new draws of "
+                            "the verifier's grasps, IK seeds and motions, at most N searches in "
+                            f"all before \"no plan\" (default {SAMPLING_ROUNDS}; 1: one search)")
     default = ",".join(f"{t:g}" for t in DEFAULT_THRESHOLDS)
     group.add_argument("--thresholds", default=None, metavar="T1,T2,...,0",
                        help="first plan only with actions predicted feasible with p >= T1, "

@@ -139,6 +139,8 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
         raise InputError("--time-limit must be positive", Location("--time-limit"))
     deadline = None if args.time_limit is None else args.started + args.time_limit
     thresholds = _thresholds(args)
+    if args.rounds < 1:
+        raise InputError(f"must be at least 1, got {args.rounds}", Location("--rounds"))
     tp = load_problem(args.domain, args.problem, scene=args.scene, bridge=args.bridge)
     log_files(tp, args.predictor, args.model)
     from afp_pddl.cli.scene_commands import report_scene_warnings
@@ -154,7 +156,7 @@ def tamp_plan_command(args: argparse.Namespace) -> int:
                     failure_memory=args.failure_memory, thresholds=thresholds,
                     feasibility_weight=_feasibility_weight(args), precheck=args.precheck,
                     screen=args.screen, share_radius=_share_radius(args),
-                    **_budget_kw(args))
+                    rounds=args.rounds, **_budget_kw(args))
     if run.search_started:  # process start (imports, grounding, scene, weights) to search
         run.extra["start_up_s"] = round(run.search_started - args.started, 3)
     print(run.stats_table(), file=sys.stderr)

@@ -259,7 +259,8 @@ def explain_failure(result: TampResult, bridge: Bridge | None) -> str:
         return "no task plan reached the goal" if result.stats.expanded_nodes else ""
     reasons = Counter(result.stats.failure_reasons)  # counted once, by the search
     n = len(result.rejected)
-    parts = []
+    rounds = result.stats.rounds
+    parts = [f"{rounds} sampling rounds"] if rounds > 1 else []
     if bridge is not None:
         hopeless = _boxes_out_of_reach(result, bridge)
         if hopeless:

@@ -102,8 +102,21 @@ reaching a state that already has a live node waits beside it instead of being e
 a pruning removes the live node of a state, the best waiting path to that state (among those
 the threshold admits) takes its place (a new node, so geometrically a new situation). Every
 (parent node, action) pair becomes a node at most once, so the search is finite, and it is
-complete: every action sequence that is not cut by a verified failure of its own prefix stays
-reachable.
+complete over the symbolic states: every state that no verified failure of its own prefix cuts
+off is reached, by one path at least.
+
+Sampling rounds (`TampConfig.rounds`, 3 in the planner): the verifier samples (grasps, IK
+seeds, motions), so a feasible step can fail once; and one path per state means a step that
+fails from the arm posture of one path is not tried from another's. A search that has seen
+every state, with every plan rejected and some rejected at a step that no failure proved
+infeasible, says "no plan" only after the next round has found none either: the search runs
+again from the start with new draws (its tie-breaks and the verifier's seeds come from
+`round_seed`), keeping what is known for sure: the verifier's verified prefixes, the steps
+dropped as impossible, and the failure memory, whose suspects wait as before. It is the
+adaptive retry of sampling-based TAMP (PDDLStream's "adaptive" algorithm revisits failed
+samplers the same way), in rounds rather than forever, so a problem without a plan still ends.
+A search that ends with the goal unreachable without its dropped steps, or whose rejected plans
+all failed at dropped steps, is over after one round: what it found is proof.
 
 What a run reports (the verifier's `Verdict`, `TampStats`, `TampResult`) is defined in
 `afp_pddl.tamp.search_result`.
@@ -123,6 +136,7 @@ import random
 import time
 from collections import Counter
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -134,6 +148,7 @@ from afp_pddl.tamp.search_config import (  # noqa: F401 - re-exported: the searc
     DEFAULT_THRESHOLDS,
     LEVEL_EXPANSIONS,
     P_FLOOR,
+    SAMPLING_ROUNDS,
     TampConfig,
 )
 from afp_pddl.tamp.search_nodes import PendingChildren, SearchEdge, TampNode
@@ -173,7 +188,8 @@ class _Search:
 
     def __init__(self, task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
                  cfg: TampConfig, failures: FailureModel | None,
-                 goal_distance: GoalDistance | None = None) -> None:
+                 goal_distance: GoalDistance | None = None,
+                 dropped: set[int] | None = None) -> None:
         self.task, self.predictor, self.verifier = task, predictor, verifier
         self.cfg, self.failures = cfg, failures
         self.h = goal_distance or make_goal_distance(cfg.heuristic, task)
@@ -198,7 +214,8 @@ class _Search:
         self.level_rejected = 0            # plans rejected since the level began
         self.found: TampNode | None = None
         self.verdict_ok: Verdict | None = None
-        self.dropped: set[int] = set()     # operator indices that no state makes feasible
+        # operator indices that no state makes feasible (with those of earlier rounds)
+        self.dropped: set[int] = set(dropped or ())
         self.dead = False                  # the goal is unreachable without them
 
     @property
@@ -451,6 +468,11 @@ class _Search:
         return next((n for prev, n in zip(path, path[1:], strict=False) if n.op is not None
                      and (n.op.index in self.dropped or self.cut_after(prev, n.op))), None)
 
+    def unproven_rejections(self) -> int:
+        """How many rejected plans failed at a step that no failure proved infeasible (not
+        dropped): what another sampling round could find feasible."""
+        return sum(op.index not in self.dropped for op in self.failed_steps)
+
     def lower_local(self, node: TampNode, max_cost: float, failed: Operator) -> None:
         """A plan failed at a step taken from `node`, a child of cost `max_cost`: the node's own
         threshold drops one level below the search's (but not to the last level, 0), and its
@@ -570,8 +592,51 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
               config: TampConfig | None = None, *,
               failures: FailureModel | None = None,
               goal_distance: GoalDistance | None = None) -> TampResult:
-    """Find a task plan that the verifier accepts (see the module docstring). `failures`
-    learns from each rejected plan (None: the paper's pruning only). `goal_distance`: the
-    `config.heuristic` of `task`, if already built (None: build it)."""
-    return _Search(task, predictor, verifier, config or TampConfig(), failures,
-                   goal_distance).run()
+    """Find a task plan that the verifier accepts (see the module docstring), in up to
+    `config.rounds` sampling rounds (see "Sampling rounds"). `failures` learns from each
+    rejected plan (None: the paper's pruning only). `goal_distance`: the `config.heuristic` of
+    `task`, if already built (None: build it)."""
+    cfg = config or TampConfig()
+    h = goal_distance or make_goal_distance(cfg.heuristic, task)
+    t_start = time.perf_counter()
+    limits = [x for x in (cfg.deadline, None if cfg.time_limit is None
+                          else t_start + cfg.time_limit) if x is not None]
+    one = replace(cfg, time_limit=None, deadline=min(limits) if limits else None)
+    total: TampResult | None = None
+    dropped: set[int] = set()
+    unproven = 0
+    for r in range(cfg.rounds):
+        if r:
+            seed = round_seed(cfg.seed, r)
+            reseed = getattr(verifier, "reseed", None)
+            if reseed is not None:
+                reseed(seed)
+            log.info("sampling round %d: every task plan was rejected, %d of them at a step "
+                     "that no failure proved infeasible; the search and the verifier's draws "
+                     "start again from seed %d", r + 1, unproven, seed)
+            one = replace(one, seed=seed)
+        search = _Search(task, predictor, verifier, one, failures, h, dropped)
+        res = search.run()
+        total = res if total is None else total.then(res)
+        unproven = search.unproven_rejections()
+        if res.status is not SearchStatus.UNSOLVABLE or search.dead or not unproven:
+            break
+        dropped = search.dropped
+    assert total is not None  # cfg.rounds >= 1
+    st = total.stats
+    st.time_total = time.perf_counter() - t_start
+    st.time_search = max(st.time_total - st.time_prediction - st.time_motion, 0.0)
+    return total
+
+
+ROUND_STREAM = 0x40D5
+"""Keys the seeds of sampling rounds apart from the other streams derived from a run seed."""
+
+
+def round_seed(seed: int, r: int) -> int:
+    """The seed of sampling round `r` of a run with `seed` (round 0: `seed` itself), drawn
+    from a `numpy.random.SeedSequence` keyed by (seed, stream, round)."""
+    if r == 0:
+        return seed
+    ss = np.random.SeedSequence([seed % 2**63, ROUND_STREAM, r])
+    return int(ss.generate_state(1, dtype=np.uint32)[0])

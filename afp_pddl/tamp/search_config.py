@@ -30,6 +30,7 @@ class TampConfig:
     last_level_prediction: bool = True  # False: children made at the last level get p = 1
     # from the last threshold level on, this cost per unit of -log p (0: feasibility_weight)
     last_level_weight: float = 0.0
+    rounds: int = 1  # sampling rounds: the search again, new draws, while plans were rejected
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):
@@ -38,12 +39,20 @@ class TampConfig:
         if not (self.last_level_weight >= 0.0 and math.isfinite(self.last_level_weight)):
             raise ValueError(f"last_level_weight must be finite and >= 0, got "
                              f"{self.last_level_weight!r}")
+        if not (isinstance(self.rounds, int) and self.rounds >= 1):
+            raise ValueError(f"rounds must be an integer >= 1, got {self.rounds!r}")
         t = tuple(float(x) for x in self.thresholds)
         if (not t or t[-1] != 0.0 or any(not 0.0 <= x <= 1.0 for x in t)
                 or any(a <= b for a, b in zip(t, t[1:], strict=False))):
             raise ValueError("thresholds must decrease strictly from at most 1 to a last 0, "
                              f"got {self.thresholds!r}")
         self.thresholds = t
+
+
+SAMPLING_ROUNDS = 3
+"""The planner's sampling rounds (`TampConfig.rounds`): a search that ends with every plan
+rejected, some at steps that no failure proved infeasible, runs at most twice more with new
+draws before it says "no plan" (bench/RESULTS.md, "Session 19")."""
 
 
 LEVEL_EXPANSIONS = 100

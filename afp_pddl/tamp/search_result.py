@@ -5,6 +5,7 @@ external planners' runs and the command line read them."""
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import asdict, dataclass, field
 from typing import TYPE_CHECKING
 
@@ -60,6 +61,7 @@ class TampStats:
     dropped_steps: int = 0           # dropped during it: no state makes them feasible
     time_screen: float = 0.0         # the screen's seconds (in time_total)
     failure_reasons: dict[str, int] = field(default_factory=dict)  # of the rejected plans
+    rounds: int = 1                  # sampling rounds the search ran (`TampConfig.rounds`)
 
     def count(self, verdict: Verdict) -> None:
         """Add one verified plan's work to the counts (and a rejection, if it was one)."""
@@ -74,6 +76,25 @@ class TampStats:
     def as_dict(self) -> dict:
         return asdict(self)
 
+    def then(self, later: TampStats) -> TampStats:
+        """These statistics followed by those of a `later` sampling round of the same run:
+        counts, times and reasons summed; the plan length and the threshold are the later's."""
+        out = TampStats()
+        for name in _SUMMED:
+            setattr(out, name, getattr(self, name) + getattr(later, name))
+        out.plan_length, out.threshold = later.plan_length, later.threshold
+        out.screened_steps, out.time_screen = self.screened_steps, self.time_screen
+        reasons = Counter(self.failure_reasons)
+        reasons.update(later.failure_reasons)
+        out.failure_reasons = dict(reasons)
+        return out
+
+
+_SUMMED = ("infeasible_task_plans", "prechecked_task_plans", "local_checks",
+           "motion_planning_calls", "infeasible_motion_plans", "expanded_nodes",
+           "generated_nodes", "time_total", "time_search", "time_prediction", "time_motion",
+           "predictions", "deferred_nodes", "dropped_steps", "rounds")
+
 
 @dataclass
 class TampResult:
@@ -87,3 +108,10 @@ class TampResult:
     @property
     def solved(self) -> bool:
         return self.status is SearchStatus.SOLVED
+
+    def then(self, later: TampResult) -> TampResult:
+        """This result followed by a `later` sampling round's: the later's status, plan and
+        verdict, both rounds' rejected plans and statistics."""
+        return TampResult(later.status, later.plan, later.verdict,
+                          self.stats.then(later.stats), self.rejected + later.rejected,
+                          self.failed_steps + later.failed_steps)

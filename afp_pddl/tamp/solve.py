@@ -30,7 +30,7 @@ from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.failures import FailureMemory, explain_failure
 from afp_pddl.tamp.predictors import SHARE_RADIUS, make_predictor
 from afp_pddl.tamp.screen import Screen, StepScreen, screen_task
-from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, TampConfig, plan_tamp
+from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, SAMPLING_ROUNDS, TampConfig, plan_tamp
 from afp_pddl.tamp.search_result import TampResult, TampStats, Verdict
 from afp_pddl.tamp.verifier import GeometricVerifier
 from geometry.motion import DEFAULT_BUDGET, MotionSettings
@@ -113,6 +113,7 @@ class TampRun:
             ("motion-planning calls", str(s.motion_planning_calls)),
             ("infeasible motion plans", str(s.infeasible_motion_plans)),
             ("expanded nodes", str(s.expanded_nodes)),
+            ("sampling rounds", str(s.rounds)),
             ("time total (s)", f"{s.time_total:.3f}"),
             ("  screen (s)", f"{s.time_screen:.3f}"),
             ("  search (s)", f"{s.time_search:.3f}"),
@@ -151,7 +152,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           precheck: bool = True, screen: bool = True,
           share_radius: float | None = None, level_per_step: float = 0.0,
           level_rejections: int = 0, last_level_prediction: bool | None = None,
-          last_level_weight: float = 0.0) -> TampRun:
+          last_level_weight: float = 0.0, rounds: int = SAMPLING_ROUNDS) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -169,6 +170,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     `default_local_levels`); `level_rejections`: a threshold level gives way after that many
     rejected plans (0: only by its expansion budget); `last_level_prediction`: predict the
     children made at the last threshold level (None: `default_last_level_prediction`);
+    `rounds`: sampling rounds (`TampConfig.rounds`: while every plan was rejected at a step
+    that no failure proved infeasible, the search runs again with new draws; 1: one search);
     `precheck`: the verifier checks the local parts of a plan's steps before planning any
     motion (`geometry.verify`); `screen`: drop the steps that no
     state makes feasible before the search (`afp_pddl.tamp.screen`). `deadline` is an
@@ -221,7 +224,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                          local_levels=local_levels, level_per_step=level_per_step,
                          level_rejections=level_rejections,
                          last_level_prediction=last_level_prediction,
-                         last_level_weight=last_level_weight)
+                         last_level_weight=last_level_weight, rounds=rounds)
         never = scr.steps if scr is not None else StepScreen(tp.bridge, verifier.world.robot,
                                                               verifier.world)
         memory = FailureMemory(tp.bridge, never) if failure_memory else None

@@ -63,6 +63,12 @@ class GeometricVerifier:
         checks)."""
         return self._world
 
+    def reseed(self, seed: int) -> None:
+        """Draw the checks of later plans from `seed` (a new sampling round): a step that
+        failed is sampled anew when a plan asks for it again. The cached prefixes stay: a
+        prefix verified feasible, or passed by the pre-check, stays so whatever the seed."""
+        self.motion = replace(self.motion, seed=seed)
+
     def close(self) -> None:
         self._world.close()
 
