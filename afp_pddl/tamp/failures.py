@@ -92,9 +92,11 @@ class FailureMemory:
         self._size = {b.name: tuple(b.size) for b in bridge.scene.boxes}
         self._anywhere: set[int] = set()
         # per action: every blocked arm configuration of its failures, each as the solids
-        # that blocked it
-        self._blocked: dict[int, list[tuple[Need, ...]]] = defaultdict(list)
+        # that blocked it, with how many failures met it
+        self._blocked: dict[int, Counter[tuple[Need, ...]]] = defaultdict(Counter)
         self._exact: set[tuple[int, BoxState]] = set()
+        # per action: `free_share` in the states asked about since its failures last changed
+        self._shares: dict[int, dict[BoxState, float]] = {}
         # per place: the poses of a pick after which it is impossible (`impossible_after`)
         self._after: dict[int, set[Pose]] = defaultdict(set)
 
@@ -115,11 +117,13 @@ class FailureMemory:
             needs = [self._needs(c, geo, own) for c in verdict.blocked or (verdict.collision,)]
             configs = [c for c in needs if c is not None]
             if len(configs) == len(needs):
-                self._blocked[op.index].extend(configs)
+                self._blocked[op.index].update(configs)
+                self._shares.pop(op.index, None)
                 if not verdict.collision.arm and all(n is None for c in configs for n in c):
                     self._confirm_alone(op, verdict)  # the hand against the fixed scene
                 return
         self._exact.add((op.index, geo))
+        self._shares.pop(op.index, None)
 
     def _confirm_alone(self, op: Operator, verdict: Verdict) -> None:
         """A step that failed for want of IK or with its hand against the fixed scene: if
@@ -194,13 +198,26 @@ class FailureMemory:
         """Of the arm configurations that failures of action `idx` found blocked, the share
         that nothing standing in `geo` blocks (0 for an action suspect here whatever it
         tries; 1 when no failure speaks against it here). `standing`: `_standing(geo)`, if
-        the caller has it already."""
+        the caller has it already. The share is kept per state until a new failure of the
+        action changes it: the search asks about the same steps in the same states at every
+        expansion of their parents and every pop of their descendants."""
         if idx in self._anywhere or (idx, geo) in self._exact:
             return 0.0
         configs = self._blocked.get(idx)
         if not configs:
             return 1.0
+        known = self._shares.setdefault(idx, {})
+        share = known.get(geo)
+        if share is None:
+            share = known[geo] = self._free_share(configs, geo if standing is None else None,
+                                                  standing)
+        return share
+
+    def _free_share(self, configs: Counter[tuple[Need, ...]], geo: BoxState | None,
+                    standing: list | None) -> float:
+        """`free_share` computed: each configuration counted as often as failures met it."""
         if standing is None:
+            assert geo is not None
             standing = self._standing(geo)
 
         def present(need: Need) -> bool:
@@ -211,8 +228,9 @@ class FailureMemory:
                                                                              strict=True))
                        for spot, size in standing)
 
-        free = sum(not any(present(n) for n in config) for config in configs)
-        return free / len(configs)
+        free = sum(n for config, n in configs.items()
+                   if not any(present(need) for need in config))
+        return free / configs.total()
 
 
 def _pick_before(verdict: Verdict, box: str) -> Step | None:

@@ -417,6 +417,9 @@ class _Search:
         st.count(verdict)
         if verdict.ok:
             self.found, self.verdict_ok = node, verdict
+            log.info("task plan %d feasible (%d steps, lowest p %.3f, %d expanded)",
+                     st.infeasible_task_plans + 1, len(plan),
+                     min((n.p for n in node.path()[1:]), default=1.0), st.expanded_nodes)
             return True
         self.rejected.append(verdict)
         self.level_rejected += 1
