@@ -1,7 +1,7 @@
 """Classifier quality on the benchmark problems' own actions, for one or more checkpoints.
 
     python -m bench.tamp_classifier --models old.pt,new.pt [--problems bundled|all|a,b]
-        [--per-problem 600] [--seed 0]
+        [--set SET.yaml] [--per-problem 600] [--seed 0]
 
 The random test scenes of `afp-pddl evaluate` are not the scenes that the planner meets: the
 Reorder, Unpack and Swap problems have cupboards and tightly packed trays. This script collects
@@ -11,7 +11,8 @@ with the real geometric check (the `oracle` predictor: `check_pick` / `check_pla
 home configuration), and prints AUC, F1, TPR and TNR at 0.5 of every model on them, per problem
 and over all. Mirror averaging follows each checkpoint's recommendation, as in the planner.
 `--problems` takes the names of the benchmark set (`benchmarks/tamp/set.yaml`, as `bench.tamp`
-does): `bundled` (the six of domains/pick-place, the default), `all`, or a comma list.
+does): `bundled` (the six of domains/pick-place, the default), `all`, or a comma list;
+`--set` another set file of that format (e.g. the random problems of `bench.random_problems`).
 """
 
 from __future__ import annotations
@@ -77,6 +78,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--models", required=True, help="comma-separated checkpoints")
     ap.add_argument("--problems", default="bundled")
+    ap.add_argument("--set", default=None, metavar="SET.yaml",
+                    help="another set file of the benchmark set's format (default "
+                         "benchmarks/tamp/set.yaml)")
     ap.add_argument("--per-problem", type=int, default=600)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--node-limit", type=int, default=3000)
@@ -92,7 +96,8 @@ def main() -> int:
     t0 = time.perf_counter()
     from bench.tamp import load_set, select
 
-    for entry in select(load_set(), args.problems):
+    entries = load_set() if args.set is None else load_set(Path(args.set))
+    for entry in select(entries, args.problems):
         problem = entry.name
         tp, asked = collect(entry, args.seed, args.node_limit)
         rng = np.random.default_rng([args.seed, len(asked)])

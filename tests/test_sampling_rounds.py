@@ -44,9 +44,9 @@ def test_a_plan_whose_draws_missed_passes_with_a_new_rounds_seed():
 
 
 def test_the_planner_finds_the_plan_in_a_later_round():
-    """Seed 0's first search rejects every plan; a later round's draws verify one."""
+    """Seed 0's first two searches reject every plan; the third round's draws verify one."""
     tp = _problem()
-    run = solve(tp, predictor="none", seed=0, time_limit=120)
+    run = solve(tp, predictor="none", seed=0, time_limit=120, rounds=3)
     assert run.solved and run.result.stats.rounds > 1
     assert run.verified is not None and len(run.verified.step_results) == len(run.result.plan)
     assert run.result.stats.infeasible_task_plans == len(run.result.rejected)

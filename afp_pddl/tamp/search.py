@@ -105,18 +105,19 @@ the threshold admits) takes its place (a new node, so geometrically a new situat
 complete over the symbolic states: every state that no verified failure of its own prefix cuts
 off is reached, by one path at least.
 
-Sampling rounds (`TampConfig.rounds`, 3 in the planner): the verifier samples (grasps, IK
+Sampling rounds (`TampConfig.rounds`, 2 in the planner): the verifier samples (grasps, IK
 seeds, motions), so a feasible step can fail once; and one path per state means a step that
 fails from the arm posture of one path is not tried from another's. A search that has seen
 every state, with every plan rejected and some rejected at a step that no failure proved
-infeasible, says "no plan" only after the next round has found none either: the search runs
-again from the start with new draws (its tie-breaks and the verifier's seeds come from
-`round_seed`), keeping what is known for sure: the verifier's verified prefixes, the steps
-dropped as impossible, and the failure memory, whose suspects wait as before. It is the
-adaptive retry of sampling-based TAMP (PDDLStream's "adaptive" algorithm revisits failed
-samplers the same way), in rounds rather than forever, so a problem without a plan still ends.
-A search that ends with the goal unreachable without its dropped steps, or whose rejected plans
-all failed at dropped steps, is over after one round: what it found is proof.
+infeasible, says "no plan" only once its last round has found none either: each further
+round runs the search again from the start with new draws (its tie-breaks and the verifier's
+seeds come from `round_seed`), keeping what is known for sure: the verifier's verified
+prefixes, the steps dropped as impossible, and the failure memory, whose suspects wait as
+before. Sampling-based TAMP retries the same way (PDDLStream's focused algorithm re-enables
+the samplers it disabled once its optimistic search finds no plan), here in a bounded number
+of rounds, so a problem without a plan still ends. A search that ends with the goal
+unreachable without its dropped steps, or whose rejected plans all failed at dropped steps,
+is over after one round: what it found is proof.
 
 What a run reports (the verifier's `Verdict`, `TampStats`, `TampResult`) is defined in
 `afp_pddl.tamp.search_result`.

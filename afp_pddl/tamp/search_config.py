@@ -49,10 +49,11 @@ class TampConfig:
         self.thresholds = t
 
 
-SAMPLING_ROUNDS = 3
+SAMPLING_ROUNDS = 2
 """The planner's sampling rounds (`TampConfig.rounds`): a search that ends with every plan
-rejected, some at steps that no failure proved infeasible, runs at most twice more with new
-draws before it says "no plan" (bench/RESULTS.md, "Session 19")."""
+rejected, some at steps that no failure proved infeasible, runs once more with new draws
+before it says "no plan" (bench/RESULTS.md, "Session 19": on 45 random problems without a
+plan found, a second round found plans for 5 of 6 runs that three rounds rescued)."""
 
 
 LEVEL_EXPANSIONS = 100
