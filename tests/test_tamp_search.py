@@ -632,3 +632,13 @@ def test_no_second_round_when_every_rejection_was_proof():
 def test_rounds_must_be_positive():
     with pytest.raises(ValueError, match="rounds"):
         TampConfig(rounds=0)
+
+
+def test_the_node_limit_counts_every_rounds_expansions():
+    task = _task("reorder-2")
+    one = plan_tamp(task, NonePredictor(), FlakyVerifier(_flaky_rule, 10**6), TampConfig(seed=0))
+    limit = one.stats.expanded_nodes + 5   # room for the first round and 5 more expansions
+    res = plan_tamp(task, NonePredictor(), FlakyVerifier(_flaky_rule, 10**6),
+                    TampConfig(seed=0, rounds=3, node_limit=limit))
+    assert res.status is SearchStatus.NODE_LIMIT and res.stats.rounds == 2
+    assert res.stats.expanded_nodes == limit

@@ -619,6 +619,9 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
                      "that no failure proved infeasible; the search and the verifier's draws "
                      "start again from seed %d", r + 1, unproven, seed)
             one = replace(one, seed=seed)
+            if cfg.node_limit is not None:  # the limit counts every round's expansions
+                assert total is not None
+                one = replace(one, node_limit=cfg.node_limit - total.stats.expanded_nodes)
         search = _Search(task, predictor, verifier, one, failures, h, dropped)
         res = search.run()
         total = res if total is None else total.then(res)
