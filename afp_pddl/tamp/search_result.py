@@ -6,7 +6,7 @@ external planners' runs and the command line read them."""
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import TYPE_CHECKING
 
 from afp_pddl.planning.search.engine import SearchStatus
@@ -78,22 +78,25 @@ class TampStats:
 
     def then(self, later: TampStats) -> TampStats:
         """These statistics followed by those of a `later` sampling round of the same run:
-        counts, times and reasons summed; the plan length and the threshold are the later's."""
+        counts, times and reasons summed; the plan length and the threshold are the later's,
+        the screen's figures (counted once, before the first round) these."""
         out = TampStats()
-        for name in _SUMMED:
-            setattr(out, name, getattr(self, name) + getattr(later, name))
-        out.plan_length, out.threshold = later.plan_length, later.threshold
-        out.screened_steps, out.time_screen = self.screened_steps, self.time_screen
-        reasons = Counter(self.failure_reasons)
-        reasons.update(later.failure_reasons)
-        out.failure_reasons = dict(reasons)
+        for f in fields(TampStats):
+            a, b = getattr(self, f.name), getattr(later, f.name)
+            if f.name in _LATER:
+                value = b
+            elif f.name in _ONCE:
+                value = a
+            elif f.name == "failure_reasons":
+                value = dict(Counter(a) + Counter(b))
+            else:
+                value = a + b
+            setattr(out, f.name, value)
         return out
 
 
-_SUMMED = ("infeasible_task_plans", "prechecked_task_plans", "local_checks",
-           "motion_planning_calls", "infeasible_motion_plans", "expanded_nodes",
-           "generated_nodes", "time_total", "time_search", "time_prediction", "time_motion",
-           "predictions", "deferred_nodes", "dropped_steps", "rounds")
+_LATER = ("plan_length", "threshold")
+_ONCE = ("screened_steps", "time_screen")
 
 
 @dataclass
