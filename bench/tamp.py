@@ -102,6 +102,7 @@ SEARCHES: dict[str, dict] = {
     "global": {"local_levels": False},
     "noprecheck": {"precheck": False},
     "noscreen": {"screen": False},
+    "r2last": {"later_rounds_last_level": True},
 }
 """Search variants by name, as `solve` keyword arguments: `default` is the planner's own
 (thresholds and failure memory with a predictor), `paper` the paper's search (p only breaks
@@ -126,7 +127,9 @@ steps no state makes feasible before the search (`afp_pddl.tamp.screen`). `lastp
 `nolastpred`: the children made at the last threshold level predicted or given p = 1
 (`TampConfig.last_level_prediction`; AFP-Net's default is not to predict them); `lrej=N`: a
 threshold level gives way after N rejected plans (`TampConfig.level_rejections`); `rounds=N`:
-the default with at most N sampling rounds (`TampConfig.rounds`; 1: one search)."""
+the default with at most N sampling rounds (`TampConfig.rounds`; 1: one search); `r2last`:
+the default with the rounds after the first starting at the last threshold level
+(`TampConfig.later_rounds_last_level`)."""
 
 
 def search_kwargs(name: str) -> dict:

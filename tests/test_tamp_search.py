@@ -642,3 +642,20 @@ def test_the_node_limit_counts_every_rounds_expansions():
                     TampConfig(seed=0, rounds=3, node_limit=limit))
     assert res.status is SearchStatus.NODE_LIMIT and res.stats.rounds == 2
     assert res.stats.expanded_nodes == limit
+
+
+def test_later_rounds_can_start_at_the_last_threshold_level():
+    """With `later_rounds_last_level` the second round admits every action at once: it defers
+    none, where a second round from the first level defers as many as the first round."""
+    task = _task("reorder-2")
+    deferred = {}
+    for last in (False, True):
+        res = plan_tamp(task, FavourPredictor("top-"), FlakyVerifier(_flaky_rule, 10**6),
+                        TampConfig(seed=0, thresholds=(0.5, 0.0), rounds=2,
+                                   later_rounds_last_level=last))
+        assert res.status is SearchStatus.UNSOLVABLE and res.stats.rounds == 2
+        deferred[last] = res.stats.deferred_nodes
+    one = plan_tamp(task, FavourPredictor("top-"), FlakyVerifier(_flaky_rule, 10**6),
+                    TampConfig(seed=0, thresholds=(0.5, 0.0)))
+    assert deferred[True] == one.stats.deferred_nodes > 0
+    assert deferred[False] > deferred[True]

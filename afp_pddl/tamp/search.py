@@ -117,7 +117,10 @@ before. Sampling-based TAMP retries the same way (PDDLStream's focused algorithm
 the samplers it disabled once its optimistic search finds no plan), here in a bounded number
 of rounds, so a problem without a plan still ends. A search that ends with the goal
 unreachable without its dropped steps, or whose rejected plans all failed at dropped steps,
-is over after one round: what it found is proof.
+is over after one round: what it found is proof. With `later_rounds_last_level` the rounds
+after the first start at the last threshold level, where every action is admitted and p only
+orders equal costs (the first round searched the believed actions first already); off by
+default (bench/RESULTS.md, "Session 19": no clear gain).
 
 What a run reports (the verifier's `Verdict`, `TampStats`, `TampResult`) is defined in
 `afp_pddl.tamp.search_result`.
@@ -623,6 +626,8 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
                 assert total is not None
                 one = replace(one, node_limit=cfg.node_limit - total.stats.expanded_nodes)
         search = _Search(task, predictor, verifier, one, failures, h, dropped)
+        if r and cfg.later_rounds_last_level:
+            search.level = len(cfg.thresholds) - 1
         res = search.run()
         total = res if total is None else total.then(res)
         unproven = search.unproven_rejections()

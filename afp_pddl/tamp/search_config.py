@@ -31,6 +31,8 @@ class TampConfig:
     # from the last threshold level on, this cost per unit of -log p (0: feasibility_weight)
     last_level_weight: float = 0.0
     rounds: int = 1  # sampling rounds: the search again, new draws, while plans were rejected
+    # rounds after the first start at the last threshold level (every action admitted)
+    later_rounds_last_level: bool = False
 
     def __post_init__(self) -> None:
         if not (self.feasibility_weight >= 0.0 and math.isfinite(self.feasibility_weight)):

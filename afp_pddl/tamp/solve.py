@@ -152,7 +152,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
           precheck: bool = True, screen: bool = True,
           share_radius: float | None = None, level_per_step: float = 0.0,
           level_rejections: int = 0, last_level_prediction: bool | None = None,
-          last_level_weight: float = 0.0, rounds: int = SAMPLING_ROUNDS) -> TampRun:
+          last_level_weight: float = 0.0, rounds: int = SAMPLING_ROUNDS,
+          later_rounds_last_level: bool = False) -> TampRun:
     """Plan `tp` with the named predictor.
 
     `feasibility_weight` and `thresholds` None: what suits the predictor
@@ -172,6 +173,7 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
     children made at the last threshold level (None: `default_last_level_prediction`);
     `rounds`: sampling rounds (`TampConfig.rounds`: while every plan was rejected at a step
     that no failure proved infeasible, the search runs again with new draws; 1: one search);
+    `later_rounds_last_level`: those rounds start at the last threshold level;
     `precheck`: the verifier checks the local parts of a plan's steps before planning any
     motion (`geometry.verify`); `screen`: drop the steps that no
     state makes feasible before the search (`afp_pddl.tamp.screen`). `deadline` is an
@@ -224,7 +226,8 @@ def solve(tp: TampProblem, *, predictor: str = "none", seed: int = 0,
                          local_levels=local_levels, level_per_step=level_per_step,
                          level_rejections=level_rejections,
                          last_level_prediction=last_level_prediction,
-                         last_level_weight=last_level_weight, rounds=rounds)
+                         last_level_weight=last_level_weight, rounds=rounds,
+                         later_rounds_last_level=later_rounds_last_level)
         never = scr.steps if scr is not None else StepScreen(tp.bridge, verifier.world.robot,
                                                               verifier.world)
         memory = FailureMemory(tp.bridge, never) if failure_memory else None
