@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from afp_pddl.pddl.plan_io import parse_plan
-from afp_pddl.tamp.search import round_seed
+from afp_pddl.tamp.sampling_rounds import round_seed
 from afp_pddl.tamp.solve import load_problem, plan_operators, solve, verify_plan
 from afp_pddl.tamp.verifier import GeometricVerifier
 from geometry.motion import MotionSettings

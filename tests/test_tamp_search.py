@@ -11,7 +11,8 @@ from afp_pddl.pddl.checks import load
 from afp_pddl.planning.grounding import ground
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.tamp.predictors import NonePredictor
-from afp_pddl.tamp.search import TampConfig, plan_tamp, round_seed
+from afp_pddl.tamp.sampling_rounds import round_seed
+from afp_pddl.tamp.search import TampConfig, plan_tamp
 from afp_pddl.tamp.search_result import Verdict
 
 DOMAINS = Path(__file__).resolve().parents[1] / "domains" / "pick-place"

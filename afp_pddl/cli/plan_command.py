@@ -22,7 +22,8 @@ from afp_pddl.errors import InputError, Location
 from afp_pddl.planning.planner import DEFAULT_SEARCH, OPTIMAL_SEARCH, SEARCHES
 from afp_pddl.tamp.binding import default_scene_path
 from afp_pddl.tamp.predictors import SHARE_RADIUS
-from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, SAMPLING_ROUNDS
+from afp_pddl.tamp.search import DEFAULT_THRESHOLDS
+from afp_pddl.tamp.search_config import SAMPLING_ROUNDS
 
 DESCRIPTION = ("Find a plan for a PDDL problem: prints it in IPC format on stdout, statistics "
                "on stderr. Output paths (--out, --stats, --trajectory, --render) are checked "

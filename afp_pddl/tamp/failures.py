@@ -209,28 +209,25 @@ class FailureMemory:
         known = self._shares.setdefault(idx, {})
         share = known.get(geo)
         if share is None:
-            share = known[geo] = self._free_share(configs, geo if standing is None else None,
-                                                  standing)
+            share = known[geo] = _free_share(configs, self._standing(geo) if standing is None
+                                             else standing)
         return share
 
-    def _free_share(self, configs: Counter[tuple[Need, ...]], geo: BoxState | None,
-                    standing: list | None) -> float:
-        """`free_share` computed: each configuration counted as often as failures met it."""
-        if standing is None:
-            assert geo is not None
-            standing = self._standing(geo)
 
-        def present(need: Need) -> bool:
-            if need is None:
-                return True
-            at, least = need
-            return any(_same_spot(at, spot) and all(s >= m for s, m in zip(size, least,
-                                                                             strict=True))
-                       for spot, size in standing)
+def _free_share(configs: Counter[tuple[Need, ...]],
+                standing: list[tuple[tuple[float, ...], tuple[float, ...]]]) -> float:
+    """`FailureMemory.free_share` computed: the share of `configs` (each counted as often as
+    failures met it) that no box of `standing` blocks."""
 
-        free = sum(n for config, n in configs.items()
-                   if not any(present(need) for need in config))
-        return free / configs.total()
+    def present(need: Need) -> bool:
+        if need is None:
+            return True
+        at, least = need
+        return any(_same_spot(at, spot) and all(s >= m for s, m in zip(size, least, strict=True))
+                   for spot, size in standing)
+
+    free = sum(n for config, n in configs.items() if not any(present(need) for need in config))
+    return free / configs.total()
 
 
 def _pick_before(verdict: Verdict, box: str) -> Step | None:

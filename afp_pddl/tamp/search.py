@@ -105,22 +105,8 @@ the threshold admits) takes its place (a new node, so geometrically a new situat
 complete over the symbolic states: every state that no verified failure of its own prefix cuts
 off is reached, by one path at least.
 
-Sampling rounds (`TampConfig.rounds`, 2 in the planner): the verifier samples (grasps, IK
-seeds, motions), so a feasible step can fail once; and one path per state means a step that
-fails from the arm posture of one path is not tried from another's. A search that has seen
-every state, with every plan rejected and some rejected at a step that no failure proved
-infeasible, says "no plan" only once its last round has found none either: each further
-round runs the search again from the start with new draws (its tie-breaks and the verifier's
-seeds come from `round_seed`), keeping what is known for sure: the verifier's verified
-prefixes, the steps dropped as impossible, and the failure memory, whose suspects wait as
-before. Sampling-based TAMP retries the same way (PDDLStream's focused algorithm re-enables
-the samplers it disabled once its optimistic search finds no plan), here in a bounded number
-of rounds, so a problem without a plan still ends. A search that ends with the goal
-unreachable without its dropped steps, or whose rejected plans all failed at dropped steps,
-is over after one round: what it found is proof. With `later_rounds_last_level` the rounds
-after the first start at the last threshold level, where every action is admitted and p only
-orders equal costs (the first round searched the believed actions first already); off by
-default (bench/RESULTS.md, "Session 19": no clear gain).
+Sampling rounds (`TampConfig.rounds`, `afp_pddl.tamp.sampling_rounds`): `plan_tamp` runs this
+search again with new draws before it says "no plan" while a rejection is unproven.
 
 What a run reports (the verifier's `Verdict`, `TampStats`, `TampResult`) is defined in
 `afp_pddl.tamp.search_result`.
@@ -140,7 +126,6 @@ import random
 import time
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import replace
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -148,11 +133,11 @@ import numpy as np
 from afp_pddl.planning.search.engine import SearchStatus
 from afp_pddl.planning.task import Operator, Task
 from afp_pddl.tamp.goal_distance import GoalDistance, make_goal_distance
+from afp_pddl.tamp.sampling_rounds import search_in_rounds
 from afp_pddl.tamp.search_config import (  # noqa: F401 - re-exported: the search's settings
     DEFAULT_THRESHOLDS,
     LEVEL_EXPANSIONS,
     P_FLOOR,
-    SAMPLING_ROUNDS,
     TampConfig,
 )
 from afp_pddl.tamp.search_nodes import PendingChildren, SearchEdge, TampNode
@@ -193,7 +178,7 @@ class _Search:
     def __init__(self, task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifier,
                  cfg: TampConfig, failures: FailureModel | None,
                  goal_distance: GoalDistance | None = None,
-                 dropped: set[int] | None = None) -> None:
+                 dropped: set[int] | None = None, start_level: int = 0) -> None:
         self.task, self.predictor, self.verifier = task, predictor, verifier
         self.cfg, self.failures = cfg, failures
         self.h = goal_distance or make_goal_distance(cfg.heuristic, task)
@@ -210,7 +195,7 @@ class _Search:
         self.live: dict[int, TampNode] = {}            # state -> its live node
         self.waiting: dict[int, list[SearchEdge]] = {}      # state -> paths waiting for it
         self.deferred: list[SearchEdge] = []                # children below the threshold
-        self.level = 0
+        self.level = start_level   # the threshold level in force (a later round may start late)
         self.risk_weight = cfg.feasibility_weight      # cost per unit of a path's -log p
         self.level_start = 0                           # expansions when the level began
         self.level_budget = LEVEL_EXPANSIONS           # set from h(init) in `run`
@@ -600,55 +585,15 @@ def plan_tamp(task: Task, predictor: FeasibilityPredictor, verifier: PlanVerifie
               failures: FailureModel | None = None,
               goal_distance: GoalDistance | None = None) -> TampResult:
     """Find a task plan that the verifier accepts (see the module docstring), in up to
-    `config.rounds` sampling rounds (see "Sampling rounds"). `failures` learns from each
-    rejected plan (None: the paper's pruning only). `goal_distance`: the `config.heuristic` of
-    `task`, if already built (None: build it)."""
+    `config.rounds` sampling rounds (`afp_pddl.tamp.sampling_rounds`). `failures` learns from
+    each rejected plan (None: the paper's pruning only). `goal_distance`: the
+    `config.heuristic` of `task`, if already built (None: build it)."""
     cfg = config or TampConfig()
     h = goal_distance or make_goal_distance(cfg.heuristic, task)
-    t_start = time.perf_counter()
-    limits = [x for x in (cfg.deadline, None if cfg.time_limit is None
-                          else t_start + cfg.time_limit) if x is not None]
-    one = replace(cfg, time_limit=None, deadline=min(limits) if limits else None)
-    total: TampResult | None = None
-    dropped: set[int] = set()
-    unproven = 0
-    for r in range(cfg.rounds):
-        if r:
-            seed = round_seed(cfg.seed, r)
-            reseed = getattr(verifier, "reseed", None)
-            if reseed is not None:
-                reseed(seed)
-            log.info("sampling round %d: every task plan was rejected, %d of them at a step "
-                     "that no failure proved infeasible; the search and the verifier's draws "
-                     "start again from seed %d", r + 1, unproven, seed)
-            one = replace(one, seed=seed)
-            if cfg.node_limit is not None:  # the limit counts every round's expansions
-                assert total is not None
-                one = replace(one, node_limit=cfg.node_limit - total.stats.expanded_nodes)
-        search = _Search(task, predictor, verifier, one, failures, h, dropped)
-        if r and cfg.later_rounds_last_level:
-            search.level = len(cfg.thresholds) - 1
-        res = search.run()
-        total = res if total is None else total.then(res)
-        unproven = search.unproven_rejections()
-        if res.status is not SearchStatus.UNSOLVABLE or search.dead or not unproven:
-            break
-        dropped = search.dropped
-    assert total is not None  # cfg.rounds >= 1
-    st = total.stats
-    st.time_total = time.perf_counter() - t_start
-    st.time_search = max(st.time_total - st.time_prediction - st.time_motion, 0.0)
-    return total
+    late = len(cfg.thresholds) - 1 if cfg.later_rounds_last_level else 0
 
+    def new_search(one: TampConfig, dropped: set[int], later: bool) -> _Search:
+        return _Search(task, predictor, verifier, one, failures, h, dropped,
+                       start_level=late if later else 0)
 
-ROUND_STREAM = 0x40D5
-"""Keys the seeds of sampling rounds apart from the other streams derived from a run seed."""
-
-
-def round_seed(seed: int, r: int) -> int:
-    """The seed of sampling round `r` of a run with `seed` (round 0: `seed` itself), drawn
-    from a `numpy.random.SeedSequence` keyed by (seed, stream, round)."""
-    if r == 0:
-        return seed
-    ss = np.random.SeedSequence([seed % 2**63, ROUND_STREAM, r])
-    return int(ss.generate_state(1, dtype=np.uint32)[0])
+    return search_in_rounds(cfg, verifier, new_search)

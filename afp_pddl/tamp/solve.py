@@ -30,7 +30,8 @@ from afp_pddl.tamp.bridge import Bridge
 from afp_pddl.tamp.failures import FailureMemory, explain_failure
 from afp_pddl.tamp.predictors import SHARE_RADIUS, make_predictor
 from afp_pddl.tamp.screen import Screen, StepScreen, screen_task
-from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, SAMPLING_ROUNDS, TampConfig, plan_tamp
+from afp_pddl.tamp.search import DEFAULT_THRESHOLDS, TampConfig, plan_tamp
+from afp_pddl.tamp.search_config import SAMPLING_ROUNDS
 from afp_pddl.tamp.search_result import TampResult, TampStats, Verdict
 from afp_pddl.tamp.verifier import GeometricVerifier
 from geometry.motion import DEFAULT_BUDGET, MotionSettings
